@@ -1,0 +1,123 @@
+"""The ``frictionga`` command: run cases in process, report on bags, sweep, benchmark."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from . import params as P
+
+
+def _parse_sets(items: list[str]) -> dict:
+    return dict(P.parse_assignment(s) for s in items or [])
+
+
+def _prepare_out(out: str) -> Path:
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise P.ParameterError(f"--out {out} exists and is not a folder")
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def cmd_sim(args) -> int:
+    from . import runner, summary
+    overrides = _parse_sets(args.set)
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    p = P.load_case(args.case, overrides)  # every check before anything is written
+    out = _prepare_out(args.out)
+    run = runner.run(p)
+    s = run.summary()
+    summary.write(out / "summary.json", s)
+    run.save_trace(out / "trace.npz")
+    print(summary.describe(s))
+    print(f"wrote {out / 'summary.json'} and {out / 'trace.npz'}")
+    return 0
+
+
+def cmd_cases(args) -> int:
+    for name in P.case_names():
+        print(name)
+    return 0
+
+
+def cmd_params(args) -> int:
+    for spec in P.SPECS.values():
+        print(f"{spec.name:22s} {spec.default!r:>22}  {spec.accepts():28s} {spec.description}")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from . import bench
+    return bench.main(args)
+
+
+def cmd_report(args) -> int:
+    from . import report
+    return report.main(args)
+
+
+def cmd_sweep(args) -> int:
+    from . import sweep
+    return sweep.main(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="frictionga",
+        description="Liaw & Huang (1998) contact friction compensation with an on-line GA: "
+                    "in-process runs, bag reports, the Table IV sweep and benchmarks.")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    sim = sub.add_parser("sim", help="run one case in process; write summary.json and trace.npz")
+    sim.add_argument("--case", default="case1",
+                     help="case name (see 'frictionga cases') or a parameter file .yaml")
+    sim.add_argument("--seed", type=int, default=None, help="seed (overrides the case file)")
+    sim.add_argument("--set", action="append", metavar="NAME=VALUE",
+                     help="override one parameter (see 'frictionga params'); repeatable")
+    sim.add_argument("--out", required=True, help="output folder")
+    sim.set_defaults(func=cmd_sim)
+
+    sub.add_parser("cases", help="list the named cases").set_defaults(func=cmd_cases)
+    sub.add_parser("params", help="list every parameter, its default and range").set_defaults(
+        func=cmd_params)
+
+    rep = sub.add_parser("report", help="figures and summary of a recorded run, from its bag alone")
+    rep.add_argument("bag", help="rosbag2 folder written by the recorder")
+    rep.add_argument("--out", required=True, help="output folder for figures/ and summary files")
+    rep.set_defaults(func=cmd_report)
+
+    sw = sub.add_parser("sweep", help="parameter sweeps (the paper's Table IV)")
+    sw.add_argument("which", choices=["table-iv"])
+    sw.add_argument("--out", required=True)
+    sw.add_argument("--runs", type=int, default=5, help="runs (seeds 1..runs) per friction pair")
+    sw.add_argument("--mu", type=float, action="append",
+                    help="true mu values (default 0.1 ... 1.0); sigma = 2 mu")
+    sw.add_argument("--workers", type=int, default=0, help="processes (0: one per core)")
+    sw.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter")
+    sw.set_defaults(func=cmd_sweep)
+
+    be = sub.add_parser("bench", help="speed benchmarks; print figures")
+    be.add_argument("which", choices=["core", "graph", "sweep"])
+    be.add_argument("--repeat", type=int, default=5)
+    be.add_argument("--samples", type=int, default=0, help="graph benchmark: samples per run")
+    be.set_defaults(func=cmd_bench)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except P.ParameterError as exc:
+        print(f"frictionga: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("frictionga: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,71 @@
+"""The inner loop: the modified computed-torque law of eqs 6-7 with the compensation input u."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import isfinite
+
+from ._jit import jit
+from .model import constrained_terms, joint_torque, robot_array, task_state
+from .task import desired_motion, desired_reaction
+
+
+@jit
+def computed_torque(q1, q2, qd1, qd2, t, u, robot, gains):
+    """Joint torque (tau1, tau2) in N m from the measured joint state at time t and u in N.
+
+    T_t = M_t (x1d_ddot - g_v edot - g_e e) + H_t + u                      (eq 6)
+    T_n = M_n (x1d_ddot - g_v edot - g_e e) + H_n - f_n^d                  (eq 7)
+    tau = J^T T                                                             (eq 2)
+
+    ``gains = [g_v, g_e, f_n^d, h_error, amplitude, omega]``; the controller's model of H is
+    off by the factor (1 + h_error) (case 4).
+    """
+    g_v, g_e, f_nd, h_error, amplitude, omega = (gains[0], gains[1], gains[2], gains[3],
+                                                 gains[4], gains[5])
+    x1, _, v, _ = task_state(q1, q2, qd1, qd2, robot)
+    x1d, vd, ad = desired_motion(t, amplitude, omega)
+    m_t, m_n, h_t, h_n, j11, j12, j21, j22 = constrained_terms(q1, q2, qd1, qd2, robot)
+    command = ad - g_v * (v - vd) - g_e * (x1 - x1d)
+    t_t = m_t * command + (1.0 + h_error) * h_t + u
+    t_n = m_n * command + (1.0 + h_error) * h_n - f_nd
+    return joint_torque(t_t, t_n, j11, j12, j21, j22)
+
+
+def gains_array(p):
+    import numpy as np
+    return np.array([p.g_v, p.g_e, desired_reaction(p.f_n_desired), p.h_error, p.x1d_amplitude,
+                     p.x1d_omega], dtype=np.float64)
+
+
+@dataclass
+class Command:
+    """A torque command answering sample k; ``saturated`` when the limit cut it."""
+    k: int
+    tau1: float
+    tau2: float
+    saturated: bool
+
+
+class Controller:
+    """Eqs 6-7 over a measured joint state and the compensation u, with a torque limit."""
+
+    def __init__(self, p):
+        self.robot = robot_array(p)
+        self.gains = gains_array(p)
+        self.limit = float(p.torque_limit)
+        self.saturations = 0
+
+    def command(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
+                u: float) -> Command:
+        values = (t, q1, q2, qd1, qd2, u)
+        if not all(isfinite(x) for x in values):
+            raise ValueError(f"non-finite input to the controller at sample {k}: "
+                             f"t, q1, q2, qd1, qd2, u = {values}")
+        tau1, tau2 = computed_torque(q1, q2, qd1, qd2, t, u, self.robot, self.gains)
+        lim = self.limit
+        sat = not (abs(tau1) <= lim and abs(tau2) <= lim)
+        if sat:
+            self.saturations += 1
+            tau1 = min(lim, max(-lim, tau1)) if isfinite(tau1) else 0.0
+            tau2 = min(lim, max(-lim, tau2)) if isfinite(tau2) else 0.0
+        return Command(k, tau1, tau2, sat)

@@ -1,0 +1,70 @@
+"""Friction models of section 3.1 and the compensation force built from (mu_e, sigma_e).
+
+All models share one form: while sliding at velocity v (m/s) with normal force f_n (N),
+
+    f_t = -sgn(v) * (c(x1) |f_n| + r(|v|, x1))                           (eqs 11-13)
+
+with c the Coulomb coefficient and r the velocity-dependent rest; they differ in c and r:
+
+- ``coulomb_viscous`` (eq 12): c = mu, r = sigma |v|.
+- ``stribeck`` (eq 13): c = mu, r = sigma |v| + c1 exp(-(|v|/c2)^c3).
+- ``position_dependent`` (case 5): c = mu (1 + a sin(2 pi x1/lambda)), r = sigma |v| (1 + same).
+- ``none``: a frictionless surface.
+
+Static friction (eq 10) is resolved by the plant, which knows the applied force; its limit is
+f_max = f_max_ratio * c(x1) * |f_n|. A model is a float64 array ``fp`` (:func:`friction_array`)
+so that the compiled kernels take it.
+"""
+from __future__ import annotations
+
+from math import exp, pi, sin
+
+import numpy as np
+
+from ._jit import jit
+from .params import FRICTION_MODELS
+
+MODEL, MU, SIGMA, C1, C2, C3, POS_VAR, POS_WAVE, FMAX_RATIO, V_STICK = range(10)
+NONE, COULOMB_VISCOUS, STRIBECK, POSITION_DEPENDENT = range(4)
+assert FRICTION_MODELS == ("none", "coulomb_viscous", "stribeck", "position_dependent")
+
+
+def friction_array(p, model: str | None = None) -> np.ndarray:
+    """The friction of a Params (or ``model`` instead of p.friction_model) as a kernel array."""
+    name = p.friction_model if model is None else model
+    return np.array([FRICTION_MODELS.index(name), p.mu, p.sigma, p.stribeck_c1, p.stribeck_c2,
+                     p.stribeck_c3, p.position_variation, p.position_wavelength, p.f_max_ratio,
+                     p.stick_velocity], dtype=np.float64)
+
+
+@jit
+def sliding_parts(absv, x1, fp):
+    """(c, r): friction magnitude while sliding is c |f_n| + r, in N (c dimensionless)."""
+    model = int(fp[MODEL])
+    if model == NONE:
+        return 0.0, 0.0
+    mu, sigma = fp[MU], fp[SIGMA]
+    if model == POSITION_DEPENDENT:
+        scale = 1.0 + fp[POS_VAR] * sin(2.0 * pi * x1 / fp[POS_WAVE])
+        return mu * scale, sigma * scale * absv
+    rest = sigma * absv
+    if model == STRIBECK:
+        rest += fp[C1] * exp(-((absv / fp[C2]) ** fp[C3]))
+    return mu, rest
+
+
+@jit
+def sliding_friction(v, f_n, x1, fp):
+    """f_t in N on the end effector sliding at v m/s under normal force f_n (eqs 11-13)."""
+    if v == 0.0:
+        return 0.0
+    c, r = sliding_parts(abs(v), x1, fp)
+    s = 1.0 if v > 0.0 else -1.0
+    return -s * (c * abs(f_n) + r)
+
+
+@jit
+def compensation(mu_e, sigma_e, f_n, v):
+    """u = mu_e |f_n| sgn(v) + sigma_e v in N, the compensation force fed into T_t (eq 6)."""
+    s = 0.0 if v == 0.0 else (1.0 if v > 0.0 else -1.0)
+    return mu_e * abs(f_n) * s + sigma_e * v

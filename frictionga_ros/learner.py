@@ -1,0 +1,84 @@
+"""The outer loop: the on-line genetic friction learner of section 3.2 (Fig. 3).
+
+At each sample k the learner receives the measured joint state and normal force, judges the
+candidate it applied over sample k-1 (eqs 16-19), and answers with the compensation force
+u(k) = mu_e |f_n(k)| sgn(x1dot(k)) + sigma_e x1dot(k) of the next candidate. One generation
+takes N samples; after N_gen generations (the learning period, eq 20) it holds the best-fit
+pair of the last generation.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import isfinite
+
+import numpy as np
+
+from .fitness import HELD, fitness
+from .friction import compensation
+from .ga import Best, SimpleGA
+from .model import constrained_terms, robot_array, task_state
+from .params import INDEXINGS
+from .task import desired_motion
+
+
+@dataclass(frozen=True)
+class Output:
+    """The learner's answer to sample k."""
+    k: int
+    u: float  # N
+    mu_e: float
+    sigma_e: float
+    learning: bool  # (mu_e, sigma_e) is a candidate under test, not the held best
+    generation: Best | None  # set at the sample that completed a generation
+    fitness: float  # F of the candidate judged at this sample (nan if none)
+
+
+class Learner:
+    """One individual per sample, see the module docstring."""
+
+    def __init__(self, p, rng: np.random.Generator | None = None):
+        self.p = p
+        self.robot = robot_array(p)
+        self.enabled = p.compensation == "ga"
+        self.ga = SimpleGA.from_params(p, rng if rng is not None else np.random.default_rng(
+            [p.seed, 2]))
+        self.indexing = INDEXINGS.index(p.fitness_indexing)
+        self.dt = float(p.dt)
+        self._prev = None  # (M_t, v, e, edot, a_d) at the sample of the pending candidate
+        self.held = (0.0, 0.0)  # (mu_e, sigma_e) once learning is over
+
+    @property
+    def history(self) -> list[Best]:
+        return self.ga.history
+
+    def step(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
+             f_n: float) -> Output:
+        values = (t, q1, q2, qd1, qd2, f_n)
+        if not all(isfinite(x) for x in values):
+            raise ValueError(f"non-finite measurement at sample {k}: t, q1, q2, qd1, qd2, f_n = "
+                             f"{values}")
+        p = self.p
+        if not self.enabled:
+            return Output(k, 0.0, 0.0, 0.0, False, None, float("nan"))
+        x1, _, v, _ = task_state(q1, q2, qd1, qd2, self.robot)
+        x1d, vd, a_d = desired_motion(t, p.x1d_amplitude, p.x1d_omega)
+        now = (x1 - x1d, v - vd, a_d)
+        best, score = None, float("nan")
+        if self._prev is not None:
+            m_t, v_prev, *then = self._prev
+            e, edot, acc_d = then if self.indexing == HELD else now
+            score, _, _ = fitness(m_t, v_prev, v, e, edot, acc_d, f_n, self.dt, p.g_v, p.g_e,
+                                  p.f_n_desired, p.delta1, p.delta2)
+            best = self.ga.tell(score)
+            self._prev = None
+            if self.ga.done:
+                self.held = (best.mu, best.sigma)
+        learning = not self.ga.done
+        if learning:
+            mu_e, sigma_e = self.ga.ask()
+            m_t = constrained_terms(q1, q2, qd1, qd2, self.robot)[0]
+            self._prev = (m_t, v, *now)
+        else:
+            mu_e, sigma_e = self.held
+        return Output(k, compensation(mu_e, sigma_e, f_n, v), mu_e, sigma_e, learning, best,
+                      score)

@@ -1,0 +1,289 @@
+"""The one parameter table of the project.
+
+Every parameter a node declares, every ``frictionga sim --set NAME=VALUE`` and every key of a
+case file in ``config/`` is a row of :data:`SPECS`. The case files are ROS 2 parameter files
+(``/**: ros__parameters: ...``) so that the same file serves ``--ros-args --params-file`` and
+the ROS-free core. Defaults follow Tables I-III of the paper and ../shared/notes/paper.md.
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+PACKAGE = "frictionga_ros"
+
+
+class ParameterError(ValueError):
+    """A parameter value, name or case file that the project does not accept."""
+
+
+@dataclass(frozen=True)
+class Spec:
+    name: str
+    default: Any
+    description: str
+    lo: float | None = None  # inclusive bounds for numbers
+    hi: float | None = None
+    choices: tuple[str, ...] = ()
+    lo_open: bool = False  # lo itself excluded (dt > 0)
+    group: str = "run"
+
+    @property
+    def kind(self) -> type:
+        return type(self.default)
+
+    def accepts(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(self.choices)
+        if self.kind is bool:
+            return "true or false"
+        kind = "an integer" if self.kind is int else "a number"
+        if self.lo is None and self.hi is None:
+            return kind
+        lo = "-inf" if self.lo is None else repr(self.lo)
+        hi = "inf" if self.hi is None else repr(self.hi)
+        return f"{kind} in {'(' if self.lo_open else '['}{lo}, {hi}]"
+
+    def check(self, value: Any) -> Any:
+        """Return ``value`` converted to this parameter's type, or raise ParameterError."""
+        kind = self.kind
+        bad = ParameterError(f"parameter '{self.name}' = {value!r} is not accepted: "
+                             f"it takes {self.accepts()}")
+        if kind is bool:
+            if isinstance(value, bool):
+                return value
+            if isinstance(value, str) and value.lower() in ("true", "false"):
+                return value.lower() == "true"
+            raise bad
+        if kind is str:
+            if not isinstance(value, str) or (self.choices and value not in self.choices):
+                raise bad
+            return value
+        if isinstance(value, bool):
+            raise bad
+        try:
+            if kind is int:
+                if isinstance(value, float) and not value.is_integer():
+                    raise bad
+                value = int(value)
+            else:
+                value = float(value)
+        except (TypeError, ValueError):
+            raise bad from None
+        if kind is float and not math.isfinite(value):
+            raise bad
+        if self.lo is not None and (value < self.lo or (self.lo_open and value == self.lo)):
+            raise bad
+        if self.hi is not None and value > self.hi:
+            raise bad
+        return value
+
+
+FRICTION_MODELS = ("none", "coulomb_viscous", "stribeck", "position_dependent")
+COMPENSATIONS = ("ga", "none")
+INDEXINGS = ("paper", "held")
+
+_S = Spec
+SPECS: dict[str, Spec] = {s.name: s for s in [
+    # the run
+    _S("case", "case1", "name of the case this parameter set describes", group="run"),
+    _S("seed", 0, "seed of every random generator of the run (GA, measurement noise)", 0, 2**31 - 1),
+    _S("dt", 0.002, "sample time Delta t in s (Table II)", 0.0, 0.1, lo_open=True),
+    _S("duration", 0.0, "simulated run length in s; 0 = the learning period N*N_gen*dt (eq 20)",
+       0.0, 3600.0),
+    # the manipulator, Table I, III (group robot)
+    _S("l1", 0.5, "length of link 1 in m (Table I)", 0.0, 10.0, lo_open=True, group="robot"),
+    _S("l2", 0.4, "length of link 2 in m (Table I)", 0.0, 10.0, lo_open=True, group="robot"),
+    _S("m1", 3.0, "point mass at the distal end of link 1 in kg (Table I)", 0.0, 1000.0,
+       lo_open=True, group="robot"),
+    _S("m2", 2.0, "point mass at the distal end of link 2 in kg (Table I)", 0.0, 1000.0,
+       lo_open=True, group="robot"),
+    _S("gravity", 9.81, "gravity in m/s^2 along -x2; 0 for a horizontal plane", 0.0, 100.0,
+       group="robot"),
+    _S("surface_x2", 0.7, "position l of the rigid surface x2 = l in m (Table III)", 0.0, 20.0,
+       lo_open=True, group="robot"),
+    _S("q2_initial", -math.pi / 3, "initial elbow angle q2 in rad (Table III); q1 follows from "
+       "the contact", -math.pi, 0.0, lo_open=True, group="robot"),
+    # the task, eqs 23-24
+    _S("x1d_amplitude", 0.346, "amplitude A of x1d = -A cos(omega t) in m (eq 23)", 0.0, 10.0,
+       group="task"),
+    _S("x1d_omega", 0.5, "angular frequency omega of x1d in rad/s (eq 23)", 0.0, 100.0, group="task"),
+    _S("f_n_desired", 10.0, "desired normal force |f_n^d| in N pressed onto the surface (eq 24)",
+       0.0, 1000.0, group="task"),
+    # the true friction of the plant, section 3.1
+    _S("friction_model", "coulomb_viscous", "friction of the plant's surface (section 3.1)",
+       choices=FRICTION_MODELS, group="friction"),
+    _S("mu", 0.5, "true Coulomb coefficient mu (eq 12), dimensionless", 0.0, 10.0, group="friction"),
+    _S("sigma", 2.0, "true viscous coefficient sigma (eq 12) in N s/m", 0.0, 100.0, group="friction"),
+    _S("stribeck_c1", 1.0, "Stribeck amplitude c1 in N (eq 13)", 0.0, 100.0, group="friction"),
+    _S("stribeck_c2", 0.01, "Stribeck velocity c2 in m/s (eq 13)", 0.0, 10.0, lo_open=True,
+       group="friction"),
+    _S("stribeck_c3", 1.0, "Stribeck exponent c3 (eq 13)", 0.0, 10.0, lo_open=True, group="friction"),
+    _S("position_variation", 0.05, "relative amplitude of the sinusoidal variation of mu and sigma "
+       "with x1 (case 5)", 0.0, 1.0, group="friction"),
+    _S("position_wavelength", 0.1, "wavelength in m along x1 of that variation (case 5)", 0.0, 100.0,
+       lo_open=True, group="friction"),
+    _S("f_max_ratio", 1.0, "static friction limit f_max = f_max_ratio * mu * |f_n| (eq 10)", 0.0,
+       10.0, group="friction"),
+    _S("stick_velocity", 1e-4, "half width in m/s of the Karnopp stick band around v = 0", 0.0, 1.0,
+       lo_open=True, group="friction"),
+    # the plant's integrator and sensors
+    _S("substeps", 4, "RK4 steps per sample in the plant (the torque is held over the sample)", 1,
+       1000, group="plant"),
+    _S("noise_x1", 0.0, "measurement noise amplitude on x1 (uniform, zero mean; case 2: 0.001)",
+       0.0, 1.0, group="plant"),
+    _S("noise_x1dot", 0.0, "measurement noise amplitude on x1dot (case 2: 0.005)", 0.0, 1.0,
+       group="plant"),
+    _S("noise_f_n", 0.0, "measurement noise amplitude on f_n (case 2: 0.001)", 0.0, 1.0, group="plant"),
+    _S("noise_relative", True, "noise amplitudes are relative to the measured value (else in m, "
+       "m/s, N)", group="plant"),
+    _S("max_normal_force", 200.0, "the plant stops the run when |f_n| exceeds this, in N", 0.0,
+       1e6, lo_open=True, group="plant"),
+    # the inner loop, eqs 6-7, Table II
+    _S("g_v", 50.0, "velocity gain g_v in 1/s (eqs 6-7, Table II)", 0.0, 1e4, lo_open=True,
+       group="controller"),
+    _S("g_e", 50.0, "position gain g_e in 1/s^2 (eqs 6-7, Table II)", 0.0, 1e4, lo_open=True,
+       group="controller"),
+    _S("h_error", 0.0, "relative error on H in the controller's model (case 4: 0.01)", -1.0, 1.0,
+       group="controller"),
+    _S("torque_limit", 500.0, "joint torque saturation of the controller in N m", 0.0, 1e6,
+       lo_open=True, group="controller"),
+    # the outer loop, section 3.2, Table II
+    _S("compensation", "ga", "source of u: the genetic learner, or none (u = 0)",
+       choices=COMPENSATIONS, group="learner"),
+    _S("population", 100, "population size N (Table II)", 2, 100000, group="learner"),
+    _S("generations", 50, "number of generations N_gen (Table II)", 1, 100000, group="learner"),
+    _S("crossover_probability", 0.98, "single-point crossover probability (Table II)", 0.0, 1.0,
+       group="learner"),
+    _S("mutation_probability", 0.002, "bitwise mutation probability (Table II)", 0.0, 1.0,
+       group="learner"),
+    _S("bits_mu", 12, "N_mu, bits coding mu_e", 1, 30, group="learner"),
+    _S("bits_sigma", 12, "N_sigma, bits coding sigma_e", 1, 30, group="learner"),
+    _S("mu_min", 0.0, "lower bound of mu_e in the search box Omega", 0.0, 100.0, group="learner"),
+    _S("mu_max", 3.0, "upper bound of mu_e in Omega", 0.0, 100.0, group="learner"),
+    _S("sigma_min", 0.0, "lower bound of sigma_e in Omega, N s/m", 0.0, 1000.0, group="learner"),
+    _S("sigma_max", 3.0, "upper bound of sigma_e in Omega, N s/m", 0.0, 1000.0, group="learner"),
+    _S("elitism", False, "copy the best individual of each generation into the next",
+       group="learner"),
+    _S("delta1", 1.0, "fitness scale delta_1 of E_t in N (eq 19)", 0.0, 1e6, lo_open=True,
+       group="learner"),
+    _S("delta2", 0.01, "fitness scale delta_2 of E_n in N (eq 19)", 0.0, 1e6, lo_open=True,
+       group="learner"),
+    _S("fitness_indexing", "paper", "time index of the errors in E_t (eq 17): paper (k+1) or held "
+       "(k, consistent with the held torque)", choices=INDEXINGS, group="learner"),
+]}
+
+
+@dataclass
+class Params:
+    """A complete, validated parameter set: every row of SPECS has a value."""
+    values: dict[str, Any] = field(default_factory=dict)
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            return self.__dict__["values"][name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def as_dict(self) -> dict[str, Any]:
+        return dict(self.values)
+
+    @property
+    def learning_samples(self) -> int:
+        """Samples of the learning period, N * N_gen (eq 20)."""
+        return self.population * self.generations
+
+    @property
+    def samples(self) -> int:
+        """Control samples of the run: the duration, or the learning period."""
+        if self.duration > 0.0:
+            return int(round(self.duration / self.dt))
+        return self.learning_samples
+
+
+def defaults() -> dict[str, Any]:
+    return {name: spec.default for name, spec in SPECS.items()}
+
+
+def validate(values: dict[str, Any]) -> Params:
+    """Check every name and value and the relations between them; return a Params."""
+    out = defaults()
+    for name, value in values.items():
+        spec = SPECS.get(name)
+        if spec is None:
+            raise ParameterError(f"unknown parameter '{name}'; known parameters: "
+                                 + ", ".join(sorted(SPECS)))
+        out[name] = spec.check(value)
+    for lo, hi in (("mu_min", "mu_max"), ("sigma_min", "sigma_max")):
+        if out[lo] >= out[hi]:
+            raise ParameterError(f"parameter '{lo}' = {out[lo]} must be below '{hi}' = {out[hi]}")
+    reach = out["l1"] + out["l2"]
+    if out["surface_x2"] >= reach:
+        raise ParameterError(f"parameter 'surface_x2' = {out['surface_x2']} is out of reach: "
+                             f"it must be below l1 + l2 = {reach}")
+    return Params(out)
+
+
+def parse_assignment(text: str) -> tuple[str, Any]:
+    """Split ``NAME=VALUE`` (from --set) and convert VALUE with the parameter's type."""
+    if "=" not in text:
+        raise ParameterError(f"--set takes NAME=VALUE, got {text!r}")
+    name, raw = text.split("=", 1)
+    name = name.strip()
+    spec = SPECS.get(name)
+    if spec is None:
+        raise ParameterError(f"unknown parameter '{name}'; known parameters: "
+                             + ", ".join(sorted(SPECS)))
+    return name, spec.check(raw.strip())
+
+
+def config_dir() -> Path:
+    """The folder of the case files: installed share/ folder, or the source tree's config/."""
+    env = os.environ.get("FRICTIONGA_CONFIG_DIR")
+    candidates = [Path(env)] if env else []
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        if prefix:
+            candidates.append(Path(prefix) / "share" / PACKAGE / "config")
+    candidates.append(Path(__file__).resolve().parent.parent / "config")
+    candidates.append(Path(sys.prefix) / "share" / PACKAGE / "config")
+    for c in candidates:
+        if (c / "case1.yaml").is_file():
+            return c
+    raise ParameterError("no case files found: looked in " + ", ".join(map(str, candidates)))
+
+
+def case_names() -> list[str]:
+    return sorted(p.stem for p in config_dir().glob("*.yaml"))
+
+
+def read_params_file(path: str | Path) -> dict[str, Any]:
+    """The ``ros__parameters`` of a ROS 2 parameter file (the ``/**`` section)."""
+    path = Path(path)
+    try:
+        doc = yaml.safe_load(path.read_text())
+        section = doc["/**"]["ros__parameters"]
+    except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
+        raise ParameterError(f"{path} is not a ROS 2 parameter file with a '/**: ros__parameters' "
+                             f"section ({type(exc).__name__}: {exc})") from None
+    if not isinstance(section, dict):
+        raise ParameterError(f"{path}: 'ros__parameters' is not a mapping")
+    return section
+
+
+def load_case(name: str, overrides: dict[str, Any] | None = None) -> Params:
+    """The validated parameter set of case ``name`` with ``overrides`` applied."""
+    path = Path(name)
+    if path.suffix not in (".yaml", ".yml"):
+        names = case_names()
+        if name not in names:
+            raise ParameterError(f"unknown case '{name}'; known cases: {', '.join(names)}")
+        path = config_dir() / f"{name}.yaml"
+    values = read_params_file(path)
+    values.update(overrides or {})
+    return validate(values)

@@ -1,0 +1,143 @@
+"""The plant: the arm with its end effector on the rigid surface x2 = l, with friction.
+
+On the surface the arm has one degree of freedom, so the plant integrates the sliding
+coordinate x1 and its velocity v directly (the constraint x2 = l then holds exactly) and
+recovers the joint state by inverse kinematics. Eqs 4-5 give, for a held joint torque tau,
+
+    M_t x1ddot + H_t = T_t + f_t,      M_n x1ddot + H_n = T_n + f_n,
+
+with f_t the friction of section 3.1, which depends on |f_n| and so on x1ddot itself:
+:func:`surface_acceleration` solves the pair exactly. The torque is held constant over each
+sample (zero-order hold) and the state is advanced by ``substeps`` RK4 steps.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import isfinite, sqrt
+
+import numpy as np
+
+from ._jit import jit
+from .friction import FMAX_RATIO, V_STICK, friction_array, sliding_parts
+from .model import constrained_terms, cartesian_force, robot_array, surface_joint_state
+
+
+class SafetyStop(RuntimeError):
+    """The plant stopped the run because a safety limit was crossed."""
+
+
+@jit
+def _slide(s, absv, x1, a_t, b_t, a_n, b_n, fp):
+    """x1ddot and f_n while sliding in direction s: solve a_t x + b_t = f_t(|a_n x + b_n|)."""
+    c, r = sliding_parts(absv, x1, fp)
+    for p in (-1.0, 1.0):  # the sign of f_n; on this arm the reaction is along -x2
+        den = a_t + s * c * p * a_n
+        if den != 0.0:
+            acc = -(b_t + s * (c * p * b_n + r)) / den
+            f_n = a_n * acc + b_n
+            if p * f_n >= 0.0:
+                return acc, -s * (c * abs(f_n) + r), f_n
+    acc = -b_t / a_t  # no consistent sign (cannot happen for c |M_n| < M_t): frictionless
+    return acc, 0.0, a_n * acc + b_n
+
+
+@jit
+def surface_acceleration(x1, v, tau1, tau2, robot, fp):
+    """(x1ddot, f_t, f_n) on the surface at (x1, v) under joint torque (tau1, tau2).
+
+    Sliding: eqs 4-5 with eqs 11-13. Inside the stick band |v| < stick_velocity (Karnopp),
+    eq 10: the end effector sticks (x1ddot = 0, f_t cancels the applied force) while that
+    force is at most f_max = f_max_ratio c |f_n|, and slides the way it is pushed otherwise.
+    """
+    q1, q2, qd1, qd2 = surface_joint_state(x1, v, robot)
+    m_t, m_n, h_t, h_n, j11, j12, j21, j22 = constrained_terms(q1, q2, qd1, qd2, robot)
+    t_t, t_n = cartesian_force(tau1, tau2, j11, j12, j21, j22)
+    b_t, b_n = h_t - t_t, h_n - t_n  # so that M_t a + b_t = f_t and f_n = M_n a + b_n
+    if abs(v) >= fp[V_STICK]:
+        return _slide(1.0 if v > 0.0 else -1.0, abs(v), x1, m_t, b_t, m_n, b_n, fp)
+    c, r = sliding_parts(abs(v), x1, fp)
+    if abs(b_t) <= fp[FMAX_RATIO] * c * abs(b_n):
+        return 0.0, b_t, b_n
+    return _slide(1.0 if b_t < 0.0 else -1.0, abs(v), x1, m_t, b_t, m_n, b_n, fp)
+
+
+@jit
+def integrate_sample(x1, v, tau1, tau2, dt, substeps, robot, fp):
+    """Advance (x1, v) over one sample of dt s with the torque held; returns (x1, v, f_t, f_n)
+    at the end of the sample, the forces evaluated there with the same held torque."""
+    h = dt / substeps
+    for _ in range(substeps):
+        a1 = surface_acceleration(x1, v, tau1, tau2, robot, fp)[0]
+        a2 = surface_acceleration(x1 + 0.5 * h * v, v + 0.5 * h * a1, tau1, tau2, robot, fp)[0]
+        v2 = v + 0.5 * h * a1
+        v3 = v + 0.5 * h * a2
+        a3 = surface_acceleration(x1 + 0.5 * h * v2, v3, tau1, tau2, robot, fp)[0]
+        v4 = v + h * a3
+        a4 = surface_acceleration(x1 + h * v3, v4, tau1, tau2, robot, fp)[0]
+        x1 = x1 + h * (v + 2.0 * v2 + 2.0 * v3 + v4) / 6.0
+        v = v + h * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0
+    _, f_t, f_n = surface_acceleration(x1, v, tau1, tau2, robot, fp)
+    return x1, v, f_t, f_n
+
+
+def initial_x1(p) -> float:
+    """x1 at rest on the surface with elbow angle q2_initial (Table III: -0.346 m), in m."""
+    r2 = p.l1 ** 2 + p.l2 ** 2 + 2.0 * p.l1 * p.l2 * np.cos(p.q2_initial)
+    if r2 < p.surface_x2 ** 2:
+        from .params import ParameterError
+        raise ParameterError(f"parameter 'q2_initial' = {p.q2_initial} cannot reach the surface "
+                             f"x2 = {p.surface_x2}")
+    return -sqrt(r2 - p.surface_x2 ** 2)
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the sensors report at sample k: joint state and normal force, possibly noisy."""
+    k: int
+    t: float  # s
+    q1: float  # rad
+    q2: float
+    qd1: float  # rad/s
+    qd2: float
+    f_n: float  # N, x2 component of the reaction on the end effector (about -10 N)
+
+
+class Plant:
+    """The simulated arm on the surface, stepped one sample at a time (see module docstring)."""
+
+    def __init__(self, p):
+        self.p = p
+        self.robot = robot_array(p)
+        self.fp = friction_array(p)
+        self.dt, self.substeps = float(p.dt), int(p.substeps)
+        self.noise = np.array([p.noise_x1, p.noise_x1dot, p.noise_f_n])
+        self.rng = np.random.default_rng([p.seed, 1])
+        self.k = 0
+        self.x1, self.v = initial_x1(p), 0.0
+        self.tau = (0.0, 0.0)  # the torque held before the first command
+        _, self.f_t, self.f_n = surface_acceleration(self.x1, self.v, 0.0, 0.0, self.robot, self.fp)
+
+    @property
+    def t(self) -> float:
+        return self.k * self.dt
+
+    def measure(self) -> Measurement:
+        """The sensors at sample k: x1, x1dot and f_n with uniform zero-mean noise (case 2)."""
+        xi = self.rng.uniform(-1.0, 1.0, 3)
+        scale = np.abs([self.x1, self.v, self.f_n]) if self.p.noise_relative else 1.0
+        x1, v, f_n = np.array([self.x1, self.v, self.f_n]) + self.noise * scale * xi
+        q1, q2, qd1, qd2 = surface_joint_state(float(x1), float(v), self.robot)
+        return Measurement(self.k, self.t, q1, q2, qd1, qd2, float(f_n))
+
+    def step(self, tau1: float, tau2: float) -> None:
+        """Hold (tau1, tau2) N m over sample k and advance to k+1."""
+        if not (isfinite(tau1) and isfinite(tau2)):
+            raise ValueError(f"non-finite torque ({tau1}, {tau2}) refused at sample {self.k}")
+        self.tau = (float(tau1), float(tau2))
+        self.x1, self.v, self.f_t, self.f_n = integrate_sample(
+            self.x1, self.v, self.tau[0], self.tau[1], self.dt, self.substeps, self.robot, self.fp)
+        self.k += 1
+        if not abs(self.f_n) <= self.p.max_normal_force:
+            raise SafetyStop(f"normal force |f_n| = {abs(self.f_n):.1f} N exceeds "
+                             f"max_normal_force = {self.p.max_normal_force} N at sample {self.k} "
+                             f"(t = {self.t:.3f} s)")

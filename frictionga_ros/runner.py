@@ -1,0 +1,74 @@
+"""The closed loop of Fig. 3 in one process, stepping the very objects the nodes wrap.
+
+Per sample k: the plant measures; the learner judges the previous candidate and answers
+u(k); the controller computes the torque from the same measurement and u(k); the plant holds
+that torque over the sample. This is the lock-step order of the node graph, so the graph and
+this loop give the same numbers. The measurement at k = S only completes the learner's last
+judgement; no command follows it.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from . import summary
+from .controller import Controller
+from .learner import Learner
+from .plant import Plant
+from .task import desired_motion
+
+TRACE_FIELDS = ("t", "x1", "x1d", "v", "f_n", "f_t", "f_n_measured", "u", "mu_e", "sigma_e",
+                "tau1", "tau2")
+
+
+@dataclass
+class Run:
+    params: dict
+    trace: dict[str, np.ndarray]  # TRACE_FIELDS over samples 0..S (commands nan at S)
+    history: list[dict]
+    wall_s: float
+    saturations: int
+
+    @property
+    def samples(self) -> int:
+        return len(self.trace["t"]) - 1
+
+    def summary(self) -> dict:
+        tr = self.trace
+        return summary.summarize(self.params, self.history, tr["x1"], tr["x1d"], tr["f_n"],
+                                 self.wall_s, self.samples)
+
+    def save_trace(self, path) -> None:
+        np.savez_compressed(path, **self.trace)
+
+
+def run(p, oracle: bool = False, progress: Callable[[int, int], None] | None = None) -> Run:
+    """Run the closed loop for ``p.samples`` samples.
+
+    ``oracle``: u = -f_t, the true friction read from the plant (a test of the ideal
+    compensation; nothing is learned).
+    """
+    start = time.perf_counter()
+    plant, controller, learner = Plant(p), Controller(p), Learner(p)
+    n = p.samples
+    tr = {f: np.full(n + 1, np.nan) for f in TRACE_FIELDS}
+    for k in range(n + 1):
+        m = plant.measure()
+        out = learner.step(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, m.f_n)
+        tr["t"][k], tr["x1"][k], tr["v"][k] = m.t, plant.x1, plant.v
+        tr["x1d"][k] = desired_motion(m.t, p.x1d_amplitude, p.x1d_omega)[0]
+        tr["f_n"][k], tr["f_t"][k], tr["f_n_measured"][k] = plant.f_n, plant.f_t, m.f_n
+        if k == n:
+            break
+        u = -plant.f_t if oracle else out.u
+        cmd = controller.command(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, u)
+        tr["u"][k], tr["mu_e"][k], tr["sigma_e"][k] = u, out.mu_e, out.sigma_e
+        tr["tau1"][k], tr["tau2"][k] = cmd.tau1, cmd.tau2
+        plant.step(cmd.tau1, cmd.tau2)
+        if progress is not None and k % 500 == 0:
+            progress(k, n)
+    history = [g.as_dict() for g in learner.history] if learner.enabled else []
+    return Run(p.as_dict(), tr, history, time.perf_counter() - start, controller.saturations)

@@ -1,0 +1,65 @@
+"""summary.json: one schema for every way of running a case (in process, node graph, bag).
+
+Keys: case, seed, mu, sigma (true), samples, generations ([{gen, mu, sigma, fitness}], the
+best-fit individual of each generation), delta_mu, delta_sigma (Table IV: mean of
+|best - true| over generations 41-50, i.e. the last ten), position_error_max/_rms
+(|x1 - x1d| in m over samples 0..S), force_error_max/_rms (| |f_n| - |f_n^d| | in N over samples
+1..S, the forces that follow a controller command), wall_s, params.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+TABLE_IV_GENERATIONS = 10
+
+
+def deviation(history: Iterable[dict], true_mu: float, true_sigma: float) -> tuple[float, float]:
+    """(Delta mu, Delta sigma) of Table IV over the last ten generations (41-50 of 50)."""
+    last = list(history)[-TABLE_IV_GENERATIONS:]
+    if not last:
+        return math.nan, math.nan
+    return (float(np.mean([abs(g["mu"] - true_mu) for g in last])),
+            float(np.mean([abs(g["sigma"] - true_sigma) for g in last])))
+
+
+def summarize(params: dict[str, Any], generations: list[dict], x1: np.ndarray, x1d: np.ndarray,
+              f_n: np.ndarray, wall_s: float, samples: int) -> dict[str, Any]:
+    """The summary of a run from its true trajectory (arrays over samples 0..S)."""
+    pos = np.abs(np.asarray(x1) - np.asarray(x1d))
+    force = np.abs(np.abs(np.asarray(f_n)[1:]) - params["f_n_desired"])
+    d_mu, d_sigma = deviation(generations, params["mu"], params["sigma"])
+    return {
+        "case": params["case"], "seed": params["seed"], "mu": params["mu"],
+        "sigma": params["sigma"], "samples": int(samples), "generations": generations,
+        "delta_mu": d_mu, "delta_sigma": d_sigma,
+        "position_error_max": float(pos.max()), "position_error_rms": float(np.sqrt(np.mean(pos ** 2))),
+        "force_error_max": float(force.max()) if force.size else math.nan,
+        "force_error_rms": float(np.sqrt(np.mean(force ** 2))) if force.size else math.nan,
+        "wall_s": float(wall_s), "params": params,
+    }
+
+
+def describe(s: dict[str, Any]) -> str:
+    """A few lines for a person."""
+    lines = [f"case {s['case']}  seed {s['seed']}  true mu = {s['mu']}  sigma = {s['sigma']}  "
+             f"({s['samples']} samples, {s['wall_s']:.2f} s wall)"]
+    if s["generations"]:
+        last = s["generations"][-1]
+        lines.append(f"best of generation {last['gen']}: mu_e = {last['mu']:.4f}  "
+                     f"sigma_e = {last['sigma']:.4f}  fitness = {last['fitness']:.4f}")
+        lines.append(f"Table IV deviation (last 10 generations): delta_mu = {s['delta_mu']:.4f}  "
+                     f"delta_sigma = {s['delta_sigma']:.4f}")
+    lines.append(f"position error |x1 - x1d|: max {s['position_error_max'] * 1e3:.3f} mm  "
+                 f"rms {s['position_error_rms'] * 1e3:.3f} mm")
+    lines.append(f"force error ||f_n| - f_n^d|: max {s['force_error_max']:.3f} N  "
+                 f"rms {s['force_error_rms']:.3f} N")
+    return "\n".join(lines)
+
+
+def write(path: str | Path, s: dict[str, Any]) -> None:
+    Path(path).write_text(json.dumps(s, indent=2, allow_nan=True) + "\n")

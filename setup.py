@@ -1,0 +1,51 @@
+"""frictionga_ros: Liaw & Huang (1998) contact friction compensation as a ROS 2 Jazzy node graph."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "frictionga_ros"
+
+NODES = ["plant", "controller", "learner", "recorder", "player"]
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", sorted(glob("config/*.yaml"))),
+    ],
+    python_requires=">=3.10",
+    install_requires=[
+        "ros-jazzy-rclpy[fastrtps]",
+        "ros-jazzy-std-msgs",
+        "ros-jazzy-sensor-msgs",
+        "ros-jazzy-geometry-msgs",
+        "ros-jazzy-rosgraph-msgs",
+        "ros-jazzy-common-interfaces",
+        "numpy>=1.26",
+        "numba>=0.60",
+        "pyyaml",
+        "rosbags>=0.11",
+        "mcap>=1.2",
+        "matplotlib>=3.8",
+        "tqdm>=4.60",
+        "setuptools",
+    ],
+    extras_require={
+        "test": ["pytest>=8", "hypothesis>=6", "mcap-ros2-support>=0.5",
+                 "colcon-common-extensions"],
+    },
+    zip_safe=True,
+    maintainer="frictionga_ros developers",
+    maintainer_email="frictionga-ros@example.org",
+    description="Contact friction compensation with an on-line genetic algorithm "
+                "(Liaw & Huang 1998) as a ROS 2 Jazzy node graph",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [f"{n} = {package_name}.nodes.{n}:main" for n in NODES]
+        + ["frictionga = frictionga_ros.cli:main"],
+    },
+)

@@ -1,0 +1,74 @@
+"""The parameter table, the case files, and bad input."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from frictionga_ros import params as P
+from frictionga_ros.cli import main
+
+
+def test_every_case_file_loads_and_uses_known_names():
+    assert set(P.case_names()) == {"case1", "case2", "case3", "case4", "case5",
+                                   "no_compensation"}
+    for name in P.case_names():
+        raw = P.read_params_file(P.config_dir() / f"{name}.yaml")
+        assert set(raw) <= set(P.SPECS)
+        p = P.load_case(name)
+        assert p.case == name
+    assert P.load_case("case2").noise_x1dot == 0.005
+    assert P.load_case("case4").h_error == 0.01
+
+
+def test_defaults_are_the_papers():
+    p = P.load_case("case1")
+    assert (p.population, p.generations, p.dt, p.g_v, p.g_e) == (100, 50, 0.002, 50.0, 50.0)
+    assert (p.crossover_probability, p.mutation_probability, p.delta1, p.delta2) == \
+        (0.98, 0.002, 1.0, 0.01)
+    assert p.samples == 5000
+
+
+@pytest.mark.parametrize("name,value,words", [
+    ("m1", -1.0, "'m1'"), ("crossover_probability", 1.5, "[0.0, 1.0]"),
+    ("bits_mu", 0, "'bits_mu'"), ("dt", 0.0, "(0.0, 0.1]"),
+    ("friction_model", "sticky", "one of none, coulomb_viscous"),
+    ("population", 2.5, "an integer"), ("elitism", "maybe", "true or false"),
+])
+def test_out_of_range_values_name_the_parameter(name, value, words):
+    with pytest.raises(P.ParameterError) as err:
+        P.validate({name: value})
+    assert name in str(err.value) and words in str(err.value)
+
+
+def test_unknown_names_and_cases():
+    with pytest.raises(P.ParameterError, match="unknown parameter 'foo'"):
+        P.validate({"foo": 1})
+    with pytest.raises(P.ParameterError, match="unknown case 'case9'; known cases: case1"):
+        P.load_case("case9")
+    with pytest.raises(P.ParameterError, match="'mu_min' = 3.0 must be below 'mu_max'"):
+        P.validate({"mu_min": 3.0})
+
+
+def test_not_a_params_file(tmp_path):
+    f = tmp_path / "x.yaml"
+    f.write_text("just: text\n")
+    with pytest.raises(P.ParameterError, match="not a ROS 2 parameter file"):
+        P.load_case(str(f))
+
+
+@pytest.mark.parametrize("argv,words", [
+    (["--set", "m1=-1"], "parameter 'm1'"),
+    (["--set", "mutation_probability=2"], "parameter 'mutation_probability'"),
+    (["--set", "bits_sigma=0"], "parameter 'bits_sigma'"),
+    (["--set", "dt=0"], "parameter 'dt'"),
+    (["--set", "friction_model=glue"], "parameter 'friction_model'"),
+    (["--set", "nonsense=1"], "unknown parameter 'nonsense'"),
+    (["--case", "case9"], "unknown case 'case9'"),
+    (["--set", "novalue"], "NAME=VALUE"),
+])
+def test_cli_rejects_bad_input_and_writes_nothing(tmp_path, capsys, argv, words):
+    out = tmp_path / "out"
+    assert main(["sim", "--out", str(out)] + argv) == 2
+    assert words in capsys.readouterr().err
+    assert not out.exists()

@@ -1,0 +1,52 @@
+"""The in-process closed loop and `frictionga sim`."""
+import json
+
+import numpy as np
+
+from frictionga_ros import runner
+from frictionga_ros.cli import main
+
+from conftest import case
+
+SUMMARY_KEYS = {"case", "seed", "mu", "sigma", "samples", "generations", "delta_mu",
+                "delta_sigma", "position_error_max", "position_error_rms", "force_error_max",
+                "force_error_rms", "wall_s", "params"}
+
+
+def test_case1_runs_its_fifty_generations(tmp_path, capsys):
+    assert main(["sim", "--case", "case1", "--seed", "0", "--out", str(tmp_path)]) == 0
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert set(s) == SUMMARY_KEYS
+    assert [g["gen"] for g in s["generations"]] == list(range(1, 51))
+    assert s["samples"] == 5000 and s["params"]["population"] == 100
+    for g in s["generations"]:
+        assert 0.0 <= g["mu"] <= 3.0 and 0.0 <= g["sigma"] <= 3.0 and 0.0 < g["fitness"] <= 1.0
+    last = s["generations"][-10:]
+    assert s["delta_mu"] == np.mean([abs(g["mu"] - 0.5) for g in last])
+    trace = np.load(tmp_path / "trace.npz")
+    for f in ("t", "x1", "x1d", "f_n", "f_t", "u", "mu_e", "sigma_e"):
+        assert trace[f].shape == (5001,)
+    assert np.allclose(np.diff(trace["t"]), 0.002)
+    assert "delta_mu" in capsys.readouterr().out
+
+
+def test_same_seed_same_run_bit_for_bit_and_seeds_differ():
+    a, b = runner.run(case(seed=3)), runner.run(case(seed=3))
+    assert a.history == b.history
+    for f in a.trace:
+        assert np.array_equal(a.trace[f], b.trace[f], equal_nan=True)
+    assert runner.run(case(seed=4)).history != a.history
+
+
+def test_learner_holds_best_after_learning_period():
+    p = case(duration=10.4)
+    r = runner.run(p)
+    last = r.history[-1]
+    after = slice(5001, 5200)
+    assert np.all(r.trace["mu_e"][after] == last["mu"])
+    assert np.all(r.trace["sigma_e"][after] == last["sigma"])
+
+
+def test_no_compensation_applies_zero():
+    r = runner.run(case("no_compensation"))
+    assert np.all(r.trace["u"][:-1] == 0.0) and r.history == []
