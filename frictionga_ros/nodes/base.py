@@ -1,0 +1,184 @@
+"""What every node of the graph shares: parameters from the one table, a wall-clock watchdog,
+clean exits on SIGINT/SIGTERM and at the end of a run, and a main() that does nothing else."""
+from __future__ import annotations
+
+import json
+import signal
+import sys
+import time
+from typing import Callable
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
+                              ParameterException)
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
+from std_msgs.msg import String
+
+from .. import params as P
+from . import messages as msg
+
+
+class NodeExit(Exception):
+    """Stop the node with this status and one line saying why."""
+
+    def __init__(self, status: int, why: str):
+        super().__init__(why)
+        self.status = status
+
+
+def _descriptor(spec: P.Spec) -> ParameterDescriptor:
+    d = ParameterDescriptor(description=f"{spec.description} (accepts {spec.accepts()})",
+                            read_only=True)
+    if spec.kind is float and spec.lo is not None and spec.hi is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(spec.lo),
+                                                     to_value=float(spec.hi), step=0.0)]
+    elif spec.kind is int and spec.lo is not None and spec.hi is not None:
+        d.integer_range = [IntegerRange(from_value=int(spec.lo), to_value=int(spec.hi), step=1)]
+    return d
+
+
+class GraphNode(Node):
+    """A node of the graph: declares every core parameter (read-only, with its range) plus
+    its own ``extras``, validates them with the core's rules and publishes them, latched, on
+    /frictionga/parameters so a recording says how the run was made."""
+
+    #: node-only parameters: name -> (default, description, lo, hi)
+    extras: dict[str, tuple] = {}
+
+    def __init__(self, name: str, use_sim_time: bool = True):
+        overrides = [Parameter("use_sim_time", value=use_sim_time)]
+        super().__init__(name, parameter_overrides=overrides)
+        values = {}
+        for spec in list(P.SPECS.values()) + [P.Spec(n, *e[:2], lo=e[2], hi=e[3])
+                                             for n, e in self.extras.items()]:
+            try:
+                values[spec.name] = self.declare_parameter(
+                    spec.name, spec.default, _descriptor(spec)).value
+            except (InvalidParameterValueException, InvalidParameterTypeException,
+                    ParameterException) as exc:
+                given = self._given(spec.name)
+                raise NodeExit(2, f"parameter '{spec.name}' = {given!r} is not accepted: it "
+                                  f"takes {spec.accepts()} ({type(exc).__name__})") from None
+        extra = {n: values.pop(n) for n in self.extras}
+        try:
+            self.p = P.validate(values)
+        except P.ParameterError as exc:
+            raise NodeExit(2, str(exc)) from None
+        self.x = extra
+        self.dt = self.p.dt
+        self.samples = self.p.samples
+        self.status: int | None = None  # set when the node has finished
+        self.why = ""
+        self.rejected = 0
+        self._last_progress = time.monotonic()
+        pub = self.create_publisher(String, "/frictionga/parameters", msg.LATCHED_QOS)
+        pub.publish(String(data=json.dumps({"node": self.get_name(),
+                                            "params": {**self.p.as_dict(), **self.x}})))
+        self._param_pub = pub
+
+    def _given(self, name: str):
+        overrides = self._parameter_overrides if hasattr(self, "_parameter_overrides") else {}
+        par = overrides.get(name)
+        return par.value if par is not None else "?"
+
+    def progress(self) -> None:
+        """The node's peers answered: reset the watchdog."""
+        self._last_progress = time.monotonic()
+
+    def waited(self) -> float:
+        return time.monotonic() - self._last_progress
+
+    def reject(self, topic: str, reason: str) -> None:
+        self.rejected += 1
+        self.get_logger().warning(f"rejected a message on {topic}: {reason} "
+                                  f"({self.rejected} rejected so far)", throttle_duration_sec=1.0)
+
+    def finish(self, status: int = 0, why: str = "") -> None:
+        if self.status is None:
+            self.status, self.why = status, why
+
+    def tick(self) -> None:
+        """Called between callbacks: the watchdog. Subclasses raise NodeExit on a timeout."""
+
+    def start(self) -> None:
+        """Called once the node is in its executor: wait for peers, send the first message."""
+
+    def on_stop(self) -> None:
+        """A signal stopped the node mid-run."""
+
+    def on_exit(self) -> None:
+        """Last call before the node is destroyed, however it ends (close files here)."""
+
+    def wait_matched(self, checks: list[tuple[str, Callable[[], bool]]], timeout: float) -> None:
+        """Spin until every check holds (peers discovered), or NodeExit naming what is missing."""
+        deadline = time.monotonic() + timeout
+        while True:
+            missing = [what for what, ok in checks if not ok()]
+            if not missing:
+                return
+            if time.monotonic() > deadline:
+                raise NodeExit(1, f"gave up after {timeout:.0f} s waiting for " + "; ".join(missing))
+            time.sleep(0.02)
+
+    def flush(self, publishers, timeout: float = 2.0) -> None:
+        """Wait until reliable subscribers acknowledged what was published (end of run)."""
+        from rclpy.duration import Duration
+        for pub in publishers:
+            try:
+                pub.wait_for_all_acked(Duration(seconds=timeout))
+            except Exception:  # noqa: BLE001 - best effort at shutdown
+                pass
+
+
+def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
+    """init, spin until the node finishes or a signal arrives, shut down; the exit status."""
+    argv = sys.argv if argv is None else argv
+    name = getattr(factory, "node_name", "node")
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # noqa: BLE001 - rcl's own error type is not exported
+        print(f"[{name}] error: bad ROS arguments: {exc}", file=sys.stderr, flush=True)
+        return 2
+    stop = {"signal": None}
+
+    def on_signal(signum, _frame):
+        stop["signal"] = signum
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    node, status = None, 0
+    try:
+        node = factory()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        node.start()
+        node.progress()
+        while node.status is None and stop["signal"] is None:
+            executor.spin_once(timeout_sec=0.05)
+            node.tick()
+        if node.status is not None:
+            status = node.status
+            if node.why:
+                log = node.get_logger().error if status else node.get_logger().info
+                log(node.why)
+        else:
+            node.get_logger().info(f"stopped by signal {signal.Signals(stop['signal']).name}")
+            node.on_stop()
+    except NodeExit as exc:
+        status = exc.status
+        print(f"[{name}] error: {exc}", file=sys.stderr, flush=True)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        status = 0
+    finally:
+        if node is not None:
+            try:
+                node.on_exit()
+            finally:
+                node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return status

@@ -1,0 +1,149 @@
+"""The message contract: topic names, types, QoS, and conversions between messages and the core.
+
+Stamps name samples: sample k is stamped k * dt exactly (integer nanoseconds), and every
+message that answers sample k carries that stamp. See the topic table in the README.
+"""
+from __future__ import annotations
+
+from math import isfinite
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+
+JOINTS = ["joint1", "joint2"]
+SURFACE_FRAME = "surface"
+
+# topic: (type, per sample)
+TOPICS = {
+    "/clock": Clock,
+    "/joint_states": JointState,
+    "/contact_wrench": WrenchStamped,
+    "/joint_command": JointState,
+    "/friction_compensation": WrenchStamped,
+    "/learner/candidate": Vector3Stamped,
+    "/learner/best": Float64MultiArray,
+    "/ground_truth/joint_states": JointState,
+    "/ground_truth/contact_wrench": WrenchStamped,
+    "/frictionga/parameters": String,
+}
+BEST_LABEL = "gen,mu_e,sigma_e,fitness"
+
+# Lock-step traffic: reliable, and deep enough that a subscriber lagging by up to DEPTH
+# samples (the recorder, say) still receives every message.
+DEPTH = 1000
+STREAM_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                        depth=DEPTH, durability=DurabilityPolicy.VOLATILE)
+# once-per-node data that late joiners (a recorder) must still get
+LATCHED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                         depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class MessageError(ValueError):
+    """A message that does not meet the contract; the reason says what is wrong."""
+
+
+def dt_ns(dt: float) -> int:
+    return int(round(dt * 1e9))
+
+
+def stamp(k: int, dt: float) -> Time:
+    ns = k * dt_ns(dt)
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def sample_of(t: Time, dt: float) -> int:
+    """The sample index a stamp names; MessageError unless it is a whole sample."""
+    ns = t.sec * 1_000_000_000 + t.nanosec
+    step = dt_ns(dt)
+    if ns < 0 or ns % step:
+        raise MessageError(f"stamp {t.sec}.{t.nanosec:09d} s is not a whole multiple of dt = {dt} s")
+    return ns // step
+
+
+def _finite(name: str, values) -> list[float]:
+    vals = [float(v) for v in values]
+    if not all(isfinite(v) for v in vals):
+        raise MessageError(f"non-finite {name} {vals}")
+    return vals
+
+
+def _joint_arrays(msg: JointState, fields: tuple[str, ...], what: str) -> list[list[float]]:
+    if list(msg.name) != JOINTS:
+        raise MessageError(f"{what} names joints {list(msg.name)}, expected {JOINTS}")
+    out = []
+    for f in fields:
+        arr = getattr(msg, f)
+        if len(arr) != len(JOINTS):
+            raise MessageError(f"{what} has {len(arr)} {f} values, expected {len(JOINTS)}")
+        out.append(_finite(f"{what} {f}", arr))
+    return out
+
+
+def joint_state(k: int, dt: float, q, qd, effort) -> JointState:
+    msg = JointState()
+    msg.header.stamp = stamp(k, dt)
+    msg.name = JOINTS
+    msg.position, msg.velocity, msg.effort = [float(x) for x in q], [float(x) for x in qd], \
+        [float(x) for x in effort]
+    return msg
+
+
+def read_joint_state(msg: JointState, dt: float):
+    """(k, q1, q2, qd1, qd2) of a /joint_states message."""
+    k = sample_of(msg.header.stamp, dt)
+    (q1, q2), (qd1, qd2) = _joint_arrays(msg, ("position", "velocity"), "joint state")
+    return k, q1, q2, qd1, qd2
+
+
+def joint_command(k: int, dt: float, tau1: float, tau2: float) -> JointState:
+    msg = JointState()
+    msg.header.stamp = stamp(k, dt)
+    msg.name = JOINTS
+    msg.effort = [float(tau1), float(tau2)]
+    return msg
+
+
+def read_joint_command(msg: JointState, dt: float):
+    """(k, tau1, tau2) of a /joint_command message."""
+    k = sample_of(msg.header.stamp, dt)
+    ((tau1, tau2),) = _joint_arrays(msg, ("effort",), "torque command")
+    return k, tau1, tau2
+
+
+def wrench(k: int, dt: float, fx: float, fy: float) -> WrenchStamped:
+    msg = WrenchStamped()
+    msg.header.stamp = stamp(k, dt)
+    msg.header.frame_id = SURFACE_FRAME
+    msg.wrench.force.x, msg.wrench.force.y = float(fx), float(fy)
+    return msg
+
+
+def read_wrench(msg: WrenchStamped, dt: float, field: str = "y"):
+    """(k, force.<field>) of a WrenchStamped in the surface frame."""
+    if msg.header.frame_id != SURFACE_FRAME:
+        raise MessageError(f"wrench in frame '{msg.header.frame_id}', expected '{SURFACE_FRAME}'")
+    k = sample_of(msg.header.stamp, dt)
+    (value,) = _finite("force", [getattr(msg.wrench.force, field)])
+    return k, value
+
+
+def clock(k: int, dt: float) -> Clock:
+    return Clock(clock=stamp(k, dt))
+
+
+def candidate(k: int, dt: float, mu_e: float, sigma_e: float, fitness: float) -> Vector3Stamped:
+    msg = Vector3Stamped()
+    msg.header.stamp = stamp(k, dt)
+    msg.vector.x, msg.vector.y, msg.vector.z = float(mu_e), float(sigma_e), float(fitness)
+    return msg
+
+
+def best(gen: int, mu: float, sigma: float, fitness: float) -> Float64MultiArray:
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label=BEST_LABEL, size=4, stride=4)]
+    msg.data = [float(gen), float(mu), float(sigma), float(fitness)]
+    return msg

@@ -1,0 +1,118 @@
+"""plant: the simulated arm on the frictional surface (core: frictionga_ros.plant.Plant).
+
+Publishes sample k (/joint_states, /contact_wrench, /clock, ground truth), then waits for the
+/joint_command stamped k, holds it over the sample and publishes k+1. The plant is the time
+source of the graph (/clock) and runs on wall time itself.
+"""
+from __future__ import annotations
+
+import time
+
+from .. import plant as core
+from ..model import surface_joint_state
+from . import base
+from . import messages as msg
+
+
+class PlantNode(base.GraphNode):
+    node_name = "plant"
+    extras = {
+        "real_time_factor": (0.0, "0: as fast as the graph can; 1.0: samples paced to the wall "
+                                  "clock at 1/dt", 0.0, 100.0),
+        "command_timeout": (2.0, "wall seconds to wait for a torque command before giving up",
+                            0.01, 3600.0),
+        "startup_timeout": (30.0, "wall seconds to wait for the other nodes at start", 0.1, 3600.0),
+        "expected_subscribers": (2, "subscribers of /joint_states to wait for before sample 0 "
+                                    "(learner, controller; 3 with the recorder)", 1, 100),
+        "resend_period": (0.5, "wall seconds after which an unanswered sample is sent again",
+                          0.01, 3600.0),
+    }
+
+    def __init__(self):
+        super().__init__("plant", use_sim_time=False)
+        self.plant = core.Plant(self.p)
+        qos = msg.STREAM_QOS
+        self.pub_js = self.create_publisher(msg.JointState, "/joint_states", qos)
+        self.pub_wrench = self.create_publisher(msg.WrenchStamped, "/contact_wrench", qos)
+        self.pub_clock = self.create_publisher(msg.Clock, "/clock", qos)
+        self.pub_true_js = self.create_publisher(msg.JointState, "/ground_truth/joint_states", qos)
+        self.pub_true_wrench = self.create_publisher(msg.WrenchStamped,
+                                                     "/ground_truth/contact_wrench", qos)
+        self.sub = self.create_subscription(msg.JointState, "/joint_command", self.on_command, qos)
+        self.pace = self.x["real_time_factor"]
+        self.sent: tuple = ()
+        self.sent_at = 0.0
+        self.duplicates = 0
+
+    def start(self) -> None:
+        n = self.x["expected_subscribers"]
+        self.wait_matched([
+            (f"{n} subscribers of /joint_states",
+             lambda: self.pub_js.get_subscription_count() >= n),
+            ("a subscriber of /contact_wrench", lambda: self.pub_wrench.get_subscription_count() >= 1),
+            ("a publisher of /joint_command (the controller)",
+             lambda: self.count_publishers("/joint_command") >= 1),
+        ], self.x["startup_timeout"])
+        self.t0 = time.monotonic()
+        self.publish_sample()
+
+    def publish_sample(self) -> None:
+        plant, k, dt = self.plant, self.plant.k, self.dt
+        if self.pace > 0.0:
+            delay = self.t0 + k * dt / self.pace - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+        m = plant.measure()
+        js = msg.joint_state(k, dt, (m.q1, m.q2), (m.qd1, m.qd2), plant.tau)
+        wrench = msg.wrench(k, dt, 0.0, m.f_n)  # friction is not measured: force.x = 0
+        self.pub_js.publish(js)
+        self.pub_wrench.publish(wrench)
+        self.sent, self.sent_at = (js, wrench), time.monotonic()
+        self.pub_clock.publish(msg.clock(k, dt))
+        q1, q2, qd1, qd2 = surface_joint_state(plant.x1, plant.v, plant.robot)
+        self.pub_true_js.publish(msg.joint_state(k, dt, (q1, q2), (qd1, qd2), plant.tau))
+        self.pub_true_wrench.publish(msg.wrench(k, dt, plant.f_t, plant.f_n))
+        if k >= self.samples:
+            self.flush([self.pub_js, self.pub_wrench, self.pub_clock, self.pub_true_js,
+                        self.pub_true_wrench])
+            self.finish(0, f"run complete: {self.samples} samples "
+                           f"({self.samples * dt:.1f} s simulated) in "
+                           f"{time.monotonic() - self.t0:.1f} s wall, {self.rejected} commands "
+                           f"rejected, {self.duplicates} duplicates ignored")
+
+    def on_command(self, m) -> None:
+        try:
+            k, tau1, tau2 = msg.read_joint_command(m, self.dt)
+        except msg.MessageError as exc:
+            return self.reject("/joint_command", str(exc))
+        if k < self.plant.k:
+            self.duplicates += 1
+            return
+        if k > self.plant.k:
+            return self.reject("/joint_command", f"command for sample {k} while at {self.plant.k}")
+        if self.status is not None:
+            return
+        try:
+            self.plant.step(tau1, tau2)
+        except core.SafetyStop as exc:
+            raise base.NodeExit(3, f"safety stop: {exc}") from None
+        self.progress()
+        self.publish_sample()
+
+    def tick(self) -> None:
+        if self.status is not None or not self.sent:
+            return
+        if self.waited() > self.x["command_timeout"]:
+            raise base.NodeExit(1, f"no /joint_command for sample {self.plant.k} within "
+                                   f"{self.x['command_timeout']} s: is the controller running?")
+        if time.monotonic() - self.sent_at > self.x["resend_period"]:
+            for pub, m in zip((self.pub_js, self.pub_wrench), self.sent):
+                pub.publish(m)
+            self.sent_at = time.monotonic()
+
+
+def main(argv=None) -> None:
+    raise SystemExit(base.run(PlantNode, argv))
+
+
+
