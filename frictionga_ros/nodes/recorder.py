@@ -1,0 +1,158 @@
+"""recorder: writes every topic of the graph to a rosbag2 bag (metadata version 9, MCAP, CDR).
+
+Raw subscriptions hand over the CDR bytes exactly as rosbag2 stores them; rosbags' Writer
+writes them with the type definitions and the publishers' real offered QoS. Every message is
+logged at its simulated time (its stamp; the latest /clock for unstamped ones). Duplicates
+(samples the plant sent again) are dropped by stamp. No message is lost: the recorder
+subscribes to /joint_states last, once every other subscription has its publisher, and the
+plant waits for that subscription before sample 0; all traffic is RELIABLE with a history of
+messages.DEPTH samples, so the recorder may lag that far behind without losing any.
+
+custom_data in metadata.yaml: frictionga.params (this run's parameters, JSON),
+frictionga.complete ("true" when every expected message arrived), frictionga.samples.
+"""
+from __future__ import annotations
+
+import json
+import struct
+import time
+from datetime import datetime
+from pathlib import Path
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, ReliabilityPolicy
+from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
+                                QosTime)
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+
+from . import base
+from . import messages as msg
+
+UNSTAMPED = {"/learner/best", "/frictionga/parameters"}
+
+
+def ros_type(cls) -> str:
+    module = cls.__module__.split(".")[0]
+    return f"{module}/msg/{cls.__name__}"
+
+
+def _time(d) -> QosTime:
+    return QosTime(sec=int(d.nanoseconds // 1_000_000_000), nsec=int(d.nanoseconds % 1_000_000_000))
+
+
+def to_rosbags_qos(q) -> Qos:
+    """An rclpy QoSProfile as rosbags' Qos (for offered_qos_profiles)."""
+    return Qos(
+        history=QosHistory(int(q.history)), depth=int(q.depth),
+        reliability=QosReliability(int(q.reliability)),
+        durability=QosDurability(int(q.durability)),
+        deadline=_time(q.deadline), lifespan=_time(q.lifespan),
+        liveliness=QosLiveliness(int(q.liveliness)),
+        liveliness_lease_duration=_time(q.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(q.avoid_ros_namespace_conventions))
+
+
+def expected_counts(p) -> dict[str, int]:
+    """Messages a complete run carries on each per-run topic."""
+    s = p.samples
+    plant = s + 1
+    out = {"/clock": plant, "/joint_states": plant, "/contact_wrench": plant,
+           "/ground_truth/joint_states": plant, "/ground_truth/contact_wrench": plant,
+           "/joint_command": s, "/friction_compensation": s, "/learner/candidate": s,
+           "/learner/best": min(p.generations, s // p.population) if p.compensation == "ga" else 0}
+    return out
+
+
+class RecorderNode(base.GraphNode):
+    node_name = "recorder"
+    extras = {
+        "path": ("", "bag folder to create; empty: bags/<case>_<date-time>", None, None),
+        "idle_timeout": (2.0, "wall seconds without any message, once the run has begun, after "
+                              "which the recording is closed as incomplete", 0.01, 3600.0),
+        "startup_timeout": (30.0, "wall seconds to wait for the publishers at start", 0.1, 3600.0),
+    }
+
+    def __init__(self):
+        super().__init__("recorder")
+        path = self.x["path"] or f"bags/{self.p.case}_{datetime.now():%Y%m%d_%H%M%S}"
+        self.path = Path(path)
+        if self.path.exists():
+            raise base.NodeExit(2, f"parameter 'path': {self.path} exists already; the recorder "
+                                   f"never overwrites a bag")
+        self.expected = expected_counts(self.p)
+        self.counts = {t: 0 for t in msg.TOPICS}
+        self.last_stamp = {t: -1 for t in msg.TOPICS}
+        self.duplicates = 0
+        self.now_ns = 0
+        self.writer = None
+        self.began = False
+
+    def start(self) -> None:
+        topics = list(msg.TOPICS)
+        self.wait_matched([(f"a publisher of {t}", (lambda t=t: self.count_publishers(t) >= 1))
+                           for t in topics], self.x["startup_timeout"])
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        store = get_typestore(Stores.ROS2_JAZZY)
+        self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer.set_custom_data("frictionga.params", json.dumps(self.p.as_dict()))
+        self.writer.set_custom_data("frictionga.samples", str(self.p.samples))
+        self.writer.set_custom_data("frictionga.complete", "false")
+        self.writer.open()
+        self.conn = {}
+        for topic in topics:
+            offered = [to_rosbags_qos(i.qos_profile)
+                       for i in self.get_publishers_info_by_topic(topic)]
+            self.conn[topic] = self.writer.add_connection(
+                topic, ros_type(msg.TOPICS[topic]), typestore=store, serialization_format="cdr",
+                offered_qos_profiles=offered)
+        # /joint_states last: the plant starts only once it sees this subscription
+        for topic in sorted(topics, key=lambda t: t == "/joint_states"):
+            qos = msg.LATCHED_QOS if topic == "/frictionga/parameters" else msg.STREAM_QOS
+            self.create_subscription(msg.TOPICS[topic], topic,
+                                     (lambda data, t=topic: self.on_message(t, data)), qos,
+                                     raw=True)
+        self.get_logger().info(f"recording to {self.path}")
+
+    def on_message(self, topic: str, data: bytes) -> None:
+        if self.writer is None:
+            return
+        if topic in UNSTAMPED:
+            ns = self.now_ns
+        else:
+            sec, nsec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
+            ns = sec * 1_000_000_000 + nsec
+            if ns <= self.last_stamp[topic]:
+                self.duplicates += 1
+                return
+            self.last_stamp[topic] = ns
+            self.now_ns = max(self.now_ns, ns)
+        self.writer.write(self.conn[topic], ns, data)
+        self.counts[topic] += 1
+        if topic != "/frictionga/parameters":
+            self.began = True
+            self.progress()
+            if self.complete():
+                self.finish(0, f"bag complete: {self.path} ({sum(self.counts.values())} messages, "
+                               f"{self.duplicates} duplicates dropped)")
+
+    def complete(self) -> bool:
+        return all(self.counts[t] >= n for t, n in self.expected.items())
+
+    def missing(self) -> str:
+        return ", ".join(f"{t} {self.counts[t]}/{n}" for t, n in self.expected.items()
+                         if self.counts[t] < n)
+
+    def tick(self) -> None:
+        if self.status is None and self.began and self.waited() > self.x["idle_timeout"]:
+            self.finish(1, f"no message for {self.x['idle_timeout']} s: bag {self.path} closed "
+                           f"INCOMPLETE, missing {self.missing()}")
+
+    def on_exit(self) -> None:
+        if self.writer is not None:
+            self.writer.set_custom_data("frictionga.complete", str(self.complete()).lower())
+            self.writer.close()
+            self.writer = None
+
+
+def main(argv=None) -> None:
+    raise SystemExit(base.run(RecorderNode, argv))

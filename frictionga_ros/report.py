@@ -1,0 +1,198 @@
+"""``frictionga report BAG --out DIR``: figures and summary of a recorded run, from its bag alone.
+
+Reads the rosbag2 folder with rosbags, rebuilds the true trajectory from /ground_truth/*, the
+learning history from /learner/best and the parameters from the bag's custom_data, and
+writes DIR/summary.json (the schema of frictionga_ros.summary), DIR/summary.md and
+DIR/figures/{tracking,learning}.png (like the paper's Figs 5-11).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import summary as S
+from .model import forward_kinematics, robot_array
+from .params import ParameterError, validate
+from .task import desired_motion
+
+REQUIRED = ("/joint_states", "/contact_wrench", "/joint_command", "/friction_compensation",
+            "/learner/candidate", "/learner/best", "/ground_truth/joint_states",
+            "/ground_truth/contact_wrench")
+
+
+class BagError(ParameterError):
+    """A path that is not a complete bag of this graph; the message says what is missing."""
+
+
+@dataclass
+class Recording:
+    params: dict
+    complete: bool
+    t: np.ndarray  # s, samples 0..S
+    x1: np.ndarray  # true, m
+    f_t: np.ndarray  # true, N
+    f_n: np.ndarray  # true, N
+    u_t: np.ndarray
+    u: np.ndarray  # compensation, N
+    cand_t: np.ndarray
+    mu_e: np.ndarray
+    sigma_e: np.ndarray
+    generations: list[dict]
+    counts: dict[str, int]
+
+    @property
+    def samples(self) -> int:
+        return len(self.t) - 1
+
+
+def _stamp(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def metadata(path: Path) -> dict:
+    """The rosbag2_bagfile_information of a bag folder's metadata.yaml."""
+    import yaml
+    try:
+        return yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
+        raise BagError(f"{path}/metadata.yaml is not rosbag2 metadata ({exc})") from None
+
+
+def read(path: str | Path, allow_incomplete: bool = False) -> Recording:
+    """The run in a bag folder; BagError for anything that is not a complete recording."""
+    from rosbags.highlevel import AnyReader
+    path = Path(path)
+    if not path.is_dir():
+        raise BagError(f"{path} is not a rosbag2 bag folder")
+    if not (path / "metadata.yaml").is_file():
+        found = sorted(p.name for p in path.glob("*.mcap"))
+        raise BagError(f"{path} has no metadata.yaml" + (
+            f": the recording ({', '.join(found)}) is INCOMPLETE, its writer did not close it"
+            if found else ": not a rosbag2 bag"))
+    try:
+        reader = AnyReader([path])
+        reader.open()
+    except Exception as exc:  # noqa: BLE001 - rosbags raises several types
+        raise BagError(f"{path} cannot be read as a rosbag2 bag: {exc}") from None
+    try:
+        topics = {c.topic for c in reader.connections}
+        missing = [t for t in REQUIRED if t not in topics]
+        if missing:
+            raise BagError(f"{path} is not a recording of the frictionga graph: missing topics "
+                           + ", ".join(missing))
+        custom = metadata(path).get("custom_data") or {}
+        if "frictionga.params" not in custom:
+            raise BagError(f"{path} carries no frictionga.params in its metadata custom_data")
+        params = validate(json.loads(custom["frictionga.params"])).as_dict()
+        complete = custom.get("frictionga.complete") == "true"
+        if not complete and not allow_incomplete:
+            raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: the run or "
+                           f"its recorder stopped early); refusing to analyse it")
+        data: dict[str, list] = {t: [] for t in REQUIRED}
+        conns = [c for c in reader.connections if c.topic in data]
+        try:
+            for conn, _ts, raw in reader.messages(connections=conns):
+                data[conn.topic].append(reader.deserialize(raw, conn.msgtype))
+        except Exception as exc:  # noqa: BLE001
+            raise BagError(f"{path}: a message cannot be read ({exc}); the bag is damaged") \
+                from None
+    finally:
+        reader.close()
+    counts = {t: len(v) for t, v in data.items()}
+    if not data["/ground_truth/joint_states"]:
+        raise BagError(f"{path} holds no samples")
+
+    class _P:  # the robot from the recorded parameters
+        pass
+    rp = _P()
+    for k in ("l1", "l2", "m1", "m2", "gravity", "surface_x2"):
+        setattr(rp, k, params[k])
+    robot = robot_array(rp)
+    gt = data["/ground_truth/joint_states"]
+    gw = data["/ground_truth/contact_wrench"]
+    t = np.array([_stamp(m) for m in gt])
+    x1 = np.array([forward_kinematics(m.position[0], m.position[1], robot)[0] for m in gt])
+    cand = data["/learner/candidate"]
+    gens = [{"gen": int(m.data[0]), "mu": float(m.data[1]), "sigma": float(m.data[2]),
+             "fitness": float(m.data[3])} for m in data["/learner/best"]]
+    return Recording(
+        params=params, complete=complete, t=t, x1=x1,
+        f_t=np.array([m.wrench.force.x for m in gw]), f_n=np.array([m.wrench.force.y for m in gw]),
+        u_t=np.array([_stamp(m) for m in data["/friction_compensation"]]),
+        u=np.array([m.wrench.force.x for m in data["/friction_compensation"]]),
+        cand_t=np.array([_stamp(m) for m in cand]),
+        mu_e=np.array([m.vector.x for m in cand]), sigma_e=np.array([m.vector.y for m in cand]),
+        generations=gens, counts=counts)
+
+
+def summarize(rec: Recording, wall_s: float = float("nan")) -> dict:
+    p = rec.params
+    x1d = np.array([desired_motion(ti, p["x1d_amplitude"], p["x1d_omega"])[0] for ti in rec.t])
+    return S.summarize(p, rec.generations, rec.x1, x1d, rec.f_n, wall_s, rec.samples)
+
+
+def figures(rec: Recording, out: Path) -> list[Path]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    p = rec.params
+    out.mkdir(parents=True, exist_ok=True)
+    x1d = np.array([desired_motion(ti, p["x1d_amplitude"], p["x1d_omega"])[0] for ti in rec.t])
+    title = f"{p['case']} (seed {p['seed']}): mu = {p['mu']}, sigma = {p['sigma']} N s/m"
+    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    ax[0].plot(rec.t, rec.x1, label="x1 (true)")
+    ax[0].plot(rec.t, x1d, "k--", label="x1d (eq 23)")
+    ax[0].set_ylabel("x1 [m]")
+    ax[0].legend(loc="upper right")
+    ax[0].set_title(title + " - tracking (cf. Figs 5-6)")
+    ax[1].plot(rec.t[1:], np.abs(rec.f_n[1:]), label="|f_n| (true)")
+    ax[1].axhline(p["f_n_desired"], color="k", ls="--", label="desired |f_n^d| (eq 24)")
+    ax[1].set_ylabel("normal force [N]")
+    ax[1].set_xlabel("t [s]")
+    ax[1].legend(loc="upper right")
+    fig.tight_layout()
+    paths = [out / "tracking.png"]
+    fig.savefig(paths[0], dpi=110)
+    plt.close(fig)
+    if rec.generations:
+        g = np.array([[d["gen"], d["mu"], d["sigma"], d["fitness"]] for d in rec.generations])
+        fig, ax = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+        for a, col, name, true in ((ax[0], 1, "mu_e", p["mu"]), (ax[1], 2, "sigma_e [N s/m]",
+                                                                  p["sigma"])):
+            a.plot(g[:, 0], g[:, col], "o-", ms=3, label=f"best-fit {name.split()[0]}")
+            a.axhline(true, color="k", ls="--", label=f"true {name.split()[0][:-2]}")
+            a.set_ylabel(name)
+            a.legend(loc="upper right")
+        ax[0].set_title(title + " - learning (cf. Figs 7-11)")
+        ax[2].plot(g[:, 0], g[:, 3], "o-", ms=3, color="C2", label="best fitness (eq 19)")
+        ax[2].set_ylabel("fitness")
+        ax[2].set_xlabel("generation")
+        ax[2].set_ylim(0, 1.05)
+        ax[2].legend(loc="lower right")
+        fig.tight_layout()
+        paths.append(out / "learning.png")
+        fig.savefig(paths[-1], dpi=110)
+        plt.close(fig)
+    return paths
+
+
+def markdown(s: dict, figs: list[Path], rel: Path) -> str:
+    lines = [f"# Run summary: {s['case']} (seed {s['seed']})", "", "```", S.describe(s), "```", ""]
+    lines += [f"![{f.stem}]({f.relative_to(rel)})" for f in figs]
+    return "\n".join(lines) + "\n"
+
+
+def main(args) -> int:
+    rec = read(args.bag)  # every check before anything is written
+    out = Path(args.out)
+    s = summarize(rec, getattr(args, "wall", float("nan")))
+    figs = figures(rec, out / "figures")
+    S.write(out / "summary.json", s)
+    (out / "summary.md").write_text(markdown(s, figs, out))
+    print(S.describe(s))
+    print(f"wrote {out / 'summary.json'}, {out / 'summary.md'} and "
+          + ", ".join(str(f) for f in figs))
+    return 0

@@ -1,0 +1,104 @@
+#!/usr/bin/env bash
+# Run one case through the node graph, launch-free: recorder, learner, controller and plant as
+# separate processes in a fresh ROS domain, then the report from the bag alone.
+#
+#   scripts/run_case.sh CASE OUTDIR [SEED] [-- extra --ros-args for every node]
+#
+# CASE is a name from config/ (case1 ... case5, no_compensation) or a parameter file.
+# Writes OUTDIR/bag (rosbag2, MCAP), OUTDIR/logs/NODE.log, OUTDIR/summary.json,
+# OUTDIR/summary.md and OUTDIR/figures/*.png. Exits non-zero, naming the node, if any node
+# fails; leaves no process behind. FRICTIONGA_RUN_TIMEOUT (s, default 900) bounds the run.
+set -uo pipefail
+if [ $# -lt 2 ]; then
+  sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//' >&2
+  exit 2
+fi
+case_arg=$1 out=$2 seed=${3:-}
+shift 2; [ $# -gt 0 ] && [ "$1" != "--" ] && shift
+[ "${1:-}" = "--" ] && shift
+extra=("$@")
+
+source "$(dirname "$0")/env.sh" || exit 1
+
+if [ -e "$out/bag" ]; then
+  echo "run_case: $out/bag exists already; choose a new OUTDIR (nothing is overwritten)" >&2
+  exit 2
+fi
+params=$(python -c "
+import sys
+from frictionga_ros import params as P
+try:
+    name = sys.argv[1]
+    path = name if name.endswith(('.yaml', '.yml')) else str(P.config_dir() / (name + '.yaml'))
+    over = {'seed': int(sys.argv[2])} if sys.argv[2] else {}
+    P.load_case(path if name.endswith(('.yaml', '.yml')) else name, over)
+    print(path)
+except (P.ParameterError, ValueError) as exc:
+    sys.exit(f'run_case: {exc}')
+" "$case_arg" "$seed") || exit 2
+mkdir -p "$out/logs" || exit 2
+
+# a ROS domain no other run on this machine holds (a lock per domain id)
+exec {lockfd}>/dev/null
+for d in $(shuf -i 1-200); do
+  exec {lockfd}>"/tmp/frictionga-domain-$d.lock"
+  if flock -n "$lockfd"; then export ROS_DOMAIN_ID=$d; break; fi
+done
+[ -n "${ROS_DOMAIN_ID:-}" ] || { echo "run_case: no free ROS domain id" >&2; exit 1; }
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+
+ros_args=(--ros-args --params-file "$params")
+[ -n "$seed" ] && ros_args+=(-p "seed:=$seed")
+ros_args+=("${extra[@]}")
+
+declare -A pid_of name_of
+start_node() {  # name, extra args...
+  local name=$1; shift
+  "$name" "${ros_args[@]}" "$@" >"$out/logs/$name.log" 2>&1 &
+  pid_of[$name]=$!; name_of[$!]=$name
+}
+cleanup() {
+  for p in "${!name_of[@]}"; do kill -TERM "$p" 2>/dev/null; done
+  sleep 0.5
+  for p in "${!name_of[@]}"; do kill -KILL "$p" 2>/dev/null; done
+  [ -n "${timer:-}" ] && kill "$timer" 2>/dev/null
+  wait 2>/dev/null
+}
+trap 'cleanup; exit 130' INT TERM
+
+echo "run_case: $case_arg${seed:+ seed $seed} in ROS domain $ROS_DOMAIN_ID -> $out" >&2
+t0=$(date +%s.%N)
+start_node recorder -p "path:=$out/bag"
+start_node learner
+start_node controller
+start_node plant -p expected_subscribers:=3
+sleep "${FRICTIONGA_RUN_TIMEOUT:-900}" & timer=$!
+
+failed="" running=${#pid_of[@]}
+while [ "$running" -gt 0 ]; do
+  wait -n -p done_pid; rc=$?
+  if [ "${done_pid:-}" = "$timer" ]; then
+    failed="timeout"; echo "run_case: the run exceeded ${FRICTIONGA_RUN_TIMEOUT:-900} s" >&2; break
+  fi
+  name=${name_of[$done_pid]:-}
+  [ -z "$name" ] && continue
+  unset "name_of[$done_pid]"; running=$((running - 1))
+  if [ "$rc" -ne 0 ]; then
+    failed=$name
+    echo "run_case: node '$name' failed (exit status $rc); its last log lines:" >&2
+    tail -n 5 "$out/logs/$name.log" | sed 's/^/    /' >&2
+    break
+  fi
+done
+cleanup
+trap - INT TERM
+wall=$(echo "$(date +%s.%N) - $t0" | bc)
+if [ -n "$failed" ]; then
+  for n in recorder learner controller plant; do
+    [ "$n" = "$failed" ] && continue
+    first=$(grep -m1 -E "error|ERROR" "$out/logs/$n.log" 2>/dev/null) && echo "    $n: $first" >&2
+  done
+  exit 1
+fi
+echo "run_case: graph finished in ${wall} s; reporting from the bag" >&2
+frictionga report "$out/bag" --out "$out" --wall "$wall"
