@@ -51,7 +51,7 @@ class GraphNode(Node):
 
     def __init__(self, name: str, use_sim_time: bool = True):
         overrides = [Parameter("use_sim_time", value=use_sim_time)]
-        super().__init__(name, parameter_overrides=overrides)
+        super().__init__(name, parameter_overrides=overrides, start_parameter_services=False)
         values = {}
         for spec in list(P.SPECS.values()) + [P.Spec(n, *e[:2], lo=e[2], hi=e[3])
                                              for n, e in self.extras.items()]:
@@ -134,6 +134,17 @@ class GraphNode(Node):
                 pass
 
 
+def make_executor():
+    """rclpy's EventsExecutor (measured here: about twice the lock-step rate of the
+    SingleThreadedExecutor at half the CPU, see README); FRICTIONGA_EXECUTOR=single selects
+    the SingleThreadedExecutor."""
+    import os
+    if os.environ.get("FRICTIONGA_EXECUTOR", "events") == "single":
+        return SingleThreadedExecutor()
+    from rclpy.experimental import EventsExecutor
+    return EventsExecutor()
+
+
 def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
     """init, spin until the node finishes or a signal arrives, shut down; the exit status."""
     argv = sys.argv if argv is None else argv
@@ -153,7 +164,7 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
     node, status = None, 0
     try:
         node = factory()
-        executor = SingleThreadedExecutor()
+        executor = make_executor()
         executor.add_node(node)
         node.start()
         node.progress()

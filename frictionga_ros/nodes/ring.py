@@ -1,0 +1,77 @@
+"""A bare three-process lock-step ring, the ceiling of the graph's step rate (benchmark only).
+
+``python -m frictionga_ros.nodes.ring a|b|c SAMPLES``: ``a`` publishes a JointState stamped k
+on /ring/a; ``b`` answers with a WrenchStamped on /ring/b; ``c`` answers with a JointState on
+/ring/c; ``a`` then sends k+1. Same message types, QoS and executor as the graph, no
+computation. ``a`` prints ``ring: N round trips in T s``.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+import rclpy
+from rclpy.node import Node
+
+from . import base
+from . import messages as msg
+
+DT = 0.002
+
+
+class Ring(Node):
+    def __init__(self, role: str, samples: int):
+        super().__init__(f"ring_{role}", start_parameter_services=False)
+        self.role, self.samples, self.status, self.why = role, samples, None, ""
+        out = {"a": ("/ring/a", msg.JointState), "b": ("/ring/b", msg.WrenchStamped),
+               "c": ("/ring/c", msg.JointState)}[role]
+        inp = {"a": ("/ring/c", msg.JointState), "b": ("/ring/a", msg.JointState),
+               "c": ("/ring/b", msg.WrenchStamped)}[role]
+        self.pub = self.create_publisher(out[1], out[0], msg.STREAM_QOS)
+        self.create_subscription(inp[1], inp[0], self.on_msg, msg.STREAM_QOS)
+
+    def send(self, k: int) -> None:
+        if self.pub.msg_type is msg.JointState:
+            self.pub.publish(msg.joint_state(k, DT, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)))
+        else:
+            self.pub.publish(msg.wrench(k, DT, 0.0, 0.0))
+
+    def on_msg(self, m) -> None:
+        k = msg.sample_of(m.header.stamp, DT)
+        if self.role != "a":
+            self.send(k)
+            if k >= self.samples:
+                self.status = 0
+            return
+        if k >= self.samples:
+            dt = time.perf_counter() - self.t0
+            print(f"ring: {self.samples} round trips in {dt:.3f} s", flush=True)
+            self.status = 0
+        else:
+            self.send(k + 1)
+
+
+def main() -> int:
+    role, samples = sys.argv[1], int(sys.argv[2])
+    rclpy.init()
+    node = Ring(role, samples)
+    ex = base.make_executor()
+    ex.add_node(node)
+    if role == "a":
+        while node.pub.get_subscription_count() < 1 or node.count_publishers("/ring/c") < 1:
+            time.sleep(0.05)
+        time.sleep(0.5)  # let b and c match their own peers
+        node.t0 = time.perf_counter()
+        node.send(0)
+    deadline = time.monotonic() + 600
+    while node.status is None and time.monotonic() < deadline:
+        ex.spin_once(timeout_sec=0.05)
+    from rclpy.duration import Duration
+    node.pub.wait_for_all_acked(Duration(seconds=5))
+    node.destroy_node()
+    rclpy.shutdown()
+    return 0 if node.status == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

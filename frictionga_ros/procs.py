@@ -1,0 +1,120 @@
+"""Starting node processes without launch: a private ROS domain, logs, timeouts, cleanup.
+
+Used by the benchmarks and the tests (scripts/run_case.sh does the same in bash, with the
+same domain locks, so runs of either kind never share a domain).
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+import random
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+
+class Domain:
+    """A ROS_DOMAIN_ID held through a lock file for as long as this object lives."""
+
+    def __init__(self):
+        self.fd = None
+        for d in random.sample(range(1, 201), 200):
+            fd = os.open(f"/tmp/frictionga-domain-{d}.lock", os.O_CREAT | os.O_RDWR, 0o666)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                os.close(fd)
+                continue
+            self.fd, self.id = fd, d
+            return
+        raise RuntimeError("no free ROS domain id")
+
+    def env(self, base: dict | None = None) -> dict:
+        env = dict(os.environ if base is None else base)
+        env["ROS_DOMAIN_ID"] = str(self.id)
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        return env
+
+    def release(self) -> None:
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = None
+
+
+class Procs:
+    """Processes started in one domain; all of them are ended on exit of the with-block."""
+
+    def __init__(self, logdir: str | Path, env: dict | None = None):
+        self.logdir = Path(logdir)
+        self.logdir.mkdir(parents=True, exist_ok=True)
+        self.domain = Domain()
+        self.env = self.domain.env(env)
+        self.procs: dict[str, subprocess.Popen] = {}
+
+    def __enter__(self) -> "Procs":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop_all()
+        self.domain.release()
+
+    def start(self, name: str, argv: list[str]) -> subprocess.Popen:
+        log = open(self.logdir / f"{name}.log", "wb")
+        p = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, env=self.env,
+                             stdin=subprocess.DEVNULL, start_new_session=True)
+        log.close()
+        self.procs[name] = p
+        return p
+
+    def log(self, name: str) -> str:
+        return (self.logdir / f"{name}.log").read_text(errors="replace")
+
+    def wait(self, timeout: float, names: list[str] | None = None) -> dict[str, int | None]:
+        """Exit statuses once all (or ``names``) ended, or None for those still running at
+        the timeout."""
+        names = list(self.procs) if names is None else names
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if all(self.procs[n].poll() is not None for n in names):
+                break
+            time.sleep(0.05)
+        return {n: self.procs[n].poll() for n in names}
+
+    def signal(self, name: str, sig: int) -> None:
+        p = self.procs[name]
+        if p.poll() is None:
+            os.killpg(p.pid, sig)
+
+    def stop_all(self, grace: float = 3.0) -> None:
+        for name in self.procs:
+            self.signal(name, signal.SIGTERM)
+        deadline = time.monotonic() + grace
+        for p in self.procs.values():
+            try:
+                p.wait(max(0.01, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+        for p in self.procs.values():
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait(5)
+
+
+def executable(name: str) -> str:
+    """A console script of this package: beside the running interpreter, else on PATH."""
+    import shutil
+    import sys
+    here = Path(sys.executable).parent / name
+    found = str(here) if here.exists() else shutil.which(name)
+    if found is None:
+        raise FileNotFoundError(f"no '{name}' executable beside {sys.executable} or on PATH")
+    return found
+
+
+def node_argv(node: str, params_file: str | Path, *args: str) -> list[str]:
+    """argv of a node executable with a params file and ``-p name:=value`` items."""
+    argv = [executable(node), "--ros-args", "--params-file", str(params_file)]
+    for a in args:
+        argv += ["-p", a]
+    return argv
