@@ -76,7 +76,8 @@ def read(path: str | Path, allow_incomplete: bool = False) -> Recording:
         reader = AnyReader([path])
         reader.open()
     except Exception as exc:  # noqa: BLE001 - rosbags raises several types
-        raise BagError(f"{path} cannot be read as a rosbag2 bag: {exc}") from None
+        raise BagError(f"{path} cannot be read as a rosbag2 bag: its storage file is damaged or "
+                       f"truncated ({exc})") from None
     try:
         topics = {c.topic for c in reader.connections}
         missing = [t for t in REQUIRED if t not in topics]

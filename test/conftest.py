@@ -1,6 +1,13 @@
+import os
+import subprocess
+from pathlib import Path
+
 import pytest
 
 from frictionga_ros import params as P
+from frictionga_ros.procs import Domain
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.fixture
@@ -10,3 +17,33 @@ def case1():
 
 def case(name="case1", **over):
     return P.load_case(name, over)
+
+
+@pytest.fixture(scope="session")
+def case1_run(tmp_path_factory):
+    """scripts/run_case.sh case1 OUT 0, as a user runs it: the graph with the recorder, and
+    the report from the bag. Shared by every test that looks at a recorded run."""
+    out = tmp_path_factory.mktemp("graph") / "case1"
+    proc = subprocess.run([str(ROOT / "scripts" / "run_case.sh"), "case1", str(out), "0"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return out
+
+
+@pytest.fixture(scope="session")
+def ros():
+    """rclpy in this process, in a ROS domain of its own (``ros.domain``)."""
+    import rclpy
+    dom = Domain()
+    old = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
+    os.environ.update(dom.env({}))
+    rclpy.init(args=[])
+    rclpy.domain = dom
+    yield rclpy
+    rclpy.shutdown()
+    for k, v in old.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+    dom.release()

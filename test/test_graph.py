@@ -19,15 +19,6 @@ PER_SAMPLE = {"/clock": 5001, "/joint_states": 5001, "/contact_wrench": 5001,
               "/joint_command": 5000, "/friction_compensation": 5000, "/learner/candidate": 5000}
 
 
-@pytest.fixture(scope="module")
-def case1_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("graph") / "case1"
-    proc = subprocess.run([str(ROOT / "scripts" / "run_case.sh"), "case1", str(out), "0"],
-                          capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    return out
-
-
 def test_graph_equals_the_library_bit_for_bit(case1_run):
     s = json.loads((case1_run / "summary.json").read_text())
     lib = runner.run(P.load_case("case1", {"seed": 0}))

@@ -14,23 +14,6 @@ DT = 0.002
 NAN = float("nan")
 
 
-@pytest.fixture(scope="module")
-def ros():
-    import rclpy
-    dom = Domain()
-    old = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
-    os.environ.update(dom.env({}))
-    rclpy.init(args=[])
-    yield rclpy
-    rclpy.shutdown()
-    for k, v in old.items():
-        if v is None:
-            os.environ.pop(k, None)
-        else:
-            os.environ[k] = v
-    dom.release()
-
-
 def capture(publisher):
     sent = []
     publisher.publish = sent.append

@@ -48,12 +48,17 @@ class GraphNode(Node):
 
     #: node-only parameters: name -> (default, description, lo, hi)
     extras: dict[str, tuple] = {}
+    #: declare the core's parameters too (every node of the graph; not the player)
+    core_params = True
+    #: longest wait of the executor between ticks, s
+    spin_timeout = 0.05
 
     def __init__(self, name: str, use_sim_time: bool = True):
         overrides = [Parameter("use_sim_time", value=use_sim_time)]
         super().__init__(name, parameter_overrides=overrides, start_parameter_services=False)
         values = {}
-        for spec in list(P.SPECS.values()) + [P.Spec(n, *e[:2], lo=e[2], hi=e[3])
+        core = list(P.SPECS.values()) if self.core_params else []
+        for spec in core + [P.Spec(n, *e[:2], lo=e[2], hi=e[3])
                                              for n, e in self.extras.items()]:
             try:
                 values[spec.name] = self.declare_parameter(
@@ -63,22 +68,22 @@ class GraphNode(Node):
                 given = self._given(spec.name)
                 raise NodeExit(2, f"parameter '{spec.name}' = {given!r} is not accepted: it "
                                   f"takes {spec.accepts()} ({type(exc).__name__})") from None
-        extra = {n: values.pop(n) for n in self.extras}
+        self.x = {n: values.pop(n) for n in self.extras}
         try:
             self.p = P.validate(values)
         except P.ParameterError as exc:
             raise NodeExit(2, str(exc)) from None
-        self.x = extra
         self.dt = self.p.dt
         self.samples = self.p.samples
         self.status: int | None = None  # set when the node has finished
         self.why = ""
         self.rejected = 0
         self._last_progress = time.monotonic()
-        pub = self.create_publisher(String, "/frictionga/parameters", msg.LATCHED_QOS)
-        pub.publish(String(data=json.dumps({"node": self.get_name(),
-                                            "params": {**self.p.as_dict(), **self.x}})))
-        self._param_pub = pub
+        if self.core_params:
+            pub = self.create_publisher(String, "/frictionga/parameters", msg.LATCHED_QOS)
+            pub.publish(String(data=json.dumps({"node": self.get_name(),
+                                                "params": {**self.p.as_dict(), **self.x}})))
+            self._param_pub = pub
 
     def _given(self, name: str):
         overrides = self._parameter_overrides if hasattr(self, "_parameter_overrides") else {}
@@ -169,7 +174,7 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
         node.start()
         node.progress()
         while node.status is None and stop["signal"] is None:
-            executor.spin_once(timeout_sec=0.05)
+            executor.spin_once(timeout_sec=node.spin_timeout)
             node.tick()
         if node.status is not None:
             status = node.status

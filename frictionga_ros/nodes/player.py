@@ -1,7 +1,111 @@
-"""player: republishes a recorded bag (placeholder until the player lands)."""
-import sys
+"""player: republishes a recorded bag, so that a node can run against recorded data.
+
+Every message goes out as recorded (the CDR bytes, on its topic, with its type and the
+graph's QoS), in log-time order: /clock from the bag (or made from the log times when the
+bag has none) carries the simulated time. ``rate`` 1.0 replays at the recorded pace, 0 as
+fast as the subscribers take it: the player then waits for their acknowledgements every
+half history (messages.DEPTH / 2 messages), so a slow subscriber loses nothing.
+
+    player --ros-args -p bag:=runs/case1/bag -p topics:=/joint_states,/contact_wrench,/clock
+
+runs a learner against a recorded plant stream, for example.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from rclpy.duration import Duration
+
+from . import base
+from . import messages as msg
+
+
+class PlayerNode(base.GraphNode):
+    node_name = "player"
+    core_params = False
+    spin_timeout = 0.001
+    extras = {
+        "bag": ("", "the rosbag2 folder to play", None, None),
+        "rate": (1.0, "playback speed relative to the recorded simulated time; 0: as fast as "
+                      "possible", 0.0, 1000.0),
+        "topics": ("", "comma-separated topics to play; empty: every topic of the graph", None,
+                   None),
+        "wait_for_subscribers": (0, "subscribers of the first played topic to wait for before "
+                                    "playing", 0, 100),
+        "startup_timeout": (30.0, "wall seconds to wait for those subscribers", 0.1, 3600.0),
+    }
+
+    def __init__(self):
+        super().__init__("player", use_sim_time=False)
+        from rosbags.highlevel import AnyReader
+        from ..report import BagError, metadata
+        path = Path(self.x["bag"])
+        if not self.x["bag"]:
+            raise base.NodeExit(2, "parameter 'bag' is empty: name the bag folder to play")
+        try:
+            metadata(path)
+            self.reader = AnyReader([path])
+            self.reader.open()
+        except BagError as exc:
+            raise base.NodeExit(2, f"parameter 'bag': {exc}") from None
+        except Exception as exc:  # noqa: BLE001 - rosbags raises several types
+            raise base.NodeExit(2, f"parameter 'bag': {path} cannot be read as a bag: {exc}") \
+                from None
+        recorded = {c.topic: c for c in self.reader.connections}
+        wanted = [t.strip() for t in self.x["topics"].split(",") if t.strip()] or \
+            [t for t in msg.TOPICS if t in recorded]
+        unknown = [t for t in wanted if t not in msg.TOPICS]
+        absent = [t for t in wanted if t in msg.TOPICS and t not in recorded]
+        if unknown or absent:
+            raise base.NodeExit(2, "parameter 'topics': " + "; ".join(
+                ([f"not topics of the graph: {', '.join(unknown)}"] if unknown else [])
+                + ([f"not in {path}: {', '.join(absent)}"] if absent else [])))
+        self.topics = wanted
+        self.pubs = {t: self.create_publisher(
+            msg.TOPICS[t], t, msg.LATCHED_QOS if t == "/frictionga/parameters" else msg.STREAM_QOS)
+            for t in wanted}
+        self.make_clock = "/clock" not in recorded
+        if self.make_clock:
+            self.pubs["/clock"] = self.create_publisher(msg.Clock, "/clock", msg.STREAM_QOS)
+        self.stream = self.reader.messages(connections=[recorded[t] for t in wanted])
+        self.pending = next(self.stream, None)
+        self.sent = 0
+        self.t_bag0 = self.pending[1] if self.pending else 0
+
+    def start(self) -> None:
+        n = self.x["wait_for_subscribers"]
+        if n:
+            first = self.pubs[self.topics[0]]
+            self.wait_matched([(f"{n} subscribers of {self.topics[0]}",
+                                lambda: first.get_subscription_count() >= n)],
+                              self.x["startup_timeout"])
+        self.t_wall0 = time.monotonic()
+
+    def tick(self) -> None:
+        rate = self.x["rate"]
+        budget = 200  # messages per tick, so that signals are seen
+        while self.pending is not None and budget:
+            conn, ts, raw = self.pending
+            if rate > 0.0 and (ts - self.t_bag0) * 1e-9 / rate > time.monotonic() - self.t_wall0:
+                return
+            if self.make_clock:
+                self.pubs["/clock"].publish(msg.Clock(clock=msg.Time(sec=ts // 10**9,
+                                                                     nanosec=ts % 10**9)))
+            self.pubs[conn.topic].publish(bytes(raw))
+            self.sent += 1
+            budget -= 1
+            if rate == 0.0 and self.sent % (msg.DEPTH // 2) == 0:
+                for pub in self.pubs.values():
+                    pub.wait_for_all_acked(Duration(seconds=10))
+            self.pending = next(self.stream, None)
+        if self.pending is None and self.status is None:
+            self.flush(self.pubs.values(), timeout=10.0)
+            self.finish(0, f"played {self.sent} messages of {', '.join(self.topics)}")
+
+    def on_exit(self) -> None:
+        self.reader.close()
 
 
 def main(argv=None) -> None:
-    print("[player] error: not implemented yet", file=sys.stderr)
-    raise SystemExit(2)
+    raise SystemExit(base.run(PlayerNode, argv))

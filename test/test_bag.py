@@ -1,0 +1,144 @@
+"""Recording, playback and the report's handling of bags that are not what it needs."""
+import json
+import shutil
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from frictionga_ros import params as P
+from frictionga_ros.cli import main
+from frictionga_ros.procs import Procs, node_argv
+
+
+def bag_messages(bag, topics):
+    from rosbags.highlevel import AnyReader
+    with AnyReader([Path(bag)]) as r:
+        conns = [c for c in r.connections if c.topic in topics]
+        return [(c.topic, r.deserialize(raw, c.msgtype)) for c, _t, raw in r.messages(conns)]
+
+
+def test_player_republishes_a_recorded_run(ros, case1_run, tmp_path):
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from frictionga_ros.nodes import messages as msg
+    topics = ["/joint_states", "/learner/best"]
+    node = Node("player_listener")
+    got = {t: [] for t in topics}
+    for t in topics:
+        node.create_subscription(msg.TOPICS[t], t, got[t].append, msg.STREAM_QOS)
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    env_dom = ros.domain
+    with Procs(tmp_path, env_dom.env()) as procs:
+        procs.domain.release()  # play in this process's domain
+        procs.env = env_dom.env()
+        procs.start("player", [node_argv("player", P.config_dir() / "case1.yaml")[0],
+                               "--ros-args", "-p", f"bag:={case1_run / 'bag'}", "-p", "rate:=5.0",
+                               "-p", "topics:=" + ",".join(topics),
+                               "-p", "wait_for_subscribers:=1"])
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and (len(got["/joint_states"]) < 5001
+                                               or len(got["/learner/best"]) < 50):
+            ex.spin_once(timeout_sec=0.05)
+        status = procs.wait(30)
+    node.destroy_node()
+    assert status["player"] == 0, procs.log("player")
+    want = bag_messages(case1_run / "bag", topics)
+    for t in topics:
+        rec = [m for topic, m in want if topic == t]
+        assert len(got[t]) == len(rec), t
+    for a, b in zip(got["/joint_states"], [m for t, m in want if t == "/joint_states"]):
+        assert (a.header.stamp.sec, a.header.stamp.nanosec) == (b.header.stamp.sec,
+                                                                 b.header.stamp.nanosec)
+        assert list(a.position) == list(b.position)
+    assert [list(m.data) for m in got["/learner/best"]] == \
+        [list(m.data) for t, m in want if t == "/learner/best"]
+
+
+def test_sigint_to_the_recorder_leaves_a_readable_bag(tmp_path):
+    from mcap.reader import make_reader
+    cfg = P.config_dir() / "case1.yaml"
+    bag = tmp_path / "bag"
+    with Procs(tmp_path / "logs") as procs:
+        procs.start("recorder", node_argv("recorder", cfg, f"path:={bag}"))
+        procs.start("learner", node_argv("learner", cfg))
+        procs.start("controller", node_argv("controller", cfg))
+        procs.start("plant", node_argv("plant", cfg, "expected_subscribers:=3"))
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and "recording to" not in procs.log("recorder"):
+            time.sleep(0.1)
+        time.sleep(2.0)
+        procs.signal("recorder", signal.SIGINT)
+        status = procs.wait(60)
+    assert status["recorder"] == 0, procs.log("recorder")
+    assert "Traceback" not in procs.log("recorder")
+    assert status["plant"] == 0 and status["learner"] == 0 and status["controller"] == 0
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["custom_data"]["frictionga.complete"] == "false"
+    (mcap_file,) = bag.glob("*.mcap")
+    with open(mcap_file, "rb") as f:
+        summary = make_reader(f).get_summary()
+    by_topic = {summary.channels[c].topic: n
+                for c, n in summary.statistics.channel_message_counts.items()}
+    counts = {t["topic_metadata"]["name"]: t["message_count"]
+              for t in info["topics_with_message_count"]}
+    assert 0 < counts["/joint_states"] < 5001
+    assert all(by_topic.get(t, 0) == n for t, n in counts.items())
+    assert len(bag_messages(bag, ["/joint_states"])) == counts["/joint_states"]
+    with pytest.raises(P.ParameterError, match="INCOMPLETE"):
+        from frictionga_ros import report
+        report.read(bag)
+
+
+def _keep(out):
+    out.mkdir()
+    (out / "summary.json").write_text("keep me")
+
+
+@pytest.mark.parametrize("kind", ["file", "empty_dir", "other_graph", "truncated", "no_metadata"])
+def test_report_rejects_what_is_not_a_complete_bag(tmp_path, case1_run, capsys, kind):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+    bag = tmp_path / "bag"
+    if kind == "file":
+        bag.write_text("not a bag")
+    elif kind == "empty_dir":
+        bag.mkdir()
+    elif kind == "other_graph":
+        store = get_typestore(Stores.ROS2_JAZZY)
+        with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+            c = w.add_connection("/chatter", "std_msgs/msg/String", typestore=store)
+            w.write(c, 1, store.serialize_cdr(store.types["std_msgs/msg/String"](data="hi"),
+                                              "std_msgs/msg/String"))
+    else:
+        shutil.copytree(case1_run / "bag", bag)
+        (mcap_file,) = bag.glob("*.mcap")
+        if kind == "truncated":
+            data = mcap_file.read_bytes()
+            mcap_file.write_bytes(data[: len(data) // 2])
+        else:
+            (bag / "metadata.yaml").unlink()
+    out = tmp_path / "out"
+    _keep(out)
+    assert main(["report", str(bag), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    expected = {"file": "is not a rosbag2 bag folder", "empty_dir": "no metadata.yaml",
+                "other_graph": "missing topics /joint_states", "truncated": "damaged",
+                "no_metadata": "INCOMPLETE"}[kind]
+    assert expected in err
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
+    assert (out / "summary.json").read_text() == "keep me"
+
+
+def test_report_from_the_bag_equals_frictionga_sim(case1_run, tmp_path):
+    from frictionga_ros import runner
+    assert main(["report", str(case1_run / "bag"), "--out", str(tmp_path)]) == 0
+    s = json.loads((tmp_path / "summary.json").read_text())
+    ref = runner.run(P.load_case("case1", {"seed": 0})).summary()
+    assert (s["delta_mu"], s["delta_sigma"]) == (ref["delta_mu"], ref["delta_sigma"])
+    assert s["generations"] == ref["generations"]
+    assert s["params"] == ref["params"]
