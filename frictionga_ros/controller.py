@@ -31,6 +31,16 @@ def computed_torque(q1, q2, qd1, qd2, t, u, robot, gains):
     return joint_torque(t_t, t_n, j11, j12, j21, j22)
 
 
+@jit
+def saturate(tau1, tau2, limit):
+    """(tau1, tau2, saturated): each torque clipped to [-limit, limit] N m (non-finite: 0)."""
+    if abs(tau1) <= limit and abs(tau2) <= limit:
+        return tau1, tau2, False
+    t1 = min(limit, max(-limit, tau1)) if tau1 == tau1 else 0.0
+    t2 = min(limit, max(-limit, tau2)) if tau2 == tau2 else 0.0
+    return t1, t2, True
+
+
 def gains_array(p):
     import numpy as np
     return np.array([p.g_v, p.g_e, desired_reaction(p.f_n_desired), p.h_error, p.x1d_amplitude,
@@ -62,10 +72,6 @@ class Controller:
             raise ValueError(f"non-finite input to the controller at sample {k}: "
                              f"t, q1, q2, qd1, qd2, u = {values}")
         tau1, tau2 = computed_torque(q1, q2, qd1, qd2, t, u, self.robot, self.gains)
-        lim = self.limit
-        sat = not (abs(tau1) <= lim and abs(tau2) <= lim)
-        if sat:
-            self.saturations += 1
-            tau1 = min(lim, max(-lim, tau1)) if isfinite(tau1) else 0.0
-            tau2 = min(lim, max(-lim, tau2)) if isfinite(tau2) else 0.0
+        tau1, tau2, sat = saturate(tau1, tau2, self.limit)
+        self.saturations += sat
         return Command(k, tau1, tau2, sat)

@@ -13,12 +13,30 @@ from math import isfinite
 
 import numpy as np
 
+from ._jit import jit
 from .fitness import HELD, fitness
 from .friction import compensation
 from .ga import Best, SimpleGA
 from .model import constrained_terms, robot_array, task_state
 from .params import INDEXINGS
 from .task import desired_motion
+
+
+@jit
+def observe(q1, q2, qd1, qd2, t, amplitude, omega, robot):
+    """What the learner needs of a measurement at time t: (x1dot, e, edot, x1d_ddot, M_t)."""
+    x1, _, v, _ = task_state(q1, q2, qd1, qd2, robot)
+    x1d, vd, a_d = desired_motion(t, amplitude, omega)
+    return v, x1 - x1d, v - vd, a_d, constrained_terms(q1, q2, qd1, qd2, robot)[0]
+
+
+@jit
+def judge(prev, now, f_n, dt, g_v, g_e, f_nd, delta1, delta2, held):
+    """F of the candidate applied at the sample of ``prev``, seen at the sample of ``now``
+    (both as returned by observe); ``held`` picks the errors at k, else at k+1 (eq 17)."""
+    then = prev if held else now
+    return fitness(prev[4], prev[0], now[0], then[1], then[2], then[3], f_n, dt, g_v, g_e,
+                   f_nd, delta1, delta2)[0]
 
 
 @dataclass(frozen=True)
@@ -60,15 +78,11 @@ class Learner:
         p = self.p
         if not self.enabled:
             return Output(k, 0.0, 0.0, 0.0, False, None, float("nan"))
-        x1, _, v, _ = task_state(q1, q2, qd1, qd2, self.robot)
-        x1d, vd, a_d = desired_motion(t, p.x1d_amplitude, p.x1d_omega)
-        now = (x1 - x1d, v - vd, a_d)
+        now = observe(q1, q2, qd1, qd2, t, p.x1d_amplitude, p.x1d_omega, self.robot)
         best, score = None, float("nan")
         if self._prev is not None:
-            m_t, v_prev, *then = self._prev
-            e, edot, acc_d = then if self.indexing == HELD else now
-            score, _, _ = fitness(m_t, v_prev, v, e, edot, acc_d, f_n, self.dt, p.g_v, p.g_e,
-                                  p.f_n_desired, p.delta1, p.delta2)
+            score = judge(self._prev, now, f_n, self.dt, p.g_v, p.g_e, p.f_n_desired, p.delta1,
+                          p.delta2, self.indexing == HELD)
             best = self.ga.tell(score)
             self._prev = None
             if self.ga.done:
@@ -76,9 +90,8 @@ class Learner:
         learning = not self.ga.done
         if learning:
             mu_e, sigma_e = self.ga.ask()
-            m_t = constrained_terms(q1, q2, qd1, qd2, self.robot)[0]
-            self._prev = (m_t, v, *now)
+            self._prev = now
         else:
             mu_e, sigma_e = self.held
-        return Output(k, compensation(mu_e, sigma_e, f_n, v), mu_e, sigma_e, learning, best,
+        return Output(k, compensation(mu_e, sigma_e, f_n, now[0]), mu_e, sigma_e, learning, best,
                       score)

@@ -80,6 +80,18 @@ def integrate_sample(x1, v, tau1, tau2, dt, substeps, robot, fp):
     return x1, v, f_t, f_n
 
 
+@jit
+def measurement(x1, v, f_n, xi0, xi1, xi2, noise, relative, robot):
+    """What the sensors report of the true (x1, v, f_n): joint state (q1, q2, qd1, qd2) and
+    f_n, each of x1, x1dot, f_n with noise amplitude * xi, xi uniform on [-1, 1] (case 2),
+    relative to the value when ``relative``."""
+    s0, s1, s2 = (abs(x1), abs(v), abs(f_n)) if relative else (1.0, 1.0, 1.0)
+    x1m = x1 + noise[0] * s0 * xi0
+    vm = v + noise[1] * s1 * xi1
+    q1, q2, qd1, qd2 = surface_joint_state(x1m, vm, robot)
+    return q1, q2, qd1, qd2, f_n + noise[2] * s2 * xi2
+
+
 def initial_x1(p) -> float:
     """x1 at rest on the surface with elbow angle q2_initial (Table III: -0.346 m), in m."""
     r2 = p.l1 ** 2 + p.l2 ** 2 + 2.0 * p.l1 * p.l2 * np.cos(p.q2_initial)
@@ -124,10 +136,9 @@ class Plant:
     def measure(self) -> Measurement:
         """The sensors at sample k: x1, x1dot and f_n with uniform zero-mean noise (case 2)."""
         xi = self.rng.uniform(-1.0, 1.0, 3)
-        scale = np.abs([self.x1, self.v, self.f_n]) if self.p.noise_relative else 1.0
-        x1, v, f_n = np.array([self.x1, self.v, self.f_n]) + self.noise * scale * xi
-        q1, q2, qd1, qd2 = surface_joint_state(float(x1), float(v), self.robot)
-        return Measurement(self.k, self.t, q1, q2, qd1, qd2, float(f_n))
+        q1, q2, qd1, qd2, f_n = measurement(self.x1, self.v, self.f_n, xi[0], xi[1], xi[2],
+                                            self.noise, self.p.noise_relative, self.robot)
+        return Measurement(self.k, self.t, q1, q2, qd1, qd2, f_n)
 
     def step(self, tau1: float, tau2: float) -> None:
         """Hold (tau1, tau2) N m over sample k and advance to k+1."""
