@@ -36,7 +36,7 @@ def _graph(samples: int, env: dict, logdir: Path, record: bool) -> float:
         procs.start("learner", node_argv("learner", cfg, dur))
         procs.start("controller", node_argv("controller", cfg, dur))
         procs.start("plant", node_argv("plant", cfg, dur,
-                                       f"expected_subscribers:={3 if record else 2}"))
+                                       "wait_for:=learner,controller" + (",recorder" if record else "")))
         status = procs.wait(TIMEOUT)
         m = re.search(r"run complete: (\d+) samples .* in ([\d.]+) s wall", procs.log("plant"))
         if not m or any(status.values()):

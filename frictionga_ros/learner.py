@@ -79,10 +79,17 @@ class Learner:
         if not self.enabled:
             return Output(k, 0.0, 0.0, 0.0, False, None, float("nan"))
         now = observe(q1, q2, qd1, qd2, t, p.x1d_amplitude, p.x1d_omega, self.robot)
-        best, score = None, float("nan")
+        score = float("nan")
         if self._prev is not None:
             score = judge(self._prev, now, f_n, self.dt, p.g_v, p.g_e, p.f_n_desired, p.delta1,
                           p.delta2, self.indexing == HELD)
+        worst_u = p.mu_max * abs(f_n) + p.sigma_max * abs(now[0])
+        if not (all(isfinite(x) for x in now) and isfinite(worst_u)
+                and (self._prev is None or isfinite(score))):
+            raise ValueError(f"measurement at sample {k} gives a non-finite model state "
+                             f"(x1dot, e, edot, x1d_ddot, M_t) = {now}: refused")
+        best = None
+        if self._prev is not None:
             best = self.ga.tell(score)
             self._prev = None
             if self.ga.done:

@@ -56,6 +56,7 @@ start_node() {  # name, extra args...
   local name=$1; shift
   "$name" "${ros_args[@]}" "$@" >"$out/logs/$name.log" 2>&1 &
   pid_of[$name]=$!; name_of[$!]=$name
+  echo "$name $!" >>"$out/logs/pids"
 }
 cleanup() {
   for p in "${!name_of[@]}"; do kill -TERM "$p" 2>/dev/null; done
@@ -71,33 +72,38 @@ t0=$(date +%s.%N)
 start_node recorder -p "path:=$out/bag"
 start_node learner
 start_node controller
-start_node plant -p expected_subscribers:=3
+start_node plant -p wait_for:=learner,controller,recorder
 sleep "${FRICTIONGA_RUN_TIMEOUT:-900}" & timer=$!
 
-failed="" running=${#pid_of[@]}
+# Wait for every node: each has its own watchdog, so when one fails the others end by
+# themselves within their timeouts (a lost learner even lets the run go on, degraded).
+failed="" failed_rc=0 running=${#pid_of[@]}
 while [ "$running" -gt 0 ]; do
   wait -n -p done_pid; rc=$?
   if [ "${done_pid:-}" = "$timer" ]; then
-    failed="timeout"; echo "run_case: the run exceeded ${FRICTIONGA_RUN_TIMEOUT:-900} s" >&2; break
+    failed=${failed:-timeout}
+    echo "run_case: the run exceeded ${FRICTIONGA_RUN_TIMEOUT:-900} s; stopping every node" >&2
+    break
   fi
   name=${name_of[$done_pid]:-}
   [ -z "$name" ] && continue
   unset "name_of[$done_pid]"; running=$((running - 1))
-  if [ "$rc" -ne 0 ]; then
-    failed=$name
-    echo "run_case: node '$name' failed (exit status $rc); its last log lines:" >&2
-    tail -n 5 "$out/logs/$name.log" | sed 's/^/    /' >&2
-    break
-  fi
+  if [ "$rc" -ne 0 ] && [ -z "$failed" ]; then failed=$name failed_rc=$rc; fi
 done
 cleanup
 trap - INT TERM
 wall=$(echo "$(date +%s.%N) - $t0" | bc)
 if [ -n "$failed" ]; then
+  if [ "$failed" != timeout ]; then
+    why=$(grep -m1 -E "error|ERROR" "$out/logs/$failed.log" | sed 's/^\[[A-Z]*\] \[[0-9.]*\] //')
+    [ "$failed_rc" -ge 128 ] && why="killed by signal $((failed_rc - 128))${why:+; $why}"
+    echo "run_case: FAILED: node '$failed' failed first (exit status $failed_rc): ${why:-see $out/logs/$failed.log}" >&2
+  fi
   for n in recorder learner controller plant; do
     [ "$n" = "$failed" ] && continue
-    first=$(grep -m1 -E "error|ERROR" "$out/logs/$n.log" 2>/dev/null) && echo "    $n: $first" >&2
+    line=$(grep -m1 -E "error|ERROR" "$out/logs/$n.log" 2>/dev/null) && echo "    then $n: $line" >&2
   done
+  echo "run_case: logs in $out/logs; the bag, if any, in $out/bag" >&2
   exit 1
 fi
 echo "run_case: graph finished in ${wall} s; reporting from the bag" >&2

@@ -67,7 +67,7 @@ def test_sigint_to_the_recorder_leaves_a_readable_bag(tmp_path):
         procs.start("recorder", node_argv("recorder", cfg, f"path:={bag}"))
         procs.start("learner", node_argv("learner", cfg))
         procs.start("controller", node_argv("controller", cfg))
-        procs.start("plant", node_argv("plant", cfg, "expected_subscribers:=3"))
+        procs.start("plant", node_argv("plant", cfg, "wait_for:=learner,controller,recorder"))
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and "recording to" not in procs.log("recorder"):
             time.sleep(0.1)

@@ -49,4 +49,4 @@ def test_colcon_build_installs_the_ros2_run_layout(tmp_path):
     finally:
         dom.release()
     assert run.returncode == 1
-    assert "waiting for 2 subscribers of /joint_states" in run.stderr
+    assert "waiting for learner, controller to be ready; 2 subscribers of /joint_states" in run.stderr

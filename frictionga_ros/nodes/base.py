@@ -13,6 +13,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterException)
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
@@ -102,6 +103,22 @@ class GraphNode(Node):
         self.get_logger().warning(f"rejected a message on {topic}: {reason} "
                                   f"({self.rejected} rejected so far)", throttle_duration_sec=1.0)
 
+    def poll(self) -> int:
+        """Take and handle whatever waits in the subscriptions' queues; the count.
+
+        A safety net under the EventsExecutor, which was seen here (two graphs starting at
+        once on two cores) to leave a subscription's messages untaken for good."""
+        n = 0
+        for sub in list(self.subscriptions):
+            while True:
+                with sub.handle:
+                    got = sub.handle.take_message(sub.msg_type, sub.raw)
+                if got is None:
+                    break
+                sub.callback(got[0])
+                n += 1
+        return n
+
     def finish(self, status: int = 0, why: str = "") -> None:
         if self.status is None:
             self.status, self.why = status, why
@@ -127,7 +144,15 @@ class GraphNode(Node):
                 return
             if time.monotonic() > deadline:
                 raise NodeExit(1, f"gave up after {timeout:.0f} s waiting for " + "; ".join(missing))
-            time.sleep(0.02)
+            if self.executor is not None:
+                self.executor.spin_once(timeout_sec=0.02)
+            else:
+                time.sleep(0.02)
+
+    def ready(self) -> None:
+        """Tell the plant (latched, on /frictionga/ready) that this node hears its peers."""
+        self._ready_pub = self.create_publisher(String, READY_TOPIC, msg.LATCHED_QOS)
+        self._ready_pub.publish(String(data=self.get_name()))
 
     def flush(self, publishers, timeout: float = 2.0) -> None:
         """Wait until reliable subscribers acknowledged what was published (end of run)."""
@@ -137,6 +162,43 @@ class GraphNode(Node):
                 pub.wait_for_all_acked(Duration(seconds=timeout))
             except Exception:  # noqa: BLE001 - best effort at shutdown
                 pass
+
+
+class Inbox:
+    """The inputs of a lock-step node, by sample: what arrives for sample next_k and later
+    waits here until everything for next_k is in. ``next_k = None`` starts at the first
+    sample seen (a node restarted mid-run)."""
+
+    def __init__(self, names: tuple[str, ...], next_k: int | None = 0):
+        self.items: dict[str, dict[int, object]] = {n: {} for n in names}
+        self.next_k = next_k
+
+    def put(self, name: str, k: int, value) -> str | None:
+        """Keep ``value`` for sample k; the reason if it is refused."""
+        if self.next_k is None:
+            self.next_k = k
+        if k < self.next_k:
+            return f"sample {k} is behind the current sample {self.next_k}"
+        if k > self.next_k + msg.DEPTH:
+            return f"sample {k} is more than {msg.DEPTH} samples ahead of {self.next_k}"
+        self.items[name][k] = value
+        return None
+
+    def has(self, *names: str) -> bool:
+        return self.next_k is not None and all(self.next_k in self.items[n] for n in names)
+
+    def take(self, name: str):
+        return self.items[name].pop(self.next_k)
+
+    def advance(self) -> None:
+        """Done with next_k: drop whatever else is left for it, move on."""
+        for box in self.items.values():
+            box.pop(self.next_k, None)
+        self.next_k += 1
+
+
+READY_TOPIC = "/frictionga/ready"
+POLL_AFTER = 0.2  # s without progress after which the subscriptions are polled
 
 
 def make_executor():
@@ -171,10 +233,17 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
         node = factory()
         executor = make_executor()
         executor.add_node(node)
+        # a wall-clock timer wakes the executor, so that the watchdog and signals are seen
+        # even when no message comes (the EventsExecutor's spin_once does not time out)
+        node.create_timer(node.spin_timeout, lambda: None,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         node.start()
         node.progress()
         while node.status is None and stop["signal"] is None:
             executor.spin_once(timeout_sec=node.spin_timeout)
+            if node.waited() > POLL_AFTER and node.poll():
+                node.get_logger().warning("took messages the executor had left in a queue",
+                                          throttle_duration_sec=5.0)
             node.tick()
         if node.status is not None:
             status = node.status

@@ -2,10 +2,20 @@
 
 For each sample k it takes /joint_states and /friction_compensation stamped k and publishes
 the joint torque on /joint_command stamped k.
+
+The learner is an outer loop and may fail: when u(k) has not come within
+``compensation_timeout`` wall seconds, the controller runs degraded, building u from the
+learner's last best-fit estimate on /learner/best (u = 0 before the first generation) and the
+measured normal force; it logs this once, and goes back to the learner's u as soon as the
+learner answers again (a restarted learner starts a fresh search).
 """
 from __future__ import annotations
 
+import time
+
 from .. import controller as core
+from ..friction import compensation
+from ..model import task_state
 from . import base
 from . import messages as msg
 from .learner import TIMEOUT
@@ -14,6 +24,9 @@ from .learner import TIMEOUT
 class ControllerNode(base.GraphNode):
     node_name = "controller"
     extras = {"command_timeout": TIMEOUT,
+              "compensation_timeout": (0.5, "wall seconds to wait for u(k) from the learner before "
+                                            "running degraded on its last best-fit estimate",
+                                       0.001, 3600.0),
               "startup_timeout": (30.0, "wall seconds to wait for the plant at start", 0.1,
                                   3600.0)}
 
@@ -22,18 +35,30 @@ class ControllerNode(base.GraphNode):
         self.controller = core.Controller(self.p)
         qos = msg.STREAM_QOS
         self.pub = self.create_publisher(msg.JointState, "/joint_command", qos)
-        self.js: dict[int, tuple] = {}
-        self.u: dict[int, float] = {}
-        self.next_k = 0
+        self.inbox = base.Inbox(("js", "u", "fn"))
         self.last = None
         self.started = False
-        self.create_subscription(msg.JointState, "/joint_states", self.on_joint_state, qos)
-        self.create_subscription(msg.WrenchStamped, "/friction_compensation", self.on_u, qos)
+        self.degraded = False
+        self.best = (0.0, 0.0)  # the learner's latest best-fit (mu_e, sigma_e)
+        self.f_n = -self.p.f_n_desired
+        self.since = None  # wall time since which next_k's joint state waits for u
+        self.heard_learner = False  # degraded mode only for a learner once heard and then lost
+        self.sub_js = self.create_subscription(msg.JointState, "/joint_states",
+                                               self.on_joint_state, qos)
+        self.sub_u = self.create_subscription(msg.WrenchStamped, "/friction_compensation",
+                                              self.on_u, qos)
+        self.create_subscription(msg.WrenchStamped, "/contact_wrench", self.on_wrench, qos)
+        self.create_subscription(msg.Float64MultiArray, "/learner/best", self.on_best, qos)
 
     def start(self) -> None:
         self.wait_matched([("a subscriber of /joint_command (the plant)",
-                            lambda: self.pub.get_subscription_count() >= 1)],
+                            lambda: self.pub.get_subscription_count() >= 1),
+                           ("the publisher of /joint_states (the plant)",
+                            lambda: self.sub_js.get_publisher_count() >= 1),
+                           ("the publisher of /friction_compensation (the learner)",
+                            lambda: self.sub_u.get_publisher_count() >= 1)],
                           self.x["startup_timeout"])
+        self.ready()
         self.started = True
         self.advance()
 
@@ -42,11 +67,12 @@ class ControllerNode(base.GraphNode):
             k, *state = msg.read_joint_state(m, self.dt)
         except msg.MessageError as exc:
             return self.reject("/joint_states", str(exc))
-        if k < self.next_k:
-            if k == self.next_k - 1 and self.last is not None:
-                self.pub.publish(self.last)
+        if k == self.inbox.next_k - 1 and self.last is not None:
+            self.pub.publish(self.last)  # the plant sent k again: answer it again
             return
-        self.js[k] = tuple(state)
+        why = self.inbox.put("js", k, tuple(state))
+        if why:
+            return self.reject("/joint_states", why)
         self.advance()
 
     def on_u(self, m) -> None:
@@ -54,37 +80,84 @@ class ControllerNode(base.GraphNode):
             k, u = msg.read_wrench(m, self.dt, "x")
         except msg.MessageError as exc:
             return self.reject("/friction_compensation", str(exc))
-        if k >= self.next_k:
-            self.u[k] = u
-            self.advance()
+        self.heard_learner = True
+        if self.degraded:  # the learner is alive again (it may lag a few samples: wait for it)
+            self.degraded = False
+            self.get_logger().warning(f"the learner answers again (sample {k}): using its "
+                                      f"compensation from the next sample on")
+        if k < self.inbox.next_k:
+            return  # late: already commanded without it
+        why = self.inbox.put("u", k, u)
+        if why:
+            return self.reject("/friction_compensation", why)
+        self.advance()
+
+    def on_wrench(self, m) -> None:
+        try:
+            k, f_n = msg.read_wrench(m, self.dt)
+        except msg.MessageError as exc:
+            return self.reject("/contact_wrench", str(exc))
+        self.inbox.put("fn", k, f_n)
+
+    def on_best(self, m) -> None:
+        if len(m.data) == 4 and all(abs(x) < 1e6 for x in m.data):
+            self.best = (float(m.data[1]), float(m.data[2]))
+
+    def fallback_u(self, q1, q2, qd1, qd2) -> float:
+        """u from the last best-fit estimate and the measured normal force (degraded mode)."""
+        if self.inbox.has("fn"):
+            self.f_n = self.inbox.take("fn")
+        v = task_state(q1, q2, qd1, qd2, self.controller.robot)[2]
+        return compensation(self.best[0], self.best[1], self.f_n, v)
 
     def advance(self) -> None:
-        while self.started and self.status is None and self.next_k in self.js:
-            k = self.next_k
+        box = self.inbox
+        while self.started and self.status is None and box.has("js"):
+            k = box.next_k
             if k >= self.samples:
                 self.finish(0, f"run complete: {k} commands, {self.controller.saturations} "
                                f"saturated, {self.rejected} messages rejected")
                 return
-            if k not in self.u:
-                return
-            q1, q2, qd1, qd2 = self.js.pop(k)
-            cmd = self.controller.command(k, k * self.dt, q1, q2, qd1, qd2, self.u.pop(k))
+            q1, q2, qd1, qd2 = box.items["js"][k]
+            if box.has("u") and not self.degraded:
+                u = box.take("u")
+            elif self.degraded:
+                u = self.fallback_u(q1, q2, qd1, qd2)
+            else:
+                if self.since is None:
+                    self.since = time.monotonic()
+                return  # wait for the learner (tick() decides when to stop waiting)
+            self.since = None
+            cmd = self.controller.command(k, k * self.dt, q1, q2, qd1, qd2, u)
             if cmd.saturated:
                 self.get_logger().warning(
                     f"torque saturated at {self.controller.limit} N m (sample {k}, "
                     f"{self.controller.saturations} so far)", throttle_duration_sec=1.0)
             self.last = msg.joint_command(k, self.dt, cmd.tau1, cmd.tau2)
             self.pub.publish(self.last)
-            self.next_k = k + 1
+            box.advance()
             self.progress()
 
     def tick(self) -> None:
-        if self.status is None and self.started and self.waited() > self.x["command_timeout"]:
-            missing = "/joint_states" if self.next_k not in self.js else "/friction_compensation"
-            raise base.NodeExit(1, f"no {missing} for sample {self.next_k} within "
-                                   f"{self.x['command_timeout']} s: is the "
-                                   f"{'plant' if missing == '/joint_states' else 'learner'} "
-                                   f"running?")
+        if self.status is not None or not self.started:
+            return
+        if self.since is not None and self.heard_learner and not self.degraded and \
+                time.monotonic() - self.since > self.x["compensation_timeout"]:
+            self.degraded = True
+            est = (f"the last best-fit estimate mu_e = {self.best[0]:.4f}, sigma_e = "
+                   f"{self.best[1]:.4f}" if self.best != (0.0, 0.0) else "no compensation (u = 0)")
+            self.get_logger().error(
+                f"no /friction_compensation for sample {self.inbox.next_k} within "
+                f"{self.x['compensation_timeout']} s: the learner is lost; running degraded "
+                f"with {est}")
+            self.advance()
+        first = self.last is None  # before the first command the plant may wait for others
+        limit = self.x["startup_timeout" if first else "command_timeout"]
+        if self.waited() > limit:
+            missing = "/friction_compensation" if self.inbox.has("js") else "/joint_states"
+            raise base.NodeExit(1, f"no {missing} for sample {self.inbox.next_k} within "
+                                   f"{limit} s: is the {'learner' if self.inbox.has('js') else 'plant'}"
+                                   f" running?")
 
 
 def main(argv=None) -> None:

@@ -3,7 +3,8 @@
 For each sample k it takes /joint_states and /contact_wrench stamped k, judges the
 candidate it applied at k-1 and publishes u(k) on /friction_compensation, the candidate on
 /learner/candidate, and at the end of each generation its best-fit individual on
-/learner/best. The measurement at the last sample only completes the last judgement.
+/learner/best. The measurement at the last sample only completes the last judgement. A
+learner started mid-run (after a crash) begins a fresh search at the first sample it sees.
 """
 from __future__ import annotations
 
@@ -29,18 +30,24 @@ class LearnerNode(base.GraphNode):
         self.pub_u = self.create_publisher(msg.WrenchStamped, "/friction_compensation", qos)
         self.pub_cand = self.create_publisher(msg.Vector3Stamped, "/learner/candidate", qos)
         self.pub_best = self.create_publisher(msg.Float64MultiArray, "/learner/best", qos)
-        self.js: dict[int, tuple] = {}
-        self.fn: dict[int, float] = {}
-        self.next_k = 0
+        self.inbox = base.Inbox(("js", "fn"), next_k=None)
         self.last_u = None
         self.started = False
-        self.create_subscription(msg.JointState, "/joint_states", self.on_joint_state, qos)
-        self.create_subscription(msg.WrenchStamped, "/contact_wrench", self.on_wrench, qos)
+        self.subs = [self.create_subscription(msg.JointState, "/joint_states", self.on_joint_state,
+                                              qos),
+                     self.create_subscription(msg.WrenchStamped, "/contact_wrench", self.on_wrench,
+                                              qos)]
 
     def start(self) -> None:
+        js, fn = self.subs
         self.wait_matched([("a subscriber of /friction_compensation (the controller)",
-                            lambda: self.pub_u.get_subscription_count() >= 1)],
+                            lambda: self.pub_u.get_subscription_count() >= 1),
+                           ("the publisher of /joint_states (the plant)",
+                            lambda: js.get_publisher_count() >= 1),
+                           ("the publisher of /contact_wrench (the plant)",
+                            lambda: fn.get_publisher_count() >= 1)],
                           self.x["startup_timeout"])
+        self.ready()
         self.started = True
         self.advance()
 
@@ -49,11 +56,14 @@ class LearnerNode(base.GraphNode):
             k, *state = msg.read_joint_state(m, self.dt)
         except msg.MessageError as exc:
             return self.reject("/joint_states", str(exc))
-        if k < self.next_k:
-            if k == self.next_k - 1 and self.last_u is not None:
-                self.pub_u.publish(self.last_u)  # a resent sample: answer it again
+        nk = self.inbox.next_k
+        if nk is not None and k == nk - 1 and self.last_u is not None \
+                and msg.sample_of(self.last_u.header.stamp, self.dt) == k:
+            self.pub_u.publish(self.last_u)  # the plant sent k again: answer it again
             return
-        self.js[k] = tuple(state)
+        why = self.inbox.put("js", k, tuple(state))
+        if why:
+            return self.reject("/joint_states", why)
         self.advance()
 
     def on_wrench(self, m) -> None:
@@ -61,21 +71,28 @@ class LearnerNode(base.GraphNode):
             k, f_n = msg.read_wrench(m, self.dt)
         except msg.MessageError as exc:
             return self.reject("/contact_wrench", str(exc))
-        if k >= self.next_k:
-            self.fn[k] = f_n
-            self.advance()
+        why = self.inbox.put("fn", k, f_n)
+        if why and not (self.inbox.next_k is not None and k == self.inbox.next_k - 1):
+            return self.reject("/contact_wrench", why)
+        self.advance()
 
     def advance(self) -> None:
-        while self.started and self.status is None and self.next_k in self.js \
-                and self.next_k in self.fn:
-            k = self.next_k
-            q1, q2, qd1, qd2 = self.js.pop(k)
-            out = self.learner.step(k, k * self.dt, q1, q2, qd1, qd2, self.fn.pop(k))
+        box = self.inbox
+        while self.started and self.status is None and box.has("js", "fn"):
+            k = box.next_k
+            q1, q2, qd1, qd2 = box.take("js")
+            f_n = box.take("fn")
+            try:
+                out = self.learner.step(k, k * self.dt, q1, q2, qd1, qd2, f_n)
+            except ValueError as exc:  # a measurement the learner cannot use
+                box.advance()
+                self.reject("/joint_states", str(exc))
+                continue
+            box.advance()
+            self.progress()
             if out.generation is not None:
                 g = out.generation
                 self.pub_best.publish(msg.best(g.gen, g.mu, g.sigma, g.fitness))
-            self.next_k = k + 1
-            self.progress()
             if k >= self.samples:
                 self.flush([self.pub_u, self.pub_cand, self.pub_best])
                 best = self.learner.ga.best
@@ -86,14 +103,22 @@ class LearnerNode(base.GraphNode):
             self.last_u = msg.wrench(k, self.dt, out.u, 0.0)
             self.pub_u.publish(self.last_u)
             self.pub_cand.publish(msg.candidate(k, self.dt, out.mu_e, out.sigma_e,
-                                                out.fitness if not math.isnan(out.fitness)
-                                                else -1.0))
+                                                -1.0 if math.isnan(out.fitness) else out.fitness))
 
     def tick(self) -> None:
-        if self.status is None and self.started and self.waited() > self.x["command_timeout"]:
+        if self.status is not None or not self.started:
+            return
+        first = self.last_u is None  # before the first answer the plant may wait for others
+        limit = self.x["startup_timeout" if first else "command_timeout"]
+        if self.waited() > limit:
+            box = self.inbox
+            have = [t for t, n in (("/joint_states", "js"), ("/contact_wrench", "fn"))
+                    if box.next_k is not None and box.next_k in box.items[n]]
             raise base.NodeExit(1, f"no measurement (/joint_states and /contact_wrench) for "
-                                   f"sample {self.next_k} within {self.x['command_timeout']} s: "
-                                   f"is the plant running?")
+                                   f"sample {box.next_k or 0} within {limit} s (have: "
+                                   f"{', '.join(have) or 'neither'}; matched publishers: "
+                                   f"{[s.get_publisher_count() for s in self.subs]}): is the "
+                                   f"plant running?")
 
 
 def main(argv=None) -> None:

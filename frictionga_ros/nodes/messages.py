@@ -46,6 +46,10 @@ class MessageError(ValueError):
     """A message that does not meet the contract; the reason says what is wrong."""
 
 
+# magnitudes beyond these are not measurements of this arm: rejected like NaN
+LIMITS = {"position": 100.0, "velocity": 1e4, "effort": 1e6, "force": 1e6}
+
+
 def dt_ns(dt: float) -> int:
     return int(round(dt * 1e9))
 
@@ -64,10 +68,12 @@ def sample_of(t: Time, dt: float) -> int:
     return ns // step
 
 
-def _finite(name: str, values) -> list[float]:
+def _finite(name: str, values, limit: float) -> list[float]:
     vals = [float(v) for v in values]
     if not all(isfinite(v) for v in vals):
         raise MessageError(f"non-finite {name} {vals}")
+    if not all(abs(v) <= limit for v in vals):
+        raise MessageError(f"implausible {name} {vals} (beyond {limit:g})")
     return vals
 
 
@@ -79,7 +85,7 @@ def _joint_arrays(msg: JointState, fields: tuple[str, ...], what: str) -> list[l
         arr = getattr(msg, f)
         if len(arr) != len(JOINTS):
             raise MessageError(f"{what} has {len(arr)} {f} values, expected {len(JOINTS)}")
-        out.append(_finite(f"{what} {f}", arr))
+        out.append(_finite(f"{what} {f}", arr, LIMITS[f]))
     return out
 
 
@@ -127,7 +133,7 @@ def read_wrench(msg: WrenchStamped, dt: float, field: str = "y"):
     if msg.header.frame_id != SURFACE_FRAME:
         raise MessageError(f"wrench in frame '{msg.header.frame_id}', expected '{SURFACE_FRAME}'")
     k = sample_of(msg.header.stamp, dt)
-    (value,) = _finite("force", [getattr(msg.wrench.force, field)])
+    (value,) = _finite("force", [getattr(msg.wrench.force, field)], LIMITS["force"])
     return k, value
 
 

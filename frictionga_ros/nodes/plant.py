@@ -22,10 +22,12 @@ class PlantNode(base.GraphNode):
         "command_timeout": (2.0, "wall seconds to wait for a torque command before giving up",
                             0.01, 3600.0),
         "startup_timeout": (30.0, "wall seconds to wait for the other nodes at start", 0.1, 3600.0),
-        "expected_subscribers": (2, "subscribers of /joint_states to wait for before sample 0 "
-                                    "(learner, controller; 3 with the recorder)", 1, 100),
+        "wait_for": ("learner,controller", "nodes that must announce themselves ready (on "
+                                           "/frictionga/ready) before sample 0", None, None),
         "resend_period": (0.5, "wall seconds after which an unanswered sample is sent again",
                           0.01, 3600.0),
+        "progress_period": (60.0, "simulated seconds between progress lines in the log", 0.01,
+                            1e6),
     }
 
     def __init__(self):
@@ -39,19 +41,25 @@ class PlantNode(base.GraphNode):
         self.pub_true_wrench = self.create_publisher(msg.WrenchStamped,
                                                      "/ground_truth/contact_wrench", qos)
         self.sub = self.create_subscription(msg.JointState, "/joint_command", self.on_command, qos)
+        self.peers_ready: set[str] = set()
+        self.create_subscription(msg.String, base.READY_TOPIC,
+                                 lambda m: self.peers_ready.add(m.data), msg.LATCHED_QOS)
         self.pace = self.x["real_time_factor"]
         self.sent: tuple = ()
         self.sent_at = 0.0
         self.duplicates = 0
 
     def start(self) -> None:
-        n = self.x["expected_subscribers"]
+        peers = [n.strip() for n in self.x["wait_for"].split(",") if n.strip()]
+        n = len(peers)
         self.wait_matched([
+            (f"{', '.join(peers)} to be ready", lambda: self.peers_ready >= set(peers)),
             (f"{n} subscribers of /joint_states",
              lambda: self.pub_js.get_subscription_count() >= n),
-            ("a subscriber of /contact_wrench", lambda: self.pub_wrench.get_subscription_count() >= 1),
-            ("a publisher of /joint_command (the controller)",
-             lambda: self.count_publishers("/joint_command") >= 1),
+            (f"{n} subscribers of /contact_wrench",
+             lambda: self.pub_wrench.get_subscription_count() >= n),
+            ("the publisher of /joint_command (the controller)",
+             lambda: self.sub.get_publisher_count() >= 1),
         ], self.x["startup_timeout"])
         self.t0 = time.monotonic()
         self.publish_sample()
@@ -62,6 +70,10 @@ class PlantNode(base.GraphNode):
             delay = self.t0 + k * dt / self.pace - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
+        every = max(1, int(round(self.x["progress_period"] / dt)))
+        if k and k % every == 0:
+            self.get_logger().info(f"sample {k} (t = {k * dt:.1f} s) at "
+                                   f"{time.monotonic() - self.t0:.2f} s wall")
         m = plant.measure()
         js = msg.joint_state(k, dt, (m.q1, m.q2), (m.qd1, m.qd2), plant.tau)
         wrench = msg.wrench(k, dt, 0.0, m.f_n)  # friction is not measured: force.x = 0
@@ -102,10 +114,14 @@ class PlantNode(base.GraphNode):
     def tick(self) -> None:
         if self.status is not None or not self.sent:
             return
-        if self.waited() > self.x["command_timeout"]:
+        # before the first command the other nodes may still be finding each other
+        limit = self.x["command_timeout" if self.plant.k else "startup_timeout"]
+        if self.waited() > limit:
             raise base.NodeExit(1, f"no /joint_command for sample {self.plant.k} within "
-                                   f"{self.x['command_timeout']} s: is the controller running?")
+                                   f"{limit} s: is the controller running?")
         if time.monotonic() - self.sent_at > self.x["resend_period"]:
+            self.get_logger().warning(f"no /joint_command for sample {self.plant.k} after "
+                                      f"{self.x['resend_period']} s: sending the sample again")
             for pub, m in zip((self.pub_js, self.pub_wrench), self.sent):
                 pub.publish(m)
             self.sent_at = time.monotonic()

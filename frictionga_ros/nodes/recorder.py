@@ -4,8 +4,8 @@ Raw subscriptions hand over the CDR bytes exactly as rosbag2 stores them; rosbag
 writes them with the type definitions and the publishers' real offered QoS. Every message is
 logged at its simulated time (its stamp; the latest /clock for unstamped ones). Duplicates
 (samples the plant sent again) are dropped by stamp. No message is lost: the recorder
-subscribes to /joint_states last, once every other subscription has its publisher, and the
-plant waits for that subscription before sample 0; all traffic is RELIABLE with a history of
+announces itself ready (/frictionga/ready) once every subscription has matched its
+publisher, and the plant waits for that before sample 0; all traffic is RELIABLE with a history of
 messages.DEPTH samples, so the recorder may lag that far behind without losing any.
 
 custom_data in metadata.yaml: frictionga.params (this run's parameters, JSON),
@@ -105,12 +105,15 @@ class RecorderNode(base.GraphNode):
             self.conn[topic] = self.writer.add_connection(
                 topic, ros_type(msg.TOPICS[topic]), typestore=store, serialization_format="cdr",
                 offered_qos_profiles=offered)
-        # /joint_states last: the plant starts only once it sees this subscription
-        for topic in sorted(topics, key=lambda t: t == "/joint_states"):
+        subs = {}
+        for topic in topics:
             qos = msg.LATCHED_QOS if topic == "/frictionga/parameters" else msg.STREAM_QOS
-            self.create_subscription(msg.TOPICS[topic], topic,
-                                     (lambda data, t=topic: self.on_message(t, data)), qos,
-                                     raw=True)
+            subs[topic] = self.create_subscription(
+                msg.TOPICS[topic], topic, (lambda data, t=topic: self.on_message(t, data)), qos,
+                raw=True)
+        self.wait_matched([(f"its publisher to match {t}", (lambda s=s: s.get_publisher_count() >= 1))
+                           for t, s in subs.items()], self.x["startup_timeout"])
+        self.ready()
         self.get_logger().info(f"recording to {self.path}")
 
     def on_message(self, topic: str, data: bytes) -> None:

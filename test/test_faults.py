@@ -1,0 +1,137 @@
+"""Faults: nodes killed mid-run, safety limits, two graphs at once."""
+import json
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from frictionga_ros import params as P
+from frictionga_ros import runner
+from frictionga_ros.plant import SafetyStop
+from frictionga_ros.procs import Procs, node_argv
+
+from conftest import ROOT, case
+
+RUN_CASE = str(ROOT / "scripts" / "run_case.sh")
+
+
+def alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return not Path(f"/proc/{pid}/stat").read_text().split()[2] == "Z"
+
+
+def start_run(out, *extra):
+    return subprocess.Popen([RUN_CASE, "case1", str(out), "0", "--", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def pids(out):
+    f = Path(out) / "logs" / "pids"
+    return dict(line.split() for line in f.read_text().splitlines()) if f.exists() else {}
+
+
+def wait_for(pred, timeout, what):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if pred():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def plant_log(out):
+    f = Path(out) / "logs" / "plant.log"
+    return f.read_text() if f.exists() else ""
+
+
+@pytest.mark.parametrize("victim", ["plant", "controller", "learner", "recorder"])
+def test_a_node_killed_mid_run(tmp_path, victim):
+    out = tmp_path / "run"
+    # progress lines every 0.5 s of simulated time show the run is under way
+    proc = start_run(out, "-p", "progress_period:=0.5", "-p", "duration:=8.0")
+    try:
+        wait_for(lambda: "sample 250 " in plant_log(out), 90, "the run to start")
+        os.kill(int(pids(out)[victim]), signal.SIGKILL)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode != 0
+    assert f"node '{victim}' failed first (exit status 137): killed by signal 9" in stderr, stderr
+    assert not any(alive(int(p)) for p in pids(out).values())
+    logs = {n: (out / "logs" / f"{n}.log").read_text() for n in pids(out)}
+    assert not any("Traceback" in text for text in logs.values())
+    if victim == "learner":
+        assert "the learner is lost; running degraded" in logs["controller"]
+        assert "run complete: 4000 samples" in logs["plant"]  # the plant went on to the end
+    elif victim == "recorder":
+        assert "run complete: 4000 samples" in logs["plant"]
+        assert "learning complete" in logs["learner"]
+        report = subprocess.run([str(Path(os.sys.executable).parent / "frictionga"), "report",
+                                 str(out / "bag"), "--out", str(tmp_path / "rep")],
+                                capture_output=True, text=True, timeout=60)
+        assert report.returncode == 2 and "INCOMPLETE" in report.stderr
+    else:
+        others = {"plant": ("controller", "learner"), "controller": ("plant", "learner")}[victim]
+        for n in others:
+            assert "within 2.0 s" in logs[n], logs[n]
+
+
+def test_a_restarted_learner_takes_over_again(tmp_path):
+    cfg = P.config_dir() / "case1.yaml"
+    args = ("duration:=10.0", "progress_period:=0.5", "real_time_factor:=1.0")
+    with Procs(tmp_path) as procs:
+        procs.start("learner", node_argv("learner", cfg, *args))
+        procs.start("controller", node_argv("controller", cfg, *args))
+        procs.start("plant", node_argv("plant", cfg, *args))
+        wait_for(lambda: "sample 500 " in procs.log("plant"), 60, "the run to start")
+        procs.signal("learner", signal.SIGKILL)
+        wait_for(lambda: "running degraded" in procs.log("controller"), 30, "degraded mode")
+        procs.start("learner2", node_argv("learner", cfg, *args))
+        status = procs.wait(90, ["plant", "controller", "learner2"])
+    assert status == {"plant": 0, "controller": 0, "learner2": 0}, \
+        procs.log("controller") + procs.log("learner2")
+    assert "the learner answers again" in procs.log("controller")
+    assert "learning complete" in procs.log("learner2")
+
+
+def test_over_compensation_trips_the_normal_force_limit():
+    with pytest.raises(SafetyStop, match="exceeds max_normal_force = 200.0 N"):
+        runner.run(case(mu_max=100.0, sigma_max=100.0))
+
+
+def test_torque_limit_saturates_and_counts():
+    r = runner.run(case(torque_limit=8.0, duration=1.0))
+    assert r.saturations > 0
+    assert np.nanmax(np.abs(r.trace["tau1"])) <= 8.0 and np.nanmax(np.abs(r.trace["tau2"])) <= 8.0
+
+
+def test_the_graph_stops_on_the_normal_force_limit(tmp_path):
+    out = tmp_path / "run"
+    proc = start_run(out, "-p", "mu_max:=100.0", "-p", "sigma_max:=100.0")
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 1
+    assert "node 'plant' failed first (exit status 3): " in stderr
+    assert "safety stop: normal force" in stderr
+    assert not any(alive(int(p)) for p in pids(out).values())
+
+
+def test_two_graphs_at_once_each_equal_their_library_run(tmp_path):
+    runs = [("case2", "1"), ("case4", "2")]
+    procs = [subprocess.Popen([RUN_CASE, name, str(tmp_path / name), seed, "--", "-p",
+                               "duration:=4.0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True) for name, seed in runs]
+    outs = [p.communicate(timeout=240) for p in procs]
+    for (name, seed), p, (_, err) in zip(runs, procs, outs):
+        assert p.returncode == 0, err
+        s = json.loads((tmp_path / name / "summary.json").read_text())
+        ref = runner.run(P.load_case(name, {"seed": int(seed), "duration": 4.0})).summary()
+        assert s["generations"] == ref["generations"] and len(s["generations"]) == 20
