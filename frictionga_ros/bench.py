@@ -30,5 +30,8 @@ def main(args) -> int:
     if args.which == "graph":
         from .graphbench import main as graph_main
         return graph_main(args)
+    if args.which == "soak":
+        from .graphbench import soak
+        return soak(args)
     from .sweep import bench as sweep_bench
     return sweep_bench(args)

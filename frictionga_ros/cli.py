@@ -101,8 +101,14 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter")
     sw.set_defaults(func=cmd_sweep)
 
+    res = sub.add_parser("results", help="docs/results.md from the outputs of reproduce.sh")
+    res.add_argument("rundir", help="the OUTDIR of scripts/reproduce.sh")
+    res.add_argument("--out", default="docs/results.md")
+    res.set_defaults(func=lambda a: __import__("frictionga_ros.results", fromlist=["main"]).main(a))
+
     be = sub.add_parser("bench", help="speed benchmarks; print figures")
-    be.add_argument("which", choices=["core", "graph", "sweep"])
+    be.add_argument("which", choices=["core", "graph", "sweep", "soak"])
+    be.add_argument("--minutes", type=float, default=10.0, help="soak: simulated minutes")
     be.add_argument("--repeat", type=int, default=5)
     be.add_argument("--samples", type=int, default=0, help="graph benchmark: samples per run")
     be.set_defaults(func=cmd_bench)

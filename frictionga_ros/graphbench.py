@@ -59,3 +59,58 @@ def main(args) -> int:
                   f"recorder {rec:6.0f} samples/s ({rec / ring:4.0%}; real time is 500)",
                   flush=True)
     return 0
+
+
+def _rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+def soak(args) -> int:
+    """A long run (default 10 simulated minutes) with the recorder: each node's resident
+    memory and the graph's samples per second, minute by minute."""
+    import time
+    minutes = args.minutes
+    cfg = P.config_dir() / "case1.yaml"
+    common = (f"duration:={minutes * 60.0:.1f}", "progress_period:=60.0")
+    nodes = ("plant", "learner", "controller", "recorder")
+    with tempfile.TemporaryDirectory(prefix="frictionga-soak-") as tmp, \
+            Procs(Path(tmp) / "logs") as procs:
+        procs.start("recorder", node_argv("recorder", cfg, *common, f"path:={tmp}/bag",
+                                          "idle_timeout:=10.0"))
+        procs.start("learner", node_argv("learner", cfg, *common))
+        procs.start("controller", node_argv("controller", cfg, *common))
+        procs.start("plant", node_argv("plant", cfg, *common,
+                                       "wait_for:=learner,controller,recorder"))
+        seen, rows, last_wall = 0, [], 0.0
+        print(f"soak: {minutes} simulated minutes, case 1 with the recorder", flush=True)
+        print("minute  samples/s  " + "  ".join(f"{n:>10s} MB" for n in nodes), flush=True)
+        deadline = time.monotonic() + minutes * 60.0 * 2 + 120
+        while time.monotonic() < deadline:
+            lines = re.findall(r"sample (\d+) \(t = ([\d.]+) s\) at ([\d.]+) s wall",
+                               procs.log("plant"))
+            for k, t, wall in lines[seen:]:
+                rss = [_rss_mb(procs.procs[n].pid) for n in nodes]
+                rate = 30000 / (float(wall) - last_wall)
+                last_wall = float(wall)
+                rows.append((float(t) / 60.0, rate, rss))
+                print(f"{float(t) / 60:6.0f}  {rate:9.0f}  " + "  ".join(f"{r:13.1f}" for r in rss),
+                      flush=True)
+            seen = len(lines)
+            if procs.procs["plant"].poll() is not None:
+                break
+            time.sleep(0.5)
+        status = procs.wait(60)
+    if any(status.values()) or len(rows) < 2:
+        print(f"soak: failed: {status}")
+        return 1
+    first, end = rows[0], rows[-1]
+    for i, n in enumerate(nodes):
+        change = (end[2][i] - first[2][i]) / first[2][i]
+        print(f"{n:10s} RSS after minute 1: {first[2][i]:7.1f} MB, at the end: {end[2][i]:7.1f} MB "
+              f"({change:+.1%}; target within 10 %)")
+    print(f"samples/s: minute 1 {first[1]:.0f}, last minute {end[1]:.0f} "
+          f"({(end[1] - first[1]) / first[1]:+.1%})")
+    return 0

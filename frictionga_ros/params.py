@@ -43,6 +43,8 @@ class Spec:
             return "one of " + ", ".join(self.choices)
         if self.kind is bool:
             return "true or false"
+        if self.kind is str:
+            return "a string"
         kind = "an integer" if self.kind is int else "a number"
         if self.lo is None and self.hi is None:
             return kind

@@ -21,7 +21,7 @@ from .plant import Plant
 from .task import desired_motion
 
 TRACE_FIELDS = ("t", "x1", "x1d", "v", "f_n", "f_t", "f_n_measured", "u", "mu_e", "sigma_e",
-                "tau1", "tau2")
+                "tau1", "tau2", "fitness")  # fitness[k]: F of the candidate of sample k-1
 
 
 @dataclass
@@ -61,6 +61,7 @@ def run(p, oracle: bool = False, progress: Callable[[int, int], None] | None = N
         tr["t"][k], tr["x1"][k], tr["v"][k] = m.t, plant.x1, plant.v
         tr["x1d"][k] = desired_motion(m.t, p.x1d_amplitude, p.x1d_omega)[0]
         tr["f_n"][k], tr["f_t"][k], tr["f_n_measured"][k] = plant.f_n, plant.f_t, m.f_n
+        tr["fitness"][k] = out.fitness
         if k == n:
             break
         u = -plant.f_t if oracle else out.u

@@ -1,6 +1,7 @@
 """Faults: nodes killed mid-run, safety limits, two graphs at once."""
 import json
 import os
+import re
 import signal
 import subprocess
 import time
@@ -101,6 +102,9 @@ def test_a_restarted_learner_takes_over_again(tmp_path):
         procs.log("controller") + procs.log("learner2")
     assert "the learner answers again" in procs.log("controller")
     assert "learning complete" in procs.log("learner2")
+    # real_time_factor 1.0: 10 s simulated took at least 10 s of wall time
+    wall = float(re.search(r"in ([\d.]+) s wall", procs.log("plant")).group(1))
+    assert 9.9 <= wall < 20.0
 
 
 def test_over_compensation_trips_the_normal_force_limit():
@@ -135,3 +139,25 @@ def test_two_graphs_at_once_each_equal_their_library_run(tmp_path):
         s = json.loads((tmp_path / name / "summary.json").read_text())
         ref = runner.run(P.load_case(name, {"seed": int(seed), "duration": 4.0})).summary()
         assert s["generations"] == ref["generations"] and len(s["generations"]) == 20
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_every_node_exits_cleanly_on_a_signal_mid_run(tmp_path, sig):
+    cfg = P.config_dir() / "case1.yaml"
+    args = ("progress_period:=0.5",)
+    with Procs(tmp_path) as procs:
+        procs.start("recorder", node_argv("recorder", cfg, *args, f"path:={tmp_path / 'bag'}"))
+        procs.start("learner", node_argv("learner", cfg, *args))
+        procs.start("controller", node_argv("controller", cfg, *args))
+        procs.start("plant", node_argv("plant", cfg, *args,
+                                       "wait_for:=learner,controller,recorder"))
+        wait_for(lambda: "sample 500 " in procs.log("plant"), 60, "the run to start")
+        for name in ("plant", "controller", "learner", "recorder"):
+            procs.signal(name, sig)
+        status = procs.wait(30)
+        logs = {n: procs.log(n) for n in status}
+    assert status == {"recorder": 0, "learner": 0, "controller": 0, "plant": 0}, logs
+    for name, text in logs.items():
+        assert "Traceback" not in text, name
+        assert f"stopped by signal {signal.Signals(sig).name}" in text, name
+    assert (tmp_path / "bag" / "metadata.yaml").is_file()

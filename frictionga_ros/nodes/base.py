@@ -197,6 +197,42 @@ class Inbox:
         self.next_k += 1
 
 
+class LockStepNode(GraphNode):
+    """A node that answers every sample once all its inputs for it are in (learner,
+    controller). Subclasses set ``inbox``, ``answer_pub`` and implement ``advance()``; the
+    last answer is kept in ``answer`` so that a sample the plant sends again is answered
+    again, never computed twice."""
+
+    inbox: Inbox
+    answer = None
+    answer_pub = None
+    started = False
+
+    def begin(self, checks: list[tuple[str, Callable[[], bool]]]) -> None:
+        """start(): wait for the peers, say so, handle what already came."""
+        self.wait_matched(checks, self.x["startup_timeout"])
+        self.ready()
+        self.started = True
+        self.advance()
+
+    def advance(self) -> None:
+        raise NotImplementedError
+
+    def on_joint_state(self, m) -> None:
+        try:
+            k, *state = msg.read_joint_state(m, self.dt)
+        except msg.MessageError as exc:
+            return self.reject("/joint_states", str(exc))
+        nk = self.inbox.next_k
+        if nk is not None and k == nk - 1 and self.answer is not None:
+            self.answer_pub.publish(self.answer)  # the plant sent k again: answer it again
+            return
+        why = self.inbox.put("js", k, tuple(state))
+        if why:
+            return self.reject("/joint_states", why)
+        self.advance()
+
+
 READY_TOPIC = "/frictionga/ready"
 POLL_AFTER = 0.2  # s without progress after which the subscriptions are polled
 

@@ -21,7 +21,7 @@ from . import messages as msg
 from .learner import TIMEOUT
 
 
-class ControllerNode(base.GraphNode):
+class ControllerNode(base.LockStepNode):
     node_name = "controller"
     extras = {"command_timeout": TIMEOUT,
               "compensation_timeout": (0.5, "wall seconds to wait for u(k) from the learner before "
@@ -35,9 +35,8 @@ class ControllerNode(base.GraphNode):
         self.controller = core.Controller(self.p)
         qos = msg.STREAM_QOS
         self.pub = self.create_publisher(msg.JointState, "/joint_command", qos)
+        self.answer_pub = self.pub
         self.inbox = base.Inbox(("js", "u", "fn"))
-        self.last = None
-        self.started = False
         self.degraded = False
         self.best = (0.0, 0.0)  # the learner's latest best-fit (mu_e, sigma_e)
         self.f_n = -self.p.f_n_desired
@@ -51,29 +50,12 @@ class ControllerNode(base.GraphNode):
         self.create_subscription(msg.Float64MultiArray, "/learner/best", self.on_best, qos)
 
     def start(self) -> None:
-        self.wait_matched([("a subscriber of /joint_command (the plant)",
-                            lambda: self.pub.get_subscription_count() >= 1),
-                           ("the publisher of /joint_states (the plant)",
-                            lambda: self.sub_js.get_publisher_count() >= 1),
-                           ("the publisher of /friction_compensation (the learner)",
-                            lambda: self.sub_u.get_publisher_count() >= 1)],
-                          self.x["startup_timeout"])
-        self.ready()
-        self.started = True
-        self.advance()
-
-    def on_joint_state(self, m) -> None:
-        try:
-            k, *state = msg.read_joint_state(m, self.dt)
-        except msg.MessageError as exc:
-            return self.reject("/joint_states", str(exc))
-        if k == self.inbox.next_k - 1 and self.last is not None:
-            self.pub.publish(self.last)  # the plant sent k again: answer it again
-            return
-        why = self.inbox.put("js", k, tuple(state))
-        if why:
-            return self.reject("/joint_states", why)
-        self.advance()
+        self.begin([("a subscriber of /joint_command (the plant)",
+                     lambda: self.pub.get_subscription_count() >= 1),
+                    ("the publisher of /joint_states (the plant)",
+                     lambda: self.sub_js.get_publisher_count() >= 1),
+                    ("the publisher of /friction_compensation (the learner)",
+                     lambda: self.sub_u.get_publisher_count() >= 1)])
 
     def on_u(self, m) -> None:
         try:
@@ -133,8 +115,8 @@ class ControllerNode(base.GraphNode):
                 self.get_logger().warning(
                     f"torque saturated at {self.controller.limit} N m (sample {k}, "
                     f"{self.controller.saturations} so far)", throttle_duration_sec=1.0)
-            self.last = msg.joint_command(k, self.dt, cmd.tau1, cmd.tau2)
-            self.pub.publish(self.last)
+            self.answer = msg.joint_command(k, self.dt, cmd.tau1, cmd.tau2)
+            self.pub.publish(self.answer)
             box.advance()
             self.progress()
 
@@ -151,7 +133,7 @@ class ControllerNode(base.GraphNode):
                 f"{self.x['compensation_timeout']} s: the learner is lost; running degraded "
                 f"with {est}")
             self.advance()
-        first = self.last is None  # before the first command the plant may wait for others
+        first = self.answer is None  # before the first command the plant may wait for others
         limit = self.x["startup_timeout" if first else "command_timeout"]
         if self.waited() > limit:
             missing = "/friction_compensation" if self.inbox.has("js") else "/joint_states"

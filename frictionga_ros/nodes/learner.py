@@ -17,7 +17,7 @@ from . import messages as msg
 TIMEOUT = (2.0, "wall seconds to wait for the next measurement before giving up", 0.01, 3600.0)
 
 
-class LearnerNode(base.GraphNode):
+class LearnerNode(base.LockStepNode):
     node_name = "learner"
     extras = {"command_timeout": TIMEOUT,
               "startup_timeout": (30.0, "wall seconds to wait for the controller at start", 0.1,
@@ -30,9 +30,8 @@ class LearnerNode(base.GraphNode):
         self.pub_u = self.create_publisher(msg.WrenchStamped, "/friction_compensation", qos)
         self.pub_cand = self.create_publisher(msg.Vector3Stamped, "/learner/candidate", qos)
         self.pub_best = self.create_publisher(msg.Float64MultiArray, "/learner/best", qos)
+        self.answer_pub = self.pub_u
         self.inbox = base.Inbox(("js", "fn"), next_k=None)
-        self.last_u = None
-        self.started = False
         self.subs = [self.create_subscription(msg.JointState, "/joint_states", self.on_joint_state,
                                               qos),
                      self.create_subscription(msg.WrenchStamped, "/contact_wrench", self.on_wrench,
@@ -40,31 +39,12 @@ class LearnerNode(base.GraphNode):
 
     def start(self) -> None:
         js, fn = self.subs
-        self.wait_matched([("a subscriber of /friction_compensation (the controller)",
-                            lambda: self.pub_u.get_subscription_count() >= 1),
-                           ("the publisher of /joint_states (the plant)",
-                            lambda: js.get_publisher_count() >= 1),
-                           ("the publisher of /contact_wrench (the plant)",
-                            lambda: fn.get_publisher_count() >= 1)],
-                          self.x["startup_timeout"])
-        self.ready()
-        self.started = True
-        self.advance()
-
-    def on_joint_state(self, m) -> None:
-        try:
-            k, *state = msg.read_joint_state(m, self.dt)
-        except msg.MessageError as exc:
-            return self.reject("/joint_states", str(exc))
-        nk = self.inbox.next_k
-        if nk is not None and k == nk - 1 and self.last_u is not None \
-                and msg.sample_of(self.last_u.header.stamp, self.dt) == k:
-            self.pub_u.publish(self.last_u)  # the plant sent k again: answer it again
-            return
-        why = self.inbox.put("js", k, tuple(state))
-        if why:
-            return self.reject("/joint_states", why)
-        self.advance()
+        self.begin([("a subscriber of /friction_compensation (the controller)",
+                     lambda: self.pub_u.get_subscription_count() >= 1),
+                    ("the publisher of /joint_states (the plant)",
+                     lambda: js.get_publisher_count() >= 1),
+                    ("the publisher of /contact_wrench (the plant)",
+                     lambda: fn.get_publisher_count() >= 1)])
 
     def on_wrench(self, m) -> None:
         try:
@@ -100,15 +80,15 @@ class LearnerNode(base.GraphNode):
                     f"best of generation {best.gen}: mu_e = {best.mu:.4f}, "
                     f"sigma_e = {best.sigma:.4f}" if best else "no compensation"))
                 return
-            self.last_u = msg.wrench(k, self.dt, out.u, 0.0)
-            self.pub_u.publish(self.last_u)
+            self.answer = msg.wrench(k, self.dt, out.u, 0.0)
+            self.pub_u.publish(self.answer)
             self.pub_cand.publish(msg.candidate(k, self.dt, out.mu_e, out.sigma_e,
                                                 -1.0 if math.isnan(out.fitness) else out.fitness))
 
     def tick(self) -> None:
         if self.status is not None or not self.started:
             return
-        first = self.last_u is None  # before the first answer the plant may wait for others
+        first = self.answer is None  # before the first answer the plant may wait for others
         limit = self.x["startup_timeout" if first else "command_timeout"]
         if self.waited() > limit:
             box = self.inbox

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Reproduce the paper: the five cases and the no-compensation baseline through the node graph
+# with recording (a bag, figures and a summary each), the Table IV sweep in four variants
+# (E_t indexing paper/held x elitism off/on), then docs/results.md from those outputs.
+#
+#   scripts/reproduce.sh [OUTDIR]      (default runs/reproduce; it must not exist yet)
+set -euo pipefail
+source "$(dirname "$0")/env.sh"
+cd "$FRICTIONGA_ROOT"
+out=${1:-runs/reproduce}
+if [ -e "$out" ]; then echo "reproduce: $out exists already; choose a new OUTDIR" >&2; exit 2; fi
+mkdir -p "$out/logs"
+cases=(no_compensation case1 case2 case3 case4 case5)
+i=0
+for c in "${cases[@]}"; do
+  i=$((i + 1))
+  echo "[$i/${#cases[@]}] $c through the node graph" >&2
+  log=$out/logs/$c.log
+  scripts/run_case.sh "$c" "$out/$c" 0 >"$log" 2>&1 || { cat "$log" >&2; exit 1; }
+  grep -E "Table IV|position error" "$log" | sed 's/^/      /' >&2 || true
+done
+for v in "paper false" "held false" "paper true" "held true"; do
+  set -- $v
+  name=$1_$([ "$2" = true ] && echo elite || echo noelite)
+  echo "Table IV sweep: fitness_indexing=$1 elitism=$2" >&2
+  frictionga sweep table-iv --out "$out/table_iv/$name" --set fitness_indexing=$1 --set elitism=$2 \
+    | grep -E "runs with|largest|median|runs in" | sed 's/^/      /' >&2
+done
+frictionga results "$out" --out docs/results.md
