@@ -52,7 +52,7 @@ def run_sweep(groups: list[list], workers: int = 0, progress: bool = True) -> li
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=sum(len(g) for g in groups), unit="run", desc="Table IV", leave=False)
+        bar = tqdm(total=sum(len(g) for g in groups), unit="run", desc="Table IV")
     if workers == 1:
         for i, g in enumerate(groups):
             results[i] = _chunk(g)
