@@ -20,6 +20,7 @@ import numpy as np
 from ._jit import jit
 from .friction import FMAX_RATIO, V_STICK, friction_array, sliding_parts
 from .model import constrained_terms, cartesian_force, robot_array, surface_joint_state
+from .params import ParameterError
 
 
 class SafetyStop(RuntimeError):
@@ -96,7 +97,6 @@ def initial_x1(p) -> float:
     """x1 at rest on the surface with elbow angle q2_initial (Table III: -0.346 m), in m."""
     r2 = p.l1 ** 2 + p.l2 ** 2 + 2.0 * p.l1 * p.l2 * np.cos(p.q2_initial)
     if r2 < p.surface_x2 ** 2:
-        from .params import ParameterError
         raise ParameterError(f"parameter 'q2_initial' = {p.q2_initial} cannot reach the surface "
                              f"x2 = {p.surface_x2}")
     return -sqrt(r2 - p.surface_x2 ** 2)

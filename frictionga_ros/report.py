@@ -87,7 +87,8 @@ def read(path: str | Path, allow_incomplete: bool = False) -> Recording:
         custom = metadata(path).get("custom_data") or {}
         if "frictionga.params" not in custom:
             raise BagError(f"{path} carries no frictionga.params in its metadata custom_data")
-        params = validate(json.loads(custom["frictionga.params"])).as_dict()
+        recorded = validate(json.loads(custom["frictionga.params"]))
+        params = recorded.as_dict()
         complete = custom.get("frictionga.complete") == "true"
         if not complete and not allow_incomplete:
             raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: the run or "
@@ -105,13 +106,7 @@ def read(path: str | Path, allow_incomplete: bool = False) -> Recording:
     counts = {t: len(v) for t, v in data.items()}
     if not data["/ground_truth/joint_states"]:
         raise BagError(f"{path} holds no samples")
-
-    class _P:  # the robot from the recorded parameters
-        pass
-    rp = _P()
-    for k in ("l1", "l2", "m1", "m2", "gravity", "surface_x2"):
-        setattr(rp, k, params[k])
-    robot = robot_array(rp)
+    robot = robot_array(recorded)
     gt = data["/ground_truth/joint_states"]
     gw = data["/ground_truth/contact_wrench"]
     t = np.array([_stamp(m) for m in gt])
