@@ -97,6 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--runs", type=int, default=5, help="runs (seeds 1..runs) per friction pair")
     sw.add_argument("--mu", type=float, action="append",
                     help="true mu values (default 0.1 ... 1.0); sigma = 2 mu")
+    sw.add_argument("--sigma-per-mu", type=float, default=2.0,
+                    help="true sigma = this times mu (Table IV: 2)")
     sw.add_argument("--workers", type=int, default=0, help="processes (0: one per core)")
     sw.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter")
     sw.set_defaults(func=cmd_sweep)

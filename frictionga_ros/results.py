@@ -185,6 +185,21 @@ def write(rundir: Path, out: Path) -> None:
         lines += ["", "The full table for the default settings, run by run beside the paper's: "
                       "[table_iv.md](table_iv.md)."]
 
+    noise = {fn: rundir / "table_iv" / f"noise_fn_{fn}" / "table_iv.json"
+             for fn in ("0.001", "0.01")}
+    if all(f.is_file() for f in noise.values()):
+        lines += ["", "## Noise on the normal force", "",
+                  "The paper (case 2): with noise up to 0.1 %, 0.5 %, 0.1 % on x1, x1dot, f_n "
+                  "the learning still works; with 1 % on f_n, sigma fails while mu is still "
+                  "found. Ours: case 2's noise with 0.1 % and with 1 % on f_n, mu = 0.5, "
+                  "sigma = 2.0, seeds 1-5, Δ over generations 41-50.", "",
+                  "| noise on f_n | Δμ, runs 1-5 | Δσ, runs 1-5 |", "|---|---|---|"]
+        for fn, f in noise.items():
+            (row,) = json.loads(f.read_text())["rows"]
+            lines.append(f"| {float(fn):.1%} | " + ", ".join(f"{r['delta_mu']:.3f}"
+                                                            for r in row["runs"])
+                         + " | " + ", ".join(f"{r['delta_sigma']:.3f}" for r in row["runs"])
+                         + " |")
     lines += ["", "## Where we differ from the paper, and why", ""]
     ev = evidence_figures(figs)
     lines += [

@@ -28,9 +28,9 @@ PAPER_TABLE_IV = {
 }
 
 
-def sweep_params(mus, runs: int, overrides: dict) -> list[list]:
-    """One list of Params per friction pair: seeds 1..runs."""
-    return [[P.load_case("case1", {**overrides, "mu": mu, "sigma": round(2 * mu, 10),
+def sweep_params(mus, runs: int, overrides: dict, sigma_per_mu: float = 2.0) -> list[list]:
+    """One list of Params per friction pair (sigma = sigma_per_mu * mu): seeds 1..runs."""
+    return [[P.load_case("case1", {**overrides, "mu": mu, "sigma": round(sigma_per_mu * mu, 10),
                                    "seed": seed}) for seed in range(1, runs + 1)] for mu in mus]
 
 
@@ -104,7 +104,7 @@ def main(args) -> int:
     mus = tuple(args.mu) if args.mu else MUS
     if args.runs < 1:
         raise P.ParameterError("--runs must be at least 1")
-    groups = sweep_params(mus, args.runs, overrides)  # validates before writing
+    groups = sweep_params(mus, args.runs, overrides, args.sigma_per_mu)  # validates first
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
