@@ -56,7 +56,7 @@ class GraphNode(Node):
 
     def __init__(self, name: str, use_sim_time: bool = True):
         overrides = [Parameter("use_sim_time", value=use_sim_time)]
-        super().__init__(name, parameter_overrides=overrides, start_parameter_services=False)
+        super().__init__(name, parameter_overrides=overrides)
         values = {}
         core = list(P.SPECS.values()) if self.core_params else []
         for spec in core + [P.Spec(n, *e[:2], lo=e[2], hi=e[3])
