@@ -88,7 +88,7 @@ def test_a_node_killed_mid_run(tmp_path, victim):
 
 def test_a_restarted_learner_takes_over_again(tmp_path):
     cfg = P.config_dir() / "case1.yaml"
-    args = ("duration:=10.0", "progress_period:=0.5", "real_time_factor:=1.0")
+    args = ("duration:=15.0", "progress_period:=0.5", "real_time_factor:=1.0")
     with Procs(tmp_path) as procs:
         procs.start("learner", node_argv("learner", cfg, *args))
         procs.start("controller", node_argv("controller", cfg, *args))
@@ -97,14 +97,14 @@ def test_a_restarted_learner_takes_over_again(tmp_path):
         procs.signal("learner", signal.SIGKILL)
         wait_for(lambda: "running degraded" in procs.log("controller"), 30, "degraded mode")
         procs.start("learner2", node_argv("learner", cfg, *args))
-        status = procs.wait(90, ["plant", "controller", "learner2"])
+        status = procs.wait(120, ["plant", "controller", "learner2"])
     assert status == {"plant": 0, "controller": 0, "learner2": 0}, \
         procs.log("controller") + procs.log("learner2")
     assert "the learner answers again" in procs.log("controller")
     assert "learning complete" in procs.log("learner2")
-    # real_time_factor 1.0: 10 s simulated took at least 10 s of wall time
+    # real_time_factor 1.0: 15 s simulated took at least 15 s of wall time
     wall = float(re.search(r"in ([\d.]+) s wall", procs.log("plant")).group(1))
-    assert 9.9 <= wall < 20.0
+    assert 14.9 <= wall < 30.0
 
 
 def test_over_compensation_trips_the_normal_force_limit():
