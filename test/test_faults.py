@@ -70,12 +70,13 @@ def test_a_node_killed_mid_run(tmp_path, victim):
     assert not any(alive(int(p)) for p in pids(out).values())
     logs = {n: (out / "logs" / f"{n}.log").read_text() for n in pids(out)}
     assert not any("Traceback" in text for text in logs.values())
+    every = "\n".join(f"--- {n}\n{text}" for n, text in logs.items())
     if victim == "learner":
-        assert "the learner is lost; running degraded" in logs["controller"]
-        assert "run complete: 4000 samples" in logs["plant"]  # the plant went on to the end
+        assert "the learner is lost; running degraded" in logs["controller"], every
+        assert "run complete: 4000 samples" in logs["plant"], every  # the plant went on
     elif victim == "recorder":
-        assert "run complete: 4000 samples" in logs["plant"]
-        assert "learning complete" in logs["learner"]
+        assert "run complete: 4000 samples" in logs["plant"], every
+        assert "learning complete" in logs["learner"], every
         report = subprocess.run([str(Path(os.sys.executable).parent / "frictionga"), "report",
                                  str(out / "bag"), "--out", str(tmp_path / "rep")],
                                 capture_output=True, text=True, timeout=60)
@@ -83,7 +84,7 @@ def test_a_node_killed_mid_run(tmp_path, victim):
     else:
         others = {"plant": ("controller", "learner"), "controller": ("plant", "learner")}[victim]
         for n in others:
-            assert "within 2.0 s" in logs[n], logs[n]
+            assert "within 2.0 s" in logs[n], every
 
 
 def test_a_restarted_learner_takes_over_again(tmp_path):

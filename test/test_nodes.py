@@ -114,3 +114,14 @@ def test_a_node_without_peers_gives_up_and_says_what_it_waited_for():
     proc = run_node("controller", "-p", "startup_timeout:=1.0")
     assert proc.returncode == 1
     assert "waiting for a subscriber of /joint_command (the plant)" in proc.stderr
+
+
+def test_a_fresh_inbox_starts_at_the_first_complete_sample():
+    from frictionga_ros.nodes.base import Inbox
+    box = Inbox(("js", "fn"), next_k=None)
+    box.put("js", 7, "a")  # its wrench was lost
+    box.put("js", 8, "b")
+    assert not box.has("js", "fn")
+    box.put("fn", 8, "w")
+    assert box.has("js", "fn") and box.next_k == 8 and 7 not in box.items["js"]
+    assert box.put("js", 3, "old") is not None  # behind, once started

@@ -175,8 +175,12 @@ class Inbox:
 
     def put(self, name: str, k: int, value) -> str | None:
         """Keep ``value`` for sample k; the reason if it is refused."""
-        if self.next_k is None:
-            self.next_k = k
+        if self.next_k is None:  # not started: keep the latest DEPTH samples of each input
+            box = self.items[name]
+            box[k] = value
+            while len(box) > msg.DEPTH:
+                box.pop(min(box))
+            return None
         if k < self.next_k:
             return f"sample {k} is behind the current sample {self.next_k}"
         if k > self.next_k + msg.DEPTH:
@@ -185,7 +189,15 @@ class Inbox:
         return None
 
     def has(self, *names: str) -> bool:
-        return self.next_k is not None and all(self.next_k in self.items[n] for n in names)
+        if self.next_k is None:  # start at the first sample for which every input is in
+            common = set.intersection(*(set(self.items[n]) for n in self.items))
+            if not common:
+                return False
+            self.next_k = min(common)
+            for box in self.items.values():
+                for k in [k for k in box if k < self.next_k]:
+                    del box[k]
+        return all(self.next_k in self.items[n] for n in names)
 
     def take(self, name: str):
         return self.items[name].pop(self.next_k)
