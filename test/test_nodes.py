@@ -116,12 +116,17 @@ def test_a_node_without_peers_gives_up_and_says_what_it_waited_for():
     assert "waiting for a subscriber of /joint_command (the plant)" in proc.stderr
 
 
-def test_a_fresh_inbox_starts_at_the_first_complete_sample():
+def test_a_fresh_inbox_starts_at_the_latest_complete_sample():
     from frictionga_ros.nodes.base import Inbox
     box = Inbox(("js", "fn"), next_k=None)
-    box.put("js", 7, "a")  # its wrench was lost
-    box.put("js", 8, "b")
-    assert not box.has("js", "fn")
-    box.put("fn", 8, "w")
+    box.put("js", 6, "a")
+    box.put("js", 7, "b")  # its wrench was lost
+    box.put("fn", 6, "v")
+    box.put("js", 8, "c")
+    assert box.has("js", "fn") and box.next_k == 6  # the only complete one so far
+    box = Inbox(("js", "fn"), next_k=None)
+    for k in (6, 7, 8):
+        box.put("js", k, "x")
+        box.put("fn", k, "y")
     assert box.has("js", "fn") and box.next_k == 8 and 7 not in box.items["js"]
     assert box.put("js", 3, "old") is not None  # behind, once started

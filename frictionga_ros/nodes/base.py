@@ -166,8 +166,8 @@ class GraphNode(Node):
 
 class Inbox:
     """The inputs of a lock-step node, by sample: what arrives for sample next_k and later
-    waits here until everything for next_k is in. ``next_k = None`` starts at the first
-    sample seen (a node restarted mid-run)."""
+    waits here until everything for next_k is in. ``next_k = None`` starts at the latest
+    sample for which all inputs are in (a node restarted mid-run)."""
 
     def __init__(self, names: tuple[str, ...], next_k: int | None = 0):
         self.items: dict[str, dict[int, object]] = {n: {} for n in names}
@@ -189,11 +189,13 @@ class Inbox:
         return None
 
     def has(self, *names: str) -> bool:
-        if self.next_k is None:  # start at the first sample for which every input is in
+        if self.next_k is None:
+            # start at the latest sample for which every input is in: a node restarted
+            # mid-run answers the current sample instead of a backlog its queues may drop
             common = set.intersection(*(set(self.items[n]) for n in self.items))
             if not common:
                 return False
-            self.next_k = min(common)
+            self.next_k = max(common)
             for box in self.items.values():
                 for k in [k for k in box if k < self.next_k]:
                     del box[k]
