@@ -84,7 +84,7 @@ def test_a_node_killed_mid_run(tmp_path, victim):
     else:
         others = {"plant": ("controller", "learner"), "controller": ("plant", "learner")}[victim]
         for n in others:
-            assert "within 2.0 s" in logs[n], every
+            assert "within 5.0 s" in logs[n], every
 
 
 def test_a_restarted_learner_takes_over_again(tmp_path):

@@ -48,8 +48,10 @@ class ControllerNode(base.LockStepNode):
                                               self.on_u, qos)
         self.create_subscription(msg.WrenchStamped, "/contact_wrench", self.on_wrench, qos)
         self.create_subscription(msg.Float64MultiArray, "/learner/best", self.on_best, qos)
-        # compile (or load) the degraded path's kernels now, not when the learner is lost
+        # compile (or load) every kernel now, the degraded path's too, not in the lock-step
         compensation(0.0, 0.0, -1.0, task_state(0.0, -1.0, 0.0, 0.0, self.controller.robot)[2])
+        self.controller.command(-1, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0)
+        self.controller.saturations = 0
 
     def start(self) -> None:
         self.begin([("a subscriber of /joint_command (the plant)",

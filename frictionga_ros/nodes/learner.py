@@ -14,7 +14,9 @@ from .. import learner as core
 from . import base
 from . import messages as msg
 
-TIMEOUT = (2.0, "wall seconds to wait for the next measurement before giving up", 0.01, 3600.0)
+# 5 s, not 2: when a reliable subscriber dies (a killed recorder), Fast DDS was seen here
+# to hold the publisher for about 2.5 s before it moves on
+TIMEOUT = (5.0, "wall seconds to wait for the next measurement before giving up", 0.01, 3600.0)
 
 
 class LearnerNode(base.LockStepNode):
@@ -31,6 +33,11 @@ class LearnerNode(base.LockStepNode):
         self.pub_cand = self.create_publisher(msg.Vector3Stamped, "/learner/candidate", qos)
         self.pub_best = self.create_publisher(msg.Float64MultiArray, "/learner/best", qos)
         self.answer_pub = self.pub_u
+        # compile (or load) the learner's kernels before the lock-step starts
+        robot = self.learner.robot
+        now = core.observe(0.0, -1.0, 0.0, 0.0, 0.0, 0.3, 0.5, robot)
+        core.judge(now, now, -10.0, 0.002, 50.0, 50.0, 10.0, 1.0, 0.01, False)
+        core.compensation(0.0, 0.0, -10.0, 0.0)
         self.inbox = base.Inbox(("js", "fn"), next_k=None)
         self.subs = [self.create_subscription(msg.JointState, "/joint_states", self.on_joint_state,
                                               qos),

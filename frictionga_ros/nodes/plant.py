@@ -19,7 +19,7 @@ class PlantNode(base.GraphNode):
     extras = {
         "real_time_factor": (0.0, "0: as fast as the graph can; 1.0: samples paced to the wall "
                                   "clock at 1/dt", 0.0, 100.0),
-        "command_timeout": (2.0, "wall seconds to wait for a torque command before giving up",
+        "command_timeout": (5.0, "wall seconds to wait for a torque command before giving up",
                             0.01, 3600.0),
         "startup_timeout": (30.0, "wall seconds to wait for the other nodes at start", 0.1, 3600.0),
         "wait_for": ("learner,controller", "nodes that must announce themselves ready (on "
@@ -44,6 +44,10 @@ class PlantNode(base.GraphNode):
         self.peers_ready: set[str] = set()
         self.create_subscription(msg.String, base.READY_TOPIC,
                                  lambda m: self.peers_ready.add(m.data), msg.LATCHED_QOS)
+        # compile (or load) every kernel before the lock-step starts, so that no sample waits
+        plant = self.plant
+        core.integrate_sample(plant.x1, 0.0, 0.0, 0.0, self.dt, 1, plant.robot, plant.fp)
+        core.measurement(plant.x1, 0.0, -1.0, 0.0, 0.0, 0.0, plant.noise, True, plant.robot)
         self.pace = self.x["real_time_factor"]
         self.sent: tuple = ()
         self.sent_at = 0.0

@@ -67,7 +67,7 @@ class RecorderNode(base.GraphNode):
     node_name = "recorder"
     extras = {
         "path": ("", "bag folder to create; empty: bags/<case>_<date-time>", None, None),
-        "idle_timeout": (2.0, "wall seconds without any message, once the run has begun, after "
+        "idle_timeout": (5.0, "wall seconds without any message, once the run has begun, after "
                               "which the recording is closed as incomplete", 0.01, 3600.0),
         "startup_timeout": (30.0, "wall seconds to wait for the publishers at start", 0.1, 3600.0),
     }
