@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -59,6 +58,11 @@ def cmd_report(args) -> int:
     return report.main(args)
 
 
+def cmd_results(args) -> int:
+    from . import results
+    return results.main(args)
+
+
 def cmd_sweep(args) -> int:
     from . import sweep
     return sweep.main(args)
@@ -106,7 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
     res = sub.add_parser("results", help="docs/results.md from the outputs of reproduce.sh")
     res.add_argument("rundir", help="the OUTDIR of scripts/reproduce.sh")
     res.add_argument("--out", default="docs/results.md")
-    res.set_defaults(func=lambda a: __import__("frictionga_ros.results", fromlist=["main"]).main(a))
+    res.set_defaults(func=cmd_results)
 
     be = sub.add_parser("bench", help="speed benchmarks; print figures")
     be.add_argument("which", choices=["core", "graph", "sweep", "soak"])

@@ -3,7 +3,6 @@
 One run of the whole learning period (5,000 samples) serves every test in this module.
 """
 import json
-import subprocess
 from pathlib import Path
 
 import numpy as np

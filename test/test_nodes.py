@@ -1,9 +1,7 @@
 """The nodes' message handling, in process (callbacks called directly), and their start-up
 checks of parameters (as separate processes)."""
 import math
-import os
 import subprocess
-import sys
 
 import pytest
 

@@ -1,8 +1,4 @@
 """The parameter table, the case files, and bad input."""
-import json
-import subprocess
-import sys
-
 import pytest
 
 from frictionga_ros import params as P

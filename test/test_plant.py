@@ -1,15 +1,12 @@
 """The plant and the inner loop: tracking without friction, with friction, with ideal
 compensation, and static friction (eq 10)."""
-import math
-
 import numpy as np
 import pytest
 
 from frictionga_ros import model as M
 from frictionga_ros import runner
 from frictionga_ros.friction import friction_array, sliding_friction, compensation
-from frictionga_ros.plant import Plant, SafetyStop, integrate_sample, initial_x1, \
-    surface_acceleration
+from frictionga_ros.plant import Plant, SafetyStop, integrate_sample, initial_x1
 
 from conftest import case
 

@@ -66,7 +66,7 @@ class GraphNode(Node):
                     spec.name, spec.default, _descriptor(spec)).value
             except (InvalidParameterValueException, InvalidParameterTypeException,
                     ParameterException) as exc:
-                given = self._given(spec.name)
+                given = getattr(self._parameter_overrides.get(spec.name), "value", "?")
                 raise NodeExit(2, f"parameter '{spec.name}' = {given!r} is not accepted: it "
                                   f"takes {spec.accepts()} ({type(exc).__name__})") from None
         self.x = {n: values.pop(n) for n in self.extras}
@@ -85,11 +85,6 @@ class GraphNode(Node):
             pub.publish(String(data=json.dumps({"node": self.get_name(),
                                                 "params": {**self.p.as_dict(), **self.x}})))
             self._param_pub = pub
-
-    def _given(self, name: str):
-        overrides = self._parameter_overrides if hasattr(self, "_parameter_overrides") else {}
-        par = overrides.get(name)
-        return par.value if par is not None else "?"
 
     def progress(self) -> None:
         """The node's peers answered: reset the watchdog."""

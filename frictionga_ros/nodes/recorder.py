@@ -15,11 +15,9 @@ from __future__ import annotations
 
 import json
 import struct
-import time
 from datetime import datetime
 from pathlib import Path
 
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, ReliabilityPolicy
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
 from rosbags.rosbag2 import StoragePlugin, Writer
