@@ -6,4 +6,5 @@
     friction_model: coulomb_viscous
     mu: 0.5
     sigma: 2.0
-    compensation: ga
+    compensation: learner
+    learner: ga

@@ -9,4 +9,5 @@
     noise_x1dot: 0.005
     noise_f_n: 0.001
     noise_relative: true
-    compensation: ga
+    compensation: learner
+    learner: ga

@@ -9,4 +9,5 @@
     stribeck_c1: 1.0
     stribeck_c2: 0.01
     stribeck_c3: 1.0
-    compensation: ga
+    compensation: learner
+    learner: ga

@@ -6,4 +6,5 @@
     mu: 0.5
     sigma: 2.0
     h_error: 0.01
-    compensation: ga
+    compensation: learner
+    learner: ga

@@ -7,4 +7,5 @@
     sigma: 2.0
     position_variation: 0.05
     position_wavelength: 0.1
-    compensation: ga
+    compensation: learner
+    learner: ga

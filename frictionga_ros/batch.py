@@ -5,7 +5,7 @@ The physics and the learner's arithmetic are the kernels the objects use (measur
 observe, judge, compensation, computed_torque, saturate, integrate_sample), in the same order
 with the same random numbers, so each run equals ``frictionga sim`` with its parameters bit
 for bit (tested). Only the GA's breeding stays in Python (SimpleGA.tell_generation), once per
-generation per run. Runs of the learning period (duration 0) with compensation ``ga`` only.
+generation per run. Runs of the learning period (duration 0) with the paper's learner ``ga`` only.
 """
 from __future__ import annotations
 
@@ -72,10 +72,10 @@ def run_batch(plist: list) -> list[dict]:
     """Summaries (summary.json schema) of the runs of ``plist``, in order."""
     t_start = time.perf_counter()
     p0 = plist[0]
-    fixed = ("population", "generations", "dt", "substeps", "duration", "compensation")
+    fixed = ("population", "generations", "dt", "substeps", "duration", "compensation", "learner")
     for p in plist:
-        if p.duration != 0.0 or p.compensation != "ga":
-            raise ValueError("the batch engine runs learning periods (duration 0, compensation ga)")
+        if p.duration != 0.0 or p.compensation != "learner" or p.learner != "ga":
+            raise ValueError("the batch engine runs learning periods (duration 0, the paper's learner ga)")
         if any(getattr(p, f) != getattr(p0, f) for f in fixed):
             raise ValueError("a batch shares " + ", ".join(fixed))
         for f in ("l1", "l2", "m1", "m2", "gravity", "surface_x2", "g_v", "g_e", "h_error",

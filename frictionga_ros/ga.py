@@ -1,7 +1,8 @@
 """A simple genetic algorithm (Goldberg 1989, the paper's ref. 14), driven one individual at a time.
 
 Binary strings of N_mu + N_sigma bits code (mu_e, sigma_e) on the box Omega (section 3.2).
-Each generation: fitness-proportional (roulette) reproduction of N parents, mating of
+Each generation: fitness-proportional (roulette) reproduction of N parents (or, for the
+learners beside the paper's, tournaments of two), mating of
 consecutive pairs with single-point crossover at probability p_c, bitwise mutation at
 probability p_m; optionally the best individual is carried over unchanged (elitism).
 
@@ -45,6 +46,13 @@ def roulette(fitness: np.ndarray, draws: np.ndarray) -> np.ndarray:
     return np.minimum(np.searchsorted(cdf, draws, side="right"), len(fitness) - 1)
 
 
+def tournament(fitness: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """Indices of the fitter of each pair of drawn indices (a tournament of two; ties: the
+    first)."""
+    a, b = pairs[:, 0], pairs[:, 1]
+    return np.where(fitness[a] >= fitness[b], a, b)
+
+
 def crossover(parents: np.ndarray, do: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Single-point crossover of rows (0,1), (2,3), ...; pair i swaps tails from points[i] on
     where do[i]. An odd last row passes unchanged."""
@@ -63,13 +71,17 @@ class SimpleGA:
 
     def __init__(self, population: int, generations: int, bits_mu: int, bits_sigma: int,
                  box: tuple[float, float, float, float], crossover_probability: float,
-                 mutation_probability: float, elitism: bool, rng: np.random.Generator):
+                 mutation_probability: float, elitism: bool, rng: np.random.Generator,
+                 selection: str = "roulette"):
         self.n, self.generations = int(population), int(generations)
         self.bits_mu, self.bits_sigma = int(bits_mu), int(bits_sigma)
         self.box = tuple(float(b) for b in box)
         self.p_c, self.p_m, self.elitism = float(crossover_probability), \
             float(mutation_probability), bool(elitism)
         self.rng = rng
+        if selection not in ("roulette", "tournament"):
+            raise ValueError(f"unknown selection {selection!r}")
+        self.selection = selection
         self.pop = rng.integers(0, 2, (self.n, self.bits_mu + self.bits_sigma), dtype=np.uint8)
         self._decode()
         self.fitness = np.zeros(self.n)
@@ -134,7 +146,10 @@ class SimpleGA:
 
     def _breed(self, fitness: np.ndarray, j_best: int) -> None:
         n, n_bits, rng = self.n, self.pop.shape[1], self.rng
-        parents = self.pop[roulette(fitness, rng.random(n))]
+        if self.selection == "roulette":
+            parents = self.pop[roulette(fitness, rng.random(n))]
+        else:
+            parents = self.pop[tournament(fitness, rng.integers(0, n, (n, 2)))]
         pairs = n // 2
         do = rng.random(pairs) < self.p_c
         points = rng.integers(1, n_bits, pairs) if n_bits > 1 else np.ones(pairs, dtype=np.int64)

@@ -1,10 +1,19 @@
-"""The outer loop: the on-line genetic friction learner of section 3.2 (Fig. 3).
+"""The outer loop: the friction learners, and the paper's on-line genetic learner of section 3.2.
 
-At each sample k the learner receives the measured joint state and normal force, judges the
-candidate it applied over sample k-1 (eqs 16-19), and answers with the compensation force
-u(k) = mu_e |f_n(k)| sgn(x1dot(k)) + sigma_e x1dot(k) of the next candidate. One generation
-takes N samples; after N_gen generations (the learning period, eq 20) it holds the best-fit
-pair of the last generation.
+Every learner has one interface (:class:`FrictionLearner`): at each sample k it receives the
+measured joint state and normal force and answers with the compensation force
+u(k) = mu_e |f_n(k)| sgn(x1dot(k)) + sigma_e x1dot(k) of its current (mu_e, sigma_e); once per
+window of N samples (a GA generation, 0.2 s) it reports an estimate, the paper's "best-fit
+value"; after the learning period of N * N_gen samples (eq 20) it holds its last estimate.
+The parameter ``learner`` picks one (:func:`make_learner`):
+
+- ``ga`` (:class:`PaperGA`): the paper's, as printed: one candidate per sample, judged on the
+  next sample by eqs 16-19;
+- ``ga_regression`` (:class:`frictionga_ros.regression.RegressionGA`), ``rls``
+  (:class:`frictionga_ros.regression.RLS`): the friction force reconstructed from every sample
+  (eq 14), a GA and recursive least squares on it;
+- ``adaptive`` (:class:`frictionga_ros.adaptive.Adaptive`): a Lyapunov adaptive law on the
+  tracking error.
 """
 from __future__ import annotations
 
@@ -47,21 +56,122 @@ class Output:
     mu_e: float
     sigma_e: float
     learning: bool  # (mu_e, sigma_e) is a candidate under test, not the held best
-    generation: Best | None  # set at the sample that completed a generation
+    generation: Best | None  # set at the sample that completed a generation (window)
     fitness: float  # F of the candidate judged at this sample (nan if none)
 
 
-class Learner:
-    """One individual per sample, see the module docstring."""
+class FrictionLearner:
+    """What every learner has: see the module docstring. ``history`` holds one estimate per
+    completed window, ``best`` the latest."""
 
-    def __init__(self, p, rng: np.random.Generator | None = None):
+    history: list[Best]
+
+    def __init__(self, p):
         self.p = p
         self.robot = robot_array(p)
-        self.enabled = p.compensation == "ga"
+        self.enabled = p.compensation == "learner"
+        self.dt = float(p.dt)
+
+    @property
+    def best(self) -> Best | None:
+        return self.history[-1] if self.history else None
+
+    def observe(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
+                f_n: float) -> tuple:
+        """observe() of a measurement; ValueError for one the learner cannot use."""
+        values = (t, q1, q2, qd1, qd2, f_n)
+        if not all(isfinite(x) for x in values):
+            raise ValueError(f"non-finite measurement at sample {k}: t, q1, q2, qd1, qd2, f_n = "
+                             f"{values}")
+        p = self.p
+        now = observe(q1, q2, qd1, qd2, t, p.x1d_amplitude, p.x1d_omega, self.robot)
+        worst_u = p.mu_max * abs(f_n) + p.sigma_max * abs(now[0])
+        if not (all(isfinite(x) for x in now) and isfinite(worst_u)):
+            raise ValueError(f"measurement at sample {k} gives a non-finite model state "
+                             f"(x1dot, e, edot, x1d_ddot, M_t) = {now}: refused")
+        return now
+
+    def step(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
+             f_n: float) -> Output:
+        raise NotImplementedError
+
+    def warm_up(self) -> None:
+        """Compile (or load from numba's cache) every kernel the learner calls, changing no
+        state: a node calls this before the lock-step, so that no sample waits for it."""
+        now = observe(0.0, -1.0, 0.0, 0.0, 0.0, 0.3, 0.5, self.robot)
+        compensation(0.0, 0.0, -10.0, now[0])
+
+
+class EstimatingLearner(FrictionLearner):
+    """A learner that refines one estimate theta = (mu_e, sigma_e) from sample to sample and
+    applies it: :meth:`update` sees the measurements of samples k-1 and k (:class:`Seen`) and
+    u(k-1); the estimate at the end of each window of N samples is its "best-fit value"."""
+
+    def __init__(self, p):
+        super().__init__(p)
+        self.n, self.generations = int(p.population), int(p.generations)
+        self.box = (float(p.mu_min), float(p.mu_max), float(p.sigma_min), float(p.sigma_max))
+        self.theta = self.project(0.0, 0.0)
+        self.history = []
+        self._prev = None  # (Seen, u) of the previous sample while learning
+
+    def project(self, mu_e: float, sigma_e: float) -> tuple[float, float]:
+        """(mu_e, sigma_e) clipped to the search box Omega."""
+        lo_mu, hi_mu, lo_s, hi_s = self.box
+        return min(hi_mu, max(lo_mu, mu_e)), min(hi_s, max(lo_s, sigma_e))
+
+    def update(self, k: int, prev: "Seen", u: float, now: "Seen") -> None:
+        raise NotImplementedError
+
+    def estimate(self) -> tuple[float, float]:
+        """The (mu_e, sigma_e) applied now."""
+        return self.project(*self.theta)
+
+    def close_window(self, gen: int) -> Best:
+        """The estimate of window ``gen`` (from 1), appended to the history."""
+        mu_e, sigma_e = self.estimate()
+        self.history.append(Best(gen, mu_e, sigma_e, float("nan")))
+        return self.history[-1]
+
+    def step(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
+             f_n: float) -> Output:
+        obs = self.observe(k, t, q1, q2, qd1, qd2, f_n)
+        if not self.enabled:
+            return Output(k, 0.0, 0.0, 0.0, False, None, float("nan"))
+        now = Seen(t, q1, q2, qd1, qd2, f_n, obs)
+        window = None
+        if self._prev is not None:
+            self.update(k, self._prev[0], self._prev[1], now)
+            if k % self.n == 0:
+                window = self.close_window(k // self.n)
+        learning = k < self.n * self.generations
+        mu_e, sigma_e = self.estimate()
+        u = compensation(mu_e, sigma_e, f_n, obs[0])
+        self._prev = (now, u) if learning else None
+        return Output(k, u, mu_e, sigma_e, learning, window, float("nan"))
+
+
+@dataclass(frozen=True)
+class Seen:
+    """A measurement as a learner keeps it: time (s), joint state (rad, rad/s), measured f_n
+    (N) and its observation (x1dot, e, edot, x1d_ddot, M_t)."""
+    t: float
+    q1: float
+    q2: float
+    qd1: float
+    qd2: float
+    f_n: float
+    obs: tuple
+
+
+class PaperGA(FrictionLearner):
+    """The paper's learner: one GA individual per sample, see the module docstring."""
+
+    def __init__(self, p, rng: np.random.Generator | None = None):
+        super().__init__(p)
         self.ga = SimpleGA.from_params(p, rng if rng is not None else np.random.default_rng(
             [p.seed, 2]))
         self.indexing = INDEXINGS.index(p.fitness_indexing)
-        self.dt = float(p.dt)
         self._prev = None  # (M_t, v, e, edot, a_d) at the sample of the pending candidate
         self.held = (0.0, 0.0)  # (mu_e, sigma_e) once learning is over
 
@@ -69,25 +179,23 @@ class Learner:
     def history(self) -> list[Best]:
         return self.ga.history
 
+    def warm_up(self) -> None:
+        super().warm_up()
+        now = observe(0.0, -1.0, 0.0, 0.0, 0.0, 0.3, 0.5, self.robot)
+        judge(now, now, -10.0, 0.002, 50.0, 50.0, 10.0, 1.0, 0.01, False)
+
     def step(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
              f_n: float) -> Output:
-        values = (t, q1, q2, qd1, qd2, f_n)
-        if not all(isfinite(x) for x in values):
-            raise ValueError(f"non-finite measurement at sample {k}: t, q1, q2, qd1, qd2, f_n = "
-                             f"{values}")
+        now = self.observe(k, t, q1, q2, qd1, qd2, f_n)
         p = self.p
         if not self.enabled:
             return Output(k, 0.0, 0.0, 0.0, False, None, float("nan"))
-        now = observe(q1, q2, qd1, qd2, t, p.x1d_amplitude, p.x1d_omega, self.robot)
         score = float("nan")
         if self._prev is not None:
             score = judge(self._prev, now, f_n, self.dt, p.g_v, p.g_e, p.f_n_desired, p.delta1,
                           p.delta2, self.indexing == HELD)
-        worst_u = p.mu_max * abs(f_n) + p.sigma_max * abs(now[0])
-        if not (all(isfinite(x) for x in now) and isfinite(worst_u)
-                and (self._prev is None or isfinite(score))):
-            raise ValueError(f"measurement at sample {k} gives a non-finite model state "
-                             f"(x1dot, e, edot, x1d_ddot, M_t) = {now}: refused")
+        if not (self._prev is None or isfinite(score)):
+            raise ValueError(f"measurement at sample {k} gives a non-finite fitness: refused")
         best = None
         if self._prev is not None:
             best = self.ga.tell(score)
@@ -102,3 +210,22 @@ class Learner:
             mu_e, sigma_e = self.held
         return Output(k, compensation(mu_e, sigma_e, f_n, now[0]), mu_e, sigma_e, learning, best,
                       score)
+
+
+Learner = PaperGA  # the name of version 0.1
+
+
+def make_learner(p, rng: np.random.Generator | None = None) -> FrictionLearner:
+    """The learner the parameter ``learner`` names."""
+    if p.learner == "ga":
+        return PaperGA(p, rng)
+    if p.learner == "rls":
+        from .regression import RLS
+        return RLS(p)
+    if p.learner == "ga_regression":
+        from .regression import RegressionGA
+        return RegressionGA(p, rng)
+    if p.learner == "adaptive":
+        from .adaptive import Adaptive
+        return Adaptive(p)
+    raise ValueError(f"unknown learner {p.learner!r}")

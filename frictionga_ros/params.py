@@ -88,7 +88,9 @@ class Spec:
 
 
 FRICTION_MODELS = ("none", "coulomb_viscous", "stribeck", "position_dependent")
-COMPENSATIONS = ("ga", "none")
+COMPENSATIONS = ("learner", "none")
+LEARNERS = ("ga", "ga_regression", "rls", "adaptive")
+SELECTIONS = ("tournament", "roulette")
 INDEXINGS = ("paper", "held")
 
 _S = Spec
@@ -157,8 +159,12 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     _S("torque_limit", 500.0, "joint torque saturation of the controller in N m", 0.0, 1e6,
        lo_open=True, group="controller"),
     # the outer loop, section 3.2, Table II
-    _S("compensation", "ga", "source of u: the genetic learner, or none (u = 0)",
+    _S("compensation", "learner", "source of u: the learner chosen by 'learner', or none "
+       "(u = 0); 'ga' is read as 'learner' (bags and files of version 0.1)",
        choices=COMPENSATIONS, group="learner"),
+    _S("learner", "ga", "the friction learner: ga (the paper's, section 3.2), ga_regression (a "
+       "GA judged by the friction residual over all recorded samples), rls (recursive least "
+       "squares), adaptive (Lyapunov adaptive law)", choices=LEARNERS, group="learner"),
     _S("population", 100, "population size N (Table II)", 2, 100000, group="learner"),
     _S("generations", 50, "number of generations N_gen (Table II)", 1, 100000, group="learner"),
     _S("crossover_probability", 0.98, "single-point crossover probability (Table II)", 0.0, 1.0,
@@ -179,6 +185,29 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        group="learner"),
     _S("fitness_indexing", "paper", "time index of the errors in E_t (eq 17): paper (k+1) or held "
        "(k, consistent with the held torque)", choices=INDEXINGS, group="learner"),
+    # the learners beside the paper's GA (docs/learners.md)
+    _S("regression_v_min", 0.01, "rls, ga_regression: samples whose measured |x1dot| at either "
+       "end is below this (m/s), or whose velocity changes sign, are left out of the friction "
+       "regression (stick, breakaway)", 0.0, 10.0, group="learner"),
+    _S("rls_forgetting", 1.0, "rls: forgetting factor lambda per regression sample (1: none)",
+       0.5, 1.0, group="learner"),
+    _S("rls_p0", 100.0, "rls: initial covariance P(0) = p0 I of the estimate (mu_e, sigma_e)",
+       0.0, 1e12, lo_open=True, group="learner"),
+    _S("rga_selection", "tournament", "ga_regression: selection of parents, tournament (of two) "
+       "or roulette (fitness-proportional, as the paper's GA)", choices=SELECTIONS,
+       group="learner"),
+    _S("rga_mutation_probability", 0.05, "ga_regression: bitwise mutation probability (the "
+       "paper's 0.002 lets the population collapse early on the valley of the residual)",
+       0.0, 1.0, group="learner"),
+    _S("rga_elitism", True, "ga_regression: copy the best individual into the next generation",
+       group="learner"),
+    _S("adaptive_lambda", 5.0, "adaptive: lambda in 1/s of the tracking error s = edot + lambda e "
+       "(below g_v, so the error dynamics stay strictly positive real)", 0.0, 1e4,
+       lo_open=True, group="learner"),
+    _S("adaptive_gamma_mu", 5.0, "adaptive: adaptation gain Gamma of mu_e, in 1/(N m)",
+       0.0, 1e9, group="learner"),
+    _S("adaptive_gamma_sigma", 5e4, "adaptive: adaptation gain Gamma of sigma_e, in s/(m^2 kg)",
+       0.0, 1e9, group="learner"),
 ]}
 
 
@@ -216,6 +245,8 @@ def defaults() -> dict[str, Any]:
 def validate(values: dict[str, Any]) -> Params:
     """Check every name and value and the relations between them; return a Params."""
     out = defaults()
+    if values.get("compensation") == "ga":  # the spelling of version 0.1
+        values = {**values, "compensation": "learner"}
     for name, value in values.items():
         spec = SPECS.get(name)
         if spec is None:

@@ -43,31 +43,50 @@ def _slide(s, absv, x1, a_t, b_t, a_n, b_n, fp):
 
 
 @jit
-def surface_acceleration(x1, v, tau1, tau2, robot, fp):
-    """(x1ddot, f_t, f_n) on the surface at (x1, v) under joint torque (tau1, tau2).
+def contact(x1, v, tau1, tau2, robot, fp):
+    """(x1ddot, f_t, f_n, stuck) on the surface at (x1, v) under joint torque (tau1, tau2).
 
     Sliding: eqs 4-5 with eqs 11-13. Inside the stick band |v| < stick_velocity (Karnopp),
-    eq 10: the end effector sticks (x1ddot = 0, f_t cancels the applied force) while that
-    force is at most f_max = f_max_ratio c |f_n|, and slides the way it is pushed otherwise.
+    eq 10: the end effector sticks (``stuck``: x1ddot = 0, f_t cancels the applied force)
+    while that force is at most f_max = f_max_ratio c |f_n|, and slides the way it is pushed
+    otherwise. The caller sets v = 0 while it sticks (:func:`integrate_sample`).
     """
     q1, q2, qd1, qd2 = surface_joint_state(x1, v, robot)
     m_t, m_n, h_t, h_n, j11, j12, j21, j22 = constrained_terms(q1, q2, qd1, qd2, robot)
     t_t, t_n = cartesian_force(tau1, tau2, j11, j12, j21, j22)
     b_t, b_n = h_t - t_t, h_n - t_n  # so that M_t a + b_t = f_t and f_n = M_n a + b_n
     if abs(v) >= fp[V_STICK]:
-        return _slide(1.0 if v > 0.0 else -1.0, abs(v), x1, m_t, b_t, m_n, b_n, fp)
+        acc, f_t, f_n = _slide(1.0 if v > 0.0 else -1.0, abs(v), x1, m_t, b_t, m_n, b_n, fp)
+        return acc, f_t, f_n, False
     c, r = sliding_parts(abs(v), x1, fp)
     if abs(b_t) <= fp[FMAX_RATIO] * c * abs(b_n):
-        return 0.0, b_t, b_n
-    return _slide(1.0 if b_t < 0.0 else -1.0, abs(v), x1, m_t, b_t, m_n, b_n, fp)
+        return 0.0, b_t, b_n, True
+    acc, f_t, f_n = _slide(1.0 if b_t < 0.0 else -1.0, abs(v), x1, m_t, b_t, m_n, b_n, fp)
+    return acc, f_t, f_n, False
+
+
+@jit
+def surface_acceleration(x1, v, tau1, tau2, robot, fp):
+    """(x1ddot, f_t, f_n) of :func:`contact`."""
+    acc, f_t, f_n, _ = contact(x1, v, tau1, tau2, robot, fp)
+    return acc, f_t, f_n
 
 
 @jit
 def integrate_sample(x1, v, tau1, tau2, dt, substeps, robot, fp):
     """Advance (x1, v) over one sample of dt s with the torque held; returns (x1, v, f_t, f_n)
-    at the end of the sample, the forces evaluated there with the same held torque."""
+    at the end of the sample, the forces evaluated there with the same held torque.
+
+    Stick (eq 10): at the start of a substep inside the stick band, an end effector that the
+    applied force cannot break loose is at rest, v = 0 exactly, until that force exceeds
+    f_max; a substep whose velocity changes sign ends at v = 0, so that every reversal is
+    checked against static friction.
+    """
     h = dt / substeps
     for _ in range(substeps):
+        if abs(v) < fp[V_STICK] and contact(x1, 0.0, tau1, tau2, robot, fp)[3]:
+            v = 0.0
+            continue
         a1 = surface_acceleration(x1, v, tau1, tau2, robot, fp)[0]
         a2 = surface_acceleration(x1 + 0.5 * h * v, v + 0.5 * h * a1, tau1, tau2, robot, fp)[0]
         v2 = v + 0.5 * h * a1
@@ -76,7 +95,8 @@ def integrate_sample(x1, v, tau1, tau2, dt, substeps, robot, fp):
         v4 = v + h * a3
         a4 = surface_acceleration(x1 + h * v3, v4, tau1, tau2, robot, fp)[0]
         x1 = x1 + h * (v + 2.0 * v2 + 2.0 * v3 + v4) / 6.0
-        v = v + h * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0
+        v_new = v + h * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0
+        v = 0.0 if v * v_new < 0.0 else v_new
     _, f_t, f_n = surface_acceleration(x1, v, tau1, tau2, robot, fp)
     return x1, v, f_t, f_n
 

@@ -112,8 +112,10 @@ def read(path: str | Path, allow_incomplete: bool = False) -> Recording:
     t = np.array([_stamp(m) for m in gt])
     x1 = np.array([forward_kinematics(m.position[0], m.position[1], robot)[0] for m in gt])
     cand = data["/learner/candidate"]
+    # fitness -1: the learner has none (every learner but the GAs)
     gens = [{"gen": int(m.data[0]), "mu": float(m.data[1]), "sigma": float(m.data[2]),
-             "fitness": float(m.data[3])} for m in data["/learner/best"]]
+             "fitness": float(m.data[3]) if m.data[3] >= 0.0 else float("nan")}
+            for m in data["/learner/best"]]
     return Recording(
         params=params, complete=complete, t=t, x1=x1,
         f_t=np.array([m.wrench.force.x for m in gw]), f_n=np.array([m.wrench.force.y for m in gw]),

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import summary
 from .controller import Controller
-from .learner import Learner
+from .learner import make_learner
 from .plant import Plant
 from .task import desired_motion
 
@@ -52,7 +52,7 @@ def run(p, oracle: bool = False, progress: Callable[[int, int], None] | None = N
     compensation; nothing is learned).
     """
     start = time.perf_counter()
-    plant, controller, learner = Plant(p), Controller(p), Learner(p)
+    plant, controller, learner = Plant(p), Controller(p), make_learner(p)
     n = p.samples
     tr = {f: np.full(n + 1, np.nan) for f in TRACE_FIELDS}
     for k in range(n + 1):

@@ -1,4 +1,5 @@
-"""learner: the on-line GA friction learner (core: frictionga_ros.learner.Learner).
+"""learner: the on-line friction learner (core: frictionga_ros.learner.make_learner; the
+parameter ``learner`` picks the paper's GA or one of the others).
 
 For each sample k it takes /joint_states and /contact_wrench stamped k, judges the
 candidate it applied at k-1 and publishes u(k) on /friction_compensation, the candidate on
@@ -27,17 +28,13 @@ class LearnerNode(base.LockStepNode):
 
     def __init__(self):
         super().__init__("learner")
-        self.learner = core.Learner(self.p)
+        self.learner = core.make_learner(self.p)
         qos = msg.STREAM_QOS
         self.pub_u = self.create_publisher(msg.WrenchStamped, "/friction_compensation", qos)
         self.pub_cand = self.create_publisher(msg.Vector3Stamped, "/learner/candidate", qos)
         self.pub_best = self.create_publisher(msg.Float64MultiArray, "/learner/best", qos)
         self.answer_pub = self.pub_u
-        # compile (or load) the learner's kernels before the lock-step starts
-        robot = self.learner.robot
-        now = core.observe(0.0, -1.0, 0.0, 0.0, 0.0, 0.3, 0.5, robot)
-        core.judge(now, now, -10.0, 0.002, 50.0, 50.0, 10.0, 1.0, 0.01, False)
-        core.compensation(0.0, 0.0, -10.0, 0.0)
+        self.learner.warm_up()  # compile (or load) its kernels before the lock-step starts
         self.inbox = base.Inbox(("js", "fn"), next_k=None)
         self.subs = [self.create_subscription(msg.JointState, "/joint_states", self.on_joint_state,
                                               qos),
@@ -79,12 +76,13 @@ class LearnerNode(base.LockStepNode):
             self.progress()
             if out.generation is not None:
                 g = out.generation
-                self.pub_best.publish(msg.best(g.gen, g.mu, g.sigma, g.fitness))
+                self.pub_best.publish(msg.best(g.gen, g.mu, g.sigma,
+                                              -1.0 if math.isnan(g.fitness) else g.fitness))
             if k >= self.samples:
                 self.flush([self.pub_u, self.pub_cand, self.pub_best])
-                best = self.learner.ga.best
+                best = self.learner.best
                 self.finish(0, "learning complete: " + (
-                    f"best of generation {best.gen}: mu_e = {best.mu:.4f}, "
+                    f"{self.p.learner}: estimate of window {best.gen}: mu_e = {best.mu:.4f}, "
                     f"sigma_e = {best.sigma:.4f}" if best else "no compensation"))
                 return
             self.answer = msg.wrench(k, self.dt, out.u, 0.0)

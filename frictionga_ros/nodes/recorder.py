@@ -57,7 +57,7 @@ def expected_counts(p) -> dict[str, int]:
     out = {"/clock": plant, "/joint_states": plant, "/contact_wrench": plant,
            "/ground_truth/joint_states": plant, "/ground_truth/contact_wrench": plant,
            "/joint_command": s, "/friction_compensation": s, "/learner/candidate": s,
-           "/learner/best": min(p.generations, s // p.population) if p.compensation == "ga" else 0}
+           "/learner/best": min(p.generations, s // p.population) if p.compensation == "learner" else 0}
     return out
 
 

@@ -1,0 +1,162 @@
+"""Learners on the friction force reconstructed from every sample: ``rls`` and ``ga_regression``.
+
+Over sample k the controller held the joint torque tau(k) of eqs 6-7, computed from the
+measurement at k and u(k); the plant obeyed M_t x1ddot + H_t = T_t + f_t (eq 4) with
+T_t = (J^-T tau)_t. So, with the mean acceleration over the sample measured as
+(x1dot(k+1) - x1dot(k)) / dt and M_t, T_t - H_t averaged over both ends of the sample,
+
+    y(k) = -f_t(k) = mean(T_t - H_t) - mean(M_t) (x1dot(k+1) - x1dot(k)) / dt        (eq 14)
+
+the friction the compensation should have cancelled (the learner recomputes tau(k) with the
+controller's law and the nominal model), and by eq 12
+y(k) = mu |f_n| sgn(v) + sigma v = phi(k) . (mu, sigma), a linear regression on
+
+    phi(k) = (|f_n(k+1)| sgn(vbar), vbar),     vbar = (x1dot(k) + x1dot(k+1)) / 2.
+
+Which normal force and velocity, and why: the torque is held over sample k, so the normal
+force during it is the one measured at its end, f_n(k+1), not f_n(k), which was produced by
+the torque of sample k-1 (with f_n(k) the sigma estimate of the review behind issue 10 was off
+by 0.5 to 100); the viscous force acts with the mean velocity over the sample. Samples whose
+velocity is below ``regression_v_min`` at either end or changes sign are left out: there the
+end effector sticks or breaks away, and static friction (eq 10) is not phi . (mu, sigma)
+(the residual was seen off by up to 4.7 N there).
+
+The learners know the controller's gains g_v, g_e and the robot model; none of them knows the
+plant's friction, its noise, or the controller's model error of case 4.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ._jit import jit
+from .controller import computed_torque, gains_array
+from .ga import Best, SimpleGA
+from .learner import EstimatingLearner
+from .model import cartesian_force, constrained_terms, task_state
+
+
+@jit
+def friction_sample(t0, q1, q2, qd1, qd2, u, r1, r2, rd1, rd2, f_n, dt, v_min, robot, gains):
+    """(valid, phi1, phi2, y) of the regression above for sample k: the measured joint state
+    at k (q, qd at time t0) and at k+1 (r, rd), u = u(k), f_n = the measured f_n(k+1).
+
+    The torque held over the sample is the controller's (eqs 6-7 with the nominal model,
+    ``gains`` as controller.gains_array with h_error = 0); the plant's M_t and T_t - H_t are
+    taken as the mean of their values at both ends of the sample, so that the regression
+    carries no error of first order in dt (with the values at k alone, sigma came out about
+    0.05 N s/m high: H_t and J move with the arm, a force proportional to the velocity)."""
+    tau1, tau2 = computed_torque(q1, q2, qd1, qd2, t0, u, robot, gains)
+    m0, _, h0, _, j11, j12, j21, j22 = constrained_terms(q1, q2, qd1, qd2, robot)
+    t_0 = cartesian_force(tau1, tau2, j11, j12, j21, j22)[0]
+    v0 = task_state(q1, q2, qd1, qd2, robot)[2]
+    m1, _, h1, _, j11, j12, j21, j22 = constrained_terms(r1, r2, rd1, rd2, robot)
+    t_1 = cartesian_force(tau1, tau2, j11, j12, j21, j22)[0]
+    v1 = task_state(r1, r2, rd1, rd2, robot)[2]
+    f_t = 0.5 * (m0 + m1) * (v1 - v0) / dt - 0.5 * ((t_0 - h0) + (t_1 - h1))
+    vbar = 0.5 * (v0 + v1)
+    valid = abs(v0) >= v_min and abs(v1) >= v_min and v0 * v1 > 0.0
+    s = 1.0 if vbar > 0.0 else -1.0
+    return valid, abs(f_n) * s, vbar, -f_t
+
+
+class _Regression(EstimatingLearner):
+    """The regression data of every sample (module docstring); counts what it used."""
+
+    def __init__(self, p):
+        super().__init__(p)
+        self.used = self.skipped = 0
+        self.gains = gains_array(p)
+        self.gains[3] = 0.0  # the learner's model of H is the nominal one (case 4's error unknown)
+
+    def warm_up(self) -> None:
+        super().warm_up()
+        friction_sample(0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, -10.0, self.dt, 0.01,
+                        self.robot, self.gains)
+
+    def sample(self, prev, u: float, now):
+        valid, phi1, phi2, y = friction_sample(
+            prev.t, prev.q1, prev.q2, prev.qd1, prev.qd2, u, now.q1, now.q2, now.qd1, now.qd2,
+            now.f_n, self.dt, self.p.regression_v_min, self.robot, self.gains)
+        if valid:
+            self.used += 1
+        else:
+            self.skipped += 1
+        return valid, phi1, phi2, y
+
+
+class RLS(_Regression):
+    """Recursive least squares with forgetting factor lambda on y = phi . (mu, sigma):
+
+        K = P phi / (lambda + phi' P phi),  theta += K (y - phi' theta),
+        P = (P - K phi' P) / lambda,        P(0) = rls_p0 I, theta(0) = (0, 0).
+
+    The applied estimate is theta clipped to the search box."""
+
+    def __init__(self, p):
+        super().__init__(p)
+        self.lam = float(p.rls_forgetting)
+        self.P = [float(p.rls_p0), 0.0, float(p.rls_p0)]  # P11, P12, P22
+        self.theta = (0.0, 0.0)
+
+    def update(self, k, prev, u, now) -> None:
+        valid, phi1, phi2, y = self.sample(prev, u, now)
+        if not valid:
+            return
+        p11, p12, p22 = self.P
+        lam = self.lam
+        g1, g2 = p11 * phi1 + p12 * phi2, p12 * phi1 + p22 * phi2  # P phi
+        den = lam + phi1 * g1 + phi2 * g2
+        k1, k2 = g1 / den, g2 / den
+        th1, th2 = self.theta
+        err = y - (th1 * phi1 + th2 * phi2)
+        self.theta = (th1 + k1 * err, th2 + k2 * err)
+        self.P = [(p11 - k1 * g1) / lam, (p12 - k1 * g2) / lam, (p22 - k2 * g2) / lam]
+
+
+class RegressionGA(_Regression):
+    """A GA that stays a GA, judged soundly: each generation (N samples) is judged at its end,
+    every individual at once, by the rms residual of the friction regression over every
+    regression sample recorded so far,
+
+        J(theta) = sqrt(mean_k (y(k) - phi(k) . theta)^2),   F = exp(-J / delta1),
+
+    computed from running sums (A = sum phi phi', b = sum phi y, c = sum y^2), so the cost does
+    not grow with the record. Selection by tournaments of two (``rga_selection``), elitism
+    (``rga_elitism``), mutation at ``rga_mutation_probability``; the paper's crossover, coding
+    and box. The candidates are
+    judged on the record, not applied: u is built from the best of the latest generation
+    (u = 0 before the first), so the search does not disturb the arm."""
+
+    def __init__(self, p, rng: np.random.Generator | None = None):
+        super().__init__(p)
+        self.ga = SimpleGA(p.population, p.generations, p.bits_mu, p.bits_sigma,
+                           (p.mu_min, p.mu_max, p.sigma_min, p.sigma_max),
+                           p.crossover_probability, p.rga_mutation_probability, p.rga_elitism,
+                           rng if rng is not None else np.random.default_rng([p.seed, 2]),
+                           selection=p.rga_selection)
+        self.sums = np.zeros(6)  # A11, A12, A22, b1, b2, c
+        self.count = 0
+        self.theta = self.project(0.0, 0.0)
+
+    def update(self, k, prev, u, now) -> None:
+        valid, phi1, phi2, y = self.sample(prev, u, now)
+        if valid:
+            self.sums += (phi1 * phi1, phi1 * phi2, phi2 * phi2, phi1 * y, phi2 * y, y * y)
+            self.count += 1
+
+    def residual(self, mu_e: np.ndarray, sigma_e: np.ndarray) -> np.ndarray:
+        """J of each (mu_e, sigma_e) over the record, in N (inf before any sample)."""
+        if self.count == 0:
+            return np.full(np.shape(mu_e), np.inf)
+        a11, a12, a22, b1, b2, c = self.sums
+        sq = (c - 2.0 * (mu_e * b1 + sigma_e * b2) + mu_e * mu_e * a11
+              + 2.0 * mu_e * sigma_e * a12 + sigma_e * sigma_e * a22) / self.count
+        return np.sqrt(np.maximum(sq, 0.0))
+
+    def close_window(self, gen: int) -> Best:
+        ga = self.ga
+        fit = np.exp(-self.residual(ga.mu, ga.sigma) / self.p.delta1)
+        best = ga.tell_generation(fit)
+        self.theta = (best.mu, best.sigma)
+        self.history.append(best)
+        return best
