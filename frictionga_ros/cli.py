@@ -63,6 +63,11 @@ def cmd_results(args) -> int:
     return results.main(args)
 
 
+def cmd_compare(args) -> int:
+    from . import compare
+    return compare.main(args)
+
+
 def cmd_sweep(args) -> int:
     from . import sweep
     return sweep.main(args)
@@ -106,6 +111,15 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--workers", type=int, default=0, help="processes (0: one per core)")
     sw.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter")
     sw.set_defaults(func=cmd_sweep)
+
+    cmp_ = sub.add_parser("compare", help="every learner (and the ideal and no compensation) "
+                                          "over the same runs: Table IV, the cases, noise, "
+                                          "friction ratios, with a hold phase")
+    cmp_.add_argument("--out", required=True, help="output folder (new or empty)")
+    cmp_.add_argument("--group", action="append",
+                      help="only these groups: table_iv, cases, noise_f_n, ratio, ablation")
+    cmp_.add_argument("--workers", type=int, default=0, help="processes (0: one per core)")
+    cmp_.set_defaults(func=cmd_compare)
 
     res = sub.add_parser("results", help="docs/results.md from the outputs of reproduce.sh")
     res.add_argument("rundir", help="the OUTDIR of scripts/reproduce.sh")

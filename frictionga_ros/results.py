@@ -200,6 +200,20 @@ def write(rundir: Path, out: Path) -> None:
                                                             for r in row["runs"])
                          + " | " + ", ".join(f"{r['delta_sigma']:.3f}" for r in row["runs"])
                          + " |")
+    cmp_file = rundir / "compare" / "compare.json"
+    if cmp_file.is_file():
+        from . import compare
+        rows = json.loads(cmp_file.read_text())
+        lines += ["", "## Learners compared", "",
+                  "The paper's GA (`ga`) beside three learners of this project (`learner` "
+                  "parameter; docstrings of frictionga_ros/learner.py, regression.py and "
+                  "adaptive.py): `ga_regression`, a GA judged by the rms residual of the "
+                  "friction regression over every recorded sample; `rls`, recursive least "
+                  "squares on the same regression; `adaptive`, a Lyapunov adaptive law on the "
+                  "tracking error s = edot + lambda e. `ideal` is u = -f_t (the test oracle), "
+                  "`none` u = 0.", "", compare.markdown(rows["rows"], rows["wall_s"])]
+        for fig in compare.figures(rows["rows"], figs):
+            lines.append(f"![{fig.stem}](figures/{fig.name})")
     lines += ["", "## Where we differ from the paper, and why", ""]
     ev = evidence_figures(figs)
     lines += [

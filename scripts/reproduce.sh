@@ -2,7 +2,8 @@
 # Reproduce the paper: the five cases and the no-compensation baseline through the node graph
 # with recording (a bag, figures and a summary each), the Table IV sweep in four variants
 # (E_t indexing paper/held x elitism off/on), case 2's noise with 0.1 % and 1 % on f_n
-# (5 seeds each), then docs/results.md from those outputs.
+# (5 seeds each), every learner compared on the same runs (frictionga compare), then
+# docs/results.md from those outputs.
 #
 #   scripts/reproduce.sh [OUTDIR]      (default runs/reproduce; it must not exist yet)
 set -euo pipefail
@@ -32,4 +33,6 @@ for fn in 0.001 0.01; do
   frictionga sweep table-iv --out "$out/table_iv/noise_fn_$fn" --mu 0.5 --sigma-per-mu 4 \
     --set noise_x1=0.001 --set noise_x1dot=0.005 --set noise_f_n=$fn | grep -E "runs in" | sed 's/^/      /' >&2
 done
+echo "Learners compared (frictionga compare)" >&2
+frictionga compare --out "$out/compare" 2>/dev/null | grep -E "runs in" | sed 's/^/      /' >&2
 frictionga results "$out" --out docs/results.md
