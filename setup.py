@@ -10,7 +10,7 @@ NODES = ["plant", "controller", "learner", "recorder", "player"]
 setup(
     name=package_name,
     version="0.1.0",
-    packages=find_packages(exclude=["test"]),
+    packages=find_packages(include=["frictionga_ros", "frictionga_ros.*"]),
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),

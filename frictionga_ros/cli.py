@@ -5,7 +5,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import params as P
+from .core import params as P
 
 
 def _parse_sets(items: list[str]) -> dict:
@@ -21,7 +21,8 @@ def _prepare_out(out: str) -> Path:
 
 
 def cmd_sim(args) -> int:
-    from . import runner, summary
+    from .analysis import runner
+    from .analysis import summary
     overrides = _parse_sets(args.set)
     if args.seed is not None:
         overrides["seed"] = args.seed
@@ -49,27 +50,33 @@ def cmd_params(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from . import bench
-    return bench.main(args)
+    """The benchmarks live in the source tree (benchmarks/), not in the installed package."""
+    root = Path(__file__).resolve().parent.parent
+    if not (root / "benchmarks" / "__main__.py").is_file():
+        raise P.ParameterError("the benchmarks are in the source tree (benchmarks/): run "
+                               "'python -m benchmarks ...' from a checkout of frictionga_ros")
+    sys.path.insert(0, str(root))
+    from benchmarks.__main__ import main as bench_main
+    return bench_main(args)
 
 
 def cmd_report(args) -> int:
-    from . import report
+    from .analysis import report
     return report.main(args)
 
 
 def cmd_results(args) -> int:
-    from . import results
+    from .analysis import results
     return results.main(args)
 
 
 def cmd_compare(args) -> int:
-    from . import compare
+    from .analysis import compare
     return compare.main(args)
 
 
 def cmd_sweep(args) -> int:
-    from . import sweep
+    from .analysis import sweep
     return sweep.main(args)
 
 

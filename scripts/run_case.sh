@@ -26,7 +26,7 @@ if [ -e "$out/bag" ]; then
 fi
 params=$(python -c "
 import sys
-from frictionga_ros import params as P
+from frictionga_ros.core import params as P
 try:
     name = sys.argv[1]
     path = name if name.endswith(('.yaml', '.yml')) else str(P.config_dir() / (name + '.yaml'))

@@ -1,13 +1,15 @@
 import os
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
-from frictionga_ros import params as P
-from frictionga_ros.procs import Domain
-
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # benchmarks/ (procs) lives in the source tree, not the package
+
+from frictionga_ros.core import params as P
+from benchmarks.procs import Domain
 
 
 @pytest.fixture

@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from frictionga_ros import params as P
+from frictionga_ros.core import params as P
 from frictionga_ros.cli import main
-from frictionga_ros.procs import Procs, node_argv
+from benchmarks.procs import Procs, node_argv
 
 
 def bag_messages(bag, topics):
@@ -24,11 +24,12 @@ def test_player_republishes_a_recorded_run(ros, case1_run, tmp_path):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from frictionga_ros.nodes import messages as msg
+    from frictionga_ros.topics import BY_NAME
     topics = ["/joint_states", "/learner/best"]
     node = Node("player_listener")
     got = {t: [] for t in topics}
     for t in topics:
-        node.create_subscription(msg.TOPICS[t], t, got[t].append, msg.STREAM_QOS)
+        node.create_subscription(msg.type_of(BY_NAME[t]), t, got[t].append, msg.STREAM_QOS)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     env_dom = ros.domain
@@ -89,7 +90,7 @@ def test_sigint_to_the_recorder_leaves_a_readable_bag(tmp_path):
     assert all(by_topic.get(t, 0) == n for t, n in counts.items())
     assert len(bag_messages(bag, ["/joint_states"])) == counts["/joint_states"]
     with pytest.raises(P.ParameterError, match="INCOMPLETE"):
-        from frictionga_ros import report
+        from frictionga_ros.analysis import report
         report.read(bag)
 
 
@@ -134,7 +135,7 @@ def test_report_rejects_what_is_not_a_complete_bag(tmp_path, case1_run, capsys, 
 
 
 def test_report_from_the_bag_equals_frictionga_sim(case1_run, tmp_path):
-    from frictionga_ros import runner
+    from frictionga_ros.analysis import runner
     assert main(["report", str(case1_run / "bag"), "--out", str(tmp_path)]) == 0
     s = json.loads((tmp_path / "summary.json").read_text())
     ref = runner.run(P.load_case("case1", {"seed": 0})).summary()

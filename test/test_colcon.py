@@ -6,7 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from frictionga_ros.procs import Domain
+from benchmarks.procs import Domain
 
 ROOT = Path(__file__).resolve().parent.parent
 NODES = ("plant", "controller", "learner", "recorder", "player")
@@ -37,7 +37,7 @@ def test_colcon_build_installs_the_ros2_run_layout(tmp_path):
     try:
         where = subprocess.run(
             [sys.executable, "-c", "from ament_index_python.packages import get_package_prefix;"
-             "import frictionga_ros.params as P; print(get_package_prefix('frictionga_ros'));"
+             "import frictionga_ros.core.params as P; print(get_package_prefix('frictionga_ros'));"
              "print(P.__file__); print(P.config_dir())"],
             capture_output=True, text=True, env=env, timeout=60, cwd=tmp_path)
         lines = where.stdout.split()

@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from frictionga_ros import params as P
-from frictionga_ros import runner
-from frictionga_ros.plant import SafetyStop
-from frictionga_ros.procs import Procs, node_argv
+from frictionga_ros.core import params as P
+from frictionga_ros.analysis import runner
+from frictionga_ros.core.plant import SafetyStop
+from benchmarks.procs import Procs, node_argv
 
 from conftest import ROOT, case
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from frictionga_ros.ga import SimpleGA, crossover, decode, roulette
+from frictionga_ros.core.ga import SimpleGA, crossover, decode, roulette
 
 
 def make(n=100, p_c=0.98, p_m=0.002, elitism=False, seed=0, bits=(12, 12), gens=50):

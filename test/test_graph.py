@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import yaml
 
-from frictionga_ros import params as P
-from frictionga_ros import runner
+from frictionga_ros.core import params as P
+from frictionga_ros.analysis import runner
 
 ROOT = Path(__file__).resolve().parent.parent
 PER_SAMPLE = {"/clock": 5001, "/joint_states": 5001, "/contact_wrench": 5001,

@@ -7,11 +7,11 @@ import subprocess
 import numpy as np
 import pytest
 
-from frictionga_ros import params as P
-from frictionga_ros import runner
+from frictionga_ros.core import params as P
+from frictionga_ros.analysis import runner
 from frictionga_ros.cli import main
-from frictionga_ros.learner import make_learner
-from frictionga_ros.plant import Plant
+from frictionga_ros.core.learner import make_learner
+from frictionga_ros.core.plant import Plant
 
 from conftest import ROOT, case
 
@@ -81,9 +81,9 @@ def test_stuck_plant_has_zero_velocity_and_the_compensation_does_not_push():
 def test_stick_holds_v_at_zero_until_the_force_exceeds_f_max():
     """From inside the stick band (not from rest) a force below f_max leaves v = 0 exactly;
     before the fix v stayed at its small value and sgn(v) kept the compensation pushing."""
-    from frictionga_ros import model as M
-    from frictionga_ros.friction import friction_array
-    from frictionga_ros.plant import initial_x1, integrate_sample
+    from frictionga_ros.core import model as M
+    from frictionga_ros.core.friction import friction_array
+    from frictionga_ros.core.plant import initial_x1, integrate_sample
     p = case()
     robot, x1, fp = M.robot_array(p), initial_x1(p), friction_array(p)
     q1, q2, qd1, qd2 = M.surface_joint_state(x1, 0.0, robot)

@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from frictionga_ros import model as M
-from frictionga_ros.plant import initial_x1
+from frictionga_ros.core import model as M
+from frictionga_ros.core.plant import initial_x1
 
 from conftest import case
 

@@ -6,7 +6,7 @@ import subprocess
 import pytest
 
 from frictionga_ros.nodes import messages as msg
-from frictionga_ros.procs import Domain, executable
+from benchmarks.procs import Domain, executable
 
 DT = 0.002
 NAN = float("nan")

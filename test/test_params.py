@@ -1,7 +1,7 @@
 """The parameter table, the case files, and bad input."""
 import pytest
 
-from frictionga_ros import params as P
+from frictionga_ros.core import params as P
 from frictionga_ros.cli import main
 
 

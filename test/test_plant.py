@@ -3,10 +3,10 @@ compensation, and static friction (eq 10)."""
 import numpy as np
 import pytest
 
-from frictionga_ros import model as M
-from frictionga_ros import runner
-from frictionga_ros.friction import friction_array, sliding_friction, compensation
-from frictionga_ros.plant import Plant, SafetyStop, integrate_sample, initial_x1
+from frictionga_ros.core import model as M
+from frictionga_ros.analysis import runner
+from frictionga_ros.core.friction import friction_array, sliding_friction, compensation
+from frictionga_ros.core.plant import Plant, SafetyStop, integrate_sample, initial_x1
 
 from conftest import case
 

@@ -3,7 +3,7 @@ import json
 
 import numpy as np
 
-from frictionga_ros import runner
+from frictionga_ros.analysis import runner
 from frictionga_ros.cli import main
 
 from conftest import case

@@ -4,8 +4,8 @@ import json
 import numpy as np
 import pytest
 
-from frictionga_ros import batch, runner
-from frictionga_ros import params as P
+from frictionga_ros.analysis import batch, runner
+from frictionga_ros.core import params as P
 from frictionga_ros.cli import main
 
 

@@ -19,7 +19,8 @@ from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import String
 
-from .. import params as P
+from ..core import params as P
+from .. import topics as T
 from . import messages as msg
 
 
@@ -45,7 +46,7 @@ def _descriptor(spec: P.Spec) -> ParameterDescriptor:
 class GraphNode(Node):
     """A node of the graph: declares every core parameter (read-only, with its range) plus
     its own ``extras``, validates them with the core's rules and publishes them, latched, on
-    /frictionga/parameters so a recording says how the run was made."""
+    the parameters topic, so that a recording says how the run was made."""
 
     #: node-only parameters: name -> (default, description, lo, hi)
     extras: dict[str, tuple] = {}
@@ -81,7 +82,7 @@ class GraphNode(Node):
         self.rejected = 0
         self._last_progress = time.monotonic()
         if self.core_params:
-            pub = self.create_publisher(String, "/frictionga/parameters", msg.LATCHED_QOS)
+            pub = self.publisher(T.PARAMETERS)
             pub.publish(String(data=json.dumps({"node": self.get_name(),
                                                 "params": {**self.p.as_dict(), **self.x}})))
             self._param_pub = pub
@@ -93,9 +94,18 @@ class GraphNode(Node):
     def waited(self) -> float:
         return time.monotonic() - self._last_progress
 
-    def reject(self, topic: str, reason: str) -> None:
+    def publisher(self, topic: T.Topic):
+        """A publisher of a row of the topic table, with its type and QoS."""
+        return self.create_publisher(msg.type_of(topic), topic.name, msg.qos(topic))
+
+    def subscription(self, topic: T.Topic, callback, raw: bool = False):
+        """A subscription to a row of the topic table, with its type and QoS."""
+        return self.create_subscription(msg.type_of(topic), topic.name, callback, msg.qos(topic),
+                                        raw=raw)
+
+    def reject(self, topic: T.Topic, reason: str) -> None:
         self.rejected += 1
-        self.get_logger().warning(f"rejected a message on {topic}: {reason} "
+        self.get_logger().warning(f"rejected a message on {topic.name}: {reason} "
                                   f"({self.rejected} rejected so far)", throttle_duration_sec=1.0)
 
     def poll(self) -> int:
@@ -145,8 +155,8 @@ class GraphNode(Node):
                 time.sleep(0.02)
 
     def ready(self) -> None:
-        """Tell the plant (latched, on /frictionga/ready) that this node hears its peers."""
-        self._ready_pub = self.create_publisher(String, READY_TOPIC, msg.LATCHED_QOS)
+        """Tell the plant (latched, on the ready topic) that this node hears its peers."""
+        self._ready_pub = self.publisher(T.READY)
         self._ready_pub.publish(String(data=self.get_name()))
 
     def flush(self, publishers, timeout: float = 2.0) -> None:
@@ -231,18 +241,17 @@ class LockStepNode(GraphNode):
         try:
             k, *state = msg.read_joint_state(m, self.dt)
         except msg.MessageError as exc:
-            return self.reject("/joint_states", str(exc))
+            return self.reject(T.JOINT_STATES, str(exc))
         nk = self.inbox.next_k
         if nk is not None and k == nk - 1 and self.answer is not None:
             self.answer_pub.publish(self.answer)  # the plant sent k again: answer it again
             return
         why = self.inbox.put("js", k, tuple(state))
         if why:
-            return self.reject("/joint_states", why)
+            return self.reject(T.JOINT_STATES, why)
         self.advance()
 
 
-READY_TOPIC = "/frictionga/ready"
 POLL_AFTER = 0.2  # s without progress after which the subscriptions are polled
 
 

@@ -1,4 +1,4 @@
-"""controller: the inner computed-torque loop, eqs 6-7 (core: frictionga_ros.controller).
+"""controller: the inner computed-torque loop, eqs 6-7 (core: frictionga_ros.core.controller).
 
 For each sample k it takes /joint_states and /friction_compensation stamped k and publishes
 the joint torque on /joint_command stamped k.
@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import time
 
-from .. import controller as core
-from ..friction import compensation
-from ..model import task_state
+from ..core import controller as core
+from ..core.friction import compensation
+from ..core.model import task_state
 from . import base
 from . import messages as msg
+from .. import topics as T
 from .learner import TIMEOUT
 
 
@@ -33,8 +34,7 @@ class ControllerNode(base.LockStepNode):
     def __init__(self):
         super().__init__("controller")
         self.controller = core.Controller(self.p)
-        qos = msg.STREAM_QOS
-        self.pub = self.create_publisher(msg.JointState, "/joint_command", qos)
+        self.pub = self.publisher(T.JOINT_COMMAND)
         self.answer_pub = self.pub
         self.inbox = base.Inbox(("js", "u", "fn"))
         self.degraded = False
@@ -42,30 +42,28 @@ class ControllerNode(base.LockStepNode):
         self.f_n = -self.p.f_n_desired
         self.since = None  # wall time since which next_k's joint state waits for u
         self.heard_learner = False  # degraded mode only for a learner once heard and then lost
-        self.sub_js = self.create_subscription(msg.JointState, "/joint_states",
-                                               self.on_joint_state, qos)
-        self.sub_u = self.create_subscription(msg.WrenchStamped, "/friction_compensation",
-                                              self.on_u, qos)
-        self.create_subscription(msg.WrenchStamped, "/contact_wrench", self.on_wrench, qos)
-        self.create_subscription(msg.Float64MultiArray, "/learner/best", self.on_best, qos)
+        self.sub_js = self.subscription(T.JOINT_STATES, self.on_joint_state)
+        self.sub_u = self.subscription(T.COMPENSATION, self.on_u)
+        self.subscription(T.CONTACT_WRENCH, self.on_wrench)
+        self.subscription(T.BEST, self.on_best)
         # compile (or load) every kernel now, the degraded path's too, not in the lock-step
         compensation(0.0, 0.0, -1.0, task_state(0.0, -1.0, 0.0, 0.0, self.controller.robot)[2])
         self.controller.command(-1, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0)
         self.controller.saturations = 0
 
     def start(self) -> None:
-        self.begin([("a subscriber of /joint_command (the plant)",
+        self.begin([(f"a subscriber of {T.JOINT_COMMAND.name} (the plant)",
                      lambda: self.pub.get_subscription_count() >= 1),
-                    ("the publisher of /joint_states (the plant)",
+                    (f"the publisher of {T.JOINT_STATES.name} (the plant)",
                      lambda: self.sub_js.get_publisher_count() >= 1),
-                    ("the publisher of /friction_compensation (the learner)",
+                    (f"the publisher of {T.COMPENSATION.name} (the learner)",
                      lambda: self.sub_u.get_publisher_count() >= 1)])
 
     def on_u(self, m) -> None:
         try:
             k, u = msg.read_wrench(m, self.dt, "x")
         except msg.MessageError as exc:
-            return self.reject("/friction_compensation", str(exc))
+            return self.reject(T.COMPENSATION, str(exc))
         self.heard_learner = True
         if self.degraded:  # the learner is alive again (it may lag a few samples: wait for it)
             self.degraded = False
@@ -75,14 +73,14 @@ class ControllerNode(base.LockStepNode):
             return  # late: already commanded without it
         why = self.inbox.put("u", k, u)
         if why:
-            return self.reject("/friction_compensation", why)
+            return self.reject(T.COMPENSATION, why)
         self.advance()
 
     def on_wrench(self, m) -> None:
         try:
             k, f_n = msg.read_wrench(m, self.dt)
         except msg.MessageError as exc:
-            return self.reject("/contact_wrench", str(exc))
+            return self.reject(T.CONTACT_WRENCH, str(exc))
         self.inbox.put("fn", k, f_n)
 
     def on_best(self, m) -> None:
@@ -133,14 +131,14 @@ class ControllerNode(base.LockStepNode):
             est = (f"the last best-fit estimate mu_e = {self.best[0]:.4f}, sigma_e = "
                    f"{self.best[1]:.4f}" if self.best != (0.0, 0.0) else "no compensation (u = 0)")
             self.get_logger().error(
-                f"no /friction_compensation for sample {self.inbox.next_k} within "
+                f"no {T.COMPENSATION.name} for sample {self.inbox.next_k} within "
                 f"{self.x['compensation_timeout']} s: the learner is lost; running degraded "
                 f"with {est}")
             self.advance()
         first = self.answer is None  # before the first command the plant may wait for others
         limit = self.x["startup_timeout" if first else "command_timeout"]
         if self.waited() > limit:
-            missing = "/friction_compensation" if self.inbox.has("js") else "/joint_states"
+            missing = (T.COMPENSATION if self.inbox.has("js") else T.JOINT_STATES).name
             raise base.NodeExit(1, f"no {missing} for sample {self.inbox.next_k} within "
                                    f"{limit} s: is the {'learner' if self.inbox.has('js') else 'plant'}"
                                    f" running?")

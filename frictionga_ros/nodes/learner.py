@@ -1,4 +1,4 @@
-"""learner: the on-line friction learner (core: frictionga_ros.learner.make_learner; the
+"""learner: the on-line friction learner (core: frictionga_ros.core.learner.make_learner; the
 parameter ``learner`` picks the paper's GA or one of the others).
 
 For each sample k it takes /joint_states and /contact_wrench stamped k, judges the
@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import math
 
-from .. import learner as core
+from ..core import learner as core
 from . import base
 from . import messages as msg
+from .. import topics as T
 
 # 5 s, not 2: when a reliable subscriber dies (a killed recorder), Fast DDS was seen here
 # to hold the publisher for about 2.5 s before it moves on
@@ -29,35 +30,32 @@ class LearnerNode(base.LockStepNode):
     def __init__(self):
         super().__init__("learner")
         self.learner = core.make_learner(self.p)
-        qos = msg.STREAM_QOS
-        self.pub_u = self.create_publisher(msg.WrenchStamped, "/friction_compensation", qos)
-        self.pub_cand = self.create_publisher(msg.Vector3Stamped, "/learner/candidate", qos)
-        self.pub_best = self.create_publisher(msg.Float64MultiArray, "/learner/best", qos)
+        self.pub_u = self.publisher(T.COMPENSATION)
+        self.pub_cand = self.publisher(T.CANDIDATE)
+        self.pub_best = self.publisher(T.BEST)
         self.answer_pub = self.pub_u
         self.learner.warm_up()  # compile (or load) its kernels before the lock-step starts
         self.inbox = base.Inbox(("js", "fn"), next_k=None)
-        self.subs = [self.create_subscription(msg.JointState, "/joint_states", self.on_joint_state,
-                                              qos),
-                     self.create_subscription(msg.WrenchStamped, "/contact_wrench", self.on_wrench,
-                                              qos)]
+        self.subs = [self.subscription(T.JOINT_STATES, self.on_joint_state),
+                     self.subscription(T.CONTACT_WRENCH, self.on_wrench)]
 
     def start(self) -> None:
         js, fn = self.subs
-        self.begin([("a subscriber of /friction_compensation (the controller)",
+        self.begin([(f"a subscriber of {T.COMPENSATION.name} (the controller)",
                      lambda: self.pub_u.get_subscription_count() >= 1),
-                    ("the publisher of /joint_states (the plant)",
+                    (f"the publisher of {T.JOINT_STATES.name} (the plant)",
                      lambda: js.get_publisher_count() >= 1),
-                    ("the publisher of /contact_wrench (the plant)",
+                    (f"the publisher of {T.CONTACT_WRENCH.name} (the plant)",
                      lambda: fn.get_publisher_count() >= 1)])
 
     def on_wrench(self, m) -> None:
         try:
             k, f_n = msg.read_wrench(m, self.dt)
         except msg.MessageError as exc:
-            return self.reject("/contact_wrench", str(exc))
+            return self.reject(T.CONTACT_WRENCH, str(exc))
         why = self.inbox.put("fn", k, f_n)
         if why and not (self.inbox.next_k is not None and k == self.inbox.next_k - 1):
-            return self.reject("/contact_wrench", why)
+            return self.reject(T.CONTACT_WRENCH, why)
         self.advance()
 
     def advance(self) -> None:
@@ -70,7 +68,7 @@ class LearnerNode(base.LockStepNode):
                 out = self.learner.step(k, k * self.dt, q1, q2, qd1, qd2, f_n)
             except ValueError as exc:  # a measurement the learner cannot use
                 box.advance()
-                self.reject("/joint_states", str(exc))
+                self.reject(T.JOINT_STATES, str(exc))
                 continue
             box.advance()
             self.progress()
@@ -97,9 +95,10 @@ class LearnerNode(base.LockStepNode):
         limit = self.x["startup_timeout" if first else "command_timeout"]
         if self.waited() > limit:
             box = self.inbox
-            have = [t for t, n in (("/joint_states", "js"), ("/contact_wrench", "fn"))
+            have = [t.name for t, n in ((T.JOINT_STATES, "js"), (T.CONTACT_WRENCH, "fn"))
                     if box.next_k is not None and box.next_k in box.items[n]]
-            raise base.NodeExit(1, f"no measurement (/joint_states and /contact_wrench) for "
+            raise base.NodeExit(1, f"no measurement ({T.JOINT_STATES.name} and "
+                                   f"{T.CONTACT_WRENCH.name}) for "
                                    f"sample {box.next_k or 0} within {limit} s (have: "
                                    f"{', '.join(have) or 'neither'}; matched publishers: "
                                    f"{[s.get_publisher_count() for s in self.subs]}): is the "

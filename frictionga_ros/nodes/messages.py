@@ -1,7 +1,8 @@
-"""The message contract: topic names, types, QoS, and conversions between messages and the core.
+"""The message contract in rclpy terms: the QoS and message classes of the topic table
+(frictionga_ros.topics), and conversions between messages and the core.
 
 Stamps name samples: sample k is stamped k * dt exactly (integer nanoseconds), and every
-message that answers sample k carries that stamp. See the topic table in the README.
+message that answers sample k carries that stamp.
 """
 from __future__ import annotations
 
@@ -14,22 +15,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
+from .. import topics as T
+
 JOINTS = ["joint1", "joint2"]
 SURFACE_FRAME = "surface"
-
-# topic: (type, per sample)
-TOPICS = {
-    "/clock": Clock,
-    "/joint_states": JointState,
-    "/contact_wrench": WrenchStamped,
-    "/joint_command": JointState,
-    "/friction_compensation": WrenchStamped,
-    "/learner/candidate": Vector3Stamped,
-    "/learner/best": Float64MultiArray,
-    "/ground_truth/joint_states": JointState,
-    "/ground_truth/contact_wrench": WrenchStamped,
-    "/frictionga/parameters": String,
-}
 BEST_LABEL = "gen,mu_e,sigma_e,fitness"
 
 # Lock-step traffic: reliable, and deep enough that a subscriber lagging by up to DEPTH
@@ -40,6 +29,21 @@ STREAM_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryP
 # once-per-node data that late joiners (a recorder) must still get
 LATCHED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                          depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+_QOS = {"stream": STREAM_QOS, "latched": LATCHED_QOS}
+_TYPES = {"rosgraph_msgs/msg/Clock": Clock, "sensor_msgs/msg/JointState": JointState,
+          "geometry_msgs/msg/WrenchStamped": WrenchStamped,
+          "geometry_msgs/msg/Vector3Stamped": Vector3Stamped,
+          "std_msgs/msg/Float64MultiArray": Float64MultiArray, "std_msgs/msg/String": String}
+
+
+def qos(topic: T.Topic) -> QoSProfile:
+    """The QoS profile of a row of the topic table."""
+    return _QOS[topic.qos]
+
+
+def type_of(topic: T.Topic):
+    """The message class of a row of the topic table."""
+    return _TYPES[topic.type]
 
 
 class MessageError(ValueError):

@@ -1,4 +1,4 @@
-"""plant: the simulated arm on the frictional surface (core: frictionga_ros.plant.Plant).
+"""plant: the simulated arm on the frictional surface (core: frictionga_ros.core.plant.Plant).
 
 Publishes sample k (/joint_states, /contact_wrench, /clock, ground truth), then waits for the
 /joint_command stamped k, holds it over the sample and publishes k+1. The plant is the time
@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import time
 
-from .. import plant as core
-from ..model import surface_joint_state
+from ..core import plant as core
+from ..core.model import surface_joint_state
 from . import base
 from . import messages as msg
+from .. import topics as T
 
 
 class PlantNode(base.GraphNode):
@@ -23,7 +24,7 @@ class PlantNode(base.GraphNode):
                             0.01, 3600.0),
         "startup_timeout": (30.0, "wall seconds to wait for the other nodes at start", 0.1, 3600.0),
         "wait_for": ("learner,controller", "nodes that must announce themselves ready (on "
-                                           "/frictionga/ready) before sample 0", None, None),
+                                           "the ready topic) before sample 0", None, None),
         "resend_period": (0.5, "wall seconds after which an unanswered sample is sent again",
                           0.01, 3600.0),
         "progress_period": (60.0, "simulated seconds between progress lines in the log", 0.01,
@@ -33,17 +34,14 @@ class PlantNode(base.GraphNode):
     def __init__(self):
         super().__init__("plant", use_sim_time=False)
         self.plant = core.Plant(self.p)
-        qos = msg.STREAM_QOS
-        self.pub_js = self.create_publisher(msg.JointState, "/joint_states", qos)
-        self.pub_wrench = self.create_publisher(msg.WrenchStamped, "/contact_wrench", qos)
-        self.pub_clock = self.create_publisher(msg.Clock, "/clock", qos)
-        self.pub_true_js = self.create_publisher(msg.JointState, "/ground_truth/joint_states", qos)
-        self.pub_true_wrench = self.create_publisher(msg.WrenchStamped,
-                                                     "/ground_truth/contact_wrench", qos)
-        self.sub = self.create_subscription(msg.JointState, "/joint_command", self.on_command, qos)
+        self.pub_js = self.publisher(T.JOINT_STATES)
+        self.pub_wrench = self.publisher(T.CONTACT_WRENCH)
+        self.pub_clock = self.publisher(T.CLOCK)
+        self.pub_true_js = self.publisher(T.TRUE_JOINT_STATES)
+        self.pub_true_wrench = self.publisher(T.TRUE_WRENCH)
+        self.sub = self.subscription(T.JOINT_COMMAND, self.on_command)
         self.peers_ready: set[str] = set()
-        self.create_subscription(msg.String, base.READY_TOPIC,
-                                 lambda m: self.peers_ready.add(m.data), msg.LATCHED_QOS)
+        self.subscription(T.READY, lambda m: self.peers_ready.add(m.data))
         # compile (or load) every kernel before the lock-step starts, so that no sample waits
         plant = self.plant
         core.integrate_sample(plant.x1, 0.0, 0.0, 0.0, self.dt, 1, plant.robot, plant.fp)
@@ -58,11 +56,11 @@ class PlantNode(base.GraphNode):
         n = len(peers)
         self.wait_matched([
             (f"{', '.join(peers)} to be ready", lambda: self.peers_ready >= set(peers)),
-            (f"{n} subscribers of /joint_states",
+            (f"{n} subscribers of {T.JOINT_STATES.name}",
              lambda: self.pub_js.get_subscription_count() >= n),
-            (f"{n} subscribers of /contact_wrench",
+            (f"{n} subscribers of {T.CONTACT_WRENCH.name}",
              lambda: self.pub_wrench.get_subscription_count() >= n),
-            ("the publisher of /joint_command (the controller)",
+            (f"the publisher of {T.JOINT_COMMAND.name} (the controller)",
              lambda: self.sub.get_publisher_count() >= 1),
         ], self.x["startup_timeout"])
         self.t0 = time.monotonic()
@@ -100,12 +98,12 @@ class PlantNode(base.GraphNode):
         try:
             k, tau1, tau2 = msg.read_joint_command(m, self.dt)
         except msg.MessageError as exc:
-            return self.reject("/joint_command", str(exc))
+            return self.reject(T.JOINT_COMMAND, str(exc))
         if k < self.plant.k:
             self.duplicates += 1
             return
         if k > self.plant.k:
-            return self.reject("/joint_command", f"command for sample {k} while at {self.plant.k}")
+            return self.reject(T.JOINT_COMMAND, f"command for sample {k} while at {self.plant.k}")
         if self.status is not None:
             return
         try:
@@ -121,10 +119,10 @@ class PlantNode(base.GraphNode):
         # before the first command the other nodes may still be finding each other
         limit = self.x["command_timeout" if self.plant.k else "startup_timeout"]
         if self.waited() > limit:
-            raise base.NodeExit(1, f"no /joint_command for sample {self.plant.k} within "
+            raise base.NodeExit(1, f"no {T.JOINT_COMMAND.name} for sample {self.plant.k} within "
                                    f"{limit} s: is the controller running?")
         if time.monotonic() - self.sent_at > self.x["resend_period"]:
-            self.get_logger().warning(f"no /joint_command for sample {self.plant.k} after "
+            self.get_logger().warning(f"no {T.JOINT_COMMAND.name} for sample {self.plant.k} after "
                                       f"{self.x['resend_period']} s: sending the sample again")
             for pub, m in zip((self.pub_js, self.pub_wrench), self.sent):
                 pub.publish(m)

@@ -19,6 +19,7 @@ from rclpy.duration import Duration
 
 from . import base
 from . import messages as msg
+from .. import topics as T
 
 
 class PlayerNode(base.GraphNode):
@@ -39,7 +40,7 @@ class PlayerNode(base.GraphNode):
     def __init__(self):
         super().__init__("player", use_sim_time=False)
         from rosbags.highlevel import AnyReader
-        from ..report import BagError, metadata
+        from ..analysis.report import BagError, metadata
         path = Path(self.x["bag"])
         if not self.x["bag"]:
             raise base.NodeExit(2, "parameter 'bag' is empty: name the bag folder to play")
@@ -54,20 +55,18 @@ class PlayerNode(base.GraphNode):
                 from None
         recorded = {c.topic: c for c in self.reader.connections}
         wanted = [t.strip() for t in self.x["topics"].split(",") if t.strip()] or \
-            [t for t in msg.TOPICS if t in recorded]
-        unknown = [t for t in wanted if t not in msg.TOPICS]
-        absent = [t for t in wanted if t in msg.TOPICS and t not in recorded]
+            [t.name for t in T.RECORDED if t.name in recorded]
+        unknown = [t for t in wanted if t not in T.BY_NAME]
+        absent = [t for t in wanted if t in T.BY_NAME and t not in recorded]
         if unknown or absent:
             raise base.NodeExit(2, "parameter 'topics': " + "; ".join(
                 ([f"not topics of the graph: {', '.join(unknown)}"] if unknown else [])
                 + ([f"not in {path}: {', '.join(absent)}"] if absent else [])))
         self.topics = wanted
-        self.pubs = {t: self.create_publisher(
-            msg.TOPICS[t], t, msg.LATCHED_QOS if t == "/frictionga/parameters" else msg.STREAM_QOS)
-            for t in wanted}
-        self.make_clock = "/clock" not in recorded
+        self.pubs = {t: self.publisher(T.BY_NAME[t]) for t in wanted}
+        self.make_clock = T.CLOCK.name not in recorded
         if self.make_clock:
-            self.pubs["/clock"] = self.create_publisher(msg.Clock, "/clock", msg.STREAM_QOS)
+            self.pubs[T.CLOCK.name] = self.publisher(T.CLOCK)
         self.stream = self.reader.messages(connections=[recorded[t] for t in wanted])
         self.pending = next(self.stream, None)
         self.sent = 0
@@ -90,7 +89,7 @@ class PlayerNode(base.GraphNode):
             if rate > 0.0 and (ts - self.t_bag0) * 1e-9 / rate > time.monotonic() - self.t_wall0:
                 return
             if self.make_clock:
-                self.pubs["/clock"].publish(msg.Clock(clock=msg.Time(sec=ts // 10**9,
+                self.pubs[T.CLOCK.name].publish(msg.Clock(clock=msg.Time(sec=ts // 10**9,
                                                                      nanosec=ts % 10**9)))
             self.pubs[conn.topic].publish(bytes(raw))
             self.sent += 1

@@ -25,13 +25,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from . import base
 from . import messages as msg
-
-UNSTAMPED = {"/learner/best", "/frictionga/parameters"}
-
-
-def ros_type(cls) -> str:
-    module = cls.__module__.split(".")[0]
-    return f"{module}/msg/{cls.__name__}"
+from .. import topics as T
 
 
 def _time(d) -> QosTime:
@@ -50,17 +44,6 @@ def to_rosbags_qos(q) -> Qos:
         avoid_ros_namespace_conventions=bool(q.avoid_ros_namespace_conventions))
 
 
-def expected_counts(p) -> dict[str, int]:
-    """Messages a complete run carries on each per-run topic."""
-    s = p.samples
-    plant = s + 1
-    out = {"/clock": plant, "/joint_states": plant, "/contact_wrench": plant,
-           "/ground_truth/joint_states": plant, "/ground_truth/contact_wrench": plant,
-           "/joint_command": s, "/friction_compensation": s, "/learner/candidate": s,
-           "/learner/best": min(p.generations, s // p.population) if p.compensation == "learner" else 0}
-    return out
-
-
 class RecorderNode(base.GraphNode):
     node_name = "recorder"
     extras = {
@@ -77,18 +60,19 @@ class RecorderNode(base.GraphNode):
         if self.path.exists():
             raise base.NodeExit(2, f"parameter 'path': {self.path} exists already; the recorder "
                                    f"never overwrites a bag")
-        self.expected = expected_counts(self.p)
-        self.counts = {t: 0 for t in msg.TOPICS}
-        self.last_stamp = {t: -1 for t in msg.TOPICS}
+        self.expected = T.expected_counts(self.p)
+        self.counts = {t.name: 0 for t in T.RECORDED}
+        self.last_stamp = {t.name: -1 for t in T.RECORDED}
         self.duplicates = 0
         self.now_ns = 0
         self.writer = None
         self.began = False
 
     def start(self) -> None:
-        topics = list(msg.TOPICS)
-        self.wait_matched([(f"a publisher of {t}", (lambda t=t: self.count_publishers(t) >= 1))
-                           for t in topics], self.x["startup_timeout"])
+        topics = T.RECORDED
+        self.wait_matched([(f"a publisher of {t.name}",
+                            (lambda t=t: self.count_publishers(t.name) >= 1)) for t in topics],
+                          self.x["startup_timeout"])
         self.path.parent.mkdir(parents=True, exist_ok=True)
         store = get_typestore(Stores.ROS2_JAZZY)
         self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
@@ -99,25 +83,24 @@ class RecorderNode(base.GraphNode):
         self.conn = {}
         for topic in topics:
             offered = [to_rosbags_qos(i.qos_profile)
-                       for i in self.get_publishers_info_by_topic(topic)]
-            self.conn[topic] = self.writer.add_connection(
-                topic, ros_type(msg.TOPICS[topic]), typestore=store, serialization_format="cdr",
+                       for i in self.get_publishers_info_by_topic(topic.name)]
+            self.conn[topic.name] = self.writer.add_connection(
+                topic.name, topic.type, typestore=store, serialization_format="cdr",
                 offered_qos_profiles=offered)
         subs = {}
         for topic in topics:
-            qos = msg.LATCHED_QOS if topic == "/frictionga/parameters" else msg.STREAM_QOS
-            subs[topic] = self.create_subscription(
-                msg.TOPICS[topic], topic, (lambda data, t=topic: self.on_message(t, data)), qos,
-                raw=True)
+            subs[topic.name] = self.subscription(
+                topic, (lambda data, t=topic: self.on_message(t, data)), raw=True)
         self.wait_matched([(f"its publisher to match {t}", (lambda s=s: s.get_publisher_count() >= 1))
                            for t, s in subs.items()], self.x["startup_timeout"])
         self.ready()
         self.get_logger().info(f"recording to {self.path}")
 
-    def on_message(self, topic: str, data: bytes) -> None:
+    def on_message(self, row: T.Topic, data: bytes) -> None:
         if self.writer is None:
             return
-        if topic in UNSTAMPED:
+        topic = row.name
+        if not row.stamped:
             ns = self.now_ns
         else:
             sec, nsec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
@@ -129,7 +112,7 @@ class RecorderNode(base.GraphNode):
             self.now_ns = max(self.now_ns, ns)
         self.writer.write(self.conn[topic], ns, data)
         self.counts[topic] += 1
-        if topic != "/frictionga/parameters":
+        if row.count != "per node":
             self.began = True
             self.progress()
             if self.complete():

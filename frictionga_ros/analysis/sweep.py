@@ -9,7 +9,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from multiprocessing import get_context
 from pathlib import Path
 
-from . import params as P
+from ..core import params as P
 
 MUS = tuple(round(0.1 * i, 1) for i in range(1, 11))
 
@@ -121,24 +121,4 @@ def main(args) -> int:
     print("| headline" + md.split("| headline")[1])
     print(f"{sum(len(g) for g in groups)} runs in {wall:.2f} s; wrote {out / 'table_iv.json'} "
           f"and {out / 'table_iv.md'}")
-    return 0
-
-
-def bench(args) -> int:
-    """The full sweep (50 runs) with the batch engine on every core, and one run at a time."""
-    from . import runner
-    groups = sweep_params(MUS, 5, {})
-    run_sweep(groups[:1], 1, progress=False)
-    t0 = time.perf_counter()
-    run_sweep(groups, 0, progress=False)
-    fast = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    for g in groups:
-        for p in g:
-            runner.run(p)
-    slow = time.perf_counter() - t0
-    n = sum(len(g) for g in groups)
-    print(f"sweep: {n} runs of 5000 samples: batch engine on {os.cpu_count()} cores "
-          f"{fast:.2f} s (target < 3 s); one run at a time in process {slow:.2f} s; "
-          f"ratio {slow / fast:.1f}x")
     return 0

@@ -9,10 +9,10 @@ The parameter ``learner`` picks one (:func:`make_learner`):
 
 - ``ga`` (:class:`PaperGA`): the paper's, as printed: one candidate per sample, judged on the
   next sample by eqs 16-19;
-- ``ga_regression`` (:class:`frictionga_ros.regression.RegressionGA`), ``rls``
-  (:class:`frictionga_ros.regression.RLS`): the friction force reconstructed from every sample
+- ``ga_regression`` (:class:`frictionga_ros.core.regression.RegressionGA`), ``rls``
+  (:class:`frictionga_ros.core.regression.RLS`): the friction force reconstructed from every sample
   (eq 14), a GA and recursive least squares on it;
-- ``adaptive`` (:class:`frictionga_ros.adaptive.Adaptive`): a Lyapunov adaptive law on the
+- ``adaptive`` (:class:`frictionga_ros.core.adaptive.Adaptive`): a Lyapunov adaptive law on the
   tracking error.
 """
 from __future__ import annotations

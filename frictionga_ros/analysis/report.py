@@ -2,7 +2,7 @@
 
 Reads the rosbag2 folder with rosbags, rebuilds the true trajectory from /ground_truth/*, the
 learning history from /learner/best and the parameters from the bag's custom_data, and
-writes DIR/summary.json (the schema of frictionga_ros.summary), DIR/summary.md and
+writes DIR/summary.json (the schema of frictionga_ros.analysis.summary), DIR/summary.md and
 DIR/figures/{tracking,learning}.png (like the paper's Figs 5-11).
 """
 from __future__ import annotations
@@ -14,13 +14,11 @@ from pathlib import Path
 import numpy as np
 
 from . import summary as S
-from .model import forward_kinematics, robot_array
-from .params import ParameterError, validate
-from .task import desired_motion
+from .. import topics as T
+from ..core.model import forward_kinematics, robot_array
+from ..core.params import ParameterError, validate
+from ..core.task import desired_motion
 
-REQUIRED = ("/joint_states", "/contact_wrench", "/joint_command", "/friction_compensation",
-            "/learner/candidate", "/learner/best", "/ground_truth/joint_states",
-            "/ground_truth/contact_wrench")
 
 
 class BagError(ParameterError):
@@ -80,7 +78,7 @@ def read(path: str | Path, allow_incomplete: bool = False) -> Recording:
                        f"truncated ({exc})") from None
     try:
         topics = {c.topic for c in reader.connections}
-        missing = [t for t in REQUIRED if t not in topics]
+        missing = [t.name for t in T.COUNTED if t.name not in topics]
         if missing:
             raise BagError(f"{path} is not a recording of the frictionga graph: missing topics "
                            + ", ".join(missing))
@@ -93,7 +91,7 @@ def read(path: str | Path, allow_incomplete: bool = False) -> Recording:
         if not complete and not allow_incomplete:
             raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: the run or "
                            f"its recorder stopped early); refusing to analyse it")
-        data: dict[str, list] = {t: [] for t in REQUIRED}
+        data: dict[str, list] = {t.name: [] for t in T.COUNTED}
         conns = [c for c in reader.connections if c.topic in data]
         try:
             for conn, _ts, raw in reader.messages(connections=conns):
@@ -104,23 +102,23 @@ def read(path: str | Path, allow_incomplete: bool = False) -> Recording:
     finally:
         reader.close()
     counts = {t: len(v) for t, v in data.items()}
-    if not data["/ground_truth/joint_states"]:
+    if not data[T.TRUE_JOINT_STATES.name]:
         raise BagError(f"{path} holds no samples")
     robot = robot_array(recorded)
-    gt = data["/ground_truth/joint_states"]
-    gw = data["/ground_truth/contact_wrench"]
+    gt = data[T.TRUE_JOINT_STATES.name]
+    gw = data[T.TRUE_WRENCH.name]
     t = np.array([_stamp(m) for m in gt])
     x1 = np.array([forward_kinematics(m.position[0], m.position[1], robot)[0] for m in gt])
-    cand = data["/learner/candidate"]
+    cand = data[T.CANDIDATE.name]
     # fitness -1: the learner has none (every learner but the GAs)
     gens = [{"gen": int(m.data[0]), "mu": float(m.data[1]), "sigma": float(m.data[2]),
              "fitness": float(m.data[3]) if m.data[3] >= 0.0 else float("nan")}
-            for m in data["/learner/best"]]
+            for m in data[T.BEST.name]]
     return Recording(
         params=params, complete=complete, t=t, x1=x1,
         f_t=np.array([m.wrench.force.x for m in gw]), f_n=np.array([m.wrench.force.y for m in gw]),
-        u_t=np.array([_stamp(m) for m in data["/friction_compensation"]]),
-        u=np.array([m.wrench.force.x for m in data["/friction_compensation"]]),
+        u_t=np.array([_stamp(m) for m in data[T.COMPENSATION.name]]),
+        u=np.array([m.wrench.force.x for m in data[T.COMPENSATION.name]]),
         cand_t=np.array([_stamp(m) for m in cand]),
         mu_e=np.array([m.vector.x for m in cand]), sigma_e=np.array([m.vector.y for m in cand]),
         generations=gens, counts=counts)

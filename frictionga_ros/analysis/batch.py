@@ -14,14 +14,14 @@ import time
 import numpy as np
 
 from . import summary as S
-from ._jit import jit
-from .controller import computed_torque, gains_array, saturate
-from .friction import compensation, friction_array
-from .ga import SimpleGA
-from .learner import judge, observe
-from .model import robot_array
-from .plant import SafetyStop, initial_x1, integrate_sample, measurement, surface_acceleration
-from .task import desired_motion
+from ..core._jit import jit
+from ..core.controller import computed_torque, gains_array, saturate
+from ..core.friction import compensation, friction_array
+from ..core.ga import SimpleGA
+from ..core.learner import judge, observe
+from ..core.model import robot_array
+from ..core.plant import SafetyStop, initial_x1, integrate_sample, measurement, surface_acceleration
+from ..core.task import desired_motion
 
 # per-run state columns
 X1, V, FT, FN, Q1, Q2, QD1, QD2, FNM, OV, OE, OED, OAD, OMT, STOPPED = range(15)

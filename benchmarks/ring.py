@@ -1,6 +1,6 @@
 """A bare three-process lock-step ring, the ceiling of the graph's step rate (benchmark only).
 
-``python -m frictionga_ros.nodes.ring a|b|c SAMPLES``: ``a`` publishes a JointState stamped k
+``python -m benchmarks.ring a|b|c SAMPLES``: ``a`` publishes a JointState stamped k
 on /ring/a; ``b`` answers with a WrenchStamped on /ring/b; ``c`` answers with a JointState on
 /ring/c; ``a`` then sends k+1. Same message types, QoS and executor as the graph, no
 computation. ``a`` prints ``ring: N round trips in T s``.
@@ -13,8 +13,8 @@ import time
 import rclpy
 from rclpy.node import Node
 
-from . import base
-from . import messages as msg
+from frictionga_ros.nodes import base
+from frictionga_ros.nodes import messages as msg
 
 DT = 0.002
 

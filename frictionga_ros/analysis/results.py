@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import params as P
+from ..core import params as P
 from .sweep import PAPER_TABLE_IV
 
 CASES = [

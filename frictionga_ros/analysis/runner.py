@@ -15,10 +15,10 @@ from typing import Callable
 import numpy as np
 
 from . import summary
-from .controller import Controller
-from .learner import make_learner
-from .plant import Plant
-from .task import desired_motion
+from ..core.controller import Controller
+from ..core.learner import make_learner
+from ..core.plant import Plant
+from ..core.task import desired_motion
 
 TRACE_FIELDS = ("t", "x1", "x1d", "v", "f_n", "f_t", "f_n_measured", "u", "mu_e", "sigma_e",
                 "tau1", "tau2", "fitness")  # fitness[k]: F of the candidate of sample k-1

@@ -1,4 +1,4 @@
-"""``frictionga bench graph``: lock-step samples per second of the node graph (case 1), with
+"""``python -m benchmarks graph`` (or ``frictionga bench graph``): lock-step samples per second of the node graph (case 1), with
 and without the recorder, beside a bare three-process ring of the same message types."""
 from __future__ import annotations
 
@@ -8,7 +8,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from . import params as P
+from frictionga_ros.core import params as P
+
 from .procs import Procs, node_argv
 
 TIMEOUT = 120.0
@@ -17,7 +18,7 @@ TIMEOUT = 120.0
 def _ring(samples: int, env: dict, logdir: Path) -> float:
     with Procs(logdir / "ring", env) as procs:
         for role in "cba":
-            procs.start(role, [sys.executable, "-m", "frictionga_ros.nodes.ring", role,
+            procs.start(role, [sys.executable, "-m", "benchmarks.ring", role,
                                str(samples)])
         status = procs.wait(TIMEOUT)
         m = re.search(r"ring: (\d+) round trips in ([\d.]+) s", procs.log("a"))

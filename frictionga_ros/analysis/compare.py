@@ -1,7 +1,7 @@
 """``frictionga compare --out DIR``: every learner over the same runs, with the same metrics.
 
 Runs (each 20 s by default: the 10 s learning period of eq 20, then 10 s holding the final
-estimate), every one for each learner of :data:`frictionga_ros.params.LEARNERS`, for the ideal
+estimate), every one for each learner of :data:`frictionga_ros.core.params.LEARNERS`, for the ideal
 compensation u = -f_t (the test oracle) and for no compensation:
 
 - ``table_iv``: Table IV's 50 (mu = 0.1 ... 1.0, sigma = 2 mu, seeds 1-5, case 1's settings);
@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import params as P
+from ..core import params as P
 
 HOLD_DURATION = 20.0  # s: 10 s learning, 10 s holding
 METHODS = P.LEARNERS + ("ideal", "none")

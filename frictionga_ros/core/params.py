@@ -283,7 +283,7 @@ def config_dir() -> Path:
     for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
         if prefix:
             candidates.append(Path(prefix) / "share" / PACKAGE / "config")
-    candidates.append(Path(__file__).resolve().parent.parent / "config")
+    candidates.append(Path(__file__).resolve().parents[2] / "config")
     candidates.append(Path(sys.prefix) / "share" / PACKAGE / "config")
     for c in candidates:
         if (c / "case1.yaml").is_file():
