@@ -29,9 +29,11 @@ import sys
 from frictionga_ros.core import params as P
 try:
     name = sys.argv[1]
-    path = name if name.endswith(('.yaml', '.yml')) else str(P.config_dir() / (name + '.yaml'))
+    path = P.case_path(name)
     over = {'seed': int(sys.argv[2])} if sys.argv[2] else {}
-    P.load_case(path if name.endswith(('.yaml', '.yml')) else name, over)
+    P.load_case(str(path), over)  # the run as a whole, then each node as it will read it
+    for node in ('plant', 'controller', 'learner', 'recorder'):
+        P.load_case(str(path), over, node=node)
     print(path)
 except (P.ParameterError, ValueError) as exc:
     sys.exit(f'run_case: {exc}')

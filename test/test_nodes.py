@@ -93,16 +93,20 @@ def run_node(node, *args, timeout=60):
         dom.release()
 
 
-@pytest.mark.parametrize("args,words", [
-    (["-p", "mu:=-1.0"], "parameter 'mu' = -1.0 is not accepted: it takes a number in [0.0, 10.0]"),
-    (["-p", "crossover_probability:=1.5"], "parameter 'crossover_probability'"),
-    (["-p", "population:=2.5"], "parameter 'population' = 2.5 is not accepted: it takes an integer"),
-    (["-p", "friction_model:=glue"], "parameter 'friction_model' = 'glue'"),
-    (["-p", "dt:=0.0"], "parameter 'dt' = 0.0 is not accepted"),
-    (["--params-file", "/nonexistent/case9.yaml"], "case9.yaml"),
+@pytest.mark.parametrize("node,args,words", [
+    ("plant", ["-p", "mu:=-1.0"],
+     "parameter 'mu' = -1.0 is not accepted: it takes a number in [0.0, 10.0]"),
+    ("learner", ["-p", "crossover_probability:=1.5"], "parameter 'crossover_probability'"),
+    ("controller", ["-p", "population:=2.5"],
+     "parameter 'population' = 2.5 is not accepted: it takes an integer"),
+    ("plant", ["-p", "friction_model:=glue"], "parameter 'friction_model' = 'glue'"),
+    ("learner", ["-p", "learner:=nn"], "parameter 'learner' = 'nn'"),
+    ("plant", ["-p", "mu:=abc"], "parameter 'mu' = 'abc' is not accepted"),
+    ("recorder", ["-p", "dt:=0.0"], "parameter 'dt' = 0.0 is not accepted"),
+    ("plant", ["--params-file", "/nonexistent/case9.yaml"], "case9.yaml"),
 ])
-def test_bad_parameters_stop_the_node_with_a_clear_error(args, words):
-    proc = run_node("plant", *args)
+def test_bad_parameters_stop_the_node_with_a_clear_error(node, args, words):
+    proc = run_node(node, *args)
     assert proc.returncode == 2, proc.stderr
     assert words in proc.stderr
     assert "Traceback" not in proc.stderr + proc.stdout
@@ -128,3 +132,49 @@ def test_a_fresh_inbox_starts_at_the_latest_complete_sample():
         box.put("fn", k, "y")
     assert box.has("js", "fn") and box.next_k == 8 and 7 not in box.items["js"]
     assert box.put("js", 3, "old") is not None  # behind, once started
+
+
+def test_learner_and_controller_never_receive_the_plants_friction_or_noise(ros, tmp_path):
+    """Their declared parameters, read over their parameter services as `ros2 param list`
+    does, although the case file (case 2) sets mu, sigma and every noise amplitude."""
+    from rcl_interfaces.srv import ListParameters
+    from rclpy.node import Node
+    from benchmarks.procs import Procs, node_argv
+    from frictionga_ros.core import params as P
+    hidden = {"mu", "sigma", "friction_model", "stribeck_c1", "stribeck_c2", "stribeck_c3",
+              "position_variation", "position_wavelength", "noise_x1", "noise_x1dot",
+              "noise_f_n", "noise_relative", "f_max_ratio", "stick_velocity"}
+    client_node = Node("param_lister")
+    names = {}
+    try:
+        with Procs(tmp_path, ros.domain.env()) as procs:
+            procs.domain.release()
+            procs.env = ros.domain.env()
+            for node in ("learner", "controller", "plant"):
+                procs.start(node, node_argv(node, P.config_dir() / "case2.yaml",
+                                            "startup_timeout:=60.0"))
+            for node in ("learner", "controller", "plant"):
+                cli = client_node.create_client(ListParameters, f"/{node}/list_parameters")
+                assert cli.wait_for_service(timeout_sec=60.0), procs.log(node)
+                future = cli.call_async(ListParameters.Request())
+                rclpy_spin_until(client_node, future, 30.0)
+                names[node] = set(future.result().result.names)
+    finally:
+        client_node.destroy_node()
+    assert names["plant"] >= {"mu", "sigma", "noise_f_n"}  # the plant has them
+    for node in ("learner", "controller"):
+        assert names[node] and not names[node] & hidden, (node, names[node] & hidden)
+        assert names[node] == {s.name for s in P.rows(node)} | {
+            "use_sim_time", "start_type_description_service"}  # and rclpy's own
+
+
+def rclpy_spin_until(node, future, timeout):
+    import time
+    from rclpy.executors import SingleThreadedExecutor
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    deadline = time.monotonic() + timeout
+    while not future.done() and time.monotonic() < deadline:
+        ex.spin_once(timeout_sec=0.05)
+    ex.remove_node(node)
+    assert future.done(), "no answer from the parameter service"

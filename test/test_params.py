@@ -10,7 +10,7 @@ def test_every_case_file_loads_and_uses_known_names():
                                    "no_compensation"}
     for name in P.case_names():
         raw = P.read_params_file(P.config_dir() / f"{name}.yaml")
-        assert set(raw) <= set(P.SPECS)
+        assert set(raw) == {"/**"} and set(raw["/**"]) <= set(P.SPECS)
         p = P.load_case(name)
         assert p.case == name
     assert P.load_case("case2").noise_x1dot == 0.005
@@ -68,3 +68,41 @@ def test_cli_rejects_bad_input_and_writes_nothing(tmp_path, capsys, argv, words)
     assert main(["sim", "--out", str(out)] + argv) == 2
     assert words in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_each_node_takes_only_its_rows_and_the_learner_never_the_truth():
+    learner, controller = P.load_case("case1", node="learner"), P.load_case("case1", node="controller")
+    for hidden in ("mu", "sigma", "friction_model", "stribeck_c1", "position_variation",
+                   "noise_x1", "noise_x1dot", "noise_f_n"):
+        for p in (learner, controller):
+            assert not hasattr(p, hidden), (type(p).__name__, hidden)
+    assert P.load_case("case1", node="plant").mu == 0.5
+    assert hasattr(controller, "command_timeout")  # node-only rows of its own
+    assert not hasattr(P.load_case("case1"), "command_timeout")  # not a row of the run
+    with pytest.raises(AttributeError):
+        learner.mu_min = 1.0  # frozen
+
+
+def test_node_keyed_sections_as_rclpy_reads_them(tmp_path):
+    f = tmp_path / "keyed.yaml"
+    f.write_text("/**:\n  ros__parameters:\n    case: keyed\n    mu: 0.5\n"
+                 "plant:\n  ros__parameters:\n    mu: 0.9\n"
+                 "/learner:\n  ros__parameters:\n    population: 20\n    generations: 5\n")
+    run = P.load_case(str(f))
+    assert (run.mu, run.population, run.case) == (0.9, 20, "keyed")  # as the plant reads it
+    assert P.load_case(str(f), node="plant").mu == 0.9
+    assert P.load_case(str(f), node="learner").population == 20
+    assert P.load_case(str(f), node="plant").population == 100  # the plant was not given it
+    g = tmp_path / "bad.yaml"
+    g.write_text("plant:\n  ros__parameters:\n    learner: rls\n")
+    with pytest.raises(P.ParameterError, match="the plant does not take it"):
+        P.load_case(str(g))
+    h = tmp_path / "clash.yaml"
+    h.write_text("plant:\n  ros__parameters:\n    dt: 0.001\n"
+                 "learner:\n  ros__parameters:\n    dt: 0.002\n")
+    with pytest.raises(P.ParameterError, match="'dt' is 0.001 for the plant but 0.002"):
+        P.load_case(str(h))
+
+
+def test_ints_are_accepted_where_floats_are_meant():
+    assert P.validate({"mu": 1}).mu == 1.0 and isinstance(P.validate({"mu": 1}).mu, float)

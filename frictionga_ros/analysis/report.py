@@ -85,6 +85,10 @@ def read(path: str | Path, allow_incomplete: bool = False) -> Recording:
         custom = metadata(path).get("custom_data") or {}
         if "frictionga.params" not in custom:
             raise BagError(f"{path} carries no frictionga.params in its metadata custom_data")
+        senders = custom.get("frictionga.parameters_from")
+        if senders is not None and "plant" not in [n.rsplit("/", 1)[-1] for n in senders.split(",")]:
+            raise BagError(f"{path}: the plant's parameters are not in the bag (parameters "
+                           f"from: {senders or 'no node'}), so its true friction is unknown")
         recorded = validate(json.loads(custom["frictionga.params"]))
         params = recorded.as_dict()
         complete = custom.get("frictionga.complete") == "true"

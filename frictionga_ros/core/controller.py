@@ -41,9 +41,12 @@ def saturate(tau1, tau2, limit):
     return t1, t2, True
 
 
-def gains_array(p):
+def gains_array(p, h_error: float | None = None):
+    """The ``gains`` of :func:`computed_torque` from a Params; ``h_error`` instead of
+    p.h_error where the caller has its own model (a learner's is the nominal one, 0)."""
     import numpy as np
-    return np.array([p.g_v, p.g_e, desired_reaction(p.f_n_desired), p.h_error, p.x1d_amplitude,
+    h = p.h_error if h_error is None else h_error
+    return np.array([p.g_v, p.g_e, desired_reaction(p.f_n_desired), h, p.x1d_amplitude,
                      p.x1d_omega], dtype=np.float64)
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import os
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, fields, make_dataclass
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +32,8 @@ class Spec:
     hi: float | None = None
     choices: tuple[str, ...] = ()
     lo_open: bool = False  # lo itself excluded (dt > 0)
-    group: str = "run"
+    takes: tuple[str, ...] = ()  # the nodes that declare it (see NODES)
+    node_only: bool = False  # a node's own (wall-clock timeouts, paths), not of the run
 
     @property
     def kind(self) -> type:
@@ -93,137 +94,174 @@ LEARNERS = ("ga", "ga_regression", "rls", "adaptive")
 SELECTIONS = ("tournament", "roulette")
 INDEXINGS = ("paper", "held")
 
+NODES = ("plant", "controller", "learner", "recorder", "player")
+P_, C_, L_ = ("plant",), ("controller",), ("learner",)
+CL = ("controller", "learner")
+PCL = ("plant", "controller", "learner")
+ALL = PCL + ("recorder",)
 _S = Spec
 SPECS: dict[str, Spec] = {s.name: s for s in [
     # the run
-    _S("case", "case1", "name of the case this parameter set describes", group="run"),
-    _S("seed", 0, "seed of every random generator of the run (GA, measurement noise)", 0, 2**31 - 1),
-    _S("dt", 0.002, "sample time Delta t in s (Table II)", 0.0, 0.1, lo_open=True),
+    _S("case", "case1", "name of the case this parameter set describes", takes=ALL),
+    _S("seed", 0, "seed of every random generator of the run (GA, measurement noise)", 0, 2**31 - 1,
+       takes=("plant", "learner", "recorder")),
+    _S("dt", 0.002, "sample time Delta t in s (Table II)", 0.0, 0.1, lo_open=True, takes=ALL),
     _S("duration", 0.0, "simulated run length in s; 0 = the learning period N*N_gen*dt (eq 20)",
-       0.0, 3600.0),
+       0.0, 3600.0, takes=ALL),
     # the manipulator, Table I, III (group robot)
-    _S("l1", 0.5, "length of link 1 in m (Table I)", 0.0, 10.0, lo_open=True, group="robot"),
-    _S("l2", 0.4, "length of link 2 in m (Table I)", 0.0, 10.0, lo_open=True, group="robot"),
+    _S("l1", 0.5, "length of link 1 in m (Table I)", 0.0, 10.0, lo_open=True, takes=PCL),
+    _S("l2", 0.4, "length of link 2 in m (Table I)", 0.0, 10.0, lo_open=True, takes=PCL),
     _S("m1", 3.0, "point mass at the distal end of link 1 in kg (Table I)", 0.0, 1000.0,
-       lo_open=True, group="robot"),
+       lo_open=True, takes=PCL),
     _S("m2", 2.0, "point mass at the distal end of link 2 in kg (Table I)", 0.0, 1000.0,
-       lo_open=True, group="robot"),
+       lo_open=True, takes=PCL),
     _S("gravity", 9.81, "gravity in m/s^2 along -x2; 0 for a horizontal plane", 0.0, 100.0,
-       group="robot"),
+       takes=PCL),
     _S("surface_x2", 0.7, "position l of the rigid surface x2 = l in m (Table III)", 0.0, 20.0,
-       lo_open=True, group="robot"),
+       lo_open=True, takes=PCL),
     _S("q2_initial", -math.pi / 3, "initial elbow angle q2 in rad (Table III); q1 follows from "
-       "the contact", -math.pi, 0.0, lo_open=True, group="robot"),
+       "the contact", -math.pi, 0.0, lo_open=True, takes=P_),
     # the task, eqs 23-24
     _S("x1d_amplitude", 0.346, "amplitude A of x1d = -A cos(omega t) in m (eq 23)", 0.0, 10.0,
-       group="task"),
-    _S("x1d_omega", 0.5, "angular frequency omega of x1d in rad/s (eq 23)", 0.0, 100.0, group="task"),
+       takes=CL),
+    _S("x1d_omega", 0.5, "angular frequency omega of x1d in rad/s (eq 23)", 0.0, 100.0, takes=CL),
     _S("f_n_desired", 10.0, "desired normal force |f_n^d| in N pressed onto the surface (eq 24)",
-       0.0, 1000.0, group="task"),
+       0.0, 1000.0, takes=CL),
     # the true friction of the plant, section 3.1
     _S("friction_model", "coulomb_viscous", "friction of the plant's surface (section 3.1)",
-       choices=FRICTION_MODELS, group="friction"),
-    _S("mu", 0.5, "true Coulomb coefficient mu (eq 12), dimensionless", 0.0, 10.0, group="friction"),
-    _S("sigma", 2.0, "true viscous coefficient sigma (eq 12) in N s/m", 0.0, 100.0, group="friction"),
-    _S("stribeck_c1", 1.0, "Stribeck amplitude c1 in N (eq 13)", 0.0, 100.0, group="friction"),
+       choices=FRICTION_MODELS, takes=P_),
+    _S("mu", 0.5, "true Coulomb coefficient mu (eq 12), dimensionless", 0.0, 10.0, takes=P_),
+    _S("sigma", 2.0, "true viscous coefficient sigma (eq 12) in N s/m", 0.0, 100.0, takes=P_),
+    _S("stribeck_c1", 1.0, "Stribeck amplitude c1 in N (eq 13)", 0.0, 100.0, takes=P_),
     _S("stribeck_c2", 0.01, "Stribeck velocity c2 in m/s (eq 13)", 0.0, 10.0, lo_open=True,
-       group="friction"),
-    _S("stribeck_c3", 1.0, "Stribeck exponent c3 (eq 13)", 0.0, 10.0, lo_open=True, group="friction"),
+       takes=P_),
+    _S("stribeck_c3", 1.0, "Stribeck exponent c3 (eq 13)", 0.0, 10.0, lo_open=True, takes=P_),
     _S("position_variation", 0.05, "relative amplitude of the sinusoidal variation of mu and sigma "
-       "with x1 (case 5)", 0.0, 1.0, group="friction"),
+       "with x1 (case 5)", 0.0, 1.0, takes=P_),
     _S("position_wavelength", 0.1, "wavelength in m along x1 of that variation (case 5)", 0.0, 100.0,
-       lo_open=True, group="friction"),
+       lo_open=True, takes=P_),
     _S("f_max_ratio", 1.0, "static friction limit f_max = f_max_ratio * mu * |f_n| (eq 10)", 0.0,
-       10.0, group="friction"),
+       10.0, takes=P_),
     _S("stick_velocity", 1e-4, "half width in m/s of the Karnopp stick band around v = 0", 0.0, 1.0,
-       lo_open=True, group="friction"),
+       lo_open=True, takes=P_),
     # the plant's integrator and sensors
     _S("substeps", 4, "RK4 steps per sample in the plant (the torque is held over the sample)", 1,
-       1000, group="plant"),
+       1000, takes=P_),
     _S("noise_x1", 0.0, "measurement noise amplitude on x1 (uniform, zero mean; case 2: 0.001)",
-       0.0, 1.0, group="plant"),
+       0.0, 1.0, takes=P_),
     _S("noise_x1dot", 0.0, "measurement noise amplitude on x1dot (case 2: 0.005)", 0.0, 1.0,
-       group="plant"),
-    _S("noise_f_n", 0.0, "measurement noise amplitude on f_n (case 2: 0.001)", 0.0, 1.0, group="plant"),
+       takes=P_),
+    _S("noise_f_n", 0.0, "measurement noise amplitude on f_n (case 2: 0.001)", 0.0, 1.0, takes=P_),
     _S("noise_relative", True, "noise amplitudes are relative to the measured value (else in m, "
-       "m/s, N)", group="plant"),
+       "m/s, N)", takes=P_),
     _S("max_normal_force", 200.0, "the plant stops the run when |f_n| exceeds this, in N", 0.0,
-       1e6, lo_open=True, group="plant"),
+       1e6, lo_open=True, takes=P_),
     # the inner loop, eqs 6-7, Table II
     _S("g_v", 50.0, "velocity gain g_v in 1/s (eqs 6-7, Table II)", 0.0, 1e4, lo_open=True,
-       group="controller"),
+       takes=CL),
     _S("g_e", 50.0, "position gain g_e in 1/s^2 (eqs 6-7, Table II)", 0.0, 1e4, lo_open=True,
-       group="controller"),
+       takes=CL),
     _S("h_error", 0.0, "relative error on H in the controller's model (case 4: 0.01)", -1.0, 1.0,
-       group="controller"),
+       takes=C_),
     _S("torque_limit", 500.0, "joint torque saturation of the controller in N m", 0.0, 1e6,
-       lo_open=True, group="controller"),
+       lo_open=True, takes=C_),
     # the outer loop, section 3.2, Table II
     _S("compensation", "learner", "source of u: the learner chosen by 'learner', or none "
        "(u = 0); 'ga' is read as 'learner' (bags and files of version 0.1)",
-       choices=COMPENSATIONS, group="learner"),
+       choices=COMPENSATIONS, takes=("learner", "recorder")),
     _S("learner", "ga", "the friction learner: ga (the paper's, section 3.2), ga_regression (a "
        "GA judged by the friction residual over all recorded samples), rls (recursive least "
-       "squares), adaptive (Lyapunov adaptive law)", choices=LEARNERS, group="learner"),
-    _S("population", 100, "population size N (Table II)", 2, 100000, group="learner"),
-    _S("generations", 50, "number of generations N_gen (Table II)", 1, 100000, group="learner"),
+       "squares), adaptive (Lyapunov adaptive law)", choices=LEARNERS, takes=L_),
+    _S("population", 100, "population size N (Table II)", 2, 100000, takes=ALL),
+    _S("generations", 50, "number of generations N_gen (Table II)", 1, 100000, takes=ALL),
     _S("crossover_probability", 0.98, "single-point crossover probability (Table II)", 0.0, 1.0,
-       group="learner"),
+       takes=L_),
     _S("mutation_probability", 0.002, "bitwise mutation probability (Table II)", 0.0, 1.0,
-       group="learner"),
-    _S("bits_mu", 12, "N_mu, bits coding mu_e", 1, 30, group="learner"),
-    _S("bits_sigma", 12, "N_sigma, bits coding sigma_e", 1, 30, group="learner"),
-    _S("mu_min", 0.0, "lower bound of mu_e in the search box Omega", 0.0, 100.0, group="learner"),
-    _S("mu_max", 3.0, "upper bound of mu_e in Omega", 0.0, 100.0, group="learner"),
-    _S("sigma_min", 0.0, "lower bound of sigma_e in Omega, N s/m", 0.0, 1000.0, group="learner"),
-    _S("sigma_max", 3.0, "upper bound of sigma_e in Omega, N s/m", 0.0, 1000.0, group="learner"),
+       takes=L_),
+    _S("bits_mu", 12, "N_mu, bits coding mu_e", 1, 30, takes=L_),
+    _S("bits_sigma", 12, "N_sigma, bits coding sigma_e", 1, 30, takes=L_),
+    _S("mu_min", 0.0, "lower bound of mu_e in the search box Omega", 0.0, 100.0, takes=L_),
+    _S("mu_max", 3.0, "upper bound of mu_e in Omega", 0.0, 100.0, takes=L_),
+    _S("sigma_min", 0.0, "lower bound of sigma_e in Omega, N s/m", 0.0, 1000.0, takes=L_),
+    _S("sigma_max", 3.0, "upper bound of sigma_e in Omega, N s/m", 0.0, 1000.0, takes=L_),
     _S("elitism", False, "copy the best individual of each generation into the next",
-       group="learner"),
+       takes=L_),
     _S("delta1", 1.0, "fitness scale delta_1 of E_t in N (eq 19)", 0.0, 1e6, lo_open=True,
-       group="learner"),
+       takes=L_),
     _S("delta2", 0.01, "fitness scale delta_2 of E_n in N (eq 19)", 0.0, 1e6, lo_open=True,
-       group="learner"),
+       takes=L_),
     _S("fitness_indexing", "paper", "time index of the errors in E_t (eq 17): paper (k+1) or held "
-       "(k, consistent with the held torque)", choices=INDEXINGS, group="learner"),
+       "(k, consistent with the held torque)", choices=INDEXINGS, takes=L_),
     # the learners beside the paper's GA (docs/learners.md)
     _S("regression_v_min", 0.01, "rls, ga_regression: samples whose measured |x1dot| at either "
        "end is below this (m/s), or whose velocity changes sign, are left out of the friction "
-       "regression (stick, breakaway)", 0.0, 10.0, group="learner"),
+       "regression (stick, breakaway)", 0.0, 10.0, takes=L_),
     _S("rls_forgetting", 1.0, "rls: forgetting factor lambda per regression sample (1: none)",
-       0.5, 1.0, group="learner"),
+       0.5, 1.0, takes=L_),
     _S("rls_p0", 100.0, "rls: initial covariance P(0) = p0 I of the estimate (mu_e, sigma_e)",
-       0.0, 1e12, lo_open=True, group="learner"),
+       0.0, 1e12, lo_open=True, takes=L_),
     _S("rga_selection", "tournament", "ga_regression: selection of parents, tournament (of two) "
        "or roulette (fitness-proportional, as the paper's GA)", choices=SELECTIONS,
-       group="learner"),
+       takes=L_),
     _S("rga_mutation_probability", 0.05, "ga_regression: bitwise mutation probability (the "
        "paper's 0.002 lets the population collapse early on the valley of the residual)",
-       0.0, 1.0, group="learner"),
+       0.0, 1.0, takes=L_),
     _S("rga_elitism", True, "ga_regression: copy the best individual into the next generation",
-       group="learner"),
+       takes=L_),
     _S("adaptive_lambda", 5.0, "adaptive: lambda in 1/s of the tracking error s = edot + lambda e "
        "(below g_v, so the error dynamics stay strictly positive real)", 0.0, 1e4,
-       lo_open=True, group="learner"),
+       lo_open=True, takes=L_),
     _S("adaptive_gamma_mu", 5.0, "adaptive: adaptation gain Gamma of mu_e, in 1/(N m)",
-       0.0, 1e9, group="learner"),
+       0.0, 1e9, takes=L_),
     _S("adaptive_gamma_sigma", 5e4, "adaptive: adaptation gain Gamma of sigma_e, in s/(m^2 kg)",
-       0.0, 1e9, group="learner"),
+       0.0, 1e9, takes=L_),
+    # a node's own: wall-clock timeouts, paths, pacing (not parameters of the run)
+    _S("startup_timeout", 30.0, "wall seconds a node waits for its peers at start (the plant: "
+       "also for the nodes of wait_for) before it gives up", 0.1, 3600.0, takes=ALL + ("player",),
+       node_only=True),
+    _S("command_timeout", 5.0, "wall seconds a lock-step node waits for the next message of its "
+       "peers before it gives up (not 2: when a reliable subscriber dies, a killed recorder say, "
+       "Fast DDS was seen here to hold the publisher for about 2.5 s)", 0.01, 3600.0, takes=PCL,
+       node_only=True),
+    _S("real_time_factor", 0.0, "plant: 0 as fast as the graph can; 1.0 samples paced to the wall "
+       "clock at 1/dt", 0.0, 100.0, takes=P_, node_only=True),
+    _S("wait_for", "learner,controller", "plant: nodes that must announce themselves ready before "
+       "sample 0", takes=P_, node_only=True),
+    _S("resend_period", 0.5, "plant: wall seconds after which an unanswered sample is sent again",
+       0.01, 3600.0, takes=P_, node_only=True),
+    _S("progress_period", 60.0, "plant: simulated seconds between progress lines in the log",
+       0.01, 1e6, takes=P_, node_only=True),
+    _S("compensation_timeout", 0.5, "controller: wall seconds to wait for u(k) from the learner "
+       "before running degraded on its last best-fit estimate", 0.001, 3600.0, takes=C_,
+       node_only=True),
+    _S("path", "", "recorder: bag folder to create; empty: bags/<case>_<date-time>",
+       takes=("recorder",), node_only=True),
+    _S("idle_timeout", 5.0, "recorder: wall seconds without any message, once the run has begun, "
+       "after which the recording is closed as incomplete", 0.01, 3600.0, takes=("recorder",),
+       node_only=True),
+    _S("bag", "", "player: the rosbag2 folder to play", takes=("player",), node_only=True),
+    _S("rate", 1.0, "player: playback speed relative to the recorded simulated time; 0: as fast "
+       "as possible", 0.0, 1000.0, takes=("player",), node_only=True),
+    _S("topics", "", "player: comma-separated topics to play; empty: every topic of the graph",
+       takes=("player",), node_only=True),
+    _S("wait_for_subscribers", 0, "player: subscribers of the first played topic to wait for "
+       "before playing", 0, 100, takes=("player",), node_only=True),
 ]}
 
 
-@dataclass
 class Params:
-    """A complete, validated parameter set: every row of SPECS has a value."""
-    values: dict[str, Any] = field(default_factory=dict)
+    """A validated, frozen parameter set: one typed field per row that its owner takes.
 
-    def __getattr__(self, name: str) -> Any:
-        try:
-            return self.__dict__["values"][name]
-        except KeyError:
-            raise AttributeError(name) from None
+    ``validate(values)`` gives the in-process run's set (every row of the run, no node-only
+    row), ``validate(values, node)`` a node's (exactly the rows it declares): a learner's has
+    no ``mu``, reading it raises AttributeError. Built by :func:`params_class`.
+    """
+
+    __slots__ = ()
+    owner = "run"
 
     def as_dict(self) -> dict[str, Any]:
-        return dict(self.values)
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
     @property
     def learning_samples(self) -> int:
@@ -238,13 +276,40 @@ class Params:
         return self.learning_samples
 
 
-def defaults() -> dict[str, Any]:
-    return {name: spec.default for name, spec in SPECS.items()}
+def rows(node: str | None = None) -> list[Spec]:
+    """The rows a node declares, or (None) the rows of the in-process run."""
+    if node is None:
+        return [s for s in SPECS.values() if not s.node_only]
+    if node not in NODES:
+        raise ValueError(f"unknown node {node!r}")
+    return [s for s in SPECS.values() if node in s.takes]
 
 
-def validate(values: dict[str, Any]) -> Params:
-    """Check every name and value and the relations between them; return a Params."""
-    out = defaults()
+_CLASSES: dict[str | None, type] = {}
+
+
+def params_class(node: str | None = None) -> type:
+    """The frozen dataclass of a node's (or the run's) parameters; picklable by name."""
+    if node not in _CLASSES:
+        name = f"{(node or 'run').title()}Params"
+        cls = make_dataclass(name, [(s.name, s.kind) for s in rows(node)], bases=(Params,),
+                             frozen=True, slots=True, namespace={"owner": node or "run"})
+        cls.__module__ = __name__
+        globals()[name] = cls
+        _CLASSES[node] = cls
+    return _CLASSES[node]
+
+
+def defaults(node: str | None = None) -> dict[str, Any]:
+    return {s.name: s.default for s in rows(node)}
+
+
+def validate(values: dict[str, Any], node: str | None = None) -> Params:
+    """Check every name and value and the relations between them; the Params of ``node``
+    (None: the in-process run). Rows that only other nodes take are left out; a name that
+    is no row of the table is an error."""
+    mine = {s.name for s in rows(node)}
+    out = defaults(node)
     if values.get("compensation") == "ga":  # the spelling of version 0.1
         values = {**values, "compensation": "learner"}
     for name, value in values.items():
@@ -252,15 +317,17 @@ def validate(values: dict[str, Any]) -> Params:
         if spec is None:
             raise ParameterError(f"unknown parameter '{name}'; known parameters: "
                                  + ", ".join(sorted(SPECS)))
-        out[name] = spec.check(value)
+        if name in mine:
+            out[name] = spec.check(value)
     for lo, hi in (("mu_min", "mu_max"), ("sigma_min", "sigma_max")):
-        if out[lo] >= out[hi]:
+        if lo in out and out[lo] >= out[hi]:
             raise ParameterError(f"parameter '{lo}' = {out[lo]} must be below '{hi}' = {out[hi]}")
-    reach = out["l1"] + out["l2"]
-    if out["surface_x2"] >= reach:
-        raise ParameterError(f"parameter 'surface_x2' = {out['surface_x2']} is out of reach: "
-                             f"it must be below l1 + l2 = {reach}")
-    return Params(out)
+    if "surface_x2" in out:
+        reach = out["l1"] + out["l2"]
+        if out["surface_x2"] >= reach:
+            raise ParameterError(f"parameter 'surface_x2' = {out['surface_x2']} is out of "
+                                 f"reach: it must be below l1 + l2 = {reach}")
+    return params_class(node)(**out)
 
 
 def parse_assignment(text: str) -> tuple[str, Any]:
@@ -295,28 +362,82 @@ def case_names() -> list[str]:
     return sorted(p.stem for p in config_dir().glob("*.yaml"))
 
 
-def read_params_file(path: str | Path) -> dict[str, Any]:
-    """The ``ros__parameters`` of a ROS 2 parameter file (the ``/**`` section)."""
+WILDCARD = "/**"
+
+
+def read_params_file(path: str | Path) -> dict[str, dict[str, Any]]:
+    """The sections of a ROS 2 parameter file: ``{"/**": {...}, "plant": {...}, ...}``, each
+    section's ``ros__parameters``. Node keys may be written ``plant`` or ``/plant``."""
     path = Path(path)
     try:
         doc = yaml.safe_load(path.read_text())
-        section = doc["/**"]["ros__parameters"]
-    except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
-        raise ParameterError(f"{path} is not a ROS 2 parameter file with a '/**: ros__parameters' "
-                             f"section ({type(exc).__name__}: {exc})") from None
-    if not isinstance(section, dict):
-        raise ParameterError(f"{path}: 'ros__parameters' is not a mapping")
-    return section
+    except (OSError, yaml.YAMLError) as exc:
+        raise ParameterError(f"{path} is not a readable ROS 2 parameter file "
+                             f"({type(exc).__name__}: {exc})") from None
+    if not isinstance(doc, dict):
+        raise ParameterError(f"{path} is not a ROS 2 parameter file: no mapping of node names")
+    sections: dict[str, dict[str, Any]] = {}
+    for key, body in doc.items():
+        name = WILDCARD if key == WILDCARD else str(key).lstrip("/")
+        if name != WILDCARD and name not in NODES:
+            raise ParameterError(f"{path} is not a ROS 2 parameter file of this graph: section "
+                                 f"'{key}' names no node of it (nodes: {', '.join(NODES)}, or "
+                                 f"'/**' for all)")
+        section = body.get("ros__parameters") if isinstance(body, dict) else None
+        if not isinstance(section, dict):
+            raise ParameterError(f"{path}: section '{key}' has no 'ros__parameters' mapping")
+        sections[name] = {**sections.get(name, {}), **section}
+    if not sections:
+        raise ParameterError(f"{path} holds no parameters")
+    return sections
 
 
-def load_case(name: str, overrides: dict[str, Any] | None = None) -> Params:
-    """The validated parameter set of case ``name`` with ``overrides`` applied."""
+def node_values(sections: dict[str, dict[str, Any]], node: str) -> dict[str, Any]:
+    """What a node reads of a parameter file: the '/**' section, then its own over it."""
+    return {**sections.get(WILDCARD, {}), **sections.get(node, {})}
+
+
+def run_values(sections: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """The in-process run's values of a parameter file: each row as the node that takes it
+    reads it; an error when two nodes would read one row differently."""
+    out = dict(sections.get(WILDCARD, {}))
+    seen: dict[str, tuple[str, Any]] = {}
+    for node in NODES:
+        for name, value in sections.get(node, {}).items():
+            spec = SPECS.get(name)
+            if spec is None:
+                raise ParameterError(f"unknown parameter '{name}' in section '{node}'")
+            if node not in spec.takes:
+                raise ParameterError(f"parameter '{name}' in section '{node}': the {node} does "
+                                     f"not take it (taken by {', '.join(spec.takes)})")
+            if name in seen and seen[name][1] != value:
+                raise ParameterError(f"parameter '{name}' is {seen[name][1]!r} for the "
+                                     f"{seen[name][0]} but {value!r} for the {node}")
+            seen[name] = (node, value)
+            out[name] = value
+    return out
+
+
+def case_path(name: str) -> Path:
+    """The parameter file of a case name (config/NAME.yaml) or a path ending in .yaml."""
     path = Path(name)
-    if path.suffix not in (".yaml", ".yml"):
-        names = case_names()
-        if name not in names:
-            raise ParameterError(f"unknown case '{name}'; known cases: {', '.join(names)}")
-        path = config_dir() / f"{name}.yaml"
-    values = read_params_file(path)
+    if path.suffix in (".yaml", ".yml"):
+        return path
+    names = case_names()
+    if name not in names:
+        raise ParameterError(f"unknown case '{name}'; known cases: {', '.join(names)}")
+    return config_dir() / f"{name}.yaml"
+
+
+def load_case(name: str, overrides: dict[str, Any] | None = None,
+              node: str | None = None) -> Params:
+    """The validated parameter set of case ``name`` (a case name or a .yaml path) with
+    ``overrides`` applied: the in-process run's, or (``node``) what that node reads."""
+    sections = read_params_file(case_path(name))
+    values = run_values(sections) if node is None else node_values(sections, node)
     values.update(overrides or {})
-    return validate(values)
+    return validate(values, node)
+
+
+for _node in (None,) + NODES:  # every Params class exists at import, so pickles resolve by name
+    params_class(_node)

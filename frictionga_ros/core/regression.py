@@ -65,8 +65,8 @@ class _Regression(EstimatingLearner):
     def __init__(self, p):
         super().__init__(p)
         self.used = self.skipped = 0
-        self.gains = gains_array(p)
-        self.gains[3] = 0.0  # the learner's model of H is the nominal one (case 4's error unknown)
+        # the learner's model of H is the nominal one (the controller's error of case 4 unknown)
+        self.gains = gains_array(p, h_error=0.0)
 
     def warm_up(self) -> None:
         super().warm_up()

@@ -9,9 +9,8 @@ import time
 from typing import Callable
 
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
-                              ParameterException)
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -33,59 +32,50 @@ class NodeExit(Exception):
 
 
 def _descriptor(spec: P.Spec) -> ParameterDescriptor:
-    d = ParameterDescriptor(description=f"{spec.description} (accepts {spec.accepts()})",
-                            read_only=True)
-    if spec.kind is float and spec.lo is not None and spec.hi is not None:
-        d.floating_point_range = [FloatingPointRange(from_value=float(spec.lo),
-                                                     to_value=float(spec.hi), step=0.0)]
-    elif spec.kind is int and spec.lo is not None and spec.hi is not None:
-        d.integer_range = [IntegerRange(from_value=int(spec.lo), to_value=int(spec.hi), step=1)]
-    return d
+    """Read-only, with the accepted values in words: the values themselves are checked once,
+    by the core's table (dynamic typing lets an int reach it where a float is meant, which
+    it accepts, and a wrong type reach it, which it names)."""
+    return ParameterDescriptor(description=spec.description, read_only=True,
+                               dynamic_typing=True, additional_constraints=spec.accepts())
 
 
 class GraphNode(Node):
-    """A node of the graph: declares every core parameter (read-only, with its range) plus
-    its own ``extras``, validates them with the core's rules and publishes them, latched, on
-    the parameters topic, so that a recording says how the run was made."""
+    """A node of the graph: declares the rows of the parameter table that it takes
+    (``node_name``, see params.Spec.takes), validates them with the core's rules into a
+    frozen ``self.p`` and, for the nodes of the run, publishes them latched on the
+    parameters topic, so that a recording says how the run was made."""
 
-    #: node-only parameters: name -> (default, description, lo, hi)
-    extras: dict[str, tuple] = {}
-    #: declare the core's parameters too (every node of the graph; not the player)
-    core_params = True
+    node_name = "node"
+    #: publish the parameters (every node of the run; not the player)
+    publishes_parameters = True
     #: longest wait of the executor between ticks, s
     spin_timeout = 0.05
 
-    def __init__(self, name: str, use_sim_time: bool = True):
+    def __init__(self, use_sim_time: bool = True):
         overrides = [Parameter("use_sim_time", value=use_sim_time)]
-        super().__init__(name, parameter_overrides=overrides)
+        super().__init__(self.node_name, parameter_overrides=overrides)
         values = {}
-        core = list(P.SPECS.values()) if self.core_params else []
-        for spec in core + [P.Spec(n, *e[:2], lo=e[2], hi=e[3])
-                                             for n, e in self.extras.items()]:
+        for spec in P.rows(self.node_name):
             try:
-                values[spec.name] = self.declare_parameter(
-                    spec.name, spec.default, _descriptor(spec)).value
-            except (InvalidParameterValueException, InvalidParameterTypeException,
-                    ParameterException) as exc:
-                given = getattr(self._parameter_overrides.get(spec.name), "value", "?")
-                raise NodeExit(2, f"parameter '{spec.name}' = {given!r} is not accepted: it "
-                                  f"takes {spec.accepts()} ({type(exc).__name__})") from None
-        self.x = {n: values.pop(n) for n in self.extras}
+                values[spec.name] = self.declare_parameter(spec.name, spec.default,
+                                                           _descriptor(spec)).value
+            except ParameterException as exc:
+                raise NodeExit(2, f"parameter '{spec.name}' is not accepted: it takes "
+                                  f"{spec.accepts()} ({type(exc).__name__}: {exc})") from None
         try:
-            self.p = P.validate(values)
+            self.p = P.validate(values, self.node_name)
         except P.ParameterError as exc:
             raise NodeExit(2, str(exc)) from None
-        self.dt = self.p.dt
-        self.samples = self.p.samples
+        self.dt = getattr(self.p, "dt", None)
+        self.samples = self.p.samples if self.dt else 0
         self.status: int | None = None  # set when the node has finished
         self.why = ""
         self.rejected = 0
         self._last_progress = time.monotonic()
-        if self.core_params:
-            pub = self.publisher(T.PARAMETERS)
-            pub.publish(String(data=json.dumps({"node": self.get_name(),
-                                                "params": {**self.p.as_dict(), **self.x}})))
-            self._param_pub = pub
+        if self.publishes_parameters:
+            self._param_pub = self.publisher(T.PARAMETERS)
+            self._param_pub.publish(String(data=json.dumps(
+                {"node": self.get_fully_qualified_name(), "params": self.p.as_dict()})))
 
     def progress(self) -> None:
         """The node's peers answered: reset the watchdog."""
@@ -229,7 +219,7 @@ class LockStepNode(GraphNode):
 
     def begin(self, checks: list[tuple[str, Callable[[], bool]]]) -> None:
         """start(): wait for the peers, say so, handle what already came."""
-        self.wait_matched(checks, self.x["startup_timeout"])
+        self.wait_matched(checks, self.p.startup_timeout)
         self.ready()
         self.started = True
         self.advance()

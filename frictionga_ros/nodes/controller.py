@@ -19,20 +19,13 @@ from ..core.model import task_state
 from . import base
 from . import messages as msg
 from .. import topics as T
-from .learner import TIMEOUT
 
 
 class ControllerNode(base.LockStepNode):
     node_name = "controller"
-    extras = {"command_timeout": TIMEOUT,
-              "compensation_timeout": (0.5, "wall seconds to wait for u(k) from the learner before "
-                                            "running degraded on its last best-fit estimate",
-                                       0.001, 3600.0),
-              "startup_timeout": (30.0, "wall seconds to wait for the plant at start", 0.1,
-                                  3600.0)}
 
     def __init__(self):
-        super().__init__("controller")
+        super().__init__()
         self.controller = core.Controller(self.p)
         self.pub = self.publisher(T.JOINT_COMMAND)
         self.answer_pub = self.pub
@@ -126,17 +119,17 @@ class ControllerNode(base.LockStepNode):
         if self.status is not None or not self.started:
             return
         if self.since is not None and self.heard_learner and not self.degraded and \
-                time.monotonic() - self.since > self.x["compensation_timeout"]:
+                time.monotonic() - self.since > self.p.compensation_timeout:
             self.degraded = True
             est = (f"the last best-fit estimate mu_e = {self.best[0]:.4f}, sigma_e = "
                    f"{self.best[1]:.4f}" if self.best != (0.0, 0.0) else "no compensation (u = 0)")
             self.get_logger().error(
                 f"no {T.COMPENSATION.name} for sample {self.inbox.next_k} within "
-                f"{self.x['compensation_timeout']} s: the learner is lost; running degraded "
+                f"{self.p.compensation_timeout} s: the learner is lost; running degraded "
                 f"with {est}")
             self.advance()
         first = self.answer is None  # before the first command the plant may wait for others
-        limit = self.x["startup_timeout" if first else "command_timeout"]
+        limit = getattr(self.p, "startup_timeout" if first else "command_timeout")
         if self.waited() > limit:
             missing = (T.COMPENSATION if self.inbox.has("js") else T.JOINT_STATES).name
             raise base.NodeExit(1, f"no {missing} for sample {self.inbox.next_k} within "

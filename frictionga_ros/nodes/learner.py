@@ -16,19 +16,12 @@ from . import base
 from . import messages as msg
 from .. import topics as T
 
-# 5 s, not 2: when a reliable subscriber dies (a killed recorder), Fast DDS was seen here
-# to hold the publisher for about 2.5 s before it moves on
-TIMEOUT = (5.0, "wall seconds to wait for the next measurement before giving up", 0.01, 3600.0)
-
 
 class LearnerNode(base.LockStepNode):
     node_name = "learner"
-    extras = {"command_timeout": TIMEOUT,
-              "startup_timeout": (30.0, "wall seconds to wait for the controller at start", 0.1,
-                                  3600.0)}
 
     def __init__(self):
-        super().__init__("learner")
+        super().__init__()
         self.learner = core.make_learner(self.p)
         self.pub_u = self.publisher(T.COMPENSATION)
         self.pub_cand = self.publisher(T.CANDIDATE)
@@ -92,7 +85,7 @@ class LearnerNode(base.LockStepNode):
         if self.status is not None or not self.started:
             return
         first = self.answer is None  # before the first answer the plant may wait for others
-        limit = self.x["startup_timeout" if first else "command_timeout"]
+        limit = getattr(self.p, "startup_timeout" if first else "command_timeout")
         if self.waited() > limit:
             box = self.inbox
             have = [t.name for t, n in ((T.JOINT_STATES, "js"), (T.CONTACT_WRENCH, "fn"))

@@ -17,22 +17,9 @@ from .. import topics as T
 
 class PlantNode(base.GraphNode):
     node_name = "plant"
-    extras = {
-        "real_time_factor": (0.0, "0: as fast as the graph can; 1.0: samples paced to the wall "
-                                  "clock at 1/dt", 0.0, 100.0),
-        "command_timeout": (5.0, "wall seconds to wait for a torque command before giving up",
-                            0.01, 3600.0),
-        "startup_timeout": (30.0, "wall seconds to wait for the other nodes at start", 0.1, 3600.0),
-        "wait_for": ("learner,controller", "nodes that must announce themselves ready (on "
-                                           "the ready topic) before sample 0", None, None),
-        "resend_period": (0.5, "wall seconds after which an unanswered sample is sent again",
-                          0.01, 3600.0),
-        "progress_period": (60.0, "simulated seconds between progress lines in the log", 0.01,
-                            1e6),
-    }
 
     def __init__(self):
-        super().__init__("plant", use_sim_time=False)
+        super().__init__(use_sim_time=False)
         self.plant = core.Plant(self.p)
         self.pub_js = self.publisher(T.JOINT_STATES)
         self.pub_wrench = self.publisher(T.CONTACT_WRENCH)
@@ -46,13 +33,13 @@ class PlantNode(base.GraphNode):
         plant = self.plant
         core.integrate_sample(plant.x1, 0.0, 0.0, 0.0, self.dt, 1, plant.robot, plant.fp)
         core.measurement(plant.x1, 0.0, -1.0, 0.0, 0.0, 0.0, plant.noise, True, plant.robot)
-        self.pace = self.x["real_time_factor"]
+        self.pace = self.p.real_time_factor
         self.sent: tuple = ()
         self.sent_at = 0.0
         self.duplicates = 0
 
     def start(self) -> None:
-        peers = [n.strip() for n in self.x["wait_for"].split(",") if n.strip()]
+        peers = [n.strip() for n in self.p.wait_for.split(",") if n.strip()]
         n = len(peers)
         self.wait_matched([
             (f"{', '.join(peers)} to be ready", lambda: self.peers_ready >= set(peers)),
@@ -62,7 +49,7 @@ class PlantNode(base.GraphNode):
              lambda: self.pub_wrench.get_subscription_count() >= n),
             (f"the publisher of {T.JOINT_COMMAND.name} (the controller)",
              lambda: self.sub.get_publisher_count() >= 1),
-        ], self.x["startup_timeout"])
+        ], self.p.startup_timeout)
         self.t0 = time.monotonic()
         self.publish_sample()
 
@@ -72,7 +59,7 @@ class PlantNode(base.GraphNode):
             delay = self.t0 + k * dt / self.pace - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
-        every = max(1, int(round(self.x["progress_period"] / dt)))
+        every = max(1, int(round(self.p.progress_period / dt)))
         if k and k % every == 0:
             self.get_logger().info(f"sample {k} (t = {k * dt:.1f} s) at "
                                    f"{time.monotonic() - self.t0:.2f} s wall")
@@ -117,13 +104,13 @@ class PlantNode(base.GraphNode):
         if self.status is not None or not self.sent:
             return
         # before the first command the other nodes may still be finding each other
-        limit = self.x["command_timeout" if self.plant.k else "startup_timeout"]
+        limit = getattr(self.p, "command_timeout" if self.plant.k else "startup_timeout")
         if self.waited() > limit:
             raise base.NodeExit(1, f"no {T.JOINT_COMMAND.name} for sample {self.plant.k} within "
                                    f"{limit} s: is the controller running?")
-        if time.monotonic() - self.sent_at > self.x["resend_period"]:
+        if time.monotonic() - self.sent_at > self.p.resend_period:
             self.get_logger().warning(f"no {T.JOINT_COMMAND.name} for sample {self.plant.k} after "
-                                      f"{self.x['resend_period']} s: sending the sample again")
+                                      f"{self.p.resend_period} s: sending the sample again")
             for pub, m in zip((self.pub_js, self.pub_wrench), self.sent):
                 pub.publish(m)
             self.sent_at = time.monotonic()

@@ -24,25 +24,15 @@ from .. import topics as T
 
 class PlayerNode(base.GraphNode):
     node_name = "player"
-    core_params = False
+    publishes_parameters = False
     spin_timeout = 0.001
-    extras = {
-        "bag": ("", "the rosbag2 folder to play", None, None),
-        "rate": (1.0, "playback speed relative to the recorded simulated time; 0: as fast as "
-                      "possible", 0.0, 1000.0),
-        "topics": ("", "comma-separated topics to play; empty: every topic of the graph", None,
-                   None),
-        "wait_for_subscribers": (0, "subscribers of the first played topic to wait for before "
-                                    "playing", 0, 100),
-        "startup_timeout": (30.0, "wall seconds to wait for those subscribers", 0.1, 3600.0),
-    }
 
     def __init__(self):
-        super().__init__("player", use_sim_time=False)
+        super().__init__(use_sim_time=False)
         from rosbags.highlevel import AnyReader
         from ..analysis.report import BagError, metadata
-        path = Path(self.x["bag"])
-        if not self.x["bag"]:
+        path = Path(self.p.bag)
+        if not self.p.bag:
             raise base.NodeExit(2, "parameter 'bag' is empty: name the bag folder to play")
         try:
             metadata(path)
@@ -54,7 +44,7 @@ class PlayerNode(base.GraphNode):
             raise base.NodeExit(2, f"parameter 'bag': {path} cannot be read as a bag: {exc}") \
                 from None
         recorded = {c.topic: c for c in self.reader.connections}
-        wanted = [t.strip() for t in self.x["topics"].split(",") if t.strip()] or \
+        wanted = [t.strip() for t in self.p.topics.split(",") if t.strip()] or \
             [t.name for t in T.RECORDED if t.name in recorded]
         unknown = [t for t in wanted if t not in T.BY_NAME]
         absent = [t for t in wanted if t in T.BY_NAME and t not in recorded]
@@ -73,16 +63,16 @@ class PlayerNode(base.GraphNode):
         self.t_bag0 = self.pending[1] if self.pending else 0
 
     def start(self) -> None:
-        n = self.x["wait_for_subscribers"]
+        n = self.p.wait_for_subscribers
         if n:
             first = self.pubs[self.topics[0]]
             self.wait_matched([(f"{n} subscribers of {self.topics[0]}",
                                 lambda: first.get_subscription_count() >= n)],
-                              self.x["startup_timeout"])
+                              self.p.startup_timeout)
         self.t_wall0 = time.monotonic()
 
     def tick(self) -> None:
-        rate = self.x["rate"]
+        rate = self.p.rate
         budget = 200  # messages per tick, so that signals are seen
         while self.pending is not None and budget:
             conn, ts, raw = self.pending

@@ -26,6 +26,7 @@ from rosbags.typesys import Stores, get_typestore
 from . import base
 from . import messages as msg
 from .. import topics as T
+from ..core import params as P
 
 
 def _time(d) -> QosTime:
@@ -46,16 +47,10 @@ def to_rosbags_qos(q) -> Qos:
 
 class RecorderNode(base.GraphNode):
     node_name = "recorder"
-    extras = {
-        "path": ("", "bag folder to create; empty: bags/<case>_<date-time>", None, None),
-        "idle_timeout": (5.0, "wall seconds without any message, once the run has begun, after "
-                              "which the recording is closed as incomplete", 0.01, 3600.0),
-        "startup_timeout": (30.0, "wall seconds to wait for the publishers at start", 0.1, 3600.0),
-    }
 
     def __init__(self):
-        super().__init__("recorder")
-        path = self.x["path"] or f"bags/{self.p.case}_{datetime.now():%Y%m%d_%H%M%S}"
+        super().__init__()
+        path = self.p.path or f"bags/{self.p.case}_{datetime.now():%Y%m%d_%H%M%S}"
         self.path = Path(path)
         if self.path.exists():
             raise base.NodeExit(2, f"parameter 'path': {self.path} exists already; the recorder "
@@ -67,16 +62,16 @@ class RecorderNode(base.GraphNode):
         self.now_ns = 0
         self.writer = None
         self.began = False
+        self.node_params: dict[str, dict] = {}  # fully qualified node name -> its parameters
 
     def start(self) -> None:
         topics = T.RECORDED
         self.wait_matched([(f"a publisher of {t.name}",
                             (lambda t=t: self.count_publishers(t.name) >= 1)) for t in topics],
-                          self.x["startup_timeout"])
+                          self.p.startup_timeout)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         store = get_typestore(Stores.ROS2_JAZZY)
         self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
-        self.writer.set_custom_data("frictionga.params", json.dumps(self.p.as_dict()))
         self.writer.set_custom_data("frictionga.samples", str(self.p.samples))
         self.writer.set_custom_data("frictionga.complete", "false")
         self.writer.open()
@@ -92,7 +87,7 @@ class RecorderNode(base.GraphNode):
             subs[topic.name] = self.subscription(
                 topic, (lambda data, t=topic: self.on_message(t, data)), raw=True)
         self.wait_matched([(f"its publisher to match {t}", (lambda s=s: s.get_publisher_count() >= 1))
-                           for t, s in subs.items()], self.x["startup_timeout"])
+                           for t, s in subs.items()], self.p.startup_timeout)
         self.ready()
         self.get_logger().info(f"recording to {self.path}")
 
@@ -112,12 +107,34 @@ class RecorderNode(base.GraphNode):
             self.now_ns = max(self.now_ns, ns)
         self.writer.write(self.conn[topic], ns, data)
         self.counts[topic] += 1
-        if row.count != "per node":
+        if row is T.PARAMETERS:
+            self.parameters_of(data)
+        else:
             self.began = True
             self.progress()
             if self.complete():
                 self.finish(0, f"bag complete: {self.path} ({sum(self.counts.values())} messages, "
                                f"{self.duplicates} duplicates dropped)")
+
+    def parameters_of(self, data: bytes) -> None:
+        """Keep a node's parameter set (the JSON of a parameters message)."""
+        from rclpy.serialization import deserialize_message
+        try:
+            m = json.loads(deserialize_message(data, msg.String).data)
+            self.node_params[str(m["node"])] = dict(m["params"])
+        except (ValueError, KeyError, TypeError) as exc:
+            self.get_logger().warning(f"a parameters message that is not one: {exc}")
+
+    def run_parameters(self) -> dict:
+        """The run's parameters: each row as the node that takes it declared it (the plant's
+        mu is the truth, not the recorder's), the recorder's own where no node sent it."""
+        merged = self.p.as_dict()
+        for node in ("learner", "controller", "plant"):
+            for name, values in self.node_params.items():
+                if name.rsplit("/", 1)[-1] == node:
+                    merged.update({k: v for k, v in values.items()
+                                   if k in P.SPECS and node in P.SPECS[k].takes})
+        return P.validate(merged).as_dict()
 
     def complete(self) -> bool:
         return all(self.counts[t] >= n for t, n in self.expected.items())
@@ -127,12 +144,20 @@ class RecorderNode(base.GraphNode):
                          if self.counts[t] < n)
 
     def tick(self) -> None:
-        if self.status is None and self.began and self.waited() > self.x["idle_timeout"]:
-            self.finish(1, f"no message for {self.x['idle_timeout']} s: bag {self.path} closed "
+        if self.status is None and self.began and self.waited() > self.p.idle_timeout:
+            self.finish(1, f"no message for {self.p.idle_timeout} s: bag {self.path} closed "
                            f"INCOMPLETE, missing {self.missing()}")
 
     def on_exit(self) -> None:
         if self.writer is not None:
+            try:
+                run = self.run_parameters()
+            except P.ParameterError as exc:  # a node sent values the table refuses
+                self.get_logger().error(f"the nodes' parameters do not make a run: {exc}")
+                run = P.validate(self.p.as_dict()).as_dict()
+            self.writer.set_custom_data("frictionga.params", json.dumps(run))
+            self.writer.set_custom_data("frictionga.parameters_from",
+                                        ",".join(sorted(self.node_params)))
             self.writer.set_custom_data("frictionga.complete", str(self.complete()).lower())
             self.writer.close()
             self.writer = None
