@@ -50,6 +50,17 @@ def gains_array(p, h_error: float | None = None):
                      p.x1d_omega], dtype=np.float64)
 
 
+def warm_up(p) -> None:
+    """Compile (or load from numba's cache) the controller's kernels and those of its degraded
+    mode, changing no state (no command is counted)."""
+    from .friction import compensation
+    robot, gains = robot_array(p), gains_array(p)
+    v = task_state(0.0, -1.0, 0.0, 0.0, robot)[2]
+    tau1, tau2 = computed_torque(0.0, -1.0, 0.0, 0.0, 0.0, compensation(0.0, 0.0, -1.0, v),
+                                 robot, gains)
+    saturate(tau1, tau2, float(p.torque_limit))
+
+
 @dataclass
 class Command:
     """A torque command answering sample k; ``saturated`` when the limit cut it."""

@@ -227,8 +227,6 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        "clock at 1/dt", 0.0, 100.0, takes=P_, node_only=True),
     _S("wait_for", "learner,controller", "plant: nodes that must announce themselves ready before "
        "sample 0", takes=P_, node_only=True),
-    _S("resend_period", 0.5, "plant: wall seconds after which an unanswered sample is sent again",
-       0.01, 3600.0, takes=P_, node_only=True),
     _S("progress_period", 60.0, "plant: simulated seconds between progress lines in the log",
        0.01, 1e6, takes=P_, node_only=True),
     _S("compensation_timeout", 0.5, "controller: wall seconds to wait for u(k) from the learner "

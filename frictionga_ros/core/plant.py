@@ -113,6 +113,15 @@ def measurement(x1, v, f_n, xi0, xi1, xi2, noise, relative, robot):
     return q1, q2, qd1, qd2, f_n + noise[2] * s2 * xi2
 
 
+def warm_up(p) -> None:
+    """Compile (or load from numba's cache) the plant's kernels, changing no state: a node
+    calls this before the lock-step, so that no sample waits for the compiler."""
+    robot, fp = robot_array(p), friction_array(p)
+    x1 = initial_x1(p)
+    integrate_sample(x1, 0.0, 0.0, 0.0, float(p.dt), 1, robot, fp)
+    measurement(x1, 0.0, -1.0, 0.0, 0.0, 0.0, np.zeros(3), True, robot)
+
+
 def initial_x1(p) -> float:
     """x1 at rest on the surface with elbow angle q2_initial (Table III: -0.346 m), in m."""
     r2 = p.l1 ** 2 + p.l2 ** 2 + 2.0 * p.l1 * p.l2 * np.cos(p.q2_initial)

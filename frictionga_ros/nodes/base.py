@@ -13,6 +13,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
@@ -85,64 +86,77 @@ class GraphNode(Node):
         return time.monotonic() - self._last_progress
 
     def publisher(self, topic: T.Topic):
-        """A publisher of a row of the topic table, with its type and QoS."""
-        return self.create_publisher(msg.type_of(topic), topic.name, msg.qos(topic))
+        """A publisher of a row of the topic table, with its type and QoS; each match with a
+        subscriber re-checks the node's peers."""
+        return self.create_publisher(msg.type_of(topic), topic.name, msg.qos(topic),
+                                     event_callbacks=PublisherEventCallbacks(
+                                         matched=self._on_matched))
 
     def subscription(self, topic: T.Topic, callback, raw: bool = False):
-        """A subscription to a row of the topic table, with its type and QoS."""
+        """A subscription to a row of the topic table, with its type and QoS; each match with
+        a publisher re-checks the node's peers."""
         return self.create_subscription(msg.type_of(topic), topic.name, callback, msg.qos(topic),
-                                        raw=raw)
+                                        raw=raw, event_callbacks=SubscriptionEventCallbacks(
+                                            matched=self._on_matched))
+
+    # Start-up, the one liveness mechanism: the node names what it needs of its peers
+    # (``peers``: matched publishers and subscribers, for the plant also the peers' ready
+    # announcements); every matched event (and every announcement) re-checks the list, and
+    # once all holds the node starts (``on_peers``). The consumers announce on the latched
+    # ready topic when they start: a match is seen by each side on its own, and a sample the
+    # plant sends before a subscriber has matched the plant's publisher would be lost.
+    peers: list[tuple[str, Callable[[], bool]]] | None = None
+    started = False
+
+    def _on_matched(self, _info=None) -> None:
+        self.check_peers()
+
+    def check_peers(self) -> None:
+        if self.started or self.peers is None or self.status is not None:
+            return
+        if all(ok() for _, ok in self.peers):
+            self.started = True
+            self.progress()
+            self.on_peers()
+
+    def missing_peers(self) -> str:
+        return "; ".join(what for what, ok in self.peers or [] if not ok())
+
+    def on_peers(self) -> None:
+        """Everything in ``peers`` holds: start the lock-step."""
 
     def reject(self, topic: T.Topic, reason: str) -> None:
         self.rejected += 1
         self.get_logger().warning(f"rejected a message on {topic.name}: {reason} "
                                   f"({self.rejected} rejected so far)", throttle_duration_sec=1.0)
 
-    def poll(self) -> int:
-        """Take and handle whatever waits in the subscriptions' queues; the count.
-
-        A safety net under the EventsExecutor, which was seen here (two graphs starting at
-        once on two cores) to leave a subscription's messages untaken for good."""
-        n = 0
-        for sub in list(self.subscriptions):
-            while True:
-                with sub.handle:
-                    got = sub.handle.take_message(sub.msg_type, sub.raw)
-                if got is None:
-                    break
-                sub.callback(got[0])
-                n += 1
-        return n
-
     def finish(self, status: int = 0, why: str = "") -> None:
         if self.status is None:
             self.status, self.why = status, why
 
+    def watchdog(self) -> None:
+        """The steady-clock timer's callback: the start-up timeout, then the node's own."""
+        if self.status is not None:
+            return
+        if not self.started:
+            if self.peers is not None and self.waited() > self.p.startup_timeout:
+                raise NodeExit(1, f"gave up after {self.p.startup_timeout:.0f} s waiting for "
+                                  + self.missing_peers())
+            return
+        self.tick()
+
     def tick(self) -> None:
-        """Called between callbacks: the watchdog. Subclasses raise NodeExit on a timeout."""
+        """The node's watchdog once started; subclasses raise NodeExit on a timeout."""
 
     def start(self) -> None:
-        """Called once the node is in its executor: wait for peers, send the first message."""
+        """Called once the node is in its executor: set ``peers`` (then checked at once and
+        at every match)."""
 
     def on_stop(self) -> None:
         """A signal stopped the node mid-run."""
 
     def on_exit(self) -> None:
         """Last call before the node is destroyed, however it ends (close files here)."""
-
-    def wait_matched(self, checks: list[tuple[str, Callable[[], bool]]], timeout: float) -> None:
-        """Spin until every check holds (peers discovered), or NodeExit naming what is missing."""
-        deadline = time.monotonic() + timeout
-        while True:
-            missing = [what for what, ok in checks if not ok()]
-            if not missing:
-                return
-            if time.monotonic() > deadline:
-                raise NodeExit(1, f"gave up after {timeout:.0f} s waiting for " + "; ".join(missing))
-            if self.executor is not None:
-                self.executor.spin_once(timeout_sec=0.02)
-            else:
-                time.sleep(0.02)
 
     def ready(self) -> None:
         """Tell the plant (latched, on the ready topic) that this node hears its peers."""
@@ -215,13 +229,10 @@ class LockStepNode(GraphNode):
     inbox: Inbox
     answer = None
     answer_pub = None
-    started = False
 
-    def begin(self, checks: list[tuple[str, Callable[[], bool]]]) -> None:
-        """start(): wait for the peers, say so, handle what already came."""
-        self.wait_matched(checks, self.p.startup_timeout)
+    def on_peers(self) -> None:
+        """Say so to the plant, handle what already came."""
         self.ready()
-        self.started = True
         self.advance()
 
     def advance(self) -> None:
@@ -240,9 +251,6 @@ class LockStepNode(GraphNode):
         if why:
             return self.reject(T.JOINT_STATES, why)
         self.advance()
-
-
-POLL_AFTER = 0.2  # s without progress after which the subscriptions are polled
 
 
 def make_executor():
@@ -277,18 +285,15 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
         node = factory()
         executor = make_executor()
         executor.add_node(node)
-        # a wall-clock timer wakes the executor, so that the watchdog and signals are seen
-        # even when no message comes (the EventsExecutor's spin_once does not time out)
-        node.create_timer(node.spin_timeout, lambda: None,
+        # the watchdog runs on a steady-clock timer, which also wakes the executor so that a
+        # signal is seen when no message comes (the EventsExecutor's spin_once has no timeout)
+        node.create_timer(node.spin_timeout, node.watchdog,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
-        node.start()
         node.progress()
+        node.start()
+        node.check_peers()
         while node.status is None and stop["signal"] is None:
             executor.spin_once(timeout_sec=node.spin_timeout)
-            if node.waited() > POLL_AFTER and node.poll():
-                node.get_logger().warning("took messages the executor had left in a queue",
-                                          throttle_duration_sec=5.0)
-            node.tick()
         if node.status is not None:
             status = node.status
             if node.why:

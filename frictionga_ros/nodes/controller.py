@@ -39,13 +39,10 @@ class ControllerNode(base.LockStepNode):
         self.sub_u = self.subscription(T.COMPENSATION, self.on_u)
         self.subscription(T.CONTACT_WRENCH, self.on_wrench)
         self.subscription(T.BEST, self.on_best)
-        # compile (or load) every kernel now, the degraded path's too, not in the lock-step
-        compensation(0.0, 0.0, -1.0, task_state(0.0, -1.0, 0.0, 0.0, self.controller.robot)[2])
-        self.controller.command(-1, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0)
-        self.controller.saturations = 0
+        core.warm_up(self.p)  # compile (or load) every kernel now, not in the lock-step
 
     def start(self) -> None:
-        self.begin([(f"a subscriber of {T.JOINT_COMMAND.name} (the plant)",
+        self.peers = ([(f"a subscriber of {T.JOINT_COMMAND.name} (the plant)",
                      lambda: self.pub.get_subscription_count() >= 1),
                     (f"the publisher of {T.JOINT_STATES.name} (the plant)",
                      lambda: self.sub_js.get_publisher_count() >= 1),

@@ -34,7 +34,7 @@ class LearnerNode(base.LockStepNode):
 
     def start(self) -> None:
         js, fn = self.subs
-        self.begin([(f"a subscriber of {T.COMPENSATION.name} (the controller)",
+        self.peers = ([(f"a subscriber of {T.COMPENSATION.name} (the controller)",
                      lambda: self.pub_u.get_subscription_count() >= 1),
                     (f"the publisher of {T.JOINT_STATES.name} (the plant)",
                      lambda: js.get_publisher_count() >= 1),

@@ -28,20 +28,19 @@ class PlantNode(base.GraphNode):
         self.pub_true_wrench = self.publisher(T.TRUE_WRENCH)
         self.sub = self.subscription(T.JOINT_COMMAND, self.on_command)
         self.peers_ready: set[str] = set()
-        self.subscription(T.READY, lambda m: self.peers_ready.add(m.data))
-        # compile (or load) every kernel before the lock-step starts, so that no sample waits
-        plant = self.plant
-        core.integrate_sample(plant.x1, 0.0, 0.0, 0.0, self.dt, 1, plant.robot, plant.fp)
-        core.measurement(plant.x1, 0.0, -1.0, 0.0, 0.0, 0.0, plant.noise, True, plant.robot)
+        self.subscription(T.READY, self.on_ready)
+        core.warm_up(self.p)  # compile (or load) the kernels, so that no sample waits for them
         self.pace = self.p.real_time_factor
-        self.sent: tuple = ()
-        self.sent_at = 0.0
         self.duplicates = 0
+
+    def on_ready(self, m) -> None:
+        self.peers_ready.add(m.data)
+        self.check_peers()
 
     def start(self) -> None:
         peers = [n.strip() for n in self.p.wait_for.split(",") if n.strip()]
         n = len(peers)
-        self.wait_matched([
+        self.peers = ([
             (f"{', '.join(peers)} to be ready", lambda: self.peers_ready >= set(peers)),
             (f"{n} subscribers of {T.JOINT_STATES.name}",
              lambda: self.pub_js.get_subscription_count() >= n),
@@ -49,7 +48,9 @@ class PlantNode(base.GraphNode):
              lambda: self.pub_wrench.get_subscription_count() >= n),
             (f"the publisher of {T.JOINT_COMMAND.name} (the controller)",
              lambda: self.sub.get_publisher_count() >= 1),
-        ], self.p.startup_timeout)
+        ])
+
+    def on_peers(self) -> None:
         self.t0 = time.monotonic()
         self.publish_sample()
 
@@ -68,7 +69,6 @@ class PlantNode(base.GraphNode):
         wrench = msg.wrench(k, dt, 0.0, m.f_n)  # friction is not measured: force.x = 0
         self.pub_js.publish(js)
         self.pub_wrench.publish(wrench)
-        self.sent, self.sent_at = (js, wrench), time.monotonic()
         self.pub_clock.publish(msg.clock(k, dt))
         q1, q2, qd1, qd2 = surface_joint_state(plant.x1, plant.v, plant.robot)
         self.pub_true_js.publish(msg.joint_state(k, dt, (q1, q2), (qd1, qd2), plant.tau))
@@ -101,19 +101,10 @@ class PlantNode(base.GraphNode):
         self.publish_sample()
 
     def tick(self) -> None:
-        if self.status is not None or not self.sent:
-            return
-        # before the first command the other nodes may still be finding each other
-        limit = getattr(self.p, "command_timeout" if self.plant.k else "startup_timeout")
+        limit = self.p.command_timeout
         if self.waited() > limit:
             raise base.NodeExit(1, f"no {T.JOINT_COMMAND.name} for sample {self.plant.k} within "
                                    f"{limit} s: is the controller running?")
-        if time.monotonic() - self.sent_at > self.p.resend_period:
-            self.get_logger().warning(f"no {T.JOINT_COMMAND.name} for sample {self.plant.k} after "
-                                      f"{self.p.resend_period} s: sending the sample again")
-            for pub, m in zip((self.pub_js, self.pub_wrench), self.sent):
-                pub.publish(m)
-            self.sent_at = time.monotonic()
 
 
 def main(argv=None) -> None:

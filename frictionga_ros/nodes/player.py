@@ -64,11 +64,11 @@ class PlayerNode(base.GraphNode):
 
     def start(self) -> None:
         n = self.p.wait_for_subscribers
-        if n:
-            first = self.pubs[self.topics[0]]
-            self.wait_matched([(f"{n} subscribers of {self.topics[0]}",
-                                lambda: first.get_subscription_count() >= n)],
-                              self.p.startup_timeout)
+        first = self.pubs[self.topics[0]]
+        self.peers = [(f"{n} subscribers of {self.topics[0]}",
+                       lambda: first.get_subscription_count() >= n)]
+
+    def on_peers(self) -> None:
         self.t_wall0 = time.monotonic()
 
     def tick(self) -> None:

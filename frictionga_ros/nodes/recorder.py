@@ -65,10 +65,15 @@ class RecorderNode(base.GraphNode):
         self.node_params: dict[str, dict] = {}  # fully qualified node name -> its parameters
 
     def start(self) -> None:
-        topics = T.RECORDED
-        self.wait_matched([(f"a publisher of {t.name}",
-                            (lambda t=t: self.count_publishers(t.name) >= 1)) for t in topics],
-                          self.p.startup_timeout)
+        self.subs = {t.name: self.subscription(t, (lambda data, t=t: self.on_message(t, data)),
+                                               raw=True) for t in T.RECORDED}
+        self.early: list[tuple[T.Topic, bytes]] = []  # latched messages before the writer opened
+        self.peers = [(f"its subscription to {name} to match a publisher",
+                       (lambda s=sub: s.get_publisher_count() >= 1))
+                      for name, sub in self.subs.items()]
+
+    def on_peers(self) -> None:
+        """Every topic has its publisher: open the bag with their offered QoS, then say so."""
         self.path.parent.mkdir(parents=True, exist_ok=True)
         store = get_typestore(Stores.ROS2_JAZZY)
         self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
@@ -76,23 +81,22 @@ class RecorderNode(base.GraphNode):
         self.writer.set_custom_data("frictionga.complete", "false")
         self.writer.open()
         self.conn = {}
-        for topic in topics:
+        for topic in T.RECORDED:
             offered = [to_rosbags_qos(i.qos_profile)
                        for i in self.get_publishers_info_by_topic(topic.name)]
             self.conn[topic.name] = self.writer.add_connection(
                 topic.name, topic.type, typestore=store, serialization_format="cdr",
                 offered_qos_profiles=offered)
-        subs = {}
-        for topic in topics:
-            subs[topic.name] = self.subscription(
-                topic, (lambda data, t=topic: self.on_message(t, data)), raw=True)
-        self.wait_matched([(f"its publisher to match {t}", (lambda s=s: s.get_publisher_count() >= 1))
-                           for t, s in subs.items()], self.p.startup_timeout)
+        for row, data in self.early:
+            self.on_message(row, data)
+        self.early = []
         self.ready()
         self.get_logger().info(f"recording to {self.path}")
 
     def on_message(self, row: T.Topic, data: bytes) -> None:
         if self.writer is None:
+            if self.status is None and len(self.early) < 1000:
+                self.early.append((row, bytes(data)))
             return
         topic = row.name
         if not row.stamped:
