@@ -10,7 +10,7 @@ from pathlib import Path
 
 from frictionga_ros.core import params as P
 
-from .procs import Procs, node_argv
+from .procs import Procs, start_graph
 
 TIMEOUT = 120.0
 
@@ -31,13 +31,7 @@ def _graph(samples: int, env: dict, logdir: Path, record: bool) -> float:
     cfg = P.config_dir() / "case1.yaml"
     dur = f"duration:={samples * 0.002:.3f}"
     with Procs(logdir / ("graph_rec" if record else "graph"), env) as procs:
-        if record:
-            procs.start("recorder", node_argv("recorder", cfg, dur,
-                                              f"path:={procs.logdir / 'bag'}"))
-        procs.start("learner", node_argv("learner", cfg, dur))
-        procs.start("controller", node_argv("controller", cfg, dur))
-        procs.start("plant", node_argv("plant", cfg, dur,
-                                       "wait_for:=learner,controller" + (",recorder" if record else "")))
+        start_graph(procs, cfg, dur, bag=procs.logdir / "bag" if record else None)
         status = procs.wait(TIMEOUT)
         m = re.search(r"run complete: (\d+) samples .* in ([\d.]+) s wall", procs.log("plant"))
         if not m or any(status.values()):
@@ -79,12 +73,7 @@ def soak(args) -> int:
     nodes = ("plant", "learner", "controller", "recorder")
     with tempfile.TemporaryDirectory(prefix="frictionga-soak-") as tmp, \
             Procs(Path(tmp) / "logs") as procs:
-        procs.start("recorder", node_argv("recorder", cfg, *common, f"path:={tmp}/bag",
-                                          "idle_timeout:=10.0"))
-        procs.start("learner", node_argv("learner", cfg, *common))
-        procs.start("controller", node_argv("controller", cfg, *common))
-        procs.start("plant", node_argv("plant", cfg, *common,
-                                       "wait_for:=learner,controller,recorder"))
+        start_graph(procs, cfg, *common, "idle_timeout:=10.0", bag=f"{tmp}/bag")
         seen, rows, last_wall = 0, [], 0.0
         print(f"soak: {minutes} simulated minutes, case 1 with the recorder", flush=True)
         print("minute  samples/s  " + "  ".join(f"{n:>10s} MB" for n in nodes), flush=True)

@@ -1,7 +1,8 @@
 """Starting node processes without launch: a private ROS domain, logs, timeouts, cleanup.
 
 Used by the benchmarks and the tests (scripts/run_case.sh does the same in bash, with the
-same domain locks, so runs of either kind never share a domain).
+same domain locks, so runs of either kind never share a domain). :func:`start_graph` is the
+graph's start-up sequence, written once for both.
 """
 from __future__ import annotations
 
@@ -118,3 +119,16 @@ def node_argv(node: str, params_file: str | Path, *args: str) -> list[str]:
     for a in args:
         argv += ["-p", a]
     return argv
+
+
+def start_graph(procs: Procs, params_file: str | Path, *args: str, bag: str | Path | None = None,
+                learner: str = "learner") -> None:
+    """Start the graph as scripts/run_case.sh does: the recorder first (with ``bag``), then
+    learner, controller and the plant, which waits for all of them. ``args`` are
+    ``name:=value`` items for every node; ``learner`` names the learner's process."""
+    if bag is not None:
+        procs.start("recorder", node_argv("recorder", params_file, *args, f"path:={bag}"))
+    procs.start(learner, node_argv("learner", params_file, *args))
+    procs.start("controller", node_argv("controller", params_file, *args))
+    wait_for = "learner,controller" + (",recorder" if bag is not None else "")
+    procs.start("plant", node_argv("plant", params_file, *args, f"wait_for:={wait_for}"))

@@ -1,5 +1,4 @@
 """Recording, playback and the report's handling of bags that are not what it needs."""
-import json
 import shutil
 import signal
 import time
@@ -10,7 +9,8 @@ import yaml
 
 from frictionga_ros.core import params as P
 from frictionga_ros.cli import main
-from benchmarks.procs import Procs, node_argv
+from benchmarks.procs import Procs, node_argv, start_graph
+from conftest import wait_for
 
 
 def bag_messages(bag, topics):
@@ -64,14 +64,9 @@ def test_sigint_to_the_recorder_leaves_a_readable_bag(tmp_path):
     cfg = P.config_dir() / "case1.yaml"
     bag = tmp_path / "bag"
     with Procs(tmp_path / "logs") as procs:
-        procs.start("recorder", node_argv("recorder", cfg, f"path:={bag}"))
-        procs.start("learner", node_argv("learner", cfg))
-        procs.start("controller", node_argv("controller", cfg))
-        procs.start("plant", node_argv("plant", cfg, "wait_for:=learner,controller,recorder"))
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and "recording to" not in procs.log("recorder"):
-            time.sleep(0.1)
-        time.sleep(2.0)
+        # paced at real time, so that the run is under way for 10 s however fast the machine
+        start_graph(procs, cfg, "real_time_factor:=1.0", "progress_period:=0.5", bag=bag)
+        wait_for(lambda: "sample 1000 " in procs.log("plant"), 90, "the run to be under way")
         procs.signal("recorder", signal.SIGINT)
         status = procs.wait(60)
     assert status["recorder"] == 0, procs.log("recorder")
@@ -132,13 +127,3 @@ def test_report_rejects_what_is_not_a_complete_bag(tmp_path, case1_run, capsys, 
     assert expected in err
     assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
     assert (out / "summary.json").read_text() == "keep me"
-
-
-def test_report_from_the_bag_equals_frictionga_sim(case1_run, tmp_path):
-    from frictionga_ros.analysis import runner
-    assert main(["report", str(case1_run / "bag"), "--out", str(tmp_path)]) == 0
-    s = json.loads((tmp_path / "summary.json").read_text())
-    ref = runner.run(P.load_case("case1", {"seed": 0})).summary()
-    assert (s["delta_mu"], s["delta_sigma"]) == (ref["delta_mu"], ref["delta_sigma"])
-    assert s["generations"] == ref["generations"]
-    assert s["params"] == ref["params"]

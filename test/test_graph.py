@@ -28,6 +28,7 @@ def test_graph_equals_the_library_bit_for_bit(case1_run):
         assert s[key] == ref[key]
     for key in ("position_error_max", "force_error_max", "position_error_rms"):
         assert s[key] == pytest.approx(ref[key], rel=1e-9)
+    assert s["params"] == ref["params"]  # the run's parameters, as the nodes declared them
 
 
 def test_bag_through_an_independent_reader(case1_run):

@@ -114,14 +114,20 @@ def test_learner_survives_hostile_input(ros, items):
 
 
 def test_rejections_are_logged_at_a_bounded_rate(ros, capfd):
+    """A line a second of the throttle's clock (a fake one here), whatever the rate."""
+    from frictionga_ros.nodes.base import Throttle
     from frictionga_ros.nodes.controller import ControllerNode
+    now = [100.0]
     node = ControllerNode()
+    node.reject_log = Throttle(1.0, now=lambda: now[0])
     try:
         bad = msg.joint_state(0, DT, (math.nan, 0.0), (0.0, 0.0), (0.0, 0.0))
-        for _ in range(500):
+        for i in range(500):  # 500 in 2.5 s of the fake clock: lines at 0, 1.0 and 2.0 s
+            now[0] = 100.0 + 0.005 * i
             node.on_joint_state(bad)
         assert node.rejected == 500
     finally:
         node.destroy_node()
     lines = [ln for ln in capfd.readouterr().err.splitlines() if "rejected a message" in ln]
-    assert 1 <= len(lines) <= 2
+    assert len(lines) == 3
+    assert "(1 rejected so far)" in lines[0] and "(201 rejected so far)" in lines[1]

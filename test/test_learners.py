@@ -39,7 +39,7 @@ def test_rls_learns_under_case2_noise():
 
 
 def test_learners_hold_their_last_window_estimate_after_learning():
-    for learner in ("rls", "adaptive", "ga_regression"):
+    for learner in ("ga", "rls", "adaptive", "ga_regression"):
         r = runner.run(case(learner=learner, duration=10.4))
         last = r.history[-1]
         assert np.all(r.trace["mu_e"][5000:5200] == last["mu"]), learner

@@ -38,15 +38,6 @@ def test_same_seed_same_run_bit_for_bit_and_seeds_differ():
     assert runner.run(case(seed=4)).history != a.history
 
 
-def test_learner_holds_best_after_learning_period():
-    p = case(duration=10.4)
-    r = runner.run(p)
-    last = r.history[-1]
-    after = slice(5001, 5200)
-    assert np.all(r.trace["mu_e"][after] == last["mu"])
-    assert np.all(r.trace["sigma_e"][after] == last["sigma"])
-
-
 def test_no_compensation_applies_zero():
     r = runner.run(case("no_compensation"))
     assert np.all(r.trace["u"][:-1] == 0.0) and r.history == []

@@ -20,7 +20,6 @@ from ..core.params import ParameterError, validate
 from ..core.task import desired_motion
 
 
-
 class BagError(ParameterError):
     """A path that is not a complete bag of this graph; the message says what is missing."""
 
@@ -31,15 +30,8 @@ class Recording:
     complete: bool
     t: np.ndarray  # s, samples 0..S
     x1: np.ndarray  # true, m
-    f_t: np.ndarray  # true, N
     f_n: np.ndarray  # true, N
-    u_t: np.ndarray
-    u: np.ndarray  # compensation, N
-    cand_t: np.ndarray
-    mu_e: np.ndarray
-    sigma_e: np.ndarray
     generations: list[dict]
-    counts: dict[str, int]
 
     @property
     def samples(self) -> int:
@@ -59,7 +51,7 @@ def metadata(path: Path) -> dict:
         raise BagError(f"{path}/metadata.yaml is not rosbag2 metadata ({exc})") from None
 
 
-def read(path: str | Path, allow_incomplete: bool = False) -> Recording:
+def read(path: str | Path) -> Recording:
     """The run in a bag folder; BagError for anything that is not a complete recording."""
     from rosbags.highlevel import AnyReader
     path = Path(path)
@@ -92,10 +84,11 @@ def read(path: str | Path, allow_incomplete: bool = False) -> Recording:
         recorded = validate(json.loads(custom["frictionga.params"]))
         params = recorded.as_dict()
         complete = custom.get("frictionga.complete") == "true"
-        if not complete and not allow_incomplete:
+        if not complete:
             raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: the run or "
                            f"its recorder stopped early); refusing to analyse it")
-        data: dict[str, list] = {t.name: [] for t in T.COUNTED}
+        # what the analysis reads: the true trajectory and the learner's windows
+        data: dict[str, list] = {t.name: [] for t in (T.TRUE_JOINT_STATES, T.TRUE_WRENCH, T.BEST)}
         conns = [c for c in reader.connections if c.topic in data]
         try:
             for conn, _ts, raw in reader.messages(connections=conns):
@@ -105,7 +98,6 @@ def read(path: str | Path, allow_incomplete: bool = False) -> Recording:
                 from None
     finally:
         reader.close()
-    counts = {t: len(v) for t, v in data.items()}
     if not data[T.TRUE_JOINT_STATES.name]:
         raise BagError(f"{path} holds no samples")
     robot = robot_array(recorded)
@@ -113,19 +105,13 @@ def read(path: str | Path, allow_incomplete: bool = False) -> Recording:
     gw = data[T.TRUE_WRENCH.name]
     t = np.array([_stamp(m) for m in gt])
     x1 = np.array([forward_kinematics(m.position[0], m.position[1], robot)[0] for m in gt])
-    cand = data[T.CANDIDATE.name]
     # fitness -1: the learner has none (every learner but the GAs)
     gens = [{"gen": int(m.data[0]), "mu": float(m.data[1]), "sigma": float(m.data[2]),
              "fitness": float(m.data[3]) if m.data[3] >= 0.0 else float("nan")}
             for m in data[T.BEST.name]]
     return Recording(
         params=params, complete=complete, t=t, x1=x1,
-        f_t=np.array([m.wrench.force.x for m in gw]), f_n=np.array([m.wrench.force.y for m in gw]),
-        u_t=np.array([_stamp(m) for m in data[T.COMPENSATION.name]]),
-        u=np.array([m.wrench.force.x for m in data[T.COMPENSATION.name]]),
-        cand_t=np.array([_stamp(m) for m in cand]),
-        mu_e=np.array([m.vector.x for m in cand]), sigma_e=np.array([m.vector.y for m in cand]),
-        generations=gens, counts=counts)
+        f_n=np.array([m.wrench.force.y for m in gw]), generations=gens)
 
 
 def summarize(rec: Recording, wall_s: float = float("nan")) -> dict:

@@ -17,8 +17,6 @@ from math import exp
 
 from ._jit import jit
 
-PAPER, HELD = 0, 1
-
 
 @jit
 def fitness(m_t, v_prev, v, err, derr, a_d, f_n, dt, g_v, g_e, f_nd, delta1, delta2):

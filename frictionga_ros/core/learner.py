@@ -23,11 +23,10 @@ from math import isfinite
 import numpy as np
 
 from ._jit import jit
-from .fitness import HELD, fitness
+from .fitness import fitness
 from .friction import compensation
 from .ga import Best, SimpleGA
 from .model import constrained_terms, robot_array, task_state
-from .params import INDEXINGS
 from .task import desired_motion
 
 
@@ -171,7 +170,7 @@ class PaperGA(FrictionLearner):
         super().__init__(p)
         self.ga = SimpleGA.from_params(p, rng if rng is not None else np.random.default_rng(
             [p.seed, 2]))
-        self.indexing = INDEXINGS.index(p.fitness_indexing)
+        self.held_indexing = p.fitness_indexing == "held"  # eq 17's errors at k, not k+1
         self._prev = None  # (M_t, v, e, edot, a_d) at the sample of the pending candidate
         self.held = (0.0, 0.0)  # (mu_e, sigma_e) once learning is over
 
@@ -193,7 +192,7 @@ class PaperGA(FrictionLearner):
         score = float("nan")
         if self._prev is not None:
             score = judge(self._prev, now, f_n, self.dt, p.g_v, p.g_e, p.f_n_desired, p.delta1,
-                          p.delta2, self.indexing == HELD)
+                          p.delta2, self.held_indexing)
         if not (self._prev is None or isfinite(score)):
             raise ValueError(f"measurement at sample {k} gives a non-finite fitness: refused")
         best = None

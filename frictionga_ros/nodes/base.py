@@ -40,6 +40,21 @@ def _descriptor(spec: P.Spec) -> ParameterDescriptor:
                                dynamic_typing=True, additional_constraints=spec.accepts())
 
 
+class Throttle:
+    """True at most once per ``period`` seconds of ``now()`` (a steady clock; a test passes
+    its own), for log lines that could come at the sample rate."""
+
+    def __init__(self, period: float, now: Callable[[], float] = time.monotonic):
+        self.period, self.now, self.last = period, now, None
+
+    def __call__(self) -> bool:
+        t = self.now()
+        if self.last is not None and t - self.last < self.period:
+            return False
+        self.last = t
+        return True
+
+
 class GraphNode(Node):
     """A node of the graph: declares the rows of the parameter table that it takes
     (``node_name``, see params.Spec.takes), validates them with the core's rules into a
@@ -72,6 +87,7 @@ class GraphNode(Node):
         self.status: int | None = None  # set when the node has finished
         self.why = ""
         self.rejected = 0
+        self.reject_log = Throttle(1.0)  # at most a line a second about rejected messages
         self._last_progress = time.monotonic()
         if self.publishes_parameters:
             self._param_pub = self.publisher(T.PARAMETERS)
@@ -127,8 +143,9 @@ class GraphNode(Node):
 
     def reject(self, topic: T.Topic, reason: str) -> None:
         self.rejected += 1
-        self.get_logger().warning(f"rejected a message on {topic.name}: {reason} "
-                                  f"({self.rejected} rejected so far)", throttle_duration_sec=1.0)
+        if self.reject_log():
+            self.get_logger().warning(f"rejected a message on {topic.name}: {reason} "
+                                      f"({self.rejected} rejected so far)")
 
     def finish(self, status: int = 0, why: str = "") -> None:
         if self.status is None:

@@ -31,6 +31,7 @@ class ControllerNode(base.LockStepNode):
         self.answer_pub = self.pub
         self.inbox = base.Inbox(("js", "u", "fn"))
         self.degraded = False
+        self.saturation_log = base.Throttle(1.0)
         self.best = (0.0, 0.0)  # the learner's latest best-fit (mu_e, sigma_e)
         self.f_n = -self.p.f_n_desired
         self.since = None  # wall time since which next_k's joint state waits for u
@@ -103,10 +104,10 @@ class ControllerNode(base.LockStepNode):
                 return  # wait for the learner (tick() decides when to stop waiting)
             self.since = None
             cmd = self.controller.command(k, k * self.dt, q1, q2, qd1, qd2, u)
-            if cmd.saturated:
+            if cmd.saturated and self.saturation_log():
                 self.get_logger().warning(
                     f"torque saturated at {self.controller.limit} N m (sample {k}, "
-                    f"{self.controller.saturations} so far)", throttle_duration_sec=1.0)
+                    f"{self.controller.saturations} so far)")
             self.answer = msg.joint_command(k, self.dt, cmd.tau1, cmd.tau2)
             self.pub.publish(self.answer)
             box.advance()
