@@ -82,15 +82,14 @@ def test_stick_holds_v_at_zero_until_the_force_exceeds_f_max():
     """From inside the stick band (not from rest) a force below f_max leaves v = 0 exactly;
     before the fix v stayed at its small value and sgn(v) kept the compensation pushing."""
     from frictionga_ros.core import model as M
-    from frictionga_ros.core.friction import friction_array
-    from frictionga_ros.core.plant import initial_x1, integrate_sample
+    from frictionga_ros.core.plant import initial_x1, integrate_sample, plant_record
     p = case()
-    robot, x1, fp = M.robot_array(p), initial_x1(p), friction_array(p)
+    robot, x1, arm = M.robot_record(p), initial_x1(p), plant_record(p)
     q1, q2, qd1, qd2 = M.surface_joint_state(x1, 0.0, robot)
     _, _, h_t, h_n, *j = M.constrained_terms(q1, q2, qd1, qd2, robot)
     for along, stays in ((2.0, True), (-4.0, True), (6.0, False), (-6.0, False)):
         tau = M.joint_torque(h_t + along, h_n + 10.0, *j)
-        x, v, _, _ = integrate_sample(x1, 5e-5, tau[0], tau[1], 0.002, 4, robot, fp)
+        x, v, _, _ = integrate_sample(x1, 5e-5, tau[0], tau[1], 0.002, 4, arm)
         if stays:
             assert v == 0.0 and abs(x - x1) < 1e-7
         else:

@@ -10,7 +10,7 @@ from frictionga_ros.core.plant import initial_x1
 from conftest import case
 
 P1 = case()
-ROBOT = M.robot_array(P1)
+ROBOT = M.robot_record(P1)
 L1, L2, M1, M2, G = P1.l1, P1.l2, P1.m1, P1.m2, P1.gravity
 
 

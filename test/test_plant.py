@@ -5,8 +5,8 @@ import pytest
 
 from frictionga_ros.core import model as M
 from frictionga_ros.analysis import runner
-from frictionga_ros.core.friction import friction_array, sliding_friction, compensation
-from frictionga_ros.core.plant import Plant, SafetyStop, integrate_sample, initial_x1
+from frictionga_ros.core.friction import friction_record, sliding_friction, compensation
+from frictionga_ros.core.plant import Plant, SafetyStop, integrate_sample, initial_x1, plant_record
 
 from conftest import case
 
@@ -43,7 +43,7 @@ def test_constraint_holds_exactly():
 
 def _push(p, along):
     """Joint torque that presses 10 N on the surface at rest and pushes `along` N tangentially."""
-    robot, x1 = M.robot_array(p), initial_x1(p)
+    robot, x1 = M.robot_record(p), initial_x1(p)
     q1, q2, qd1, qd2 = M.surface_joint_state(x1, 0.0, robot)
     m_t, m_n, h_t, h_n, *j = M.constrained_terms(q1, q2, qd1, qd2, robot)
     return robot, x1, M.joint_torque(h_t + along, h_n + 10.0, *j)
@@ -53,8 +53,7 @@ def _push(p, along):
 def test_static_friction_holds_below_f_max(along):
     p = case()  # mu = 0.5, |f_n| = 10 N: f_max = 5 N
     robot, x1, tau = _push(p, along)
-    fp = friction_array(p)
-    x, v, f_t, f_n = integrate_sample(x1, 0.0, tau[0], tau[1], 0.002, 4, robot, fp)
+    x, v, f_t, f_n = integrate_sample(x1, 0.0, tau[0], tau[1], 0.002, 4, plant_record(p))
     assert (x, v) == (x1, 0.0)
     assert f_n == pytest.approx(-10.0, abs=1e-9)
     assert f_t == pytest.approx(-along, abs=1e-9)
@@ -64,15 +63,14 @@ def test_static_friction_holds_below_f_max(along):
 def test_slides_above_f_max_in_the_pushed_direction(along):
     p = case()
     robot, x1, tau = _push(p, along)
-    x, v, f_t, f_n = integrate_sample(x1, 0.0, tau[0], tau[1], 0.002, 4, robot,
-                                      friction_array(p))
+    x, v, f_t, f_n = integrate_sample(x1, 0.0, tau[0], tau[1], 0.002, 4, plant_record(p))
     assert np.sign(x - x1) == np.sign(along) and np.sign(v) == np.sign(along)
     assert abs(f_t) == pytest.approx(0.5 * abs(f_n) + 2.0 * abs(v), rel=1e-9)
 
 
 def test_sliding_friction_signs_and_compensation_cancel():
     p = case()
-    fp = friction_array(p)
+    fp = friction_record(p)
     for v in (-0.1, -1e-3, 1e-3, 0.17):
         f_t = sliding_friction(v, -10.0, 0.0, fp)
         assert np.sign(f_t) == -np.sign(v)
@@ -82,12 +80,12 @@ def test_sliding_friction_signs_and_compensation_cancel():
 
 def test_stribeck_and_position_dependent_models():
     p = case("case3")
-    fp = friction_array(p)
+    fp = friction_record(p)
     # near zero velocity the Stribeck term adds c1 = 1 N
     assert abs(sliding_friction(1e-6, -10.0, 0.0, fp)) == pytest.approx(6.0, abs=1e-3)
     assert abs(sliding_friction(0.1, -10.0, 0.0, fp)) == pytest.approx(5.2, abs=1e-3)
     p5 = case("case5")
-    fp5 = friction_array(p5)
+    fp5 = friction_record(p5)
     quarter = p5.position_wavelength / 4
     assert abs(sliding_friction(0.1, -10.0, quarter, fp5)) == pytest.approx(5.2 * 1.05)
     assert abs(sliding_friction(0.1, -10.0, -quarter, fp5)) == pytest.approx(5.2 * 0.95)

@@ -15,7 +15,7 @@ import numpy as np
 
 from . import summary as S
 from .. import topics as T
-from ..core.model import forward_kinematics, robot_array
+from ..core.model import forward_kinematics, robot_record
 from ..core.params import ParameterError, validate
 from ..core.task import desired_motion
 
@@ -100,7 +100,7 @@ def read(path: str | Path) -> Recording:
         reader.close()
     if not data[T.TRUE_JOINT_STATES.name]:
         raise BagError(f"{path} holds no samples")
-    robot = robot_array(recorded)
+    robot = robot_record(recorded)
     gt = data[T.TRUE_JOINT_STATES.name]
     gw = data[T.TRUE_WRENCH.name]
     t = np.array([_stamp(m) for m in gt])

@@ -4,24 +4,28 @@ from __future__ import annotations
 from dataclasses import dataclass
 from math import isfinite
 
+import numpy as np
+
 from ._jit import jit
-from .model import constrained_terms, joint_torque, robot_array, task_state
+from .model import ROBOT, constrained_terms, joint_torque, robot_record, task_state
 from .task import desired_motion, desired_reaction
 
 
 @jit
-def computed_torque(q1, q2, qd1, qd2, t, u, robot, gains):
+def computed_torque(q1, q2, qd1, qd2, t, u, ctrl):
     """Joint torque (tau1, tau2) in N m from the measured joint state at time t and u in N.
 
     T_t = M_t (x1d_ddot - g_v edot - g_e e) + H_t + u                      (eq 6)
     T_n = M_n (x1d_ddot - g_v edot - g_e e) + H_n - f_n^d                  (eq 7)
     tau = J^T T                                                             (eq 2)
 
-    ``gains = [g_v, g_e, f_n^d, h_error, amplitude, omega]``; the controller's model of H is
-    off by the factor (1 + h_error) (case 4).
+    ``ctrl`` is the controller's record (:data:`CONTROL`): the robot's fields and g_v, g_e,
+    f_nd (f_n^d, N), h_error, amplitude and omega of x1d; the controller's model of H is off
+    by the factor (1 + h_error) (case 4).
     """
-    g_v, g_e, f_nd, h_error, amplitude, omega = (gains[0], gains[1], gains[2], gains[3],
-                                                 gains[4], gains[5])
+    robot = gains = ctrl
+    g_v, g_e, f_nd, h_error = gains.g_v, gains.g_e, gains.f_nd, gains.h_error
+    amplitude, omega = gains.amplitude, gains.omega
     x1, _, v, _ = task_state(q1, q2, qd1, qd2, robot)
     x1d, vd, ad = desired_motion(t, amplitude, omega)
     m_t, m_n, h_t, h_n, j11, j12, j21, j22 = constrained_terms(q1, q2, qd1, qd2, robot)
@@ -41,24 +45,35 @@ def saturate(tau1, tau2, limit):
     return t1, t2, True
 
 
-def gains_array(p, h_error: float | None = None):
-    """The ``gains`` of :func:`computed_torque` from a Params; ``h_error`` instead of
+@jit
+def torque_command(q1, q2, qd1, qd2, t, u, ctrl, limit):
+    """(tau1, tau2, saturated): :func:`computed_torque` then :func:`saturate`, in one call."""
+    tau1, tau2 = computed_torque(q1, q2, qd1, qd2, t, u, ctrl)
+    return saturate(tau1, tau2, limit)
+
+
+GAINS = [("g_v", np.float64), ("g_e", np.float64), ("f_nd", np.float64),
+         ("h_error", np.float64), ("amplitude", np.float64), ("omega", np.float64)]
+CONTROL = np.dtype(ROBOT.descr + GAINS)  # one kernel argument: the robot and the gains
+
+
+def control_record(p, h_error: float | None = None):
+    """The ``ctrl`` record of :func:`computed_torque` from a Params; ``h_error`` instead of
     p.h_error where the caller has its own model (a learner's is the nominal one, 0)."""
-    import numpy as np
     h = p.h_error if h_error is None else h_error
-    return np.array([p.g_v, p.g_e, desired_reaction(p.f_n_desired), h, p.x1d_amplitude,
-                     p.x1d_omega], dtype=np.float64)
+    return np.array([tuple(robot_record(p)) + (p.g_v, p.g_e, desired_reaction(p.f_n_desired),
+                                               h, p.x1d_amplitude, p.x1d_omega)],
+                    dtype=CONTROL)[0]
 
 
 def warm_up(p) -> None:
     """Compile (or load from numba's cache) the controller's kernels and those of its degraded
     mode, changing no state (no command is counted)."""
     from .friction import compensation
-    robot, gains = robot_array(p), gains_array(p)
-    v = task_state(0.0, -1.0, 0.0, 0.0, robot)[2]
-    tau1, tau2 = computed_torque(0.0, -1.0, 0.0, 0.0, 0.0, compensation(0.0, 0.0, -1.0, v),
-                                 robot, gains)
-    saturate(tau1, tau2, float(p.torque_limit))
+    ctrl = control_record(p)
+    v = task_state(0.0, -1.0, 0.0, 0.0, ctrl)[2]
+    torque_command(0.0, -1.0, 0.0, 0.0, 0.0, compensation(0.0, 0.0, -1.0, v), ctrl,
+                   float(p.torque_limit))
 
 
 @dataclass
@@ -74,8 +89,8 @@ class Controller:
     """Eqs 6-7 over a measured joint state and the compensation u, with a torque limit."""
 
     def __init__(self, p):
-        self.robot = robot_array(p)
-        self.gains = gains_array(p)
+        self.ctrl = control_record(p)
+        self.robot = self.ctrl
         self.limit = float(p.torque_limit)
         self.saturations = 0
 
@@ -85,7 +100,6 @@ class Controller:
         if not all(isfinite(x) for x in values):
             raise ValueError(f"non-finite input to the controller at sample {k}: "
                              f"t, q1, q2, qd1, qd2, u = {values}")
-        tau1, tau2 = computed_torque(q1, q2, qd1, qd2, t, u, self.robot, self.gains)
-        tau1, tau2, sat = saturate(tau1, tau2, self.limit)
+        tau1, tau2, sat = torque_command(q1, q2, qd1, qd2, t, u, self.ctrl, self.limit)
         self.saturations += sat
         return Command(k, tau1, tau2, sat)

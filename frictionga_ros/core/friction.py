@@ -12,8 +12,8 @@ with c the Coulomb coefficient and r the velocity-dependent rest; they differ in
 - ``none``: a frictionless surface.
 
 Static friction (eq 10) is resolved by the plant, which knows the applied force; its limit is
-f_max = f_max_ratio * c(x1) * |f_n|. A model is a float64 array ``fp`` (:func:`friction_array`)
-so that the compiled kernels take it.
+f_max = f_max_ratio * c(x1) * |f_n|. A model is a record ``fp`` of dtype :data:`FRICTION`
+(:func:`friction_record`), with named fields, so that the compiled kernels take it.
 """
 from __future__ import annotations
 
@@ -24,32 +24,35 @@ import numpy as np
 from ._jit import jit
 from .params import FRICTION_MODELS
 
-MODEL, MU, SIGMA, C1, C2, C3, POS_VAR, POS_WAVE, FMAX_RATIO, V_STICK = range(10)
+FRICTION = np.dtype([("model", np.int64), ("mu", np.float64), ("sigma", np.float64),
+                     ("c1", np.float64), ("c2", np.float64), ("c3", np.float64),
+                     ("position_variation", np.float64), ("position_wavelength", np.float64),
+                     ("f_max_ratio", np.float64), ("stick_velocity", np.float64)])
 NONE, COULOMB_VISCOUS, STRIBECK, POSITION_DEPENDENT = range(4)
 assert FRICTION_MODELS == ("none", "coulomb_viscous", "stribeck", "position_dependent")
 
 
-def friction_array(p, model: str | None = None) -> np.ndarray:
-    """The friction of a Params (or ``model`` instead of p.friction_model) as a kernel array."""
+def friction_record(p, model: str | None = None):
+    """The friction of a Params (or ``model`` instead of p.friction_model) as a kernel record."""
     name = p.friction_model if model is None else model
-    return np.array([FRICTION_MODELS.index(name), p.mu, p.sigma, p.stribeck_c1, p.stribeck_c2,
-                     p.stribeck_c3, p.position_variation, p.position_wavelength, p.f_max_ratio,
-                     p.stick_velocity], dtype=np.float64)
+    return np.array([(FRICTION_MODELS.index(name), p.mu, p.sigma, p.stribeck_c1, p.stribeck_c2,
+                      p.stribeck_c3, p.position_variation, p.position_wavelength, p.f_max_ratio,
+                      p.stick_velocity)], dtype=FRICTION)[0]
 
 
 @jit
 def sliding_parts(absv, x1, fp):
     """(c, r): friction magnitude while sliding is c |f_n| + r, in N (c dimensionless)."""
-    model = int(fp[MODEL])
+    model = fp.model
     if model == NONE:
         return 0.0, 0.0
-    mu, sigma = fp[MU], fp[SIGMA]
+    mu, sigma = fp.mu, fp.sigma
     if model == POSITION_DEPENDENT:
-        scale = 1.0 + fp[POS_VAR] * sin(2.0 * pi * x1 / fp[POS_WAVE])
+        scale = 1.0 + fp.position_variation * sin(2.0 * pi * x1 / fp.position_wavelength)
         return mu * scale, sigma * scale * absv
     rest = sigma * absv
     if model == STRIBECK:
-        rest += fp[C1] * exp(-((absv / fp[C2]) ** fp[C3]))
+        rest += fp.c1 * exp(-((absv / fp.c2) ** fp.c3))
     return mu, rest
 
 

@@ -26,7 +26,7 @@ from ._jit import jit
 from .fitness import fitness
 from .friction import compensation
 from .ga import Best, SimpleGA
-from .model import constrained_terms, robot_array, task_state
+from .model import constrained_terms, robot_record, task_state
 from .task import desired_motion
 
 
@@ -67,7 +67,7 @@ class FrictionLearner:
 
     def __init__(self, p):
         self.p = p
-        self.robot = robot_array(p)
+        self.robot = robot_record(p)
         self.enabled = p.compensation == "learner"
         self.dt = float(p.dt)
 

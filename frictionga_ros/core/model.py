@@ -6,8 +6,9 @@ call these functions. Point masses m1, m2 sit at the distal ends of links of len
 along -x2. Units: m, kg, rad, s, N, N m.
 
 The functions are compiled with numba (``NUMBA_DISABLE_JIT=1`` runs them as plain Python) and
-take the robot as a float64 array ``robot = [l1, l2, m1, m2, g, surface_x2]`` (see
-:func:`robot_array`), so that one scalar kernel serves one run and a batch of runs alike.
+take the robot as a record with named fields ``robot.l1, .l2, .m1, .m2, .g, .surface_x2`` (a
+numpy structured scalar of dtype :data:`ROBOT`, see :func:`robot_record`), so that one scalar
+kernel serves one run and a batch of runs alike.
 """
 from __future__ import annotations
 
@@ -17,25 +18,26 @@ import numpy as np
 
 from ._jit import jit
 
-L1, L2, M1, M2, G, SURFACE = range(6)
+ROBOT = np.dtype([("l1", np.float64), ("l2", np.float64), ("m1", np.float64),
+                  ("m2", np.float64), ("g", np.float64), ("surface_x2", np.float64)])
 
 
-def robot_array(p) -> np.ndarray:
-    """The robot of a Params as the float64 array the kernels take."""
-    return np.array([p.l1, p.l2, p.m1, p.m2, p.gravity, p.surface_x2], dtype=np.float64)
+def robot_record(p):
+    """The robot of a Params as the record the kernels take (m, kg, m/s^2)."""
+    return np.array([(p.l1, p.l2, p.m1, p.m2, p.gravity, p.surface_x2)], dtype=ROBOT)[0]
 
 
 @jit
 def forward_kinematics(q1, q2, robot):
     """End-effector position (x1, x2) in m, eqs 21-22."""
-    l1, l2 = robot[L1], robot[L2]
+    l1, l2 = robot.l1, robot.l2
     return l1 * sin(q1) + l2 * sin(q1 + q2), l1 * cos(q1) + l2 * cos(q1 + q2)
 
 
 @jit
 def inverse_kinematics(x1, x2, robot):
     """Joint angles (q1, q2) in rad reaching (x1, x2), on the elbow branch q2 < 0."""
-    l1, l2 = robot[L1], robot[L2]
+    l1, l2 = robot.l1, robot.l2
     c2 = (x1 * x1 + x2 * x2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
     c2 = min(1.0, max(-1.0, c2))
     q2 = -acos(c2)
@@ -46,7 +48,7 @@ def inverse_kinematics(x1, x2, robot):
 @jit
 def jacobian(q1, q2, robot):
     """J = d(x1, x2)/d(q1, q2) as (J11, J12, J21, J22)."""
-    l1, l2 = robot[L1], robot[L2]
+    l1, l2 = robot.l1, robot.l2
     c1, s1, c12, s12 = cos(q1), sin(q1), cos(q1 + q2), sin(q1 + q2)
     return l1 * c1 + l2 * c12, l2 * c12, -l1 * s1 - l2 * s12, -l2 * s12
 
@@ -54,7 +56,7 @@ def jacobian(q1, q2, robot):
 @jit
 def jacobian_dot_qdot(q1, q2, qd1, qd2, robot):
     """Jdot qdot, the velocity-product part of the end-effector acceleration, in m/s^2."""
-    l1, l2 = robot[L1], robot[L2]
+    l1, l2 = robot.l1, robot.l2
     c1, s1, c12, s12 = cos(q1), sin(q1), cos(q1 + q2), sin(q1 + q2)
     w12 = qd1 + qd2
     return (-l1 * s1 * qd1 * qd1 - l2 * s12 * w12 * w12,
@@ -64,7 +66,7 @@ def jacobian_dot_qdot(q1, q2, qd1, qd2, robot):
 @jit
 def inertia(q2, robot):
     """Joint-space inertia matrix script-M(q) of eq 1 as (M11, M12, M22), in kg m^2."""
-    l1, l2, m1, m2 = robot[L1], robot[L2], robot[M1], robot[M2]
+    l1, l2, m1, m2 = robot.l1, robot.l2, robot.m1, robot.m2
     c2 = cos(q2)
     m22 = m2 * l2 * l2
     m12 = m22 + m2 * l1 * l2 * c2
@@ -75,7 +77,7 @@ def inertia(q2, robot):
 @jit
 def bias(q1, q2, qd1, qd2, robot):
     """script-H(q, qdot) of eq 1: Coriolis, centripetal and gravity torques, in N m."""
-    l1, l2, m1, m2, g = robot[L1], robot[L2], robot[M1], robot[M2], robot[G]
+    l1, l2, m1, m2, g = robot.l1, robot.l2, robot.m1, robot.m2, robot.g
     k = m2 * l1 * l2 * sin(q2)
     s1, s12 = sin(q1), sin(q1 + q2)
     # potential m g x2 with x2 from eq 22, so dV/dq enters with a minus sign
@@ -87,7 +89,7 @@ def bias(q1, q2, qd1, qd2, robot):
 @jit
 def surface_joint_state(x1, v, robot):
     """Joint state (q1, q2, qd1, qd2) of the end effector at (x1, surface_x2) sliding at v m/s."""
-    q1, q2 = inverse_kinematics(x1, robot[SURFACE], robot)
+    q1, q2 = inverse_kinematics(x1, robot.surface_x2, robot)
     j11, j12, j21, j22 = jacobian(q1, q2, robot)
     det = j11 * j22 - j12 * j21
     return q1, q2, v * j22 / det, -v * j21 / det

@@ -18,8 +18,8 @@ from math import isfinite, sqrt
 import numpy as np
 
 from ._jit import jit
-from .friction import FMAX_RATIO, V_STICK, friction_array, sliding_parts
-from .model import constrained_terms, cartesian_force, robot_array, surface_joint_state
+from .friction import FRICTION, friction_record, sliding_parts
+from .model import ROBOT, constrained_terms, cartesian_force, robot_record, surface_joint_state
 from .params import ParameterError
 
 
@@ -55,11 +55,11 @@ def contact(x1, v, tau1, tau2, robot, fp):
     m_t, m_n, h_t, h_n, j11, j12, j21, j22 = constrained_terms(q1, q2, qd1, qd2, robot)
     t_t, t_n = cartesian_force(tau1, tau2, j11, j12, j21, j22)
     b_t, b_n = h_t - t_t, h_n - t_n  # so that M_t a + b_t = f_t and f_n = M_n a + b_n
-    if abs(v) >= fp[V_STICK]:
+    if abs(v) >= fp.stick_velocity:
         acc, f_t, f_n = _slide(1.0 if v > 0.0 else -1.0, abs(v), x1, m_t, b_t, m_n, b_n, fp)
         return acc, f_t, f_n, False
     c, r = sliding_parts(abs(v), x1, fp)
-    if abs(b_t) <= fp[FMAX_RATIO] * c * abs(b_n):
+    if abs(b_t) <= fp.f_max_ratio * c * abs(b_n):
         return 0.0, b_t, b_n, True
     acc, f_t, f_n = _slide(1.0 if b_t < 0.0 else -1.0, abs(v), x1, m_t, b_t, m_n, b_n, fp)
     return acc, f_t, f_n, False
@@ -73,7 +73,7 @@ def surface_acceleration(x1, v, tau1, tau2, robot, fp):
 
 
 @jit
-def integrate_sample(x1, v, tau1, tau2, dt, substeps, robot, fp):
+def integrate_sample(x1, v, tau1, tau2, dt, substeps, arm):
     """Advance (x1, v) over one sample of dt s with the torque held; returns (x1, v, f_t, f_n)
     at the end of the sample, the forces evaluated there with the same held torque.
 
@@ -82,9 +82,10 @@ def integrate_sample(x1, v, tau1, tau2, dt, substeps, robot, fp):
     f_max; a substep whose velocity changes sign ends at v = 0, so that every reversal is
     checked against static friction.
     """
+    robot = fp = arm  # one record (PLANT) holds the robot's and the surface's fields
     h = dt / substeps
     for _ in range(substeps):
-        if abs(v) < fp[V_STICK] and contact(x1, 0.0, tau1, tau2, robot, fp)[3]:
+        if abs(v) < fp.stick_velocity and contact(x1, 0.0, tau1, tau2, robot, fp)[3]:
             v = 0.0
             continue
         a1 = surface_acceleration(x1, v, tau1, tau2, robot, fp)[0]
@@ -101,25 +102,53 @@ def integrate_sample(x1, v, tau1, tau2, dt, substeps, robot, fp):
     return x1, v, f_t, f_n
 
 
+NOISE = [("noise_x1", np.float64), ("noise_x1dot", np.float64), ("noise_f_n", np.float64),
+         ("noise_relative", np.bool_)]
+# the plant's record: the robot, its surface and its sensors, one kernel argument (a numba
+# record crosses from Python at about 0.5 us a call, so the plant passes one, not three)
+PLANT = np.dtype(ROBOT.descr + FRICTION.descr + NOISE)
+
+
+def plant_record(p):
+    """The robot, friction and sensor noise of a Params as the record the kernels take."""
+    r = np.zeros(1, dtype=PLANT)[0]
+    for src in (robot_record(p), friction_record(p)):
+        for name in src.dtype.names:
+            r[name] = src[name]
+    r["noise_x1"], r["noise_x1dot"], r["noise_f_n"] = p.noise_x1, p.noise_x1dot, p.noise_f_n
+    r["noise_relative"] = p.noise_relative
+    return r
+
+
 @jit
-def measurement(x1, v, f_n, xi0, xi1, xi2, noise, relative, robot):
+def measurement(x1, v, f_n, xi0, xi1, xi2, arm):
     """What the sensors report of the true (x1, v, f_n): joint state (q1, q2, qd1, qd2) and
-    f_n, each of x1, x1dot, f_n with noise amplitude * xi, xi uniform on [-1, 1] (case 2),
-    relative to the value when ``relative``."""
-    s0, s1, s2 = (abs(x1), abs(v), abs(f_n)) if relative else (1.0, 1.0, 1.0)
-    x1m = x1 + noise[0] * s0 * xi0
-    vm = v + noise[1] * s1 * xi1
-    q1, q2, qd1, qd2 = surface_joint_state(x1m, vm, robot)
-    return q1, q2, qd1, qd2, f_n + noise[2] * s2 * xi2
+    f_n, each of x1, x1dot, f_n with its amplitude (arm.noise_x1, ...) times xi, xi uniform
+    on [-1, 1] (case 2), relative to the value when arm.noise_relative (``arm``: PLANT)."""
+    s0, s1, s2 = (abs(x1), abs(v), abs(f_n)) if arm.noise_relative else (1.0, 1.0, 1.0)
+    x1m = x1 + arm.noise_x1 * s0 * xi0
+    vm = v + arm.noise_x1dot * s1 * xi1
+    q1, q2, qd1, qd2 = surface_joint_state(x1m, vm, arm)
+    return q1, q2, qd1, qd2, f_n + arm.noise_f_n * s2 * xi2
+
+
+@jit
+def advance(x1, v, tau1, tau2, dt, substeps, xi0, xi1, xi2, arm):
+    """:func:`integrate_sample`, then the :func:`measurement` of the new state with noise
+    (xi0, xi1, xi2), in one call: (x1, v, f_t, f_n, q1, q2, qd1, qd2, f_n measured)."""
+    x1, v, f_t, f_n = integrate_sample(x1, v, tau1, tau2, dt, substeps, arm)
+    q1, q2, qd1, qd2, f_nm = measurement(x1, v, f_n, xi0, xi1, xi2, arm)
+    return x1, v, f_t, f_n, q1, q2, qd1, qd2, f_nm
 
 
 def warm_up(p) -> None:
     """Compile (or load from numba's cache) the plant's kernels, changing no state: a node
     calls this before the lock-step, so that no sample waits for the compiler."""
-    robot, fp = robot_array(p), friction_array(p)
+    arm = plant_record(p)
     x1 = initial_x1(p)
-    integrate_sample(x1, 0.0, 0.0, 0.0, float(p.dt), 1, robot, fp)
-    measurement(x1, 0.0, -1.0, 0.0, 0.0, 0.0, np.zeros(3), True, robot)
+    advance(x1, 0.0, 0.0, 0.0, float(p.dt), 1, 0.0, 0.0, 0.0, arm)
+    measurement(x1, 0.0, -1.0, 0.0, 0.0, 0.0, arm)
+    surface_acceleration(x1, 0.0, 0.0, 0.0, arm, arm)
 
 
 def initial_x1(p) -> float:
@@ -146,27 +175,39 @@ class Measurement:
 class Plant:
     """The simulated arm on the surface, stepped one sample at a time (see module docstring)."""
 
+    NOISE_BLOCK = 1024  # samples of noise drawn at once (the same stream as one draw a sample)
+
     def __init__(self, p):
         self.p = p
-        self.robot = robot_array(p)
-        self.fp = friction_array(p)
+        self.arm = plant_record(p)
+        self.robot = self.arm  # the model kernels read the robot's fields of it
         self.dt, self.substeps = float(p.dt), int(p.substeps)
-        self.noise = np.array([p.noise_x1, p.noise_x1dot, p.noise_f_n])
         self.rng = np.random.default_rng([p.seed, 1])
+        self._xi, self._xi_base = [], 0
+        self._seen = None  # the measurement of sample k, once made
         self.k = 0
         self.x1, self.v = initial_x1(p), 0.0
         self.tau = (0.0, 0.0)  # the torque held before the first command
-        _, self.f_t, self.f_n = surface_acceleration(self.x1, self.v, 0.0, 0.0, self.robot, self.fp)
+        _, self.f_t, self.f_n = surface_acceleration(self.x1, self.v, 0.0, 0.0, self.arm, self.arm)
 
     @property
     def t(self) -> float:
         return self.k * self.dt
 
+    def _noise(self, k: int) -> list[float]:
+        """Row k of the run's noise stream uniform(-1, 1, (S, 3)), drawn in blocks."""
+        while k >= self._xi_base + len(self._xi):
+            self._xi_base += len(self._xi)
+            self._xi = self.rng.uniform(-1.0, 1.0, (self.NOISE_BLOCK, 3)).tolist()
+        return self._xi[k - self._xi_base]
+
     def measure(self) -> Measurement:
-        """The sensors at sample k: x1, x1dot and f_n with uniform zero-mean noise (case 2)."""
-        xi = self.rng.uniform(-1.0, 1.0, 3)
-        q1, q2, qd1, qd2, f_n = measurement(self.x1, self.v, self.f_n, xi[0], xi[1], xi[2],
-                                            self.noise, self.p.noise_relative, self.robot)
+        """The sensors at sample k: x1, x1dot and f_n with uniform zero-mean noise (case 2),
+        three numbers of the run's noise stream per sample."""
+        if self._seen is None:
+            xi = self._noise(self.k)
+            self._seen = measurement(self.x1, self.v, self.f_n, xi[0], xi[1], xi[2], self.arm)
+        q1, q2, qd1, qd2, f_n = self._seen
         return Measurement(self.k, self.t, q1, q2, qd1, qd2, f_n)
 
     def step(self, tau1: float, tau2: float) -> None:
@@ -174,8 +215,11 @@ class Plant:
         if not (isfinite(tau1) and isfinite(tau2)):
             raise ValueError(f"non-finite torque ({tau1}, {tau2}) refused at sample {self.k}")
         self.tau = (float(tau1), float(tau2))
-        self.x1, self.v, self.f_t, self.f_n = integrate_sample(
-            self.x1, self.v, self.tau[0], self.tau[1], self.dt, self.substeps, self.robot, self.fp)
+        xi = self._noise(self.k + 1)
+        self.x1, self.v, self.f_t, self.f_n, *seen = advance(
+            self.x1, self.v, self.tau[0], self.tau[1], self.dt, self.substeps, xi[0], xi[1],
+            xi[2], self.arm)
+        self._seen = tuple(seen)
         self.k += 1
         if not abs(self.f_n) <= self.p.max_normal_force:
             raise SafetyStop(f"normal force |f_n| = {abs(self.f_n):.1f} N exceeds "

@@ -29,23 +29,24 @@ from __future__ import annotations
 import numpy as np
 
 from ._jit import jit
-from .controller import computed_torque, gains_array
+from .controller import computed_torque, control_record
 from .ga import Best, SimpleGA
 from .learner import EstimatingLearner
 from .model import cartesian_force, constrained_terms, task_state
 
 
 @jit
-def friction_sample(t0, q1, q2, qd1, qd2, u, r1, r2, rd1, rd2, f_n, dt, v_min, robot, gains):
+def friction_sample(t0, q1, q2, qd1, qd2, u, r1, r2, rd1, rd2, f_n, dt, v_min, ctrl):
     """(valid, phi1, phi2, y) of the regression above for sample k: the measured joint state
     at k (q, qd at time t0) and at k+1 (r, rd), u = u(k), f_n = the measured f_n(k+1).
 
     The torque held over the sample is the controller's (eqs 6-7 with the nominal model,
-    ``gains`` as controller.gains_array with h_error = 0); the plant's M_t and T_t - H_t are
+    ``ctrl`` as controller.control_record with h_error = 0); the plant's M_t and T_t - H_t are
     taken as the mean of their values at both ends of the sample, so that the regression
     carries no error of first order in dt (with the values at k alone, sigma came out about
     0.05 N s/m high: H_t and J move with the arm, a force proportional to the velocity)."""
-    tau1, tau2 = computed_torque(q1, q2, qd1, qd2, t0, u, robot, gains)
+    robot = ctrl
+    tau1, tau2 = computed_torque(q1, q2, qd1, qd2, t0, u, ctrl)
     m0, _, h0, _, j11, j12, j21, j22 = constrained_terms(q1, q2, qd1, qd2, robot)
     t_0 = cartesian_force(tau1, tau2, j11, j12, j21, j22)[0]
     v0 = task_state(q1, q2, qd1, qd2, robot)[2]
@@ -66,17 +67,17 @@ class _Regression(EstimatingLearner):
         super().__init__(p)
         self.used = self.skipped = 0
         # the learner's model of H is the nominal one (the controller's error of case 4 unknown)
-        self.gains = gains_array(p, h_error=0.0)
+        self.ctrl = control_record(p, h_error=0.0)
 
     def warm_up(self) -> None:
         super().warm_up()
         friction_sample(0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, -10.0, self.dt, 0.01,
-                        self.robot, self.gains)
+                        self.ctrl)
 
     def sample(self, prev, u: float, now):
         valid, phi1, phi2, y = friction_sample(
             prev.t, prev.q1, prev.q2, prev.qd1, prev.qd2, u, now.q1, now.q2, now.qd1, now.qd2,
-            now.f_n, self.dt, self.p.regression_v_min, self.robot, self.gains)
+            now.f_n, self.dt, self.p.regression_v_min, self.ctrl)
         if valid:
             self.used += 1
         else:
