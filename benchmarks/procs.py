@@ -126,9 +126,9 @@ def start_graph(procs: Procs, params_file: str | Path, *args: str, bag: str | Pa
     """Start the graph as scripts/run_case.sh does: the recorder first (with ``bag``), then
     learner, controller and the plant, which waits for all of them. ``args`` are
     ``name:=value`` items for every node; ``learner`` names the learner's process."""
+    args += (f"wait_for:=learner,controller{',recorder' if bag is not None else ''}",)
     if bag is not None:
         procs.start("recorder", node_argv("recorder", params_file, *args, f"path:={bag}"))
     procs.start(learner, node_argv("learner", params_file, *args))
     procs.start("controller", node_argv("controller", params_file, *args))
-    wait_for = "learner,controller" + (",recorder" if bag is not None else "")
-    procs.start("plant", node_argv("plant", params_file, *args, f"wait_for:={wait_for}"))
+    procs.start("plant", node_argv("plant", params_file, *args))

@@ -44,8 +44,11 @@ def cmd_cases(args) -> int:
 
 
 def cmd_params(args) -> int:
+    """The parameter table: name, default, accepted values, the nodes that take it."""
     for spec in P.SPECS.values():
-        print(f"{spec.name:22s} {spec.default!r:>22}  {spec.accepts():28s} {spec.description}")
+        takes = ",".join(spec.takes) + (" (node only)" if spec.node_only else "")
+        print(f"{spec.name:24s} {spec.default!r:>20}  {spec.accepts():30s} {takes:38s} "
+              f"{spec.description}")
     return 0
 
 

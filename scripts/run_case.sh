@@ -49,7 +49,9 @@ done
 [ -n "${ROS_DOMAIN_ID:-}" ] || { echo "run_case: no free ROS domain id" >&2; exit 1; }
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 
-ros_args=(--ros-args --params-file "$params")
+# every node of this run waits for the recorder too (the plant for its ready announcement,
+# learner and controller until it subscribes their topics)
+ros_args=(--ros-args --params-file "$params" -p wait_for:=learner,controller,recorder)
 [ -n "$seed" ] && ros_args+=(-p "seed:=$seed")
 ros_args+=("${extra[@]}")
 
@@ -74,7 +76,7 @@ t0=$(date +%s.%N)
 start_node recorder -p "path:=$out/bag"
 start_node learner
 start_node controller
-start_node plant -p wait_for:=learner,controller,recorder
+start_node plant
 sleep "${FRICTIONGA_RUN_TIMEOUT:-900}" & timer=$!
 
 # Wait for every node: each has its own watchdog, so when one fails the others end by

@@ -23,10 +23,10 @@ def good_state(k, q=(0.0, -math.pi / 3), qd=(0.0, 0.0)):
 
 
 def test_plant_rejects_bad_torque_commands_and_never_applies_them(ros):
+    from frictionga_ros.nodes import base
     from frictionga_ros.nodes.plant import PlantNode
     node = PlantNode()
     try:
-        node.sent = ("x",)
         sent = capture(node.pub_js)
         bad = [msg.JointState(name=["joint1", "joint2", "joint3"], effort=[1.0, 2.0, 3.0]),
                msg.joint_command(0, DT, NAN, 1.0), msg.joint_command(0, DT, math.inf, 1.0),
@@ -40,6 +40,9 @@ def test_plant_rejects_bad_torque_commands_and_never_applies_them(ros):
         assert [msg.sample_of(m.header.stamp, DT) for m in sent] == [1]
         node.on_command(msg.joint_command(0, DT, 1.0, -1.0))  # a repeat is not applied twice
         assert node.plant.k == 1 and node.duplicates == 1
+        with pytest.raises(base.NodeExit) as stop:  # beyond the plant's own limit: status 3
+            node.on_command(msg.joint_command(1, DT, 9e5, 0.0))
+        assert stop.value.status == 3 and "max_torque" in str(stop.value) and node.plant.k == 1
     finally:
         node.destroy_node()
 
@@ -115,7 +118,7 @@ def test_bad_parameters_stop_the_node_with_a_clear_error(node, args, words):
 def test_a_node_without_peers_gives_up_and_says_what_it_waited_for():
     proc = run_node("controller", "-p", "startup_timeout:=1.0")
     assert proc.returncode == 1
-    assert "waiting for a subscriber of /joint_command (the plant)" in proc.stderr
+    assert "waiting for 1 subscribers of /joint_command (the plant)" in proc.stderr
 
 
 def test_a_fresh_inbox_starts_at_the_latest_complete_sample():
@@ -137,7 +140,7 @@ def test_a_fresh_inbox_starts_at_the_latest_complete_sample():
 def test_learner_and_controller_never_receive_the_plants_friction_or_noise(ros, tmp_path):
     """Their declared parameters, read over their parameter services as `ros2 param list`
     does, although the case file (case 2) sets mu, sigma and every noise amplitude."""
-    from rcl_interfaces.srv import ListParameters
+    from rcl_interfaces.srv import GetParameters, ListParameters
     from rclpy.node import Node
     from benchmarks.procs import Procs, node_argv
     from frictionga_ros.core import params as P
@@ -151,16 +154,27 @@ def test_learner_and_controller_never_receive_the_plants_friction_or_noise(ros, 
             procs.domain.release()
             procs.env = ros.domain.env()
             for node in ("learner", "controller", "plant"):
+                extra = ("use_sim_time:=true",) if node == "plant" else ()
                 procs.start(node, node_argv(node, P.config_dir() / "case2.yaml",
-                                            "startup_timeout:=60.0"))
+                                            "startup_timeout:=60.0", *extra))
             for node in ("learner", "controller", "plant"):
                 cli = client_node.create_client(ListParameters, f"/{node}/list_parameters")
                 assert cli.wait_for_service(timeout_sec=60.0), procs.log(node)
                 future = cli.call_async(ListParameters.Request())
                 rclpy_spin_until(client_node, future, 30.0)
                 names[node] = set(future.result().result.names)
+            get = client_node.create_client(GetParameters, "/plant/get_parameters")
+            assert get.wait_for_service(timeout_sec=30.0)
+            future = get.call_async(GetParameters.Request(names=["use_sim_time"]))
+            rclpy_spin_until(client_node, future, 30.0)
+            sim_time = future.result().values[0].bool_value
+            # only the plant, asked to, takes /clock: the nodes do not read their clocks
+            clock_takers = {i.node_name for i in
+                            client_node.get_subscriptions_info_by_topic("/clock")}
     finally:
         client_node.destroy_node()
+    assert sim_time is True  # use_sim_time is the user's: set on the command line, read back
+    assert clock_takers == {"plant"}
     assert names["plant"] >= {"mu", "sigma", "noise_f_n"}  # the plant has them
     for node in ("learner", "controller"):
         assert names[node] and not names[node] & hidden, (node, names[node] & hidden)

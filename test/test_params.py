@@ -27,7 +27,7 @@ def test_defaults_are_the_papers():
 
 @pytest.mark.parametrize("name,value,words", [
     ("m1", -1.0, "'m1'"), ("crossover_probability", 1.5, "[0.0, 1.0]"),
-    ("bits_mu", 0, "'bits_mu'"), ("dt", 0.0, "(0.0, 0.1]"),
+    ("bits_mu", 0, "'bits_mu'"), ("dt", 0.0, "[1e-06, 0.1]"), ("dt", 1e-10, "'dt'"),
     ("friction_model", "sticky", "one of none, coulomb_viscous"),
     ("population", 2.5, "an integer"), ("elitism", "maybe", "true or false"),
 ])
@@ -106,3 +106,12 @@ def test_node_keyed_sections_as_rclpy_reads_them(tmp_path):
 
 def test_ints_are_accepted_where_floats_are_meant():
     assert P.validate({"mu": 1}).mu == 1.0 and isinstance(P.validate({"mu": 1}).mu, float)
+
+
+@pytest.mark.parametrize("values,words", [
+    ({"population": 100000, "generations": 100000}, "population x generations = 10,000,000,000"),
+    ({"duration": 3600.0, "dt": 1e-6}, "duration / dt = 3,600,000,000"),
+])
+def test_combinations_that_would_not_fit_are_refused_by_name(values, words):
+    with pytest.raises(P.ParameterError, match=words):
+        P.validate(values)

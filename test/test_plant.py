@@ -112,3 +112,17 @@ def test_plant_refuses_non_finite_torque_and_stops_on_excess_force():
     plant = Plant(case(max_normal_force=5.0))
     with pytest.raises(SafetyStop, match="max_normal_force"):
         plant.step(0.0, 50.0)
+
+
+@pytest.mark.parametrize("tau", [(9e5, 0.0), (0.0, -2000.0)])
+def test_the_plant_is_the_last_safety_layer(tau):
+    """Whatever torque it receives, the plant answers with a safety stop, never another
+    exception, and applies nothing of it (9e5 N m once crashed the integrator)."""
+    plant = Plant(case())
+    with pytest.raises(SafetyStop, match="beyond max_torque = 1000.0 N m at sample 0"):
+        plant.step(*tau)
+    assert plant.k == 0 and plant.tau == (0.0, 0.0)
+    lax = Plant(case(max_torque=1e6))  # past its own limit: the state bounds stop it
+    with pytest.raises(SafetyStop):
+        for _ in range(100):
+            lax.step(*tau)

@@ -35,11 +35,13 @@ LEARN = np.dtype([("dt", np.float64), ("g_v", np.float64), ("g_e", np.float64),
 
 @jit
 def _generation(st, k0, mu_e, sigma_e, xi, arms, ctrl, lp, substeps,
-                limit, max_fn, x1_true, fn_true, fit, sats):
+                limit, bounds, x1_true, fn_true, fit, sats):
     """Apply candidate j of each run at sample k0 + j (j < N), judging each at the next sample.
 
     st: (B,) records of STATE, the measurement and observation of sample k0 already in them;
-    arms: (B,) PLANT records (each run's friction); ctrl: the CONTROL record; lp: LEARN.
+    arms: (B,) PLANT records (each run's friction); ctrl: the CONTROL record; lp: LEARN;
+    bounds: the plant's safety limits (max_torque, max_normal_force, max_speed, l1 + l2): a
+    run that crosses one stops there, as the Plant's safety stop does.
     """
     n_runs, n = mu_e.shape
     dt = lp.dt
@@ -57,13 +59,17 @@ def _generation(st, k0, mu_e, sigma_e, xi, arms, ctrl, lp, substeps,
             tau1, tau2 = computed_torque(r.q1, r.q2, r.qd1, r.qd2, t, u, ctrl)
             tau1, tau2, sat = saturate(tau1, tau2, limit)
             sats[b] += sat
-            x1, v, f_t, f_n = integrate_sample(r.x1, r.v, tau1, tau2, dt, substeps, arm)
-            r.x1, r.v, r.f_t, r.f_n = x1, v, f_t, f_n
-            x1_true[b, k + 1], fn_true[b, k + 1] = x1, f_n
-            if not abs(f_n) <= max_fn:
+            if max(abs(tau1), abs(tau2)) > bounds[0]:
                 r.stopped = k + 1.0
                 fit[b, j] = 0.0
                 continue
+            x1, v, f_t, f_n = integrate_sample(r.x1, r.v, tau1, tau2, dt, substeps, arm)
+            if not (abs(f_n) <= bounds[1] and abs(v) <= bounds[2] and abs(x1) < bounds[3]):
+                r.stopped = k + 1.0
+                fit[b, j] = 0.0
+                continue
+            r.x1, r.v, r.f_t, r.f_n = x1, v, f_t, f_n
+            x1_true[b, k + 1], fn_true[b, k + 1] = x1, f_n
             q1, q2, qd1, qd2, f_nm = measurement(x1, v, f_n, xi[b, k + 1, 0], xi[b, k + 1, 1],
                                                  xi[b, k + 1, 2], arm)
             now = observe(q1, q2, qd1, qd2, (k + 1) * dt, lp.amplitude, lp.omega, arm)
@@ -86,13 +92,14 @@ def run_batch(plist: list) -> list[dict]:
             raise ValueError("a batch shares " + ", ".join(fixed))
         for f in ("l1", "l2", "m1", "m2", "gravity", "surface_x2", "g_v", "g_e", "h_error",
                   "noise_x1", "noise_x1dot", "noise_f_n", "noise_relative", "torque_limit",
-                  "max_normal_force", "fitness_indexing", "delta1", "delta2", "f_n_desired",
+                  "max_normal_force", "max_torque", "max_speed", "fitness_indexing", "delta1", "delta2", "f_n_desired",
                   "x1d_amplitude", "x1d_omega", "q2_initial"):
             if getattr(p, f) != getattr(p0, f):
                 raise ValueError(f"runs of one batch must share '{f}'")
     n_runs, n, gens = len(plist), p0.population, p0.generations
     samples = n * gens
     ctrl = control_record(p0)
+    bounds = np.array([p0.max_torque, p0.max_normal_force, p0.max_speed, p0.l1 + p0.l2])
     lp = np.array([(p0.dt, p0.g_v, p0.g_e, p0.f_n_desired, p0.delta1, p0.delta2,
                     p0.fitness_indexing == "held", p0.x1d_amplitude, p0.x1d_omega)],
                   dtype=LEARN)[0]
@@ -117,8 +124,8 @@ def run_batch(plist: list) -> list[dict]:
     for g in range(gens):
         mu_e = np.array([ga.mu for ga in gas])
         sigma_e = np.array([ga.sigma for ga in gas])
-        _generation(st, g * n, mu_e, sigma_e, xi, arms, ctrl, lp, p0.substeps, p0.torque_limit, p0.max_normal_force, x1_true, fn_true, fit,
-                    sats)
+        _generation(st, g * n, mu_e, sigma_e, xi, arms, ctrl, lp, p0.substeps, p0.torque_limit,
+                    bounds, x1_true, fn_true, fit, sats)
         for b, ga in enumerate(gas):
             ga.tell_generation(fit[b])
     wall = (time.perf_counter() - t_start) / n_runs
@@ -128,7 +135,8 @@ def run_batch(plist: list) -> list[dict]:
     for b, p in enumerate(plist):
         if st[b]["stopped"]:
             raise SafetyStop(f"run with mu = {p.mu}, sigma = {p.sigma}, seed {p.seed}: normal "
-                             f"force beyond max_normal_force at sample {int(st[b]['stopped'])}")
+                             f"a safety limit crossed at sample {int(st[b]['stopped'])} (torque, "
+                             f"normal force, speed or reach)")
         out.append(S.summarize(p.as_dict(), [h.as_dict() for h in gas[b].history], x1_true[b],
                                x1d, fn_true[b], wall, samples))
     return out

@@ -95,6 +95,7 @@ SELECTIONS = ("tournament", "roulette")
 INDEXINGS = ("paper", "held")
 
 NODES = ("plant", "controller", "learner", "recorder", "player")
+MAX_SAMPLES = 10_000_000  # samples of one run (5.6 h at 2 ms; its trace about 1 GB)
 P_, C_, L_ = ("plant",), ("controller",), ("learner",)
 CL = ("controller", "learner")
 PCL = ("plant", "controller", "learner")
@@ -105,7 +106,8 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     _S("case", "case1", "name of the case this parameter set describes", takes=ALL),
     _S("seed", 0, "seed of every random generator of the run (GA, measurement noise)", 0, 2**31 - 1,
        takes=("plant", "learner", "recorder")),
-    _S("dt", 0.002, "sample time Delta t in s (Table II)", 0.0, 0.1, lo_open=True, takes=ALL),
+    _S("dt", 0.002, "sample time Delta t in s (Table II); stamps name samples in whole "
+       "nanoseconds, so at least 1 us", 1e-6, 0.1, takes=ALL),
     _S("duration", 0.0, "simulated run length in s; 0 = the learning period N*N_gen*dt (eq 20)",
        0.0, 3600.0, takes=ALL),
     # the manipulator, Table I, III (group robot)
@@ -156,6 +158,11 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        "m/s, N)", takes=P_),
     _S("max_normal_force", 200.0, "the plant stops the run when |f_n| exceeds this, in N", 0.0,
        1e6, lo_open=True, takes=P_),
+    _S("max_torque", 1000.0, "the plant's own joint torque limit in N m: a command beyond it "
+       "stops the run (safety stop), whatever the controller's torque_limit", 0.0, 1e6,
+       lo_open=True, takes=P_),
+    _S("max_speed", 10.0, "the plant stops the run when the end effector slides faster than this, "
+       "in m/s, or leaves the arm's reach", 0.0, 1e3, lo_open=True, takes=P_),
     # the inner loop, eqs 6-7, Table II
     _S("g_v", 50.0, "velocity gain g_v in 1/s (eqs 6-7, Table II)", 0.0, 1e4, lo_open=True,
        takes=CL),
@@ -225,8 +232,11 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        node_only=True),
     _S("real_time_factor", 0.0, "plant: 0 as fast as the graph can; 1.0 samples paced to the wall "
        "clock at 1/dt", 0.0, 100.0, takes=P_, node_only=True),
-    _S("wait_for", "learner,controller", "plant: nodes that must announce themselves ready before "
-       "sample 0", takes=P_, node_only=True),
+    _S("wait_for", "learner,controller", "the nodes of the graph the run waits for: the plant for "
+       "their ready announcements before sample 0; with 'recorder' in it, the learner and the "
+       "controller also wait until the recorder subscribes each of their topics (a writer that "
+       "has not matched its reader yet would lose the first samples)", takes=PCL,
+       node_only=True),
     _S("progress_period", 60.0, "plant: simulated seconds between progress lines in the log",
        0.01, 1e6, takes=P_, node_only=True),
     _S("compensation_timeout", 0.5, "controller: wall seconds to wait for u(k) from the learner "
@@ -320,6 +330,15 @@ def validate(values: dict[str, Any], node: str | None = None) -> Params:
     for lo, hi in (("mu_min", "mu_max"), ("sigma_min", "sigma_max")):
         if lo in out and out[lo] >= out[hi]:
             raise ParameterError(f"parameter '{lo}' = {out[lo]} must be below '{hi}' = {out[hi]}")
+    if "dt" in out:  # what a run would allocate: a trace of some 13 floats a sample
+        runs = {"duration / dt": round(out["duration"] / out["dt"])}
+        if "population" in out:
+            runs["population x generations"] = out["population"] * out["generations"]
+        for what, n in runs.items():
+            if n > MAX_SAMPLES:
+                raise ParameterError(f"{what} = {n:,} samples is more than a run may hold "
+                                     f"({MAX_SAMPLES:,}); lower 'duration', 'population' or "
+                                     f"'generations', or raise 'dt'")
     if "surface_x2" in out:
         reach = out["l1"] + out["l2"]
         if out["surface_x2"] >= reach:

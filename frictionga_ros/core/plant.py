@@ -211,17 +211,32 @@ class Plant:
         return Measurement(self.k, self.t, q1, q2, qd1, qd2, f_n)
 
     def step(self, tau1: float, tau2: float) -> None:
-        """Hold (tau1, tau2) N m over sample k and advance to k+1."""
+        """Hold (tau1, tau2) N m over sample k and advance to k+1. The plant is the last safety
+        layer: a torque beyond max_torque, a state beyond its bounds (|f_n| > max_normal_force,
+        |v| > max_speed, x1 out of reach) or a failed integration is a SafetyStop, never
+        another exception; nothing of the step is applied then."""
         if not (isfinite(tau1) and isfinite(tau2)):
             raise ValueError(f"non-finite torque ({tau1}, {tau2}) refused at sample {self.k}")
-        self.tau = (float(tau1), float(tau2))
+        p = self.p
+        if max(abs(tau1), abs(tau2)) > p.max_torque:
+            raise SafetyStop(f"torque command ({tau1:.6g}, {tau2:.6g}) N m beyond max_torque = "
+                             f"{p.max_torque} N m at sample {self.k} (t = {self.t:.3f} s)")
         xi = self._noise(self.k + 1)
-        self.x1, self.v, self.f_t, self.f_n, *seen = advance(
-            self.x1, self.v, self.tau[0], self.tau[1], self.dt, self.substeps, xi[0], xi[1],
-            xi[2], self.arm)
-        self._seen = tuple(seen)
+        try:
+            state = advance(self.x1, self.v, float(tau1), float(tau2), self.dt, self.substeps,
+                            xi[0], xi[1], xi[2], self.arm)
+        except ArithmeticError as exc:
+            raise SafetyStop(f"the integration failed at sample {self.k} ({exc}): stopped") \
+                from None
+        x1, v, f_t, f_n = state[:4]
+        if not abs(f_n) <= p.max_normal_force:
+            raise SafetyStop(f"normal force |f_n| = {abs(f_n):.1f} N exceeds "
+                             f"max_normal_force = {p.max_normal_force} N at sample {self.k + 1} "
+                             f"(t = {(self.k + 1) * self.dt:.3f} s)")
+        if not (abs(v) <= p.max_speed and abs(x1) < p.l1 + p.l2):
+            raise SafetyStop(f"end effector at x1 = {x1:.4g} m, v = {v:.4g} m/s beyond max_speed "
+                             f"= {p.max_speed} m/s or the reach l1 + l2 at sample {self.k + 1}")
+        self.tau = (float(tau1), float(tau2))
+        self.x1, self.v, self.f_t, self.f_n = x1, v, f_t, f_n
+        self._seen = tuple(state[4:])
         self.k += 1
-        if not abs(self.f_n) <= self.p.max_normal_force:
-            raise SafetyStop(f"normal force |f_n| = {abs(self.f_n):.1f} N exceeds "
-                             f"max_normal_force = {self.p.max_normal_force} N at sample {self.k} "
-                             f"(t = {self.t:.3f} s)")

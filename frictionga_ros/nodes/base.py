@@ -15,7 +15,6 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import String
 
@@ -67,9 +66,10 @@ class GraphNode(Node):
     #: longest wait of the executor between ticks, s
     spin_timeout = 0.05
 
-    def __init__(self, use_sim_time: bool = True):
-        overrides = [Parameter("use_sim_time", value=use_sim_time)]
-        super().__init__(self.node_name, parameter_overrides=overrides)
+    def __init__(self):
+        # use_sim_time is the user's (rclpy's own parameter): no node reads its clock (stamps
+        # are sample indexes, timeouts are wall-clock), so by default none subscribes /clock
+        super().__init__(self.node_name)
         values = {}
         for spec in P.rows(self.node_name):
             try:
@@ -134,6 +134,11 @@ class GraphNode(Node):
             self.started = True
             self.progress()
             self.on_peers()
+
+    def recorded(self) -> int:
+        """1 when a recorder is part of the run (``wait_for``), so that it must subscribe each
+        of this node's topics before the node starts; else 0."""
+        return int("recorder" in [n.strip() for n in self.p.wait_for.split(",")])
 
     def missing_peers(self) -> str:
         return "; ".join(what for what, ok in self.peers or [] if not ok())

@@ -43,8 +43,10 @@ class ControllerNode(base.LockStepNode):
         core.warm_up(self.p)  # compile (or load) every kernel now, not in the lock-step
 
     def start(self) -> None:
-        self.peers = ([(f"a subscriber of {T.JOINT_COMMAND.name} (the plant)",
-                     lambda: self.pub.get_subscription_count() >= 1),
+        rec = self.recorded()
+        self.peers = ([(f"{1 + rec} subscribers of {T.JOINT_COMMAND.name} (the plant"
+                      f"{', the recorder' if rec else ''})",
+                     lambda: self.pub.get_subscription_count() >= 1 + rec),
                     (f"the publisher of {T.JOINT_STATES.name} (the plant)",
                      lambda: self.sub_js.get_publisher_count() >= 1),
                     (f"the publisher of {T.COMPENSATION.name} (the learner)",

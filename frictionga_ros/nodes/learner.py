@@ -34,8 +34,13 @@ class LearnerNode(base.LockStepNode):
 
     def start(self) -> None:
         js, fn = self.subs
-        self.peers = ([(f"a subscriber of {T.COMPENSATION.name} (the controller)",
-                     lambda: self.pub_u.get_subscription_count() >= 1),
+        rec = self.recorded()
+        self.peers = ([(f"{1 + rec} subscribers of {T.COMPENSATION.name} (the controller"
+                      f"{', the recorder' if rec else ''})",
+                     lambda: self.pub_u.get_subscription_count() >= 1 + rec),
+                    (f"{rec} subscribers of {T.CANDIDATE.name} and {1 + rec} of {T.BEST.name}",
+                     lambda: self.pub_cand.get_subscription_count() >= rec
+                     and self.pub_best.get_subscription_count() >= 1 + rec),
                     (f"the publisher of {T.JOINT_STATES.name} (the plant)",
                      lambda: js.get_publisher_count() >= 1),
                     (f"the publisher of {T.CONTACT_WRENCH.name} (the plant)",

@@ -19,7 +19,7 @@ class PlantNode(base.GraphNode):
     node_name = "plant"
 
     def __init__(self):
-        super().__init__(use_sim_time=False)
+        super().__init__()
         self.plant = core.Plant(self.p)
         self.pub_js = self.publisher(T.JOINT_STATES)
         self.pub_wrench = self.publisher(T.CONTACT_WRENCH)

@@ -28,7 +28,7 @@ class PlayerNode(base.GraphNode):
     spin_timeout = 0.001
 
     def __init__(self):
-        super().__init__(use_sim_time=False)
+        super().__init__()
         from rosbags.highlevel import AnyReader
         from ..analysis.report import BagError, metadata
         path = Path(self.p.bag)
