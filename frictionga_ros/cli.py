@@ -106,6 +106,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("report", help="figures and summary of a recorded run, from its bag alone")
     rep.add_argument("bag", help="rosbag2 folder written by the recorder")
     rep.add_argument("--out", required=True, help="output folder for figures/ and summary files")
+    rep.add_argument("--force", action="store_true",
+                     help="replace a report already in --out (never done without it)")
     rep.add_argument("--wall", type=float, default=float("nan"),
                      help="wall time of the run in s, for summary.json (run_case.sh passes it)")
     rep.set_defaults(func=cmd_report)

@@ -73,7 +73,9 @@ trap 'cleanup; exit 130' INT TERM
 
 echo "run_case: $case_arg${seed:+ seed $seed} in ROS domain $ROS_DOMAIN_ID -> $out" >&2
 t0=$(date +%s.%N)
-start_node recorder -p "path:=$out/bag"
+# the path as a YAML string, so that '#' or ':' in it are not read as YAML (a ' doubled)
+bag_path=$(cd "$out" && pwd)/bag
+start_node recorder -p "path:='${bag_path//\'/\'\'}'"
 start_node learner
 start_node controller
 start_node plant

@@ -127,3 +127,15 @@ def test_report_rejects_what_is_not_a_complete_bag(tmp_path, case1_run, capsys, 
     assert expected in err
     assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
     assert (out / "summary.json").read_text() == "keep me"
+
+
+def test_report_never_replaces_a_report_without_force(case1_run, tmp_path, capsys):
+    out = tmp_path / "rep"
+    assert main(["report", str(case1_run / "bag"), "--out", str(out)]) == 0
+    before = (out / "summary.json").read_text()
+    (out / "summary.json").write_text(before + " ")
+    assert main(["report", str(case1_run / "bag"), "--out", str(out)]) == 2
+    assert "holds a report already" in capsys.readouterr().err
+    assert (out / "summary.json").read_text() == before + " "
+    assert main(["report", str(case1_run / "bag"), "--out", str(out), "--force"]) == 0
+    assert (out / "summary.json").read_text() == before

@@ -115,3 +115,9 @@ def test_ints_are_accepted_where_floats_are_meant():
 def test_combinations_that_would_not_fit_are_refused_by_name(values, words):
     with pytest.raises(P.ParameterError, match=words):
         P.validate(values)
+
+
+def test_names_become_paths_and_markdown_only_sanitised():
+    assert P.safe_name("../../etc") == "_.._etc" and "/" not in P.safe_name("a/b")
+    assert P.safe_name("case1") == "case1" and P.safe_name("") == "_"
+    assert P.safe_name("x` | <b>") == "x_____b_"

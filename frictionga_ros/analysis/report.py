@@ -16,6 +16,7 @@ import numpy as np
 from . import summary as S
 from .. import topics as T
 from ..core.model import forward_kinematics, robot_record
+from ..core import params as P
 from ..core.params import ParameterError, validate
 from ..core.task import desired_motion
 
@@ -166,7 +167,8 @@ def figures(rec: Recording, out: Path) -> list[Path]:
 
 
 def markdown(s: dict, figs: list[Path], rel: Path) -> str:
-    lines = [f"# Run summary: {s['case']} (seed {s['seed']})", "", "```", S.describe(s), "```", ""]
+    case = P.safe_name(str(s["case"]))  # the bag's text goes into markdown as a plain name
+    lines = [f"# Run summary: {case} (seed {s['seed']})", "", "```", S.describe(s), "```", ""]
     lines += [f"![{f.stem}]({f.relative_to(rel)})" for f in figs]
     return "\n".join(lines) + "\n"
 
@@ -174,6 +176,11 @@ def markdown(s: dict, figs: list[Path], rel: Path) -> str:
 def main(args) -> int:
     rec = read(args.bag)  # every check before anything is written
     out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ParameterError(f"--out {out} exists and is not a folder")
+    if (out / "summary.json").exists() and not getattr(args, "force", False):
+        raise ParameterError(f"--out {out} holds a report already (summary.json); choose another "
+                             f"folder or pass --force to replace it")
     s = summarize(rec, getattr(args, "wall", float("nan")))
     figs = figures(rec, out / "figures")
     S.write(out / "summary.json", s)

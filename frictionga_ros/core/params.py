@@ -347,6 +347,13 @@ def validate(values: dict[str, Any], node: str | None = None) -> Params:
     return params_class(node)(**out)
 
 
+def safe_name(text: str) -> str:
+    """``text`` as a name fit for a path component or markdown: letters, digits, '-', '_' and
+    '.' kept (no leading '.'), anything else '_'."""
+    out = "".join(c if c.isalnum() or c in "-_." else "_" for c in text).lstrip(".")
+    return out or "_"
+
+
 def parse_assignment(text: str) -> tuple[str, Any]:
     """Split ``NAME=VALUE`` (from --set) and convert VALUE with the parameter's type."""
     if "=" not in text:

@@ -50,7 +50,8 @@ class RecorderNode(base.GraphNode):
 
     def __init__(self):
         super().__init__()
-        path = self.p.path or f"bags/{self.p.case}_{datetime.now():%Y%m%d_%H%M%S}"
+        # the case name becomes a path component only through safe_name ('../..' stays here)
+        path = self.p.path or f"bags/{P.safe_name(self.p.case)}_{datetime.now():%Y%m%d_%H%M%S}"
         self.path = Path(path)
         if self.path.exists():
             raise base.NodeExit(2, f"parameter 'path': {self.path} exists already; the recorder "
