@@ -1,11 +1,12 @@
 """learner: the on-line friction learner (core: frictionga_ros.core.learner.make_learner; the
 parameter ``learner`` picks the paper's GA or one of the others).
 
-For each sample k it takes /joint_states and /contact_wrench stamped k, judges the
-candidate it applied at k-1 and publishes u(k) on /friction_compensation, the candidate on
-/learner/candidate, and at the end of each generation its best-fit individual on
-/learner/best. The measurement at the last sample only completes the last judgement. A
-learner started mid-run (after a crash) begins a fresh search at the first sample it sees.
+For each sample k it takes the measured joint state and normal force stamped k, hands them to
+the core learner (the GA judges the candidate it applied at k-1, the others update their
+estimate) and publishes u(k), the (mu_e, sigma_e) it applies, and at the end of each window
+(a generation) its estimate; the topics are rows of frictionga_ros.topics. The measurement at
+the last sample only completes the last update. A learner started mid-run (after a crash)
+begins afresh at the latest sample for which it has both inputs.
 """
 from __future__ import annotations
 
