@@ -2,9 +2,10 @@
 
 Every message goes out as recorded (the CDR bytes, on its topic, with its type and the
 graph's QoS), in log-time order: /clock from the bag (or made from the log times when the
-bag has none) carries the simulated time. ``rate`` 1.0 replays at the recorded pace, 0 as
-fast as the subscribers take it: the player then waits for their acknowledgements every
-half history (messages.DEPTH / 2 messages), so a slow subscriber loses nothing.
+bag has none) carries the simulated time. ``rate`` 1.0 replays at the recorded pace (or
+slower), 0 as fast as the subscribers take it: at any rate the player waits for their
+acknowledgements every half history (messages.DEPTH / 2 messages), so a slow subscriber
+loses nothing (a listener under load once lost 844 of 5,001 /joint_states at rate 5).
 
     player --ros-args -p bag:=runs/case1/bag -p topics:=/joint_states,/contact_wrench,/clock
 
@@ -84,7 +85,7 @@ class PlayerNode(base.GraphNode):
             self.pubs[conn.topic].publish(bytes(raw))
             self.sent += 1
             budget -= 1
-            if rate == 0.0 and self.sent % (msg.DEPTH // 2) == 0:
+            if self.sent % (msg.DEPTH // 2) == 0:  # never outrun a subscriber's history
                 for pub in self.pubs.values():
                     pub.wait_for_all_acked(Duration(seconds=10))
             self.pending = next(self.stream, None)
