@@ -211,8 +211,6 @@ class PaperGA(FrictionLearner):
                       score)
 
 
-Learner = PaperGA  # the name of version 0.1
-
 
 def make_learner(p, rng: np.random.Generator | None = None) -> FrictionLearner:
     """The learner the parameter ``learner`` names."""

@@ -266,7 +266,6 @@ class Params:
     """
 
     __slots__ = ()
-    owner = "run"
 
     def as_dict(self) -> dict[str, Any]:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -301,7 +300,7 @@ def params_class(node: str | None = None) -> type:
     if node not in _CLASSES:
         name = f"{(node or 'run').title()}Params"
         cls = make_dataclass(name, [(s.name, s.kind) for s in rows(node)], bases=(Params,),
-                             frozen=True, slots=True, namespace={"owner": node or "run"})
+                             frozen=True, slots=True)
         cls.__module__ = __name__
         globals()[name] = cls
         _CLASSES[node] = cls

@@ -43,8 +43,9 @@ def friction_sample(t0, q1, q2, qd1, qd2, u, r1, r2, rd1, rd2, f_n, dt, v_min, c
     The torque held over the sample is the controller's (eqs 6-7 with the nominal model,
     ``ctrl`` as controller.control_record with h_error = 0); the plant's M_t and T_t - H_t are
     taken as the mean of their values at both ends of the sample, so that the regression
-    carries no error of first order in dt (with the values at k alone, sigma came out about
-    0.05 N s/m high: H_t and J move with the arm, a force proportional to the velocity)."""
+    carries no error of first order in dt (with the values at k alone, Table IV's median
+    delta_sigma was 0.055, with the mean 0.006: H_t and J move with the arm, a force
+    proportional to the velocity)."""
     robot = ctrl
     tau1, tau2 = computed_torque(q1, q2, qd1, qd2, t0, u, ctrl)
     m0, _, h0, _, j11, j12, j21, j22 = constrained_terms(q1, q2, qd1, qd2, robot)
@@ -61,11 +62,10 @@ def friction_sample(t0, q1, q2, qd1, qd2, u, r1, r2, rd1, rd2, f_n, dt, v_min, c
 
 
 class _Regression(EstimatingLearner):
-    """The regression data of every sample (module docstring); counts what it used."""
+    """The regression data of every sample (module docstring)."""
 
     def __init__(self, p):
         super().__init__(p)
-        self.used = self.skipped = 0
         # the learner's model of H is the nominal one (the controller's error of case 4 unknown)
         self.ctrl = control_record(p, h_error=0.0)
 
@@ -75,14 +75,9 @@ class _Regression(EstimatingLearner):
                         self.ctrl)
 
     def sample(self, prev, u: float, now):
-        valid, phi1, phi2, y = friction_sample(
+        return friction_sample(
             prev.t, prev.q1, prev.q2, prev.qd1, prev.qd2, u, now.q1, now.q2, now.qd1, now.qd2,
             now.f_n, self.dt, self.p.regression_v_min, self.ctrl)
-        if valid:
-            self.used += 1
-        else:
-            self.skipped += 1
-        return valid, phi1, phi2, y
 
 
 class RLS(_Regression):
@@ -137,7 +132,6 @@ class RegressionGA(_Regression):
                            selection=p.rga_selection)
         self.sums = np.zeros(6)  # A11, A12, A22, b1, b2, c
         self.count = 0
-        self.theta = self.project(0.0, 0.0)
 
     def update(self, k, prev, u, now) -> None:
         valid, phi1, phi2, y = self.sample(prev, u, now)
