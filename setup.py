@@ -14,28 +14,27 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
-        ("share/" + package_name + "/config", sorted(glob("config/*.yaml"))),
+        ("share/" + package_name + "/config", sorted(glob("config/*.yaml"))
+         + ["config/frictionga_arm.urdf", "config/foxglove_layout.json"]),
     ],
     python_requires=">=3.10",
+    # what the package imports beyond ROS 2 (package.xml names the same under rosdep keys);
+    # ROS 2 itself is not a requirement here: a sourced ROS 2 Jazzy install provides it, and
+    # the PyPI route installs the ros-jazzy-* wheels with the extra "ros" (pip install .[ros])
     install_requires=[
-        "ros-jazzy-rclpy[fastrtps]",
-        "ros-jazzy-std-msgs",
-        "ros-jazzy-sensor-msgs",
-        "ros-jazzy-geometry-msgs",
-        "ros-jazzy-rosgraph-msgs",
-        "ros-jazzy-common-interfaces",
         "numpy>=1.26",
         "numba>=0.60",
         "pyyaml",
         "rosbags>=0.11",
-        "mcap>=1.2",
         "matplotlib>=3.8",
         "tqdm>=4.60",
-        "setuptools",
     ],
     extras_require={
-        "test": ["pytest>=8", "hypothesis>=6", "mcap-ros2-support>=0.5",
-                 "colcon-common-extensions"],
+        "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-std-msgs", "ros-jazzy-sensor-msgs",
+                "ros-jazzy-geometry-msgs", "ros-jazzy-rosgraph-msgs",
+                "ros-jazzy-diagnostic-msgs", "ros-jazzy-common-interfaces"],
+        "test": ["pytest>=8", "hypothesis>=6", "mcap>=1.2", "mcap-ros2-support>=0.5",
+                 "urdf-parser-py>=0.0.4", "colcon-common-extensions", "setuptools"],
     },
     zip_safe=True,
     maintainer="frictionga_ros developers",

@@ -52,6 +52,14 @@ def cmd_params(args) -> int:
     return 0
 
 
+def cmd_urdf(args) -> int:
+    """The URDF of the arm for a case (and --set overrides) on stdout."""
+    from .core import description
+    p = P.load_case(args.case, _parse_sets(args.set))
+    sys.stdout.write(description.urdf(p))
+    return 0
+
+
 def cmd_bench(args) -> int:
     """The benchmarks live in the source tree (benchmarks/), not in the installed package."""
     root = Path(__file__).resolve().parent.parent
@@ -138,6 +146,11 @@ def build_parser() -> argparse.ArgumentParser:
     res.add_argument("--out", default="docs/results.md")
     res.set_defaults(func=cmd_results)
 
+    ur = sub.add_parser("urdf", help="the URDF of the arm and the surface (from the parameter "
+                        "table) on stdout")
+    ur.add_argument("--case", default="case1")
+    ur.add_argument("--set", action="append", metavar="NAME=VALUE")
+    ur.set_defaults(func=cmd_urdf)
     be = sub.add_parser("bench", help="speed benchmarks; print figures")
     be.add_argument("which", choices=["core", "graph", "sweep", "soak"])
     be.add_argument("--minutes", type=float, default=10.0, help="soak: simulated minutes")

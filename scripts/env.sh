@@ -1,5 +1,5 @@
 # Sourced by the scripts: make sure the project's virtual environment exists and is current,
-# then put it first on PATH. Creates .venv with `python3 -m venv` and `pip install -e .[test]`
+# then put it first on PATH. Creates .venv with `python3 -m venv` and `pip install -e .[ros,test]`
 # on first use, and again whenever setup.py is newer than the last install.
 FRICTIONGA_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 FRICTIONGA_VENV=${FRICTIONGA_VENV:-$FRICTIONGA_ROOT/.venv}
@@ -10,7 +10,7 @@ if [ ! -x "$FRICTIONGA_VENV/bin/python" ] || [ ! -f "$_stamp" ] || [ "$FRICTIONG
   _log=$(mktemp)
   if ! "$_py" -m venv "$FRICTIONGA_VENV" >"$_log" 2>&1 \
      || ! "$FRICTIONGA_VENV/bin/python" -m pip install -q --disable-pip-version-check \
-          -e "$FRICTIONGA_ROOT[test]" >>"$_log" 2>&1 \
+          -e "$FRICTIONGA_ROOT[ros,test]" >>"$_log" 2>&1 \
      || ! "$FRICTIONGA_VENV/bin/python" -c "import rclpy, numba, frictionga_ros.cli" >>"$_log" 2>&1; then
     grep -v "^WARNING: Location .* is ignored" "$_log" >&2 || true
     echo "setting up $FRICTIONGA_VENV with $_py failed (output above)" >&2

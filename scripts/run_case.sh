@@ -1,18 +1,33 @@
 #!/usr/bin/env bash
 # Run one case through the node graph, launch-free: recorder, learner, controller and plant as
-# separate processes in a fresh ROS domain, then the report from the bag alone.
+# separate processes, then the report from the bag alone.
 #
-#   scripts/run_case.sh CASE OUTDIR [SEED] [-- extra --ros-args for every node]
+#   scripts/run_case.sh [--namespace NS] CASE OUTDIR [SEED] [-- extra --ros-args for every node]
 #
 # CASE is a name from config/ (case1 ... case5, no_compensation) or a parameter file.
+# --namespace NS runs every node under NS (-r __ns:=NS): topics /NS/joint_states, ..., nodes
+# /NS/plant, ...; two graphs in different namespaces share one ROS domain without crosstalk.
+# The ROS domain is ROS_DOMAIN_ID when it is set, else a free one of this machine.
 # Writes OUTDIR/bag (rosbag2, MCAP), OUTDIR/logs/NODE.log, OUTDIR/summary.json,
 # OUTDIR/summary.md and OUTDIR/figures/*.png. Exits non-zero, naming the node, if any node
 # fails; leaves no process behind. FRICTIONGA_RUN_TIMEOUT (s, default 900) bounds the run.
 set -uo pipefail
-if [ $# -lt 2 ]; then
-  sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//' >&2
+usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+namespace=""
+while [ $# -gt 0 ]; do
+  case $1 in
+    --namespace) [ $# -ge 2 ] || usage; namespace=$2; shift 2 ;;
+    --namespace=*) namespace=${1#--namespace=}; shift ;;
+    -h|--help) usage ;;
+    *) break ;;
+  esac
+done
+[ $# -lt 2 ] && usage
+if [ -n "$namespace" ] && ! [[ "$namespace" =~ ^/?[A-Za-z][A-Za-z0-9_]*(/[A-Za-z][A-Za-z0-9_]*)*$ ]]; then
+  echo "run_case: --namespace '$namespace' is not a ROS namespace (names of letters, digits and _, each starting with a letter, separated by /)" >&2
   exit 2
 fi
+[ -n "$namespace" ] && [ "${namespace:0:1}" != / ] && namespace=/$namespace
 case_arg=$1 out=$2 seed=${3:-}
 shift 2; [ $# -gt 0 ] && [ "$1" != "--" ] && shift
 [ "${1:-}" = "--" ] && shift
@@ -40,18 +55,26 @@ except (P.ParameterError, ValueError) as exc:
 " "$case_arg" "$seed") || exit 2
 mkdir -p "$out/logs" || exit 2
 
-# a ROS domain no other run on this machine holds (a lock per domain id)
-exec {lockfd}>/dev/null
-for d in $(shuf -i 1-200); do
-  exec {lockfd}>"/tmp/frictionga-domain-$d.lock"
-  if flock -n "$lockfd"; then export ROS_DOMAIN_ID=$d; break; fi
-done
-[ -n "${ROS_DOMAIN_ID:-}" ] || { echo "run_case: no free ROS domain id" >&2; exit 1; }
+# the ROS domain: the one set in the environment, else one no other run on this machine
+# holds (a lock per domain id)
+if [ -n "${ROS_DOMAIN_ID:-}" ]; then
+  if ! [[ "$ROS_DOMAIN_ID" =~ ^[0-9]+$ ]] || [ "$ROS_DOMAIN_ID" -gt 232 ]; then
+    echo "run_case: ROS_DOMAIN_ID '$ROS_DOMAIN_ID' is not a domain id (0 to 232)" >&2; exit 2
+  fi
+else
+  exec {lockfd}>/dev/null
+  for d in $(shuf -i 1-200); do
+    exec {lockfd}>"/tmp/frictionga-domain-$d.lock"
+    if flock -n "$lockfd"; then export ROS_DOMAIN_ID=$d; break; fi
+  done
+  [ -n "${ROS_DOMAIN_ID:-}" ] || { echo "run_case: no free ROS domain id" >&2; exit 1; }
+fi
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 
 # every node of this run waits for the recorder too (the plant for its ready announcement,
 # learner and controller until it subscribes their topics)
 ros_args=(--ros-args --params-file "$params" -p wait_for:=learner,controller,recorder)
+[ -n "$namespace" ] && ros_args+=(-r "__ns:=$namespace")
 [ -n "$seed" ] && ros_args+=(-p "seed:=$seed")
 ros_args+=("${extra[@]}")
 
@@ -71,7 +94,7 @@ cleanup() {
 }
 trap 'cleanup; exit 130' INT TERM
 
-echo "run_case: $case_arg${seed:+ seed $seed} in ROS domain $ROS_DOMAIN_ID -> $out" >&2
+echo "run_case: $case_arg${seed:+ seed $seed} in ROS domain $ROS_DOMAIN_ID${namespace:+, namespace $namespace} -> $out" >&2
 t0=$(date +%s.%N)
 # the path as a YAML string, so that '#' or ':' in it are not read as YAML (a ' doubled)
 bag_path=$(cd "$out" && pwd)/bag

@@ -26,9 +26,15 @@ def test_colcon_build_installs_the_ros2_run_layout(tmp_path):
         assert exe.is_file() and os.access(exe, os.X_OK), exe
     assert (prefix / "share/ament_index/resource_index/packages/frictionga_ros").is_file()
     assert (prefix / "share/frictionga_ros/package.xml").is_file()
-    configs = {p.name for p in (prefix / "share/frictionga_ros/config").glob("*.yaml")}
+    configs = {p.name for p in (prefix / "share/frictionga_ros/config").iterdir()}
     assert configs == {f"{c}.yaml" for c in
-                       ("case1", "case2", "case3", "case4", "case5", "no_compensation")}
+                       ("case1", "case2", "case3", "case4", "case5", "no_compensation")} \
+        | {"frictionga_arm.urdf", "foxglove_layout.json"}
+    share = prefix / "share/frictionga_ros/config"
+    assert (share / "frictionga_arm.urdf").read_text() == \
+        (ROOT / "config/frictionga_arm.urdf").read_text()
+    assert (share / "foxglove_layout.json").read_text() == \
+        (ROOT / "config/foxglove_layout.json").read_text()
 
     # what `ros2 run frictionga_ros plant` does: find the prefix through the ament index
     site = next(prefix.glob("lib/python3*/site-packages"))
@@ -49,4 +55,5 @@ def test_colcon_build_installs_the_ros2_run_layout(tmp_path):
     finally:
         dom.release()
     assert run.returncode == 1
-    assert "waiting for learner, controller to be ready; 2 subscribers of /joint_states" in run.stderr
+    assert "waiting for /learner, /controller to be ready; 2 subscribers of /joint_states" \
+        in run.stderr

@@ -52,7 +52,10 @@ def test_each_topic_name_is_written_once_in_the_code():
                      if not line.lstrip().startswith("#")]
         for line, text in items:
             for name in found:
-                if re.search(r"(?<![\w/])" + re.escape(name) + r"(?![\w/])", text):
+                # the name as a literal of its own, or under the root namespace in any text
+                default = "/" + name.lstrip("/")
+                if text.strip() in (name, default) or \
+                        re.search(r"(?<![\w/])" + re.escape(default) + r"(?![\w/])", text):
                     found[name].append(f"{path.relative_to(ROOT)}:{line}")
     for name, places in found.items():
         assert places == ["frictionga_ros/topics.py:" + places[0].split(":")[1]], (name, places)
@@ -64,8 +67,8 @@ def test_the_readme_topic_table_is_the_code_s():
         m = re.match(r"\| `(/[\w/]+)` \| ([\w/]+) \| ([^|]+) \|", line)
         if m:
             rows[m.group(1)] = (m.group(2), m.group(3).strip())
-    assert set(rows) == set(T.BY_NAME)
+    assert set(rows) == {t.default for t in T.TABLE}  # as under the root namespace
     for t in T.TABLE:
         pkg, _, name = t.type.split("/")
-        assert rows[t.name][0] == f"{pkg}/{name}", t.name
-        assert rows[t.name][1] == t.publisher, t.name
+        assert rows[t.default][0] == f"{pkg}/{name}", t.name
+        assert rows[t.default][1] == t.publisher, t.name

@@ -3,6 +3,8 @@
 One run of the whole learning period (5,000 samples) serves every test in this module.
 """
 import json
+import os
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -90,3 +92,93 @@ def test_report_refuses_to_overwrite_nothing_on_bad_bags(tmp_path, case1_run):
     out = tmp_path / "rep"
     assert main(["report", str(tmp_path), "--out", str(out)]) == 2  # not a bag
     assert not out.exists()
+
+
+def test_the_bag_carries_the_robot_its_tf_diagnostics_and_log(case1_run):
+    """robot_description (a URDF a parser loads), tf_static, tf at one per sample (the links
+    where the model puts them), /diagnostics of every node, their /rosout lines: read with the
+    independent mcap reader."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from urdf_parser_py.urdf import URDF
+    from frictionga_ros.core.model import forward_kinematics, robot_record
+    (mcap_file,) = (case1_run / "bag").glob("*.mcap")
+    got = {t: [] for t in ("/robot_description", "/tf_static", "/tf", "/diagnostics",
+                           "/rosout", "/joint_states", "/ground_truth/task_position",
+                           "/ground_truth/task_force")}
+    with open(mcap_file, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _s, channel, _m, decoded in reader.iter_decoded_messages(topics=list(got)):
+            got[channel.topic].append(decoded)
+    (desc,) = got["/robot_description"]
+    robot = URDF.from_xml_string(desc.data)
+    assert [j.name for j in robot.joints if j.type == "revolute"] == ["joint1", "joint2"]
+    (static,) = got["/tf_static"]
+    assert {(t.header.frame_id, t.child_frame_id) for t in static.transforms} == {
+        ("world", "base_link"), ("world", "surface"), ("link2", "end_effector")}
+    assert len(got["/tf"]) == 5001 == len(got["/joint_states"])
+    p = P.load_case("case1", {"seed": 0})
+    rec = robot_record(p)
+    for tf, js in list(zip(got["/tf"], got["/joint_states"]))[::997]:
+        a, b = tf.transforms[0].header.stamp, js.header.stamp
+        assert (a.sec, a.nanosec) == (b.sec, b.nanosec)
+        (l1,), (l2,) = [[t.transform for t in tf.transforms if t.child_frame_id == c]
+                        for c in ("link1", "link2")]
+        # rotations about y by q1, q2 (sin(q/2) in y): the joint angles of the joint state
+        assert 2 * np.arctan2(l1.rotation.y, l1.rotation.w) == pytest.approx(js.position[0])
+        assert 2 * np.arctan2(l2.rotation.y, l2.rotation.w) == pytest.approx(js.position[1])
+        assert l2.translation.z == p.l1
+    assert len(got["/ground_truth/task_position"]) == 5001 == len(got["/ground_truth/task_force"])
+    last = got["/ground_truth/task_force"][-1].vector
+    assert last.y == 10.0 and last.z == pytest.approx(last.x - 10.0)
+    s = json.loads((case1_run / "summary.json").read_text())
+    err = max(abs(m.vector.z) for m in got["/ground_truth/task_position"])
+    assert err == pytest.approx(s["position_error_max"], rel=1e-6)
+    names = {st.name for m in got["/diagnostics"] for st in m.status}
+    assert names == {f"frictionga_ros: /{n}" for n in ("plant", "controller", "learner",
+                                                         "recorder")}
+    final = {st.name: st for m in got["/diagnostics"] for st in m.status}  # each node's last
+    for n in ("plant", "controller", "learner"):
+        st = final[f"frictionga_ros: /{n}"]
+        assert st.level == 0 and dict((kv.key, kv.value) for kv in st.values)["state"] == \
+            "finished", n
+    lines = {(m.name, m.msg.split(":")[0]) for m in got["/rosout"]}
+    assert ("plant", "run complete") in lines and ("controller", "run complete") in lines
+    assert {m.name for m in got["/rosout"]} <= {"plant", "controller", "learner", "recorder"}
+
+
+def test_two_graphs_in_one_domain_under_two_namespaces_each_equal_to_the_library(tmp_path):
+    """scripts/run_case.sh --namespace /a and --namespace /b at once in one ROS domain, with
+    different seeds: each graph's result is its own in-process run's, bit for bit."""
+    from benchmarks.procs import Domain
+    dom = Domain()
+    env = dom.env(dict(os.environ))
+    runs = {}
+    try:
+        for ns, seed in (("/a", "1"), ("/b", "2")):
+            runs[ns] = subprocess.Popen(
+                [str(ROOT / "scripts" / "run_case.sh"), "--namespace", ns, "case1",
+                 str(tmp_path / ns.strip("/")), seed, "--", "-p", "duration:=2.0"],
+                env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        outs = {ns: proc.communicate(timeout=300)[0] for ns, proc in runs.items()}
+    finally:
+        for proc in runs.values():
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait(timeout=30)
+        dom.release()
+    for ns, seed in (("/a", 1), ("/b", 2)):
+        assert runs[ns].returncode == 0, outs[ns]
+        assert f"in ROS domain {env['ROS_DOMAIN_ID']}, namespace {ns}" in outs[ns]
+        out = tmp_path / ns.strip("/")
+        s = json.loads((out / "summary.json").read_text())
+        lib = runner.run(P.load_case("case1", {"seed": seed, "duration": 2.0}))
+        assert len(s["generations"]) == 10
+        assert s["generations"] == lib.history
+        meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())
+        info = meta["rosbag2_bagfile_information"]
+        topics = {t["topic_metadata"]["name"] for t in info["topics_with_message_count"]}
+        assert f"{ns}/joint_states" in topics and "/joint_states" not in topics
+        assert info["custom_data"]["frictionga.namespace"] == ns
+        assert "rejected" not in (out / "logs" / "plant.log").read_text().replace(
+            "0 commands rejected", "")

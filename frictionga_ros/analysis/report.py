@@ -71,11 +71,14 @@ def read(path: str | Path) -> Recording:
                        f"truncated ({exc})") from None
     try:
         topics = {c.topic for c in reader.connections}
-        missing = [t.name for t in T.COUNTED if t.name not in topics]
+        custom = metadata(path).get("custom_data") or {}
+        if not isinstance(custom, dict):
+            raise BagError(f"{path}: custom_data in metadata.yaml is not a mapping")
+        names = T.recorded_names(custom)  # row -> the name the bag holds it under
+        missing = [names[t.name] for t in T.COUNTED if names[t.name] not in topics]
         if missing:
             raise BagError(f"{path} is not a recording of the frictionga graph: missing topics "
                            + ", ".join(missing))
-        custom = metadata(path).get("custom_data") or {}
         if "frictionga.params" not in custom:
             raise BagError(f"{path} carries no frictionga.params in its metadata custom_data")
         senders = custom.get("frictionga.parameters_from")
@@ -89,11 +92,12 @@ def read(path: str | Path) -> Recording:
             raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: the run or "
                            f"its recorder stopped early); refusing to analyse it")
         # what the analysis reads: the true trajectory and the learner's windows
-        data: dict[str, list] = {t.name: [] for t in (T.TRUE_JOINT_STATES, T.TRUE_WRENCH, T.BEST)}
-        conns = [c for c in reader.connections if c.topic in data]
+        rows = {names[t.name]: t.name for t in (T.TRUE_JOINT_STATES, T.TRUE_WRENCH, T.BEST)}
+        data: dict[str, list] = {name: [] for name in rows.values()}
+        conns = [c for c in reader.connections if c.topic in rows]
         try:
             for conn, _ts, raw in reader.messages(connections=conns):
-                data[conn.topic].append(reader.deserialize(raw, conn.msgtype))
+                data[rows[conn.topic]].append(reader.deserialize(raw, conn.msgtype))
         except Exception as exc:  # noqa: BLE001
             raise BagError(f"{path}: a message cannot be read ({exc}); the bag is damaged") \
                 from None

@@ -1,5 +1,10 @@
 """What every node of the graph shares: parameters from the one table, a wall-clock watchdog,
-clean exits on SIGINT/SIGTERM and at the end of a run, and a main() that does nothing else."""
+/diagnostics at about 1 Hz of wall time, clean exits on SIGINT/SIGTERM/SIGHUP and at the end of
+a run (a fatal exit is logged through the node's logger, so that it reaches /rosout), and a
+main() that does nothing else.
+
+Topic names are relative: a node started with ``-r __ns:=/arm`` publishes and subscribes
+under /arm, remaps apply, and the ready handshake names nodes fully qualified."""
 from __future__ import annotations
 
 import json
@@ -76,12 +81,12 @@ class GraphNode(Node):
                 values[spec.name] = self.declare_parameter(spec.name, spec.default,
                                                            _descriptor(spec)).value
             except ParameterException as exc:
-                raise NodeExit(2, f"parameter '{spec.name}' is not accepted: it takes "
-                                  f"{spec.accepts()} ({type(exc).__name__}: {exc})") from None
+                raise self.fatal(2, f"parameter '{spec.name}' is not accepted: it takes "
+                                    f"{spec.accepts()} ({type(exc).__name__}: {exc})") from None
         try:
             self.p = P.validate(values, self.node_name)
         except P.ParameterError as exc:
-            raise NodeExit(2, str(exc)) from None
+            raise self.fatal(2, str(exc)) from None
         self.dt = getattr(self.p, "dt", None)
         self.samples = self.p.samples if self.dt else 0
         self.status: int | None = None  # set when the node has finished
@@ -89,10 +94,59 @@ class GraphNode(Node):
         self.rejected = 0
         self.reject_log = Throttle(1.0)  # at most a line a second about rejected messages
         self._last_progress = time.monotonic()
+        self.fqn = self.get_fully_qualified_name()
+        self._diag_pub = self.publisher(T.DIAGNOSTICS)
         if self.publishes_parameters:
             self._param_pub = self.publisher(T.PARAMETERS)
             self._param_pub.publish(String(data=json.dumps(
                 {"node": self.get_fully_qualified_name(), "params": self.p.as_dict()})))
+
+    def fatal(self, status: int, why: str) -> "NodeExit":
+        """A NodeExit whose reason is already logged through the node's logger (console and
+        /rosout); raise what it returns."""
+        self.get_logger().error(why)
+        exc = NodeExit(status, why)
+        exc.logged = True
+        return exc
+
+    def topic_name(self, topic: T.Topic) -> str:
+        """The row's name as this node resolves it (namespace, remaps)."""
+        return self.resolve_topic_name(topic.name)
+
+    def peer_name(self, name: str) -> str:
+        """A node name of ``wait_for`` fully qualified: '/ns/learner' as given, 'learner' in
+        this node's namespace."""
+        if name.startswith("/"):
+            return name
+        ns = self.get_namespace().rstrip("/")
+        return f"{ns}/{name}"
+
+    # /diagnostics, about once a second of wall time (a steady timer started by run())
+    diagnostics_period = 1.0
+
+    def current_sample(self) -> int:
+        """The sample the node is at (stamps its diagnostics)."""
+        return 0
+
+    def diagnostic_status(self) -> tuple[str, str, dict]:
+        """(level 'ok'|'warn'|'error', message, key values) of the node now; subclasses add
+        to the dictionary of the base."""
+        state = ("finished" if self.status is not None else
+                 "running" if self.started else "waiting for its peers")
+        values = {"state": state, "sample": self.current_sample(),
+                  "rejected_messages": self.rejected}
+        if not self.started and self.peers is not None and self.status is None:
+            values["waiting_for"] = self.missing_peers()
+        level = "warn" if self.rejected else "ok"
+        if self.status:
+            level = "error"
+        return level, (self.why or state), values
+
+    def publish_diagnostics(self) -> None:
+        level, message, values = self.diagnostic_status()
+        self._diag_pub.publish(msg.diagnostics(self.current_sample(), self.dt or 0.0,
+                                               f"frictionga_ros: {self.fqn}", "frictionga_arm",
+                                               level, message, values))
 
     def progress(self) -> None:
         """The node's peers answered: reset the watchdog."""
@@ -111,9 +165,30 @@ class GraphNode(Node):
     def subscription(self, topic: T.Topic, callback, raw: bool = False):
         """A subscription to a row of the topic table, with its type and QoS; each match with
         a publisher re-checks the node's peers."""
-        return self.create_subscription(msg.type_of(topic), topic.name, callback, msg.qos(topic),
-                                        raw=raw, event_callbacks=SubscriptionEventCallbacks(
+        return self.create_subscription(msg.type_of(topic), topic.name, self.guarded(callback),
+                                        msg.qos(topic), raw=raw,
+                                        event_callbacks=SubscriptionEventCallbacks(
                                             matched=self._on_matched))
+
+    def guarded(self, callback):
+        """``callback`` with a NodeExit turned into the node's finish, and any other exception
+        into a failure (status 1) with its traceback in the log: the executor never sees
+        them (rclpy's EventsExecutor logs every exception of a callback as FATAL, and one in
+        a matched-event callback was measured to crash it with a segmentation fault)."""
+        def call(*args):
+            try:
+                callback(*args)
+            except NodeExit as exc:
+                if self.status is None:
+                    self.status, self.why = exc.status, str(exc)
+                    if getattr(exc, "logged", False):
+                        self.why = ""
+            except Exception as exc:  # noqa: BLE001 - a bug: fail the node, say where
+                import traceback
+                if self.status is None:
+                    self.get_logger().error("internal error:\n" + traceback.format_exc())
+                    self.status, self.why = 1, f"internal error: {type(exc).__name__}: {exc}"
+        return call
 
     # Start-up, the one liveness mechanism: the node names what it needs of its peers
     # (``peers``: matched publishers and subscribers, for the plant also the peers' ready
@@ -125,7 +200,7 @@ class GraphNode(Node):
     started = False
 
     def _on_matched(self, _info=None) -> None:
-        self.check_peers()
+        self.guarded(self.check_peers)()
 
     def check_peers(self) -> None:
         if self.started or self.peers is None or self.status is not None:
@@ -149,7 +224,7 @@ class GraphNode(Node):
     def reject(self, topic: T.Topic, reason: str) -> None:
         self.rejected += 1
         if self.reject_log():
-            self.get_logger().warning(f"rejected a message on {topic.name}: {reason} "
+            self.get_logger().warning(f"rejected a message on {self.topic_name(topic)}: {reason} "
                                       f"({self.rejected} rejected so far)")
 
     def finish(self, status: int = 0, why: str = "") -> None:
@@ -183,7 +258,12 @@ class GraphNode(Node):
     def ready(self) -> None:
         """Tell the plant (latched, on the ready topic) that this node hears its peers."""
         self._ready_pub = self.publisher(T.READY)
-        self._ready_pub.publish(String(data=self.get_name()))
+        self._ready_pub.publish(String(data=self.fqn))
+
+    def outputs(self) -> list:
+        """The publishers whose last messages must reach their subscribers before the node
+        exits (run() waits for their acknowledgements, after the final diagnostics)."""
+        return []
 
     def flush(self, publishers, timeout: float = 2.0) -> None:
         """Wait until reliable subscribers acknowledged what was published (end of run)."""
@@ -252,6 +332,9 @@ class LockStepNode(GraphNode):
     answer = None
     answer_pub = None
 
+    def current_sample(self) -> int:
+        return self.inbox.next_k or 0
+
     def on_peers(self) -> None:
         """Say so to the plant, handle what already came."""
         self.ready()
@@ -300,8 +383,8 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
     def on_signal(signum, _frame):
         stop["signal"] = signum
 
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):  # SIGHUP: a lost terminal
+        signal.signal(sig, on_signal)
     node, status = None, 0
     try:
         node = factory()
@@ -309,8 +392,9 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
         executor.add_node(node)
         # the watchdog runs on a steady-clock timer, which also wakes the executor so that a
         # signal is seen when no message comes (the EventsExecutor's spin_once has no timeout)
-        node.create_timer(node.spin_timeout, node.watchdog,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        node.create_timer(node.spin_timeout, node.guarded(node.watchdog), clock=steady)
+        node.create_timer(node.diagnostics_period, node.publish_diagnostics, clock=steady)
         node.progress()
         node.start()
         node.check_peers()
@@ -324,9 +408,20 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
         else:
             node.get_logger().info(f"stopped by signal {signal.Signals(stop['signal']).name}")
             node.on_stop()
+        # the final state first (the recorder waits for it), then every output acknowledged
+        node.publish_diagnostics()
+        node.flush(node.outputs() + [node._diag_pub])
     except NodeExit as exc:
         status = exc.status
-        print(f"[{name}] error: {exc}", file=sys.stderr, flush=True)
+        if node is not None and not getattr(exc, "logged", False):
+            node.status, node.why = status, str(exc)
+            node.get_logger().error(str(exc))  # console and /rosout
+            try:
+                node.publish_diagnostics()  # the final state, level error
+            except Exception:  # noqa: BLE001 - best effort on the way out
+                pass
+        elif node is None and not getattr(exc, "logged", False):
+            print(f"[{name}] error: {exc}", file=sys.stderr, flush=True)
     except (KeyboardInterrupt, ExternalShutdownException):
         status = 0
     finally:

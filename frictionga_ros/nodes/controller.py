@@ -31,6 +31,7 @@ class ControllerNode(base.LockStepNode):
         self.answer_pub = self.pub
         self.inbox = base.Inbox(("js", "u", "fn"))
         self.degraded = False
+        self.degraded_samples = 0  # samples commanded with the fallback u
         self.saturation_log = base.Throttle(1.0)
         self.best = (0.0, 0.0)  # the learner's latest best-fit (mu_e, sigma_e)
         self.f_n = -self.p.f_n_desired
@@ -44,12 +45,12 @@ class ControllerNode(base.LockStepNode):
 
     def start(self) -> None:
         rec = self.recorded()
-        self.peers = ([(f"{1 + rec} subscribers of {T.JOINT_COMMAND.name} (the plant"
+        self.peers = ([(f"{1 + rec} subscribers of {self.topic_name(T.JOINT_COMMAND)} (the plant"
                       f"{', the recorder' if rec else ''})",
                      lambda: self.pub.get_subscription_count() >= 1 + rec),
-                    (f"the publisher of {T.JOINT_STATES.name} (the plant)",
+                    (f"the publisher of {self.topic_name(T.JOINT_STATES)} (the plant)",
                      lambda: self.sub_js.get_publisher_count() >= 1),
-                    (f"the publisher of {T.COMPENSATION.name} (the learner)",
+                    (f"the publisher of {self.topic_name(T.COMPENSATION)} (the learner)",
                      lambda: self.sub_u.get_publisher_count() >= 1)])
 
     def on_u(self, m) -> None:
@@ -100,6 +101,7 @@ class ControllerNode(base.LockStepNode):
                 u = box.take("u")
             elif self.degraded:
                 u = self.fallback_u(q1, q2, qd1, qd2)
+                self.degraded_samples += 1
             else:
                 if self.since is None:
                     self.since = time.monotonic()
@@ -115,6 +117,19 @@ class ControllerNode(base.LockStepNode):
             box.advance()
             self.progress()
 
+    def outputs(self):
+        return [self.pub]
+
+    def diagnostic_status(self):
+        level, message, values = super().diagnostic_status()
+        values.update(degraded=self.degraded, degraded_samples=self.degraded_samples,
+                      torque_saturations=self.controller.saturations)
+        if level == "ok" and (self.degraded or self.degraded_samples):
+            level, message = "warn", ("degraded: the learner is lost, u from its last estimate"
+                                      if self.degraded else
+                                      f"{self.degraded_samples} samples ran degraded")
+        return level, message, values
+
     def tick(self) -> None:
         if self.status is not None or not self.started:
             return
@@ -124,14 +139,14 @@ class ControllerNode(base.LockStepNode):
             est = (f"the last best-fit estimate mu_e = {self.best[0]:.4f}, sigma_e = "
                    f"{self.best[1]:.4f}" if self.best != (0.0, 0.0) else "no compensation (u = 0)")
             self.get_logger().error(
-                f"no {T.COMPENSATION.name} for sample {self.inbox.next_k} within "
+                f"no {self.topic_name(T.COMPENSATION)} for sample {self.inbox.next_k} within "
                 f"{self.p.compensation_timeout} s: the learner is lost; running degraded "
                 f"with {est}")
             self.advance()
         first = self.answer is None  # before the first command the plant may wait for others
         limit = getattr(self.p, "startup_timeout" if first else "command_timeout")
         if self.waited() > limit:
-            missing = (T.COMPENSATION if self.inbox.has("js") else T.JOINT_STATES).name
+            missing = self.topic_name(T.COMPENSATION if self.inbox.has("js") else T.JOINT_STATES)
             raise base.NodeExit(1, f"no {missing} for sample {self.inbox.next_k} within "
                                    f"{limit} s: is the {'learner' if self.inbox.has('js') else 'plant'}"
                                    f" running?")

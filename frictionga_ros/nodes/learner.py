@@ -36,15 +36,15 @@ class LearnerNode(base.LockStepNode):
     def start(self) -> None:
         js, fn = self.subs
         rec = self.recorded()
-        self.peers = ([(f"{1 + rec} subscribers of {T.COMPENSATION.name} (the controller"
+        self.peers = ([(f"{1 + rec} subscribers of {self.topic_name(T.COMPENSATION)} (the controller"
                       f"{', the recorder' if rec else ''})",
                      lambda: self.pub_u.get_subscription_count() >= 1 + rec),
-                    (f"{rec} subscribers of {T.CANDIDATE.name} and {1 + rec} of {T.BEST.name}",
+                    (f"{rec} subscribers of {self.topic_name(T.CANDIDATE)} and {1 + rec} of {self.topic_name(T.BEST)}",
                      lambda: self.pub_cand.get_subscription_count() >= rec
                      and self.pub_best.get_subscription_count() >= 1 + rec),
-                    (f"the publisher of {T.JOINT_STATES.name} (the plant)",
+                    (f"the publisher of {self.topic_name(T.JOINT_STATES)} (the plant)",
                      lambda: js.get_publisher_count() >= 1),
-                    (f"the publisher of {T.CONTACT_WRENCH.name} (the plant)",
+                    (f"the publisher of {self.topic_name(T.CONTACT_WRENCH)} (the plant)",
                      lambda: fn.get_publisher_count() >= 1)])
 
     def on_wrench(self, m) -> None:
@@ -76,7 +76,6 @@ class LearnerNode(base.LockStepNode):
                 self.pub_best.publish(msg.best(g.gen, g.mu, g.sigma,
                                               -1.0 if math.isnan(g.fitness) else g.fitness))
             if k >= self.samples:
-                self.flush([self.pub_u, self.pub_cand, self.pub_best])
                 best = self.learner.best
                 self.finish(0, "learning complete: " + (
                     f"{self.p.learner}: estimate of window {best.gen}: mu_e = {best.mu:.4f}, "
@@ -87,6 +86,9 @@ class LearnerNode(base.LockStepNode):
             self.pub_cand.publish(msg.candidate(k, self.dt, out.mu_e, out.sigma_e,
                                                 -1.0 if math.isnan(out.fitness) else out.fitness))
 
+    def outputs(self):
+        return [self.pub_u, self.pub_cand, self.pub_best]
+
     def tick(self) -> None:
         if self.status is not None or not self.started:
             return
@@ -94,10 +96,10 @@ class LearnerNode(base.LockStepNode):
         limit = getattr(self.p, "startup_timeout" if first else "command_timeout")
         if self.waited() > limit:
             box = self.inbox
-            have = [t.name for t, n in ((T.JOINT_STATES, "js"), (T.CONTACT_WRENCH, "fn"))
+            have = [self.topic_name(t) for t, n in ((T.JOINT_STATES, "js"), (T.CONTACT_WRENCH, "fn"))
                     if box.next_k is not None and box.next_k in box.items[n]]
-            raise base.NodeExit(1, f"no measurement ({T.JOINT_STATES.name} and "
-                                   f"{T.CONTACT_WRENCH.name}) for "
+            raise base.NodeExit(1, f"no measurement ({self.topic_name(T.JOINT_STATES)} and "
+                                   f"{self.topic_name(T.CONTACT_WRENCH)}) for "
                                    f"sample {box.next_k or 0} within {limit} s (have: "
                                    f"{', '.join(have) or 'neither'}; matched publishers: "
                                    f"{[s.get_publisher_count() for s in self.subs]}): is the "

@@ -9,16 +9,19 @@ from __future__ import annotations
 from math import isfinite
 
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from rcl_interfaces.msg import Log
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
 from .. import topics as T
+from ..core import description
 
-JOINTS = ["joint1", "joint2"]
-SURFACE_FRAME = "surface"
+JOINTS = list(description.JOINTS)
+SURFACE_FRAME = description.SURFACE
 BEST_LABEL = "gen,mu_e,sigma_e,fitness"
 
 # Lock-step traffic: reliable, and deep enough that a subscriber lagging by up to DEPTH
@@ -29,8 +32,20 @@ STREAM_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryP
 # once-per-node data that late joiners (a recorder) must still get
 LATCHED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                          depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-_QOS = {"stream": STREAM_QOS, "latched": LATCHED_QOS}
-_TYPES = {"rosgraph_msgs/msg/Clock": Clock, "sensor_msgs/msg/JointState": JointState,
+DIAGNOSTICS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                             history=HistoryPolicy.KEEP_LAST, depth=10,
+                             durability=DurabilityPolicy.VOLATILE)
+# rcl's /rosout publishers: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST(1000)
+ROSOUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                        depth=1000, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+_QOS = {"stream": STREAM_QOS, "latched": LATCHED_QOS, "status": DIAGNOSTICS_QOS,
+        "rosout": ROSOUT_QOS}
+try:  # not among the ROS 2 wheels on PyPI; present on a ROS install
+    from tf2_msgs.msg import TFMessage
+except ImportError:
+    TFMessage = None
+_TYPES = {"diagnostic_msgs/msg/DiagnosticArray": DiagnosticArray, "rcl_interfaces/msg/Log": Log,
+          "rosgraph_msgs/msg/Clock": Clock, "sensor_msgs/msg/JointState": JointState,
           "geometry_msgs/msg/WrenchStamped": WrenchStamped,
           "geometry_msgs/msg/Vector3Stamped": Vector3Stamped,
           "std_msgs/msg/Float64MultiArray": Float64MultiArray, "std_msgs/msg/String": String}
@@ -42,7 +57,11 @@ def qos(topic: T.Topic) -> QoSProfile:
 
 
 def type_of(topic: T.Topic):
-    """The message class of a row of the topic table."""
+    """The message class of a row of the topic table (tf2_msgs: only where it is installed)."""
+    if topic.type == "tf2_msgs/msg/TFMessage":
+        if TFMessage is None:
+            raise ImportError("tf2_msgs is not installed")
+        return TFMessage
     return _TYPES[topic.type]
 
 
@@ -157,3 +176,35 @@ def best(gen: int, mu: float, sigma: float, fitness: float) -> Float64MultiArray
     msg.layout.dim = [MultiArrayDimension(label=BEST_LABEL, size=4, stride=4)]
     msg.data = [float(gen), float(mu), float(sigma), float(fitness)]
     return msg
+
+
+DIAGNOSTIC_LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN,
+                     "error": DiagnosticStatus.ERROR, "stale": DiagnosticStatus.STALE}
+
+
+def diagnostics(k: int, dt: float, name: str, hardware_id: str, level: str, message: str,
+                values: dict) -> DiagnosticArray:
+    """One node's status as a DiagnosticArray stamped with the node's current sample k."""
+    m = DiagnosticArray()
+    m.header.stamp = stamp(max(0, k), dt) if dt else Time()
+    m.status = [DiagnosticStatus(level=DIAGNOSTIC_LEVELS[level], name=name, message=message,
+                                 hardware_id=hardware_id,
+                                 values=[KeyValue(key=str(a), value=str(b))
+                                         for a, b in values.items()])]
+    return m
+
+
+def tf_message(k: int, dt: float, transforms) -> "TFMessage":
+    """A tf2_msgs/TFMessage stamped with sample k from (parent, child, xyz, xyzw) tuples (only
+    where tf2_msgs is installed; the recorder writes TF into bags with rosbags otherwise)."""
+    from geometry_msgs.msg import TransformStamped
+    out = TFMessage()
+    for parent, child, xyz, q in transforms:
+        t = TransformStamped()
+        t.header.stamp = stamp(k, dt)
+        t.header.frame_id, t.child_frame_id = parent, child
+        t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = xyz
+        (t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
+         t.transform.rotation.w) = q
+        out.transforms.append(t)
+    return out

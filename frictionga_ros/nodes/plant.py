@@ -8,6 +8,9 @@ from __future__ import annotations
 
 import time
 
+from std_msgs.msg import String
+
+from ..core import description
 from ..core import plant as core
 from ..core.model import surface_joint_state
 from . import base
@@ -29,6 +32,15 @@ class PlantNode(base.GraphNode):
         self.sub = self.subscription(T.JOINT_COMMAND, self.on_command)
         self.peers_ready: set[str] = set()
         self.subscription(T.READY, self.on_ready)
+        # the arm for 3D tools: its URDF latched, as robot_state_publisher would
+        self.pub_description = self.publisher(T.ROBOT_DESCRIPTION)
+        self.pub_description.publish(String(data=description.urdf(self.p)))
+        self.tf = msg.TFMessage is not None  # live TF where tf2_msgs is installed
+        if self.tf:
+            self.pub_tf = self.publisher(T.TF)
+            self.pub_tf_static = self.publisher(T.TF_STATIC)
+            self.pub_tf_static.publish(msg.tf_message(0, self.dt,
+                                                      description.static_transforms(self.p)))
         core.warm_up(self.p)  # compile (or load) the kernels, so that no sample waits for them
         self.pace = self.p.real_time_factor
         self.duplicates = 0
@@ -38,15 +50,15 @@ class PlantNode(base.GraphNode):
         self.check_peers()
 
     def start(self) -> None:
-        peers = [n.strip() for n in self.p.wait_for.split(",") if n.strip()]
+        peers = [self.peer_name(n.strip()) for n in self.p.wait_for.split(",") if n.strip()]
         n = len(peers)
         self.peers = ([
             (f"{', '.join(peers)} to be ready", lambda: self.peers_ready >= set(peers)),
-            (f"{n} subscribers of {T.JOINT_STATES.name}",
+            (f"{n} subscribers of {self.topic_name(T.JOINT_STATES)}",
              lambda: self.pub_js.get_subscription_count() >= n),
-            (f"{n} subscribers of {T.CONTACT_WRENCH.name}",
+            (f"{n} subscribers of {self.topic_name(T.CONTACT_WRENCH)}",
              lambda: self.pub_wrench.get_subscription_count() >= n),
-            (f"the publisher of {T.JOINT_COMMAND.name} (the controller)",
+            (f"the publisher of {self.topic_name(T.JOINT_COMMAND)} (the controller)",
              lambda: self.sub.get_publisher_count() >= 1),
         ])
 
@@ -73,9 +85,10 @@ class PlantNode(base.GraphNode):
         q1, q2, qd1, qd2 = surface_joint_state(plant.x1, plant.v, plant.robot)
         self.pub_true_js.publish(msg.joint_state(k, dt, (q1, q2), (qd1, qd2), plant.tau))
         self.pub_true_wrench.publish(msg.wrench(k, dt, plant.f_t, plant.f_n))
+        if self.tf:
+            self.pub_tf.publish(msg.tf_message(k, dt, description.link_transforms(
+                m.q1, m.q2, self.p)))
         if k >= self.samples:
-            self.flush([self.pub_js, self.pub_wrench, self.pub_clock, self.pub_true_js,
-                        self.pub_true_wrench])
             self.finish(0, f"run complete: {self.samples} samples "
                            f"({self.samples * dt:.1f} s simulated) in "
                            f"{time.monotonic() - self.t0:.1f} s wall, {self.rejected} commands "
@@ -100,10 +113,22 @@ class PlantNode(base.GraphNode):
         self.progress()
         self.publish_sample()
 
+    def outputs(self):
+        return [self.pub_js, self.pub_wrench, self.pub_clock, self.pub_true_js,
+                self.pub_true_wrench] + ([self.pub_tf] if self.tf else [])
+
+    def current_sample(self) -> int:
+        return self.plant.k
+
+    def diagnostic_status(self):
+        level, message, values = super().diagnostic_status()
+        values.update(duplicate_commands=self.duplicates, samples=self.samples)
+        return level, message, values
+
     def tick(self) -> None:
         limit = self.p.command_timeout
         if self.waited() > limit:
-            raise base.NodeExit(1, f"no {T.JOINT_COMMAND.name} for sample {self.plant.k} within "
+            raise base.NodeExit(1, f"no {self.topic_name(T.JOINT_COMMAND)} for sample {self.plant.k} within "
                                    f"{limit} s: is the controller running?")
 
 

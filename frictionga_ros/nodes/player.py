@@ -7,9 +7,11 @@ slower), 0 as fast as the subscribers take it: at any rate the player waits for 
 acknowledgements every half history (messages.DEPTH / 2 messages), so a slow subscriber
 loses nothing (a listener under load once lost 844 of 5,001 /joint_states at rate 5).
 
-    player --ros-args -p bag:=runs/case1/bag -p topics:=/joint_states,/contact_wrench,/clock
+    player --ros-args -p bag:=runs/case1/bag -p topics:=joint_states,contact_wrench,clock
 
-runs a learner against a recorded plant stream, for example.
+runs a learner against a recorded plant stream, for example. Topics are named as in the
+table (with or without the leading '/'); the bag's own names (those of a namespaced run say)
+are read from its custom_data, and the player publishes under its own namespace and remaps.
 """
 from __future__ import annotations
 
@@ -44,16 +46,23 @@ class PlayerNode(base.GraphNode):
         except Exception as exc:  # noqa: BLE001 - rosbags raises several types
             raise base.NodeExit(2, f"parameter 'bag': {path} cannot be read as a bag: {exc}") \
                 from None
-        recorded = {c.topic: c for c in self.reader.connections}
-        wanted = [t.strip() for t in self.p.topics.split(",") if t.strip()] or \
-            [t.name for t in T.RECORDED if t.name in recorded]
-        unknown = [t for t in wanted if t not in T.BY_NAME]
-        absent = [t for t in wanted if t in T.BY_NAME and t not in recorded]
+        # the bag's names (a namespaced run's /a/joint_states) -> the table's rows, which this
+        # player publishes under its own namespace and remaps
+        names = T.recorded_names(self.custom_data(path))
+        by_row = {t.name: names[t.name] for t in T.RECORDED}
+        conns = {c.topic: c for c in self.reader.connections}
+        recorded = {row: conns[name] for row, name in by_row.items() if name in conns}
+        asked = [t.strip() for t in self.p.topics.split(",") if t.strip()]
+        unknown = [t for t in asked if T.row(t) is None]
+        wanted = [T.row(t).name for t in asked if T.row(t) is not None] or \
+            [t.name for t in T.RECORDED if t.name in recorded and t is not T.ROSOUT]
+        absent = [by_row.get(t, t) for t in wanted if t not in recorded]
         if unknown or absent:
             raise base.NodeExit(2, "parameter 'topics': " + "; ".join(
                 ([f"not topics of the graph: {', '.join(unknown)}"] if unknown else [])
                 + ([f"not in {path}: {', '.join(absent)}"] if absent else [])))
         self.topics = wanted
+        self.row_of = {recorded[t].topic: t for t in wanted}
         self.pubs = {t: self.publisher(T.BY_NAME[t]) for t in wanted}
         self.make_clock = T.CLOCK.name not in recorded
         if self.make_clock:
@@ -63,10 +72,16 @@ class PlayerNode(base.GraphNode):
         self.sent = 0
         self.t_bag0 = self.pending[1] if self.pending else 0
 
+    @staticmethod
+    def custom_data(path: Path) -> dict:
+        from ..analysis.report import metadata
+        custom = metadata(path).get("custom_data") or {}
+        return custom if isinstance(custom, dict) else {}
+
     def start(self) -> None:
         n = self.p.wait_for_subscribers
         first = self.pubs[self.topics[0]]
-        self.peers = [(f"{n} subscribers of {self.topics[0]}",
+        self.peers = [(f"{n} subscribers of {self.topic_name(T.BY_NAME[self.topics[0]])}",
                        lambda: first.get_subscription_count() >= n)]
 
     def on_peers(self) -> None:
@@ -82,7 +97,7 @@ class PlayerNode(base.GraphNode):
             if self.make_clock:
                 self.pubs[T.CLOCK.name].publish(msg.Clock(clock=msg.Time(sec=ts // 10**9,
                                                                      nanosec=ts % 10**9)))
-            self.pubs[conn.topic].publish(bytes(raw))
+            self.pubs[self.row_of[conn.topic]].publish(bytes(raw))
             self.sent += 1
             budget -= 1
             if self.sent % (msg.DEPTH // 2) == 0:  # never outrun a subscriber's history
@@ -91,7 +106,8 @@ class PlayerNode(base.GraphNode):
             self.pending = next(self.stream, None)
         if self.pending is None and self.status is None:
             self.flush(self.pubs.values(), timeout=10.0)
-            self.finish(0, f"played {self.sent} messages of {', '.join(self.topics)}")
+            self.finish(0, f"played {self.sent} messages of "
+                           f"{', '.join(self.topic_name(T.BY_NAME[t]) for t in self.topics)}")
 
     def on_exit(self) -> None:
         self.reader.close()

@@ -8,13 +8,23 @@ announces itself ready (/frictionga/ready) once every subscription has matched i
 publisher, and the plant waits for that before sample 0; all traffic is RELIABLE with a history of
 messages.DEPTH samples, so the recorder may lag that far behind without losing any.
 
+Names are resolved as rclpy resolves them (the recorder's namespace and remaps: give it the
+same ``-r __ns:=`` and remaps as the graph) and recorded as resolved. Besides the graph's
+topics it records robot_description, /diagnostics and the /rosout lines of the nodes of its
+namespace, and writes tf_static and tf (one per sample, from the recorded /joint_states and
+the URDF's kinematics, frictionga_ros.core.description) into the bag itself with rosbags'
+typestore, since tf2_msgs is not among the ROS 2 wheels on PyPI.
+
 custom_data in metadata.yaml: frictionga.params (this run's parameters, JSON),
-frictionga.complete ("true" when every expected message arrived), frictionga.samples.
+frictionga.complete ("true" when every expected message arrived), frictionga.samples,
+frictionga.parameters_from (the nodes whose parameters make frictionga.params),
+frictionga.topics (row name -> recorded name, JSON), frictionga.namespace.
 """
 from __future__ import annotations
 
 import json
 import struct
+import time
 from datetime import datetime
 from pathlib import Path
 
@@ -26,6 +36,7 @@ from rosbags.typesys import Stores, get_typestore
 from . import base
 from . import messages as msg
 from .. import topics as T
+from ..core import description
 from ..core import params as P
 
 
@@ -47,6 +58,7 @@ def to_rosbags_qos(q) -> Qos:
 
 class RecorderNode(base.GraphNode):
     node_name = "recorder"
+    LINGER = 1.0  # s
 
     def __init__(self):
         super().__init__()
@@ -57,21 +69,33 @@ class RecorderNode(base.GraphNode):
             raise base.NodeExit(2, f"parameter 'path': {self.path} exists already; the recorder "
                                    f"never overwrites a bag")
         self.expected = T.expected_counts(self.p)
-        self.counts = {t.name: 0 for t in T.RECORDED}
+        self.counts = {t.name: 0 for t in T.RECORDED + T.WRITTEN}
         self.last_stamp = {t.name: -1 for t in T.RECORDED}
         self.duplicates = 0
         self.now_ns = 0
         self.writer = None
         self.began = False
         self.node_params: dict[str, dict] = {}  # fully qualified node name -> its parameters
+        self.names = {t.name: self.topic_name(t) for t in T.TABLE}  # row -> resolved name
+        ns = self.get_namespace().strip("/")
+        self.log_prefix = ns.replace("/", ".") + "." if ns else ""  # loggers of this namespace
+        self.tf_pending: list[tuple[int, float, float]] = []  # (ns, q1, q2) to write as tf
+        self.task_pending: list[tuple[T.Topic, int, float]] = []  # ground truth x1 or f_n
+        self.plant_sample = None  # the plant's sample in its latest diagnostics
+        # once complete, the recorder waits up to LINGER wall seconds for the final
+        # diagnostics (and /rosout lines) of the graph's nodes
+        self.completed_at = None
+        self.graph = [f"frictionga_ros: {self.peer_name(n)}"
+                      for n in ("plant", "controller", "learner")]
+        self.finished: set[str] = set()
 
     def start(self) -> None:
         self.subs = {t.name: self.subscription(t, (lambda data, t=t: self.on_message(t, data)),
                                                raw=True) for t in T.RECORDED}
         self.early: list[tuple[T.Topic, bytes]] = []  # latched messages before the writer opened
-        self.peers = [(f"its subscription to {name} to match a publisher",
-                       (lambda s=sub: s.get_publisher_count() >= 1))
-                      for name, sub in self.subs.items()]
+        self.peers = [(f"its subscription to {self.names[t.name]} to match a publisher",
+                       (lambda s=self.subs[t.name]: s.get_publisher_count() >= 1))
+                      for t in T.REQUIRED]
 
     def on_peers(self) -> None:
         """Every topic has its publisher: open the bag with their offered QoS, then say so."""
@@ -80,13 +104,19 @@ class RecorderNode(base.GraphNode):
         self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.set_custom_data("frictionga.samples", str(self.p.samples))
         self.writer.set_custom_data("frictionga.complete", "false")
+        self.writer.set_custom_data("frictionga.topics", json.dumps(
+            {t.name: self.names[t.name] for t in T.RECORDED + T.WRITTEN}))
+        self.writer.set_custom_data("frictionga.namespace", self.get_namespace())
         self.writer.open()
+        self.store = store
         self.conn = {}
-        for topic in T.RECORDED:
-            offered = [to_rosbags_qos(i.qos_profile)
-                       for i in self.get_publishers_info_by_topic(topic.name)]
+        for topic in T.RECORDED + T.WRITTEN:
+            name = self.names[topic.name]
+            offered = ([to_rosbags_qos(i.qos_profile)
+                        for i in self.get_publishers_info_by_topic(name)]
+                       if topic.source == "topic" else [to_rosbags_qos(msg.qos(topic))])
             self.conn[topic.name] = self.writer.add_connection(
-                topic.name, topic.type, typestore=store, serialization_format="cdr",
+                name, topic.type, typestore=store, serialization_format="cdr",
                 offered_qos_profiles=offered)
         for row, data in self.early:
             self.on_message(row, data)
@@ -100,6 +130,8 @@ class RecorderNode(base.GraphNode):
                 self.early.append((row, bytes(data)))
             return
         topic = row.name
+        if row is T.ROSOUT and not self.ours(data):
+            return
         if not row.stamped:
             ns = self.now_ns
         else:
@@ -112,14 +144,136 @@ class RecorderNode(base.GraphNode):
             self.now_ns = max(self.now_ns, ns)
         self.writer.write(self.conn[topic], ns, data)
         self.counts[topic] += 1
-        if row is T.PARAMETERS:
-            self.parameters_of(data)
+        if row is T.JOINT_STATES:
+            self.tf_pending.append((ns, *self.joint_positions(data)))
+        elif row is T.TRUE_JOINT_STATES:
+            self.task_pending.append((T.TASK_POSITION, ns, self.joint_positions(data)))
+        elif row is T.TRUE_WRENCH:
+            self.task_pending.append((T.TASK_FORCE, ns, self.normal_force(data)))
+        if row.count not in ("S+1", "S", "windows"):  # parameters, description, diagnostics, log
+            if row is T.PARAMETERS:
+                self.parameters_of(data)
+            elif row is T.DIAGNOSTICS:
+                self.diagnostics_of(data)
         else:
             self.began = True
             self.progress()
-            if self.complete():
-                self.finish(0, f"bag complete: {self.path} ({sum(self.counts.values())} messages, "
-                               f"{self.duplicates} duplicates dropped)")
+            if self.complete() and self.completed_at is None:
+                self.completed_at = time.monotonic()  # now the nodes' last words (tick)
+
+    def ours(self, data: bytes) -> bool:
+        """A /rosout line of a node in the recorder's namespace."""
+        from rclpy.serialization import deserialize_message
+        try:
+            name = deserialize_message(data, msg.Log).name
+        except Exception:  # noqa: BLE001 - a line that cannot be read is not recorded
+            return False
+        return name.startswith(self.log_prefix) and "." not in name[len(self.log_prefix):]
+
+    @staticmethod
+    def joint_positions(data: bytes) -> tuple[float, float]:
+        from rclpy.serialization import deserialize_message
+        m = deserialize_message(data, msg.JointState)
+        return (float(m.position[0]), float(m.position[1])) if len(m.position) == 2 else \
+            (float("nan"), float("nan"))
+
+    @staticmethod
+    def normal_force(data: bytes) -> float:
+        from rclpy.serialization import deserialize_message
+        return float(deserialize_message(data, msg.WrenchStamped).wrench.force.y)
+
+    def diagnostics_of(self, data: bytes) -> None:
+        """Keep the plant's sample from its diagnostics (the recorder's lag is measured
+        against it)."""
+        from rclpy.serialization import deserialize_message
+        try:
+            for st in deserialize_message(data, msg.DiagnosticArray).status:
+                if st.name in self.graph and st.values and st.values[0].value == "finished":
+                    self.finished.add(st.name)
+                if st.name.endswith(self.peer_name("plant")):
+                    self.plant_sample = int(next(kv.value for kv in st.values
+                                                 if kv.key == "sample"))
+        except Exception:  # noqa: BLE001 - someone else's diagnostics
+            pass
+
+    def _tf(self, ns: int, transforms) -> bytes:
+        types = self.store.types
+        Time, Header = types["builtin_interfaces/msg/Time"], types["std_msgs/msg/Header"]
+        Vector3, Quaternion = types["geometry_msgs/msg/Vector3"], types["geometry_msgs/msg/Quaternion"]
+        Transform = types["geometry_msgs/msg/Transform"]
+        Stamped = types["geometry_msgs/msg/TransformStamped"]
+        stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+        out = types["tf2_msgs/msg/TFMessage"](transforms=[
+            Stamped(header=Header(stamp=stamp, frame_id=parent), child_frame_id=child,
+                    transform=Transform(translation=Vector3(x=xyz[0], y=xyz[1], z=xyz[2]),
+                                        rotation=Quaternion(x=q[0], y=q[1], z=q[2], w=q[3])))
+            for parent, child, xyz, q in transforms])
+        return bytes(self.store.serialize_cdr(out, "tf2_msgs/msg/TFMessage"))
+
+    def robot(self):
+        """The run's geometry and task (the plant's l1, l2, surface_x2, the controller's
+        x1d_amplitude, x1d_omega, f_n_desired: the truth), or None before their parameters
+        came."""
+        from types import SimpleNamespace
+        values = {}
+        for node in ("controller", "plant"):
+            values.update(self.node_params.get(self.peer_name(node), {}))
+        need = ("l1", "l2", "m1", "m2", "gravity", "surface_x2", "x1d_amplitude", "x1d_omega",
+                "f_n_desired")
+        return SimpleNamespace(**values) if all(k in values for k in need) else None
+
+    def write_derived(self) -> None:
+        """What the recorder writes into the bag itself, from what it recorded since the last
+        call, once the run's geometry is known: tf_static once, the links' TF of each
+        /joint_states, the task-space position and force of each ground-truth sample."""
+        robot = self.robot()
+        if robot is None:
+            return
+        from ..core.model import forward_kinematics, robot_record
+        from ..core.task import desired_motion
+        if not self.counts[T.TF_STATIC.name]:
+            self.writer.write(self.conn[T.TF_STATIC.name], 0,
+                              self._tf(0, description.static_transforms(robot)))
+            self.counts[T.TF_STATIC.name] = 1
+            self.kinematics = robot_record(robot)
+        pending, self.tf_pending = self.tf_pending, []
+        for ns, q1, q2 in pending:
+            self.writer.write(self.conn[T.TF.name], ns,
+                              self._tf(ns, description.link_transforms(q1, q2, robot)))
+        self.counts[T.TF.name] += len(pending)
+        pending, self.task_pending = self.task_pending, []
+        for row, ns, value in pending:
+            if row is T.TASK_POSITION:
+                x1 = forward_kinematics(value[0], value[1], self.kinematics)[0]
+                x1d = desired_motion(ns * 1e-9, robot.x1d_amplitude, robot.x1d_omega)[0]
+                vec = (x1, x1d, x1 - x1d)
+            else:
+                vec = (abs(value), robot.f_n_desired, abs(value) - robot.f_n_desired)
+            self.writer.write(self.conn[row.name], ns, self._vector(ns, vec))
+            self.counts[row.name] += 1
+
+    def _vector(self, ns: int, vec) -> bytes:
+        types = self.store.types
+        m = types["geometry_msgs/msg/Vector3Stamped"](
+            header=types["std_msgs/msg/Header"](
+                stamp=types["builtin_interfaces/msg/Time"](sec=ns // 1_000_000_000,
+                                                           nanosec=ns % 1_000_000_000),
+                frame_id=""),
+            vector=types["geometry_msgs/msg/Vector3"](x=float(vec[0]), y=float(vec[1]),
+                                                      z=float(vec[2])))
+        return bytes(self.store.serialize_cdr(m, "geometry_msgs/msg/Vector3Stamped"))
+
+    def current_sample(self) -> int:
+        return max(0, self.last_stamp[T.JOINT_STATES.name]) // msg.dt_ns(self.dt)
+
+    def diagnostic_status(self):
+        level, message, values = super().diagnostic_status()
+        values.update(bag=str(self.path), complete=self.writer is not None and self.complete(),
+                      messages=sum(self.counts.values()), duplicates_dropped=self.duplicates,
+                      missing=self.missing() if self.began else "")
+        if self.plant_sample is not None:
+            values["lag_samples"] = max(0, self.plant_sample - self.current_sample())
+        return level, message, values
 
     def parameters_of(self, data: bytes) -> None:
         """Keep a node's parameter set (the JSON of a parameters message)."""
@@ -149,12 +303,20 @@ class RecorderNode(base.GraphNode):
                          if self.counts[t] < n)
 
     def tick(self) -> None:
+        if self.writer is not None and (self.tf_pending or self.task_pending):
+            self.write_derived()
+        if self.status is None and self.completed_at is not None and (
+                self.finished >= set(self.graph) or
+                time.monotonic() - self.completed_at > self.LINGER):
+            self.finish(0, f"bag complete: {self.path} ({sum(self.counts.values())} messages, "
+                           f"{self.duplicates} duplicates dropped)")
         if self.status is None and self.began and self.waited() > self.p.idle_timeout:
             self.finish(1, f"no message for {self.p.idle_timeout} s: bag {self.path} closed "
                            f"INCOMPLETE, missing {self.missing()}")
 
     def on_exit(self) -> None:
         if self.writer is not None:
+            self.write_derived()
             try:
                 run = self.run_parameters()
             except P.ParameterError as exc:  # a node sent values the table refuses
