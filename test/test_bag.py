@@ -24,12 +24,12 @@ def test_player_republishes_a_recorded_run(ros, case1_run, tmp_path):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from frictionga_ros.nodes import messages as msg
-    from frictionga_ros.topics import BY_NAME
+    from frictionga_ros import topics as T
     topics = ["/joint_states", "/learner/best"]
     node = Node("player_listener")
     got = {t: [] for t in topics}
     for t in topics:
-        node.create_subscription(msg.type_of(BY_NAME[t]), t, got[t].append, msg.STREAM_QOS)
+        node.create_subscription(msg.type_of(T.row(t)), t, got[t].append, msg.STREAM_QOS)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     env_dom = ros.domain

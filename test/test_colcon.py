@@ -9,7 +9,7 @@ from pathlib import Path
 from benchmarks.procs import Domain
 
 ROOT = Path(__file__).resolve().parent.parent
-NODES = ("plant", "controller", "learner", "recorder", "player")
+NODES = ("plant", "controller", "learner", "recorder", "player", "frictionga")
 
 
 def test_colcon_build_installs_the_ros2_run_layout(tmp_path):

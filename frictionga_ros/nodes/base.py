@@ -265,14 +265,19 @@ class GraphNode(Node):
         exits (run() waits for their acknowledgements, after the final diagnostics)."""
         return []
 
-    def flush(self, publishers, timeout: float = 2.0) -> None:
-        """Wait until reliable subscribers acknowledged what was published (end of run)."""
+    def flush(self, publishers, timeout: float = 2.0) -> bool:
+        """Wait until reliable subscribers acknowledged what was published, at most
+        ``timeout`` wall seconds in all; whether everything was acknowledged."""
         from rclpy.duration import Duration
+        deadline = time.monotonic() + timeout
+        acked = True
         for pub in publishers:
+            left = max(0.0, deadline - time.monotonic())
             try:
-                pub.wait_for_all_acked(Duration(seconds=timeout))
+                acked = pub.wait_for_all_acked(Duration(seconds=left)) and acked
             except Exception:  # noqa: BLE001 - best effort at shutdown
-                pass
+                acked = False
+        return acked
 
 
 class Inbox:
@@ -410,7 +415,13 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
             node.on_stop()
         # the final state first (the recorder waits for it), then every output acknowledged
         node.publish_diagnostics()
-        node.flush(node.outputs() + [node._diag_pub])
+        # at the end of a run, as long as a lagging recorder may take to catch up (its own
+        # give-up: idle_timeout); after a failure or a signal, briefly
+        wait = float(getattr(node.p, "command_timeout", 5.0)) + 5.0 \
+            if node.status == 0 else 1.0
+        if not node.flush(node.outputs() + [node._diag_pub], timeout=wait) and node.outputs():
+            node.get_logger().warning(f"exiting with messages not acknowledged by every "
+                                      f"subscriber after {wait:.0f} s")
     except NodeExit as exc:
         status = exc.status
         if node is not None and not getattr(exc, "logged", False):

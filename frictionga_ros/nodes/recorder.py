@@ -34,6 +34,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from . import base
+from . import cdr
 from . import messages as msg
 from .. import topics as T
 from ..core import description
@@ -172,15 +173,18 @@ class RecorderNode(base.GraphNode):
 
     @staticmethod
     def joint_positions(data: bytes) -> tuple[float, float]:
-        from rclpy.serialization import deserialize_message
-        m = deserialize_message(data, msg.JointState)
-        return (float(m.position[0]), float(m.position[1])) if len(m.position) == 2 else \
-            (float("nan"), float("nan"))
+        try:
+            pos = cdr.joint_positions(data)
+        except cdr.CdrError:
+            pos = ()
+        return (pos[0], pos[1]) if len(pos) == 2 else (float("nan"), float("nan"))
 
     @staticmethod
     def normal_force(data: bytes) -> float:
-        from rclpy.serialization import deserialize_message
-        return float(deserialize_message(data, msg.WrenchStamped).wrench.force.y)
+        try:
+            return cdr.wrench_force(data)[1]
+        except cdr.CdrError:
+            return float("nan")
 
     def diagnostics_of(self, data: bytes) -> None:
         """Keep the plant's sample from its diagnostics (the recorder's lag is measured
@@ -195,20 +199,6 @@ class RecorderNode(base.GraphNode):
                                                  if kv.key == "sample"))
         except Exception:  # noqa: BLE001 - someone else's diagnostics
             pass
-
-    def _tf(self, ns: int, transforms) -> bytes:
-        types = self.store.types
-        Time, Header = types["builtin_interfaces/msg/Time"], types["std_msgs/msg/Header"]
-        Vector3, Quaternion = types["geometry_msgs/msg/Vector3"], types["geometry_msgs/msg/Quaternion"]
-        Transform = types["geometry_msgs/msg/Transform"]
-        Stamped = types["geometry_msgs/msg/TransformStamped"]
-        stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-        out = types["tf2_msgs/msg/TFMessage"](transforms=[
-            Stamped(header=Header(stamp=stamp, frame_id=parent), child_frame_id=child,
-                    transform=Transform(translation=Vector3(x=xyz[0], y=xyz[1], z=xyz[2]),
-                                        rotation=Quaternion(x=q[0], y=q[1], z=q[2], w=q[3])))
-            for parent, child, xyz, q in transforms])
-        return bytes(self.store.serialize_cdr(out, "tf2_msgs/msg/TFMessage"))
 
     def robot(self):
         """The run's geometry and task (the plant's l1, l2, surface_x2, the controller's
@@ -233,13 +223,13 @@ class RecorderNode(base.GraphNode):
         from ..core.task import desired_motion
         if not self.counts[T.TF_STATIC.name]:
             self.writer.write(self.conn[T.TF_STATIC.name], 0,
-                              self._tf(0, description.static_transforms(robot)))
+                              cdr.tf_message(0, description.static_transforms(robot)))
             self.counts[T.TF_STATIC.name] = 1
             self.kinematics = robot_record(robot)
         pending, self.tf_pending = self.tf_pending, []
         for ns, q1, q2 in pending:
             self.writer.write(self.conn[T.TF.name], ns,
-                              self._tf(ns, description.link_transforms(q1, q2, robot)))
+                              cdr.tf_message(ns, description.link_transforms(q1, q2, robot)))
         self.counts[T.TF.name] += len(pending)
         pending, self.task_pending = self.task_pending, []
         for row, ns, value in pending:
@@ -249,19 +239,8 @@ class RecorderNode(base.GraphNode):
                 vec = (x1, x1d, x1 - x1d)
             else:
                 vec = (abs(value), robot.f_n_desired, abs(value) - robot.f_n_desired)
-            self.writer.write(self.conn[row.name], ns, self._vector(ns, vec))
+            self.writer.write(self.conn[row.name], ns, cdr.vector3_stamped(ns, vec))
             self.counts[row.name] += 1
-
-    def _vector(self, ns: int, vec) -> bytes:
-        types = self.store.types
-        m = types["geometry_msgs/msg/Vector3Stamped"](
-            header=types["std_msgs/msg/Header"](
-                stamp=types["builtin_interfaces/msg/Time"](sec=ns // 1_000_000_000,
-                                                           nanosec=ns % 1_000_000_000),
-                frame_id=""),
-            vector=types["geometry_msgs/msg/Vector3"](x=float(vec[0]), y=float(vec[1]),
-                                                      z=float(vec[2])))
-        return bytes(self.store.serialize_cdr(m, "geometry_msgs/msg/Vector3Stamped"))
 
     def current_sample(self) -> int:
         return max(0, self.last_stamp[T.JOINT_STATES.name]) // msg.dt_ns(self.dt)

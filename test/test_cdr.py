@@ -1,0 +1,83 @@
+"""The recorder's own CDR codings against rclpy's and rosbags' (byte for byte)."""
+import math
+
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from frictionga_ros.nodes import cdr
+
+floats = st.floats(allow_nan=False, allow_infinity=False, width=64)
+names = st.text(alphabet="abcdefghij_/0123456789", max_size=9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(k=st.integers(0, 10**7), q=st.lists(floats, min_size=0, max_size=3),
+       frame=names, joint_names=st.lists(names, max_size=3))
+def test_joint_positions_as_rclpy_reads_them(k, q, frame, joint_names):
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    m = JointState()
+    m.header.stamp.sec, m.header.stamp.nanosec = k, k % 1000
+    m.header.frame_id = frame
+    m.name = joint_names
+    m.position = q
+    m.velocity = [1.0] * len(q)
+    assert list(cdr.joint_positions(serialize_message(m))) == q
+
+
+@settings(max_examples=40, deadline=None)
+@given(f=st.tuples(floats, floats, floats), frame=names)
+def test_wrench_force_as_rclpy_reads_it(f, frame):
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.serialization import serialize_message
+    m = WrenchStamped()
+    m.header.frame_id = frame
+    m.wrench.force.x, m.wrench.force.y, m.wrench.force.z = f
+    m.wrench.torque.x = 7.0
+    assert cdr.wrench_force(serialize_message(m)) == f
+
+
+def _store():
+    from rosbags.typesys import Stores, get_typestore
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+@settings(max_examples=40, deadline=None)
+@given(ns=st.integers(0, 2**40), q1=floats, q2=floats, parent=names, child=names)
+def test_tf_message_is_rosbags_serialization(ns, q1, q2, parent, child):
+    store = _store()
+    ty = store.types
+    transforms = [(parent, child, (0.0, q1, 0.5), (0.0, math.sin(q2), 0.0, 1.0)),
+                  ("link1", "link2", (q2, 0.0, 0.4), (0.1, 0.2, 0.3, 0.4))]
+    stamp = ty["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9)
+    msg = ty["tf2_msgs/msg/TFMessage"](transforms=[
+        ty["geometry_msgs/msg/TransformStamped"](
+            header=ty["std_msgs/msg/Header"](stamp=stamp, frame_id=p), child_frame_id=c,
+            transform=ty["geometry_msgs/msg/Transform"](
+                translation=ty["geometry_msgs/msg/Vector3"](x=t[0], y=t[1], z=t[2]),
+                rotation=ty["geometry_msgs/msg/Quaternion"](x=r[0], y=r[1], z=r[2], w=r[3])))
+        for p, c, t, r in transforms])
+    assert cdr.tf_message(ns, transforms) == bytes(store.serialize_cdr(msg,
+                                                                        "tf2_msgs/msg/TFMessage"))
+
+
+@settings(max_examples=40, deadline=None)
+@given(ns=st.integers(0, 2**40), v=st.tuples(floats, floats, floats), frame=names)
+def test_vector3_stamped_is_rosbags_serialization(ns, v, frame):
+    store = _store()
+    ty = store.types
+    msg = ty["geometry_msgs/msg/Vector3Stamped"](
+        header=ty["std_msgs/msg/Header"](
+            stamp=ty["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9),
+            frame_id=frame),
+        vector=ty["geometry_msgs/msg/Vector3"](x=v[0], y=v[1], z=v[2]))
+    assert cdr.vector3_stamped(ns, v, frame) == bytes(
+        store.serialize_cdr(msg, "geometry_msgs/msg/Vector3Stamped"))
+
+
+def test_bytes_that_are_not_the_message_are_refused():
+    for bad in (b"", b"\x00\x00\x00\x00" + b"\x00" * 20, b"\x00\x01\x00\x00" + b"\xff" * 9):
+        with pytest.raises(cdr.CdrError):
+            cdr.joint_positions(bad)
+        with pytest.raises(cdr.CdrError):
+            cdr.wrench_force(bad)
