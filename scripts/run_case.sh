@@ -92,7 +92,13 @@ cleanup() {
   [ -n "${timer:-}" ] && kill "$timer" 2>/dev/null
   wait 2>/dev/null
 }
-trap 'cleanup; exit 130' INT TERM
+on_signal() {  # a signal to run_case itself: every node stopped (each closes what it wrote)
+  echo "run_case: stopped by SIG$1; stopping every node (the bag, if any, in $out/bag)" >&2
+  cleanup; exit $((128 + $2))
+}
+trap 'on_signal INT 2' INT
+trap 'on_signal TERM 15' TERM
+trap 'on_signal HUP 1' HUP  # a lost terminal
 
 echo "run_case: $case_arg${seed:+ seed $seed} in ROS domain $ROS_DOMAIN_ID${namespace:+, namespace $namespace} -> $out" >&2
 t0=$(date +%s.%N)
@@ -118,9 +124,13 @@ while [ "$running" -gt 0 ]; do
   [ -z "$name" ] && continue
   unset "name_of[$done_pid]"; running=$((running - 1))
   if [ "$rc" -ne 0 ] && [ -z "$failed" ]; then failed=$name failed_rc=$rc; fi
+  # a safety stop (3) or a second publisher in the graph (4) ends the run for every node
+  if [ "$rc" -eq 3 ] || [ "$rc" -eq 4 ]; then
+    sleep 1; for p in "${!name_of[@]}"; do kill -TERM "$p" 2>/dev/null; done
+  fi
 done
 cleanup
-trap - INT TERM
+trap - INT TERM HUP
 wall=$(echo "$(date +%s.%N) - $t0" | bc)
 if [ -n "$failed" ]; then
   if [ "$failed" != timeout ]; then

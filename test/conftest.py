@@ -13,6 +13,13 @@ from frictionga_ros.core import params as P
 from benchmarks.procs import Domain
 
 
+def run_case_env() -> dict:
+    """The environment for scripts/run_case.sh: without the ROS_DOMAIN_ID the session's
+    in-process ROS fixture sets, so that each run picks a free domain of its own (run_case.sh
+    honours a ROS_DOMAIN_ID already set)."""
+    return {k: v for k, v in os.environ.items() if k != "ROS_DOMAIN_ID"}
+
+
 @pytest.fixture
 def case1():
     return P.load_case("case1")
@@ -28,7 +35,7 @@ def case1_run(tmp_path_factory):
     the report from the bag. Shared by every test that looks at a recorded run."""
     out = tmp_path_factory.mktemp("graph") / "case1"
     proc = subprocess.run([str(ROOT / "scripts" / "run_case.sh"), "case1", str(out), "0"],
-                          capture_output=True, text=True, timeout=300)
+                          capture_output=True, text=True, timeout=300, env=run_case_env())
     assert proc.returncode == 0, proc.stdout + proc.stderr
     return out
 

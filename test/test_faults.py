@@ -14,7 +14,7 @@ from frictionga_ros.analysis import runner
 from frictionga_ros.core.plant import SafetyStop
 from benchmarks.procs import Procs, node_argv, start_graph
 
-from conftest import ROOT, case, wait_for
+from conftest import ROOT, case, run_case_env, wait_for
 
 RUN_CASE = str(ROOT / "scripts" / "run_case.sh")
 
@@ -29,7 +29,8 @@ def alive(pid: int) -> bool:
 
 def start_run(out, *extra):
     return subprocess.Popen([RUN_CASE, "case1", str(out), "0", "--", *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=run_case_env())
 
 
 def pids(out):
@@ -119,7 +120,7 @@ def test_two_graphs_at_once_each_equal_their_library_run(tmp_path):
     runs = [("case2", "1"), ("case4", "2")]
     procs = [subprocess.Popen([RUN_CASE, name, str(tmp_path / name), seed, "--", "-p",
                                "duration:=4.0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                              text=True) for name, seed in runs]
+                              text=True, env=run_case_env()) for name, seed in runs]
     outs = [p.communicate(timeout=240) for p in procs]
     for (name, seed), p, (_, err) in zip(runs, procs, outs):
         assert p.returncode == 0, err

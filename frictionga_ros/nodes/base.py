@@ -90,6 +90,14 @@ class GraphNode(Node):
         self.dt = getattr(self.p, "dt", None)
         self.samples = self.p.samples if self.dt else 0
         self.status: int | None = None  # set when the node has finished
+        self.intruded = False  # a second publisher of a lock-step stream appeared
+        self.reason = ""  # why the node stopped, when it failed
+        # streams with one publisher each: accepted and departed endpoint GIDs, the wall time
+        # of the last message, streams watched by the watchdog while an old endpoint lingers
+        self.known_publishers: dict[str, set] = {}
+        self.departed: dict[str, set] = {}
+        self.last_message: dict[str, float] = {}
+        self.suspects: dict = {}
         self.why = ""
         self.rejected = 0
         self.reject_log = Throttle(1.0)  # at most a line a second about rejected messages
@@ -165,10 +173,69 @@ class GraphNode(Node):
     def subscription(self, topic: T.Topic, callback, raw: bool = False):
         """A subscription to a row of the topic table, with its type and QoS; each match with
         a publisher re-checks the node's peers."""
-        return self.create_subscription(msg.type_of(topic), topic.name, self.guarded(callback),
-                                        msg.qos(topic), raw=raw,
-                                        event_callbacks=SubscriptionEventCallbacks(
-                                            matched=self._on_matched))
+        holder = {}
+        single = topic.count in ("S+1", "S", "windows")  # a lock-step stream: one publisher
+
+        def matched(_info=None):
+            if single:
+                self.guarded(self.check_single_publisher)(topic, holder["sub"])
+            self._on_matched()
+
+        if single:
+            last, name, inner = self.last_message, topic.name, callback
+
+            def callback(m):
+                last[name] = time.monotonic()
+                inner(m)
+        sub = self.create_subscription(msg.type_of(topic), topic.name, self.guarded(callback),
+                                       msg.qos(topic), raw=raw,
+                                       event_callbacks=SubscriptionEventCallbacks(
+                                           matched=matched))
+        holder["sub"] = sub
+        return sub
+
+    #: wall seconds a stream must have been silent (once begun) for a new publisher of it to
+    #: count as the replacement of a lost one (a restarted learner), not as a second one
+    REPLACE_AFTER = 0.5
+
+    def check_single_publisher(self, topic: T.Topic, sub) -> None:
+        """A lock-step stream has exactly one live publisher in the graph. A second one (a
+        duplicate node, a second graph in this ROS domain and namespace, a foreign node)
+        stops the node before any of its messages is taken (its matched event comes first),
+        unless the stream had begun and then been silent for REPLACE_AFTER seconds: then the
+        old publisher is lost (a killed node's endpoint lingers until its lease ends) and the
+        new one replaces it. Publishers are told apart by their endpoint GIDs."""
+        if sub.get_publisher_count() <= 1 and topic.name in self.known_publishers:
+            return
+        name = self.topic_name(topic)
+        infos = {bytes(i.endpoint_gid): f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                 for i in self.get_publishers_info_by_topic(name)}
+        departed = self.departed.setdefault(topic.name, set())
+        live = {g: n for g, n in infos.items() if g not in departed}
+        known = self.known_publishers.setdefault(topic.name, set())
+        if len(live) <= 1:
+            known |= set(live)
+            if len(infos) > 1:
+                self.suspects[topic.name] = (topic, sub)  # watched while the old one lingers
+            return
+        last = self.last_message.get(topic.name)
+        new = set(live) - known
+        if known and new and len(new) == 1 and last is not None and \
+                time.monotonic() - last >= self.REPLACE_AFTER:
+            departed |= known
+            known.clear()
+            known |= new
+            self.get_logger().warning(
+                f"{name}: {live[next(iter(new))]} replaces its lost publisher (silent for "
+                f"{time.monotonic() - last:.1f} s)")
+            self.suspects[topic.name] = (topic, sub)
+            return
+        self.intruded = True
+        raise self.fatal(4, f"a second publisher of {name} appeared (publishers: "
+                            f"{', '.join(sorted(live.values()))}): a duplicate node, a second "
+                            f"graph in this ROS domain and namespace, or a foreign node; "
+                            f"stopping, so that nothing it sends is applied or recorded (give "
+                            f"each graph its own ROS_DOMAIN_ID or --namespace)")
 
     def guarded(self, callback):
         """``callback`` with a NodeExit turned into the node's finish, and any other exception
@@ -180,9 +247,9 @@ class GraphNode(Node):
                 callback(*args)
             except NodeExit as exc:
                 if self.status is None:
-                    self.status, self.why = exc.status, str(exc)
+                    self.status, self.why, self.reason = exc.status, str(exc), str(exc)
                     if getattr(exc, "logged", False):
-                        self.why = ""
+                        self.why = ""  # logged already
             except Exception as exc:  # noqa: BLE001 - a bug: fail the node, say where
                 import traceback
                 if self.status is None:
@@ -229,12 +296,16 @@ class GraphNode(Node):
 
     def finish(self, status: int = 0, why: str = "") -> None:
         if self.status is None:
-            self.status, self.why = status, why
+            self.status, self.why, self.reason = status, why, why
 
     def watchdog(self) -> None:
         """The steady-clock timer's callback: the start-up timeout, then the node's own."""
         if self.status is not None:
             return
+        for topic, sub in list(self.suspects.values()):
+            self.check_single_publisher(topic, sub)
+            if sub.get_publisher_count() <= 1:
+                self.suspects.pop(topic.name, None)
         if not self.started:
             if self.peers is not None and self.waited() > self.p.startup_timeout:
                 raise NodeExit(1, f"gave up after {self.p.startup_timeout:.0f} s waiting for "

@@ -126,6 +126,8 @@ class RecorderNode(base.GraphNode):
         self.get_logger().info(f"recording to {self.path}")
 
     def on_message(self, row: T.Topic, data: bytes) -> None:
+        if self.intruded:
+            return  # a second publisher appeared: nothing more is recorded as the run's
         if self.writer is None:
             if self.status is None and len(self.early) < 1000:
                 self.early.append((row, bytes(data)))
@@ -304,7 +306,10 @@ class RecorderNode(base.GraphNode):
             self.writer.set_custom_data("frictionga.params", json.dumps(run))
             self.writer.set_custom_data("frictionga.parameters_from",
                                         ",".join(sorted(self.node_params)))
-            self.writer.set_custom_data("frictionga.complete", str(self.complete()).lower())
+            self.writer.set_custom_data("frictionga.complete",
+                                        str(self.complete() and not self.status).lower())
+            if self.status:
+                self.writer.set_custom_data("frictionga.stopped", self.reason)
             self.writer.close()
             self.writer = None
 

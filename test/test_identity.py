@@ -1,0 +1,107 @@
+"""The graph knows its peers: a second publisher of a lock-step stream (a duplicate learner,
+a foreign node commanding the plant, a second graph in the same domain and namespace) stops
+the run with one clear error, and never exits 0 with a changed result."""
+import json
+import os
+import subprocess
+import sys
+
+import yaml
+
+from benchmarks.procs import Domain
+from conftest import ROOT, run_case_env
+
+RUN_CASE = str(ROOT / "scripts" / "run_case.sh")
+FOREIGN = """
+import sys, time, rclpy
+from rclpy.node import Node
+from frictionga_ros import topics as T
+from frictionga_ros.nodes import messages as msg
+rclpy.init()
+node = Node("intruder")
+pub = node.create_publisher(msg.JointState, T.JOINT_COMMAND.name, msg.STREAM_QOS)
+print("intruder up", flush=True)
+end = time.monotonic() + float(sys.argv[1])
+k = 0
+while time.monotonic() < end:
+    pub.publish(msg.joint_command(k, 0.002, 0.0, 0.0))
+    k += 1
+    rclpy.spin_once(node, timeout_sec=0.002)
+rclpy.shutdown()
+"""
+
+
+def run_with(tmp_path, extra_cmds, *node_args):
+    """run_case.sh case1 in a domain of its own, with ``extra_cmds`` started in the same
+    domain first; (run_case's exit status, its stderr, the extra processes' outputs)."""
+    dom = Domain()
+    env = dom.env(run_case_env())
+    extras = [subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               text=True, cwd=tmp_path) for cmd in extra_cmds]
+    try:
+        for e, cmd in zip(extras, extra_cmds):
+            if "-c" in cmd:  # the intruder: wait until its publisher exists (or it failed)
+                line = e.stdout.readline()
+                assert "intruder up" in line, line + e.stdout.read()
+        proc = subprocess.run([RUN_CASE, "case1", str(tmp_path / "run"), "0", "--",
+                               "-p", "duration:=4.0", *node_args], env=env,
+                              capture_output=True, text=True, timeout=240)
+    finally:
+        for e in extras:
+            e.kill()
+        outs = [e.communicate(timeout=30)[0] for e in extras]
+        dom.release()
+    return proc.returncode, proc.stderr, outs
+
+
+def assert_no_complete_bag(tmp_path):
+    """No bag, or one marked incomplete with the reason it stopped."""
+    path = tmp_path / "run" / "bag" / "metadata.yaml"
+    if path.exists():
+        custom = yaml.safe_load(path.read_text())["rosbag2_bagfile_information"]["custom_data"]
+        assert custom["frictionga.complete"] == "false"
+        assert custom.get("frictionga.stopped")
+
+
+def test_a_duplicate_learner_stops_the_run(tmp_path):
+    learner = [str(ROOT / ".venv" / "bin" / "learner") if (ROOT / ".venv/bin/learner").exists()
+               else "learner", "--ros-args", "--params-file", str(ROOT / "config/case1.yaml"),
+               "-p", "duration:=4.0", "-p", "startup_timeout:=60.0"]
+    rc, err, _ = run_with(tmp_path, [learner])
+    print(err)
+    assert rc != 0, err
+    assert "a second publisher of /friction_compensation appeared" in err, err
+    assert not (tmp_path / "run" / "summary.json").exists()
+    assert_no_complete_bag(tmp_path)
+
+
+def test_a_foreign_node_commanding_the_plant_stops_the_run_before_a_command_is_applied(
+        tmp_path):
+    rc, err, outs = run_with(tmp_path, [[sys.executable, "-c", FOREIGN, "60"]])
+    assert rc != 0, err
+    assert "a second publisher of /joint_command appeared (publishers: /controller, " \
+           "/intruder)" in err or "/intruder" in err, err
+    assert not (tmp_path / "run" / "summary.json").exists()
+    assert_no_complete_bag(tmp_path)
+    plant = (tmp_path / "run" / "logs" / "plant.log").read_text()
+    # the plant either stopped on the intruder or never started: no sample was advanced on
+    # a forged command (the plant logs "run complete" only at the end)
+    assert "run complete" not in plant
+
+
+def test_two_graphs_in_one_domain_and_namespace_stop_with_a_clear_error(tmp_path):
+    dom = Domain()
+    env = dom.env(run_case_env())
+    try:
+        procs = [subprocess.Popen([RUN_CASE, "case1", str(tmp_path / n), "0", "--", "-p",
+                                   "duration:=4.0"], env=env, stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True) for n in ("a", "b")]
+        outs = [p.communicate(timeout=240) for p in procs]
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+        dom.release()
+    for p, (_, err) in zip(procs, outs):
+        assert p.returncode != 0, err
+        assert "a second publisher of" in err, err
