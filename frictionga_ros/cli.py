@@ -76,6 +76,15 @@ def cmd_report(args) -> int:
     return report.main(args)
 
 
+def cmd_reindex(args) -> int:
+    from .analysis import reindex
+    info = reindex.reindex(args.bag, args.force)
+    print(f"reindexed {args.bag}: {info['messages']} messages on {len(info['topics'])} topics"
+          + (f" (read up to a damaged record: {info['damaged']})" if info["damaged"] else "")
+          + f"; the original kept as {info['kept']}; marked incomplete")
+    return 0
+
+
 def cmd_results(args) -> int:
     from .analysis import results
     return results.main(args)
@@ -116,6 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", required=True, help="output folder for figures/ and summary files")
     rep.add_argument("--force", action="store_true",
                      help="replace a report already in --out (never done without it)")
+    rep.add_argument("--incomplete", action="store_true",
+                     help="read an incomplete bag (a stopped run, a reindexed bag) as far as it "
+                          "goes; the summary says complete: false")
     rep.add_argument("--wall", type=float, default=float("nan"),
                      help="wall time of the run in s, for summary.json (run_case.sh passes it)")
     rep.set_defaults(func=cmd_report)
@@ -146,6 +158,11 @@ def build_parser() -> argparse.ArgumentParser:
     res.add_argument("--out", default="docs/results.md")
     res.set_defaults(func=cmd_results)
 
+    ri = sub.add_parser("reindex", help="make a bag its recorder did not close readable again "
+                        "(as ros2 bag reindex), marked incomplete")
+    ri.add_argument("bag", help="rosbag2 folder with one .mcap")
+    ri.add_argument("--force", action="store_true", help="rebuild a closed bag's metadata too")
+    ri.set_defaults(func=cmd_reindex)
     ur = sub.add_parser("urdf", help="the URDF of the arm and the surface (from the parameter "
                         "table) on stdout")
     ur.add_argument("--case", default="case1")

@@ -49,7 +49,9 @@ def test_a_node_killed_mid_run(tmp_path, victim):
     # progress lines every 0.5 s of simulated time show the run is under way
     proc = start_run(out, "-p", "progress_period:=0.5", "-p", "duration:=8.0")
     try:
-        wait_for(lambda: "sample 250 " in plant_log(out), 90, "the run to start")
+        # the recorder: well into the run, so that its checkpoints have written samples
+        mark = "sample 1000 " if victim == "recorder" else "sample 250 "
+        wait_for(lambda: mark in plant_log(out), 90, "the run to start")
         os.kill(int(pids(out)[victim]), signal.SIGKILL)
         stdout, stderr = proc.communicate(timeout=120)
     finally:
@@ -72,6 +74,8 @@ def test_a_node_killed_mid_run(tmp_path, victim):
                                  str(out / "bag"), "--out", str(tmp_path / "rep")],
                                 capture_output=True, text=True, timeout=60)
         assert report.returncode == 2 and "INCOMPLETE" in report.stderr
+        assert "frictionga reindex" in report.stderr
+        check_reindexed(out / "bag", tmp_path / "rep")
     else:
         others = {"plant": ("controller", "learner"), "controller": ("plant", "learner")}[victim]
         for n in others:
@@ -129,7 +133,34 @@ def test_two_graphs_at_once_each_equal_their_library_run(tmp_path):
         assert s["generations"] == ref["generations"] and len(s["generations"]) == 20
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def check_reindexed(bag, rep):
+    """A bag its recorder did not close: reindexed, it opens with rosbags and with the mcap
+    reader's index, and the report reads it as incomplete."""
+    from mcap.reader import make_reader
+    from rosbags.highlevel import AnyReader
+    from frictionga_ros.cli import main
+    assert not (bag / "metadata.yaml").exists()
+    assert main(["reindex", str(bag)]) == 0
+    assert main(["reindex", str(bag)]) == 2  # closed now: refuses without --force
+    with AnyReader([bag]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    (mcap_file,) = bag.glob("*.mcap")
+    with open(mcap_file, "rb") as f:
+        summary = make_reader(f).get_summary()
+    by_topic = {summary.channels[c].topic: n
+                for c, n in summary.statistics.channel_message_counts.items()}
+    assert by_topic == counts
+    # everything up to the last checkpoint (every 0.5 s of wall time)
+    assert counts["/joint_states"] > 0 and counts["/ground_truth/joint_states"] > 0
+    assert counts["/tf_static"] == 1 and counts["/robot_description"] == 1
+    assert (bag / (mcap_file.name + ".unindexed")).is_file()
+    assert main(["report", str(bag), "--out", str(rep)]) == 2  # incomplete: refused
+    assert main(["report", str(bag), "--out", str(rep), "--incomplete"]) == 0
+    s = json.loads((rep / "summary.json").read_text())
+    assert s["complete"] is False and s["mu"] == 0.5 and 0 < s["samples"] < 4000
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_every_node_exits_cleanly_on_a_signal_mid_run(tmp_path, sig):
     cfg = P.config_dir() / "case1.yaml"
     args = ("progress_period:=0.5",)

@@ -52,8 +52,9 @@ def metadata(path: Path) -> dict:
         raise BagError(f"{path}/metadata.yaml is not rosbag2 metadata ({exc})") from None
 
 
-def read(path: str | Path) -> Recording:
-    """The run in a bag folder; BagError for anything that is not a complete recording."""
+def read(path: str | Path, incomplete: bool = False) -> Recording:
+    """The run in a bag folder; BagError for anything that is not a complete recording (with
+    ``incomplete``, what an incomplete one holds, marked so)."""
     from rosbags.highlevel import AnyReader
     path = Path(path)
     if not path.is_dir():
@@ -61,8 +62,8 @@ def read(path: str | Path) -> Recording:
     if not (path / "metadata.yaml").is_file():
         found = sorted(p.name for p in path.glob("*.mcap"))
         raise BagError(f"{path} has no metadata.yaml" + (
-            f": the recording ({', '.join(found)}) is INCOMPLETE, its writer did not close it"
-            if found else ": not a rosbag2 bag"))
+            f": the recording ({', '.join(found)}) is INCOMPLETE, its writer did not close it; "
+            f"'frictionga reindex {path}' makes it readable" if found else ": not a rosbag2 bag"))
     try:
         reader = AnyReader([path])
         reader.open()
@@ -88,9 +89,10 @@ def read(path: str | Path) -> Recording:
         recorded = validate(json.loads(custom["frictionga.params"]))
         params = recorded.as_dict()
         complete = custom.get("frictionga.complete") == "true"
-        if not complete:
-            raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: the run or "
-                           f"its recorder stopped early); refusing to analyse it")
+        if not complete and not incomplete:
+            why = custom.get("frictionga.stopped") or "the run or its recorder stopped early"
+            raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: {why}); "
+                           f"refusing to analyse it (--incomplete reads what it holds)")
         # what the analysis reads: the true trajectory and the learner's windows
         rows = {names[t.name]: t.name for t in (T.TRUE_JOINT_STATES, T.TRUE_WRENCH, T.BEST)}
         data: dict[str, list] = {name: [] for name in rows.values()}
@@ -106,8 +108,9 @@ def read(path: str | Path) -> Recording:
     if not data[T.TRUE_JOINT_STATES.name]:
         raise BagError(f"{path} holds no samples")
     robot = robot_record(recorded)
-    gt = data[T.TRUE_JOINT_STATES.name]
-    gw = data[T.TRUE_WRENCH.name]
+    n = min(len(data[T.TRUE_JOINT_STATES.name]), len(data[T.TRUE_WRENCH.name]))
+    gt = data[T.TRUE_JOINT_STATES.name][:n]  # an incomplete bag may end between the two
+    gw = data[T.TRUE_WRENCH.name][:n]
     t = np.array([_stamp(m) for m in gt])
     x1 = np.array([forward_kinematics(m.position[0], m.position[1], robot)[0] for m in gt])
     # fitness -1: the learner has none (every learner but the GAs)
@@ -178,7 +181,7 @@ def markdown(s: dict, figs: list[Path], rel: Path) -> str:
 
 
 def main(args) -> int:
-    rec = read(args.bag)  # every check before anything is written
+    rec = read(args.bag, getattr(args, "incomplete", False))  # every check before writing
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise ParameterError(f"--out {out} exists and is not a folder")
@@ -186,10 +189,15 @@ def main(args) -> int:
         raise ParameterError(f"--out {out} holds a report already (summary.json); choose another "
                              f"folder or pass --force to replace it")
     s = summarize(rec, getattr(args, "wall", float("nan")))
+    if not rec.complete:
+        s["complete"] = False  # not comparable with a complete run
     figs = figures(rec, out / "figures")
     S.write(out / "summary.json", s)
     (out / "summary.md").write_text(markdown(s, figs, out))
     print(S.describe(s))
+    if not rec.complete:
+        print(f"INCOMPLETE: {args.bag} is not a complete run ({rec.samples} samples); its "
+              f"numbers are not comparable with a complete run's")
     print(f"wrote {out / 'summary.json'}, {out / 'summary.md'} and "
           + ", ".join(str(f) for f in figs))
     return 0

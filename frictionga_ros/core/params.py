@@ -464,3 +464,16 @@ def load_case(name: str, overrides: dict[str, Any] | None = None,
 
 for _node in (None,) + NODES:  # every Params class exists at import, so pickles resolve by name
     params_class(_node)
+
+
+def run_from_nodes(node_params: dict[str, dict], base: dict) -> dict:
+    """The run's parameters from the parameter sets the nodes published (fully qualified
+    node name -> its values): each row as the node that takes it declared it (the plant's mu
+    is the truth), ``base`` where no node sent it; validated."""
+    merged = dict(base)
+    for node in ("learner", "controller", "plant"):
+        for name, values in node_params.items():
+            if name.rsplit("/", 1)[-1] == node:
+                merged.update({k: v for k, v in values.items()
+                               if k in SPECS and node in SPECS[k].takes})
+    return validate(merged).as_dict()

@@ -86,6 +86,8 @@ class RecorderNode(base.GraphNode):
         # once complete, the recorder waits up to LINGER wall seconds for the final
         # diagnostics (and /rosout lines) of the graph's nodes
         self.completed_at = None
+        self.last_checkpoint = time.monotonic()
+        self.broken = False  # a write failed: the bag is left as it is on disk
         self.graph = [f"frictionga_ros: {self.peer_name(n)}"
                       for n in ("plant", "controller", "learner")]
         self.finished: set[str] = set()
@@ -100,6 +102,19 @@ class RecorderNode(base.GraphNode):
 
     def on_peers(self) -> None:
         """Every topic has its publisher: open the bag with their offered QoS, then say so."""
+        try:
+            self.open_bag()
+        except OSError as exc:  # an unwritable or full place
+            self.writer = None
+            raise self.fatal(2, f"cannot write the bag at {self.path}: {exc.strerror or exc}"
+                                f" ({type(exc).__name__})") from None
+        for row, data in self.early:
+            self.on_message(row, data)
+        self.early = []
+        self.ready()
+        self.get_logger().info(f"recording to {self.path}")
+
+    def open_bag(self) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         store = get_typestore(Stores.ROS2_JAZZY)
         self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
@@ -119,11 +134,6 @@ class RecorderNode(base.GraphNode):
             self.conn[topic.name] = self.writer.add_connection(
                 name, topic.type, typestore=store, serialization_format="cdr",
                 offered_qos_profiles=offered)
-        for row, data in self.early:
-            self.on_message(row, data)
-        self.early = []
-        self.ready()
-        self.get_logger().info(f"recording to {self.path}")
 
     def on_message(self, row: T.Topic, data: bytes) -> None:
         if self.intruded:
@@ -145,7 +155,10 @@ class RecorderNode(base.GraphNode):
                 return
             self.last_stamp[topic] = ns
             self.now_ns = max(self.now_ns, ns)
-        self.writer.write(self.conn[topic], ns, data)
+        try:
+            self.writer.write(self.conn[topic], ns, data)
+        except OSError as exc:
+            self.write_failed(exc)
         self.counts[topic] += 1
         if row is T.JOINT_STATES:
             self.tf_pending.append((ns, *self.joint_positions(data)))
@@ -268,13 +281,7 @@ class RecorderNode(base.GraphNode):
     def run_parameters(self) -> dict:
         """The run's parameters: each row as the node that takes it declared it (the plant's
         mu is the truth, not the recorder's), the recorder's own where no node sent it."""
-        merged = self.p.as_dict()
-        for node in ("learner", "controller", "plant"):
-            for name, values in self.node_params.items():
-                if name.rsplit("/", 1)[-1] == node:
-                    merged.update({k: v for k, v in values.items()
-                                   if k in P.SPECS and node in P.SPECS[k].takes})
-        return P.validate(merged).as_dict()
+        return P.run_from_nodes(self.node_params, self.p.as_dict())
 
     def complete(self) -> bool:
         return all(self.counts[t] >= n for t, n in self.expected.items())
@@ -283,9 +290,42 @@ class RecorderNode(base.GraphNode):
         return ", ".join(f"{t} {self.counts[t]}/{n}" for t, n in self.expected.items()
                          if self.counts[t] < n)
 
+    #: wall seconds between checkpoints: the pending MCAP chunk written out and the file
+    #: flushed, so that a recorder killed (SIGKILL, a full disk) loses at most this much;
+    #: ``frictionga reindex`` makes such a bag readable again
+    CHECKPOINT = 0.5
+
+    def checkpoint(self) -> None:
+        storage = getattr(self.writer, "storage", None)
+        try:  # rosbags' MCAP writer keeps one chunk of up to 1 MiB in memory
+            if storage.chunk.bio.tell():
+                storage.close_chunk()
+            storage.bio.flush()
+        except AttributeError:  # a rosbags without these internals: no checkpoints
+            self.CHECKPOINT = float("inf")
+            self.get_logger().warning("this rosbags' MCAP writer cannot be checkpointed: a "
+                                      "killed recorder loses its last chunk (up to 1 MiB)")
+        self.last_checkpoint = time.monotonic()
+
+    def write_failed(self, exc: OSError):
+        """A write failed (a full disk, say): stop; what is on disk stays (reindex)."""
+        self.broken = True
+        raise self.fatal(1, f"cannot write the bag {self.path}: {exc.strerror or exc} "
+                            f"({type(exc).__name__}); what was written up to the last "
+                            f"checkpoint is kept: 'frictionga reindex {self.path}' makes it "
+                            f"readable")
+
     def tick(self) -> None:
-        if self.writer is not None and (self.tf_pending or self.task_pending):
-            self.write_derived()
+        if self.broken:
+            return
+        try:
+            if self.writer is not None and (self.tf_pending or self.task_pending):
+                self.write_derived()
+            if self.writer is not None and \
+                    time.monotonic() - self.last_checkpoint >= self.CHECKPOINT:
+                self.checkpoint()
+        except OSError as exc:
+            self.write_failed(exc)
         if self.status is None and self.completed_at is not None and (
                 self.finished >= set(self.graph) or
                 time.monotonic() - self.completed_at > self.LINGER):
@@ -296,6 +336,20 @@ class RecorderNode(base.GraphNode):
                            f"INCOMPLETE, missing {self.missing()}")
 
     def on_exit(self) -> None:
+        if self.writer is not None and self.broken:
+            self.get_logger().error(f"the bag {self.path} is not closed (a write failed): run "
+                                    f"'frictionga reindex {self.path}'")
+            self.writer = None
+            return
+        if self.writer is not None:
+            try:
+                self.close_bag()
+            except OSError as exc:
+                self.get_logger().error(f"cannot close the bag {self.path}: {exc.strerror or exc}"
+                                        f"; run 'frictionga reindex {self.path}'")
+            self.writer = None
+
+    def close_bag(self) -> None:
         if self.writer is not None:
             self.write_derived()
             try:

@@ -1,0 +1,149 @@
+"""``frictionga reindex BAG``: make a bag whose recorder did not close it readable again (as
+``ros2 bag reindex`` does for rosbag2), marked incomplete.
+
+A recorder killed by SIGKILL, a lost machine or a full disk leaves a .mcap without its summary
+and footer (rosbags and the mcap reader's indexed mode refuse it) and no metadata.yaml. The
+recorder writes its pending chunk out every half second (recorder.CHECKPOINT), so the file
+holds everything up to the last checkpoint. Reindexing reads the file record by record (the
+mcap stream reader) up to the first damaged record, writes every message it holds into a new,
+closed MCAP with the same topics, types and offered QoS (rosbags' writer, which also writes
+metadata.yaml), and keeps the original beside it as ``<name>.mcap.unindexed``. custom_data:
+frictionga.complete "false", frictionga.reindexed "true", the run's parameters rebuilt from the
+nodes' /frictionga/parameters messages in the bag (frictionga.params, parameters_from), the
+topics and namespace as the recorder names them.
+"""
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+from .report import BagError
+from .. import topics as T
+from ..core import params as P
+
+
+def _messages(path: Path):
+    """(schemas, channels, message iterator, error) of an MCAP read as a stream."""
+    from mcap.exceptions import McapError
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    state = {"error": None}
+
+    def gen():
+        with open(path, "rb") as f:
+            try:
+                for record in StreamReader(f, skip_magic=False).records:
+                    if isinstance(record, Schema):
+                        schemas[record.id] = record
+                    elif isinstance(record, Channel):
+                        channels[record.id] = record
+                    elif isinstance(record, Message):
+                        yield record
+            except (McapError, EOFError, ValueError, OSError) as exc:
+                state["error"] = f"{type(exc).__name__}: {exc}"
+            except Exception as exc:  # noqa: BLE001 - a damaged record, whatever it raises
+                state["error"] = f"{type(exc).__name__}: {exc}"
+    return schemas, channels, gen(), state
+
+
+def reindex(bag: str | Path, force: bool = False) -> dict:
+    """Rebuild ``bag``; a dict of what was found. BagError when it is not a bag folder, has
+    no .mcap, or is closed already (unless ``force``)."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.rosbag2.metadata import parse_qos
+    from rosbags.typesys import Stores, get_typestore
+    bag = Path(bag)
+    if not bag.is_dir():
+        raise BagError(f"{bag} is not a bag folder")
+    files = sorted(bag.glob("*.mcap"))
+    if len(files) != 1:
+        raise BagError(f"{bag} holds {len(files)} .mcap files; reindex takes a bag of one")
+    (src,) = files
+    if (bag / "metadata.yaml").is_file() and not force:
+        raise BagError(f"{bag} has its metadata.yaml already (the recorder closed it); "
+                       f"--force rebuilds it anyway")
+    store = get_typestore(Stores.ROS2_JAZZY)
+    tmp = bag.parent / f".{bag.name}.reindex"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    schemas, channels, stream, state = _messages(src)
+    writer = Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.open()
+    conns, counts = {}, {}
+    node_params: dict[str, dict] = {}
+    names: dict[str, str] = {}
+    try:
+        for m in stream:
+            ch = channels.get(m.channel_id)
+            if ch is None:
+                continue
+            if m.channel_id not in conns:
+                schema = schemas.get(ch.schema_id)
+                msgtype = schema.name if schema else ""
+                qos = parse_qos(ch.metadata.get("offered_qos_profiles", "[]")) \
+                    if ch.metadata.get("offered_qos_profiles") else []
+                if msgtype in store.types:
+                    conns[m.channel_id] = writer.add_connection(
+                        ch.topic, msgtype, typestore=store, serialization_format="cdr",
+                        offered_qos_profiles=qos)
+                else:
+                    conns[m.channel_id] = writer.add_connection(
+                        ch.topic, msgtype, msgdef=schema.data.decode(),
+                        rihs01="", serialization_format="cdr", offered_qos_profiles=qos)
+                rows = [t for t in T.TABLE if ch.topic == t.default or
+                        ch.topic.endswith("/" + t.name.lstrip("/"))]
+                if rows:  # the longest: /a/ground_truth/joint_states is not joint_states
+                    names[max(rows, key=lambda t: len(t.name)).name] = ch.topic
+            writer.write(conns[m.channel_id], m.log_time, m.data)
+            counts[ch.topic] = counts.get(ch.topic, 0) + 1
+            if ch.topic == names.get(T.PARAMETERS.name):
+                _parameters(m.data, node_params)
+        namespace = _namespace(node_params)
+        writer.set_custom_data("frictionga.complete", "false")
+        writer.set_custom_data("frictionga.reindexed", "true")
+        writer.set_custom_data("frictionga.topics", json.dumps(names))
+        writer.set_custom_data("frictionga.namespace", namespace)
+        writer.set_custom_data("frictionga.parameters_from", ",".join(sorted(node_params)))
+        recorder = next((v for k, v in node_params.items() if k.endswith("/recorder")), {})
+        try:
+            run = P.run_from_nodes(node_params, {**P.validate({}).as_dict(), **{
+                k: v for k, v in recorder.items() if k in P.SPECS}})
+            writer.set_custom_data("frictionga.params", json.dumps(run))
+            writer.set_custom_data("frictionga.samples", str(P.validate(run).samples))
+        except P.ParameterError:
+            pass  # the report says the parameters are missing
+    finally:
+        writer.close()
+    # the new bag's file in place of the old; the old kept beside it
+    (new_mcap,) = tmp.glob("*.mcap")
+    meta = (tmp / "metadata.yaml").read_text().replace(new_mcap.name, src.name)
+    kept = src.with_name(src.name + ".unindexed")
+    if kept.exists() and force:
+        kept.unlink()
+    src.rename(kept)
+    new_mcap.rename(src)
+    (bag / "metadata.yaml").write_text(meta)
+    shutil.rmtree(tmp)
+    return {"messages": sum(counts.values()), "topics": counts, "damaged": state["error"],
+            "kept": kept.name, "parameters_from": sorted(node_params)}
+
+
+def _parameters(data: bytes, out: dict) -> None:
+    """A /frictionga/parameters message (CDR of std_msgs/String with the node's JSON)."""
+    import struct
+    try:
+        (n,) = struct.unpack_from("<I", data, 4)
+        m = json.loads(bytes(data[8:8 + n - 1]).decode())
+        out[str(m["node"])] = dict(m["params"])
+    except (ValueError, KeyError, TypeError, struct.error, UnicodeDecodeError):
+        pass
+
+
+def _namespace(node_params: dict) -> str:
+    for name in node_params:
+        if name.endswith("/plant"):
+            return name[: -len("/plant")] or "/"
+    return "/"
