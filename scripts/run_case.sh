@@ -69,7 +69,16 @@ else
   done
   [ -n "${ROS_DOMAIN_ID:-}" ] || { echo "run_case: no free ROS domain id" >&2; exit 1; }
 fi
-export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+# Fast DDS on the loopback interface only, no shared memory (config/fastdds_loopback.xml:
+# nothing bound on other interfaces, nothing left in /dev/shm by a killed node); discovery
+# range SUBNET so that rmw_fastrtps keeps the profile's transports (LOCALHOST adds sockets on
+# 0.0.0.0, measured). A profile file of the user's own is honoured, with LOCALHOST.
+if [ -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" ]; then
+  export FASTRTPS_DEFAULT_PROFILES_FILE=$FRICTIONGA_ROOT/config/fastdds_loopback.xml
+  export ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
+else
+  export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+fi
 
 # every node of this run waits for the recorder too (the plant for its ready announcement,
 # learner and controller until it subscribes their topics)
@@ -78,6 +87,8 @@ ros_args=(--ros-args --params-file "$params" -p wait_for:=learner,controller,rec
 [ -n "$seed" ] && ros_args+=(-p "seed:=$seed")
 ros_args+=("${extra[@]}")
 
+# every node gets SIGTERM when this script dies, however it dies (no orphaned nodes)
+export FRICTIONGA_DIE_WITH_PARENT=1
 declare -A pid_of name_of
 start_node() {  # name, extra args...
   local name=$1; shift

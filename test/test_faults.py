@@ -113,7 +113,12 @@ def test_torque_limit_saturates_and_counts():
 def test_the_graph_stops_on_the_normal_force_limit(tmp_path):
     out = tmp_path / "run"
     proc = start_run(out, "-p", "mu_max:=100.0", "-p", "sigma_max:=100.0")
-    _, stderr = proc.communicate(timeout=120)
+    try:
+        _, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.terminate()  # run_case.sh stops its nodes (and they die with it anyway)
+            proc.communicate(timeout=30)
     assert proc.returncode == 1
     assert "node 'plant' failed first (exit status 3): " in stderr
     assert "safety stop: normal force" in stderr

@@ -105,3 +105,63 @@ def test_two_graphs_in_one_domain_and_namespace_stop_with_a_clear_error(tmp_path
     for p, (_, err) in zip(procs, outs):
         assert p.returncode != 0, err
         assert "a second publisher of" in err, err
+
+
+def _udp_addresses(pid: int) -> set[str]:
+    """Local addresses of the UDP sockets a process holds (from /proc, no tools needed)."""
+    import socket
+    import struct
+    inodes = set()
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        try:
+            link = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except OSError:
+            continue
+        if link.startswith("socket:["):
+            inodes.add(link[8:-1])
+    out = set()
+    with open(f"/proc/{pid}/net/udp") as f:
+        for line in f.readlines()[1:]:
+            cols = line.split()
+            if cols[9] in inodes:
+                host = socket.inet_ntoa(struct.pack("<I", int(cols[1].split(":")[0], 16)))
+                out.add(host)
+    return out
+
+
+def test_run_case_binds_fast_dds_to_the_loopback_and_leaves_nothing_in_dev_shm(tmp_path):
+    import time
+    shm_before = set(os.listdir("/dev/shm"))
+    out = tmp_path / "run"
+    proc = subprocess.Popen([RUN_CASE, "case1", str(out), "0", "--", "-p", "duration:=3.0",
+                             "-p", "real_time_factor:=1.0"], env=run_case_env(),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen = {}
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None and len(seen) < 4:
+            pids = out / "logs" / "pids"
+            plant = out / "logs" / "plant.log"
+            if pids.exists() and plant.exists() and "sample" in plant.read_text() + "sample":
+                for line in pids.read_text().split("\n"):
+                    if line.strip():
+                        name, pid = line.split()
+                        try:
+                            addrs = _udp_addresses(int(pid))
+                        except OSError:
+                            continue
+                        if addrs:
+                            seen[name] = addrs
+            time.sleep(0.2)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 0, err
+    assert set(seen) == {"plant", "controller", "learner", "recorder"}, seen
+    for name, addrs in seen.items():
+        # the loopback, and the discovery multicast group joined on it
+        assert addrs <= {"127.0.0.1", "239.255.0.1"}, (name, addrs)
+    new = {f for f in set(os.listdir("/dev/shm")) - shm_before if "fastrtps" in f}
+    assert not new, new

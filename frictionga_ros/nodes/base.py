@@ -445,6 +445,23 @@ def make_executor():
     return EventsExecutor()
 
 
+def die_with_parent() -> None:
+    """With FRICTIONGA_DIE_WITH_PARENT=1 (scripts/run_case.sh sets it), a SIGTERM when the
+    process that started the node dies, however it dies (SIGKILL included): no node outlives
+    its run. Linux only (prctl PR_SET_PDEATHSIG); elsewhere nothing."""
+    import os
+    if os.environ.get("FRICTIONGA_DIE_WITH_PARENT") != "1" or not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    parent = os.getppid()
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:  # the parent died before the request took effect
+        signal.raise_signal(signal.SIGTERM)
+
+
 def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
     """init, spin until the node finishes or a signal arrives, shut down; the exit status."""
     argv = sys.argv if argv is None else argv
@@ -461,6 +478,7 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
 
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):  # SIGHUP: a lost terminal
         signal.signal(sig, on_signal)
+    die_with_parent()
     node, status = None, 0
     try:
         node = factory()
@@ -490,7 +508,8 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
         # give-up: idle_timeout); after a failure or a signal, briefly
         wait = float(getattr(node.p, "command_timeout", 5.0)) + 5.0 \
             if node.status == 0 else 1.0
-        if not node.flush(node.outputs() + [node._diag_pub], timeout=wait) and node.outputs():
+        if not node.flush(node.outputs() + [node._diag_pub], timeout=wait) and node.outputs() \
+                and node.status == 0:
             node.get_logger().warning(f"exiting with messages not acknowledged by every "
                                       f"subscriber after {wait:.0f} s")
     except NodeExit as exc:

@@ -1,0 +1,24 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!-- Fast DDS for a run on one machine: UDP on the loopback interface only, no shared memory
+     (so that no other interface is bound and a killed node leaves nothing in /dev/shm).
+     scripts/run_case.sh exports FASTRTPS_DEFAULT_PROFILES_FILE to this file unless it is
+     set already. -->
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <transport_descriptors>
+    <transport_descriptor>
+      <transport_id>frictionga_loopback_udp</transport_id>
+      <type>UDPv4</type>
+      <interfaceWhiteList>
+        <address>127.0.0.1</address>
+      </interfaceWhiteList>
+    </transport_descriptor>
+  </transport_descriptors>
+  <participant profile_name="frictionga_loopback" is_default_profile="true">
+    <rtps>
+      <userTransports>
+        <transport_id>frictionga_loopback_udp</transport_id>
+      </userTransports>
+      <useBuiltinTransports>false</useBuiltinTransports>
+    </rtps>
+  </participant>
+</profiles>
