@@ -4,10 +4,12 @@ import os
 import re
 import signal
 import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from frictionga_ros.core import params as P
 from frictionga_ros.analysis import runner
@@ -67,6 +69,16 @@ def test_a_node_killed_mid_run(tmp_path, victim):
     if victim == "learner":
         assert "the learner is lost; running degraded" in logs["controller"], every
         assert "run complete: 4000 samples" in logs["plant"], every  # the plant went on
+        # the deviation is in the bag and in the summary: not comparable
+        from frictionga_ros.cli import main
+        meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())
+        dev = json.loads(meta["rosbag2_bagfile_information"]["custom_data"][
+            "frictionga.deviations"])
+        assert dev["/controller"]["degraded_samples"] > 0, dev
+        assert main(["report", str(out / "bag"), "--out", str(tmp_path / "rep"),
+                     "--incomplete"]) == 0
+        s = json.loads((tmp_path / "rep" / "summary.json").read_text())
+        assert s["comparable"] is False and s["deviations"] == dev
     elif victim == "recorder":
         assert "run complete: 4000 samples" in logs["plant"], every
         assert "learning complete" in logs["learner"], every
@@ -181,3 +193,29 @@ def test_every_node_exits_cleanly_on_a_signal_mid_run(tmp_path, sig):
         assert "Traceback" not in text, name
         assert f"stopped by signal {signal.Signals(sig).name}" in text, name
     assert (tmp_path / "bag" / "metadata.yaml").is_file()
+
+
+@pytest.mark.parametrize("victim", ["controller", "plant"])
+def test_a_node_paused_for_3_s_gives_the_undisturbed_result(tmp_path, victim):
+    """SIGSTOP for 3 s mid-run, then SIGCONT: the lock-step waits (every timeout is longer
+    than the pause, and a paused controller does not take the learner for lost), so the run
+    is the in-process run, bit for bit, with no deviation recorded."""
+    from frictionga_ros.analysis import runner
+    from frictionga_ros.cli import main
+    cfg = P.config_dir() / "case1.yaml"
+    args = ("progress_period:=0.5", "duration:=6.0")
+    with Procs(tmp_path) as procs:
+        start_graph(procs, cfg, *args, bag=tmp_path / "bag")
+        wait_for(lambda: "sample 500 " in procs.log("plant"), 90, "the run to start")
+        procs.signal(victim, signal.SIGSTOP)
+        time.sleep(3.0)  # the fault itself lasts 3 s; nothing is asserted about time
+        procs.signal(victim, signal.SIGCONT)
+        status = procs.wait(120)
+        logs = {n: procs.log(n) for n in status}
+    assert status == {"recorder": 0, "learner": 0, "controller": 0, "plant": 0}, logs
+    assert "running degraded" not in logs["controller"], logs["controller"]
+    assert main(["report", str(tmp_path / "bag"), "--out", str(tmp_path / "rep")]) == 0
+    s = json.loads((tmp_path / "rep" / "summary.json").read_text())
+    lib = runner.run(P.load_case("case1", {"seed": 0, "duration": 6.0}))
+    assert s["generations"] == lib.history
+    assert "deviations" not in s

@@ -33,6 +33,7 @@ class Recording:
     x1: np.ndarray  # true, m
     f_n: np.ndarray  # true, N
     generations: list[dict]
+    deviations: dict = None
 
     @property
     def samples(self) -> int:
@@ -89,6 +90,12 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
         recorded = validate(json.loads(custom["frictionga.params"]))
         params = recorded.as_dict()
         complete = custom.get("frictionga.complete") == "true"
+        try:
+            deviations = json.loads(custom.get("frictionga.deviations", "{}"))
+        except (TypeError, ValueError):
+            deviations = {"unreadable": {"frictionga.deviations": 1}}
+        if not isinstance(deviations, dict):
+            deviations = {"unreadable": {"frictionga.deviations": 1}}
         if not complete and not incomplete:
             why = custom.get("frictionga.stopped") or "the run or its recorder stopped early"
             raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: {why}); "
@@ -119,7 +126,8 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
             for m in data[T.BEST.name]]
     return Recording(
         params=params, complete=complete, t=t, x1=x1,
-        f_n=np.array([m.wrench.force.y for m in gw]), generations=gens)
+        f_n=np.array([m.wrench.force.y for m in gw]), generations=gens,
+        deviations={k: v for k, v in deviations.items() if k != "unconfirmed"})
 
 
 def summarize(rec: Recording, wall_s: float = float("nan")) -> dict:
@@ -191,10 +199,16 @@ def main(args) -> int:
     s = summarize(rec, getattr(args, "wall", float("nan")))
     if not rec.complete:
         s["complete"] = False  # not comparable with a complete run
+    if rec.deviations:
+        s["deviations"] = rec.deviations  # e.g. samples run degraded
+        s["comparable"] = False
     figs = figures(rec, out / "figures")
     S.write(out / "summary.json", s)
     (out / "summary.md").write_text(markdown(s, figs, out))
     print(S.describe(s))
+    if rec.deviations:
+        print(f"NOT COMPARABLE with an undisturbed run: the run deviated from the lock-step "
+              f"({json.dumps(rec.deviations, sort_keys=True)})")
     if not rec.complete:
         print(f"INCOMPLETE: {args.bag} is not a complete run ({rec.samples} samples); its "
               f"numbers are not comparable with a complete run's")

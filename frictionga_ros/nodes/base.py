@@ -92,6 +92,7 @@ class GraphNode(Node):
         self.status: int | None = None  # set when the node has finished
         self.intruded = False  # a second publisher of a lock-step stream appeared
         self.reason = ""  # why the node stopped, when it failed
+        self.pauses = 0  # times the node itself did not run for PAUSE s
         # streams with one publisher each: accepted and departed endpoint GIDs, the wall time
         # of the last message, streams watched by the watchdog while an old endpoint lingers
         self.known_publishers: dict[str, set] = {}
@@ -142,7 +143,8 @@ class GraphNode(Node):
         state = ("finished" if self.status is not None else
                  "running" if self.started else "waiting for its peers")
         values = {"state": state, "sample": self.current_sample(),
-                  "rejected_messages": self.rejected}
+                  "rejected_messages": self.rejected, "pauses": self.pauses,
+                  "replaced_publishers": sum(len(d) for d in self.departed.values())}
         if not self.started and self.peers is not None and self.status is None:
             values["waiting_for"] = self.missing_peers()
         level = "warn" if self.rejected else "ok"
@@ -298,10 +300,21 @@ class GraphNode(Node):
         if self.status is None:
             self.status, self.why, self.reason = status, why, why
 
+    #: a watchdog tick this late (s) means the node itself did not run (SIGSTOP, a starved
+    #: core): its peers' silence over that time says nothing about them
+    PAUSE = 0.5
+
     def watchdog(self) -> None:
         """The steady-clock timer's callback: the start-up timeout, then the node's own."""
+        now = time.monotonic()
+        gap, self._last_tick = now - getattr(self, "_last_tick", now), now
         if self.status is not None:
             return
+        if gap > self.PAUSE:
+            self.pauses += 1
+            self.get_logger().warning(f"this node did not run for {gap:.1f} s (paused or "
+                                      f"starved); its timeouts start again")
+            self.on_resumed(gap)
         for topic, sub in list(self.suspects.values()):
             self.check_single_publisher(topic, sub)
             if sub.get_publisher_count() <= 1:
@@ -312,6 +325,10 @@ class GraphNode(Node):
                                   + self.missing_peers())
             return
         self.tick()
+
+    def on_resumed(self, gap: float) -> None:
+        """The node ran again after ``gap`` s without running: what waited, waits afresh."""
+        self._last_progress = time.monotonic()
 
     def tick(self) -> None:
         """The node's watchdog once started; subclasses raise NodeExit on a timeout."""

@@ -120,6 +120,13 @@ class ControllerNode(base.LockStepNode):
     def outputs(self):
         return [self.pub]
 
+    def on_resumed(self, gap: float) -> None:
+        """The controller itself was paused: the learner gets its compensation_timeout again
+        from now (degraded mode is for a learner that is gone, not for a paused controller)."""
+        super().on_resumed(gap)
+        if self.since is not None:
+            self.since = time.monotonic()
+
     def diagnostic_status(self):
         level, message, values = super().diagnostic_status()
         values.update(degraded=self.degraded, degraded_samples=self.degraded_samples,

@@ -91,6 +91,7 @@ class RecorderNode(base.GraphNode):
         self.graph = [f"frictionga_ros: {self.peer_name(n)}"
                       for n in ("plant", "controller", "learner")]
         self.finished: set[str] = set()
+        self.node_status: dict[str, dict] = {}  # each node's latest diagnostics values
 
     def start(self) -> None:
         self.subs = {t.name: self.subscription(t, (lambda data, t=t: self.on_message(t, data)),
@@ -209,6 +210,8 @@ class RecorderNode(base.GraphNode):
             for st in deserialize_message(data, msg.DiagnosticArray).status:
                 if st.name in self.graph and st.values and st.values[0].value == "finished":
                     self.finished.add(st.name)
+                if st.name in self.graph:
+                    self.node_status[st.name] = {kv.key: kv.value for kv in st.values}
                 if st.name.endswith(self.peer_name("plant")):
                     self.plant_sample = int(next(kv.value for kv in st.values
                                                  if kv.key == "sample"))
@@ -282,6 +285,26 @@ class RecorderNode(base.GraphNode):
         """The run's parameters: each row as the node that takes it declared it (the plant's
         mu is the truth, not the recorder's), the recorder's own where no node sent it."""
         return P.run_from_nodes(self.node_params, self.p.as_dict())
+
+    #: what, in a node's diagnostics, makes a run deviate from the lock-step (and so not
+    #: comparable with an undisturbed run): samples commanded with the fallback u, a
+    #: publisher that replaced a lost one. Pauses and rejected messages alone do not change
+    #: the numbers (the lock-step waits; a repeated sample is answered again).
+    DEVIATIONS = ("degraded_samples", "replaced_publishers")
+
+    def deviations(self) -> dict:
+        """{node: {key: count}} of what made the run deviate, from the nodes' last
+        diagnostics; also the nodes whose final diagnostics never came."""
+        out = {}
+        for name, values in self.node_status.items():
+            dev = {k: int(values[k]) for k in self.DEVIATIONS
+                   if k in values and values[k].lstrip("-").isdigit() and int(values[k])}
+            if dev:
+                out[name.split(": ", 1)[-1]] = dev
+        if self.complete() and set(self.graph) - self.finished:
+            missing = sorted(n.split(": ", 1)[-1] for n in set(self.graph) - self.finished)
+            out["unconfirmed"] = {"final_diagnostics_missing": len(missing)}
+        return out
 
     def complete(self) -> bool:
         return all(self.counts[t] >= n for t, n in self.expected.items())
@@ -364,6 +387,8 @@ class RecorderNode(base.GraphNode):
                                         str(self.complete() and not self.status).lower())
             if self.status:
                 self.writer.set_custom_data("frictionga.stopped", self.reason)
+            self.writer.set_custom_data("frictionga.deviations",
+                                        json.dumps(self.deviations(), sort_keys=True))
             self.writer.close()
             self.writer = None
 
