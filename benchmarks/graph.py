@@ -27,7 +27,8 @@ def _ring(samples: int, env: dict, logdir: Path) -> float:
         return int(m.group(1)) / float(m.group(2))
 
 
-def _graph(samples: int, env: dict, logdir: Path, record: bool) -> float:
+def _graph(samples: int, env: dict, logdir: Path, record: bool) -> tuple[float, float, float]:
+    """(samples/s, plant start-up to sample 0 in s, the slowest peer's start-up to ready in s)"""
     cfg = P.config_dir() / "case1.yaml"
     dur = f"duration:={samples * 0.002:.3f}"
     with Procs(logdir / ("graph_rec" if record else "graph"), env) as procs:
@@ -36,7 +37,10 @@ def _graph(samples: int, env: dict, logdir: Path, record: bool) -> float:
         m = re.search(r"run complete: (\d+) samples .* in ([\d.]+) s wall", procs.log("plant"))
         if not m or any(status.values()):
             raise RuntimeError(f"graph failed: {status}\n{procs.log('plant')}")
-        return int(m.group(1)) / float(m.group(2))
+        start = re.search(r"sample 0 ([\d.]+) s after process start", procs.log("plant"))
+        ready = [float(x) for n in ("learner", "controller", "recorder") if n in status
+                 for x in re.findall(r"ready ([\d.]+) s after process start", procs.log(n))]
+        return int(m.group(1)) / float(m.group(2)), float(start.group(1)), max(ready)
 
 
 def main(args) -> int:
@@ -46,13 +50,15 @@ def main(args) -> int:
         for executor in ("events", "single"):
             env = dict(os.environ, FRICTIONGA_EXECUTOR=executor)
             ring = _ring(samples, env, Path(tmp) / executor)
-            graph = _graph(samples, env, Path(tmp) / executor, record=False)
-            rec = _graph(samples, env, Path(tmp) / executor, record=True)
+            graph, start, ready = _graph(samples, env, Path(tmp) / executor, record=False)
+            rec, start_rec, ready_rec = _graph(samples, env, Path(tmp) / executor, record=True)
             rows.append((executor, ring, graph, rec))
             print(f"{executor:7s} executor: bare ring {ring:7.0f} round trips/s | graph "
                   f"{graph:6.0f} samples/s ({graph / ring:4.0%} of the ring) | graph + "
-                  f"recorder {rec:6.0f} samples/s ({rec / ring:4.0%}; real time is 500)",
-                  flush=True)
+                  f"recorder {rec:6.0f} samples/s ({rec / ring:4.0%}; real time is 500) | "
+                  f"start-up (process start to sample 0 in the plant; slowest peer ready): "
+                  f"{start:.2f} s ({ready:.2f} s), with the recorder {start_rec:.2f} s "
+                  f"({ready_rec:.2f} s)", flush=True)
     return 0
 
 

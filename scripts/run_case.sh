@@ -100,7 +100,7 @@ cleanup() {
   for p in "${!name_of[@]}"; do kill -TERM "$p" 2>/dev/null; done
   sleep 0.5
   for p in "${!name_of[@]}"; do kill -KILL "$p" 2>/dev/null; done
-  [ -n "${timer:-}" ] && kill "$timer" 2>/dev/null
+  [ -n "${tick:-}" ] && kill "$tick" 2>/dev/null
   wait 2>/dev/null
 }
 on_signal() {  # a signal to run_case itself: every node stopped (each closes what it wrote)
@@ -119,27 +119,38 @@ start_node recorder -p "path:='${bag_path//\'/\'\'}'"
 start_node learner
 start_node controller
 start_node plant
-sleep "${FRICTIONGA_RUN_TIMEOUT:-900}" & timer=$!
-
 # Wait for every node: each has its own watchdog, so when one fails the others end by
-# themselves within their timeouts (a lost learner even lets the run go on, degraded).
-failed="" failed_rc=0 running=${#pid_of[@]}
-while [ "$running" -gt 0 ]; do
+# themselves within their timeouts (a lost learner even lets the run go on, degraded). The
+# loop wakes at least once a second (a one-second sleep holding none of our output) and
+# reaps every node that has ended, so that no exit is missed whatever wait -n reports.
+limit=${FRICTIONGA_RUN_TIMEOUT:-900}
+failed="" failed_rc=0 tick=""
+node_ended() {  # pid, status
+  local name=${name_of[$1]:-}
+  [ -z "$name" ] && return
+  unset "name_of[$1]"
+  if [ "$2" -ne 0 ] && [ -z "$failed" ]; then failed=$name failed_rc=$2; fi
+  # a safety stop (3) or a second publisher in the graph (4) ends the run for every node
+  if [ "$2" -eq 3 ] || [ "$2" -eq 4 ]; then
+    for p in "${!name_of[@]}"; do kill -TERM "$p" 2>/dev/null; done
+  fi
+}
+while [ "${#name_of[@]}" -gt 0 ]; do
+  if [ -z "$tick" ] || ! kill -0 "$tick" 2>/dev/null; then
+    sleep 1 </dev/null >/dev/null 2>&1 & tick=$!
+  fi
   wait -n -p done_pid; rc=$?
-  if [ "${done_pid:-}" = "$timer" ]; then
+  [ "${done_pid:-}" != "$tick" ] && node_ended "${done_pid:-0}" "$rc"
+  for p in "${!name_of[@]}"; do  # ended without wait -n saying so
+    if ! kill -0 "$p" 2>/dev/null; then wait "$p"; node_ended "$p" "$?"; fi
+  done
+  if [ "$(echo "$(date +%s.%N) - $t0 > $limit" | bc)" = 1 ]; then
     failed=${failed:-timeout}
-    echo "run_case: the run exceeded ${FRICTIONGA_RUN_TIMEOUT:-900} s; stopping every node" >&2
+    echo "run_case: the run exceeded $limit s; stopping every node" >&2
     break
   fi
-  name=${name_of[$done_pid]:-}
-  [ -z "$name" ] && continue
-  unset "name_of[$done_pid]"; running=$((running - 1))
-  if [ "$rc" -ne 0 ] && [ -z "$failed" ]; then failed=$name failed_rc=$rc; fi
-  # a safety stop (3) or a second publisher in the graph (4) ends the run for every node
-  if [ "$rc" -eq 3 ] || [ "$rc" -eq 4 ]; then
-    sleep 1; for p in "${!name_of[@]}"; do kill -TERM "$p" 2>/dev/null; done
-  fi
 done
+[ -n "$tick" ] && kill "$tick" 2>/dev/null
 cleanup
 trap - INT TERM HUP
 wall=$(echo "$(date +%s.%N) - $t0" | bc)

@@ -195,12 +195,13 @@ def test_every_node_exits_cleanly_on_a_signal_mid_run(tmp_path, sig):
     assert (tmp_path / "bag" / "metadata.yaml").is_file()
 
 
-@pytest.mark.parametrize("victim", ["controller", "plant"])
-def test_a_node_paused_for_3_s_gives_the_undisturbed_result(tmp_path, victim):
-    """SIGSTOP for 3 s mid-run, then SIGCONT: the lock-step waits (every timeout is longer
-    than the pause, and a paused controller does not take the learner for lost), so the run
-    is the in-process run, bit for bit, with no deviation recorded."""
-    from frictionga_ros.analysis import runner
+@pytest.mark.parametrize("victim", ["controller", "plant", "learner", "recorder"])
+def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_path, victim):
+    """SIGSTOP for 3 s mid-run, then SIGCONT. The controller and the plant: the lock-step waits
+    (every timeout is longer than the pause, and a paused controller does not take the
+    learner for lost), so the run is the in-process run, bit for bit, with no deviation. Any
+    node: either that, or the bag says why not (incomplete, or deviations recorded and the
+    summary not comparable); never a complete, comparable bag with another result."""
     from frictionga_ros.cli import main
     cfg = P.config_dir() / "case1.yaml"
     args = ("progress_period:=0.5", "duration:=6.0")
@@ -212,10 +213,16 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result(tmp_path, victim):
         procs.signal(victim, signal.SIGCONT)
         status = procs.wait(120)
         logs = {n: procs.log(n) for n in status}
-    assert status == {"recorder": 0, "learner": 0, "controller": 0, "plant": 0}, logs
-    assert "running degraded" not in logs["controller"], logs["controller"]
-    assert main(["report", str(tmp_path / "bag"), "--out", str(tmp_path / "rep")]) == 0
-    s = json.loads((tmp_path / "rep" / "summary.json").read_text())
     lib = runner.run(P.load_case("case1", {"seed": 0, "duration": 6.0}))
-    assert s["generations"] == lib.history
-    assert "deviations" not in s
+    if victim in ("controller", "plant"):
+        assert status == {"recorder": 0, "learner": 0, "controller": 0, "plant": 0}, logs
+        assert "running degraded" not in logs["controller"], logs["controller"]
+    rep = tmp_path / "rep"
+    assert main(["report", str(tmp_path / "bag"), "--out", str(rep), "--incomplete"]) == 0
+    s = json.loads((rep / "summary.json").read_text())
+    if s.get("complete", True) and s.get("comparable", True):
+        assert s["generations"] == lib.history, victim
+    else:
+        assert victim in ("learner", "recorder"), (victim, s.get("deviations"))
+    if victim in ("controller", "plant"):
+        assert s["generations"] == lib.history and "deviations" not in s

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import signal
 import sys
+import threading
 import time
 from typing import Callable
 
@@ -26,6 +27,21 @@ from std_msgs.msg import String
 from ..core import params as P
 from .. import topics as T
 from . import messages as msg
+
+
+def process_age() -> float:
+    """Wall seconds since this process started (Linux: from /proc; elsewhere since this
+    module was imported)."""
+    import os
+    try:
+        start = int(open("/proc/self/stat").read().rsplit(")", 1)[1].split()[19])
+        uptime = float(open("/proc/uptime").read().split()[0])
+        return uptime - start / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return time.monotonic() - _IMPORTED
+
+
+_IMPORTED = time.monotonic()
 
 
 class NodeExit(Exception):
@@ -210,7 +226,8 @@ class GraphNode(Node):
         if sub.get_publisher_count() <= 1 and topic.name in self.known_publishers:
             return
         name = self.topic_name(topic)
-        infos = {bytes(i.endpoint_gid): f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+        infos = {bytes(i.endpoint_gid): "(a node not identified yet)"
+                 if "_UNKNOWN_" in i.node_name else f"{i.node_namespace.rstrip('/')}/{i.node_name}"
                  for i in self.get_publishers_info_by_topic(name)}
         departed = self.departed.setdefault(topic.name, set())
         live = {g: n for g, n in infos.items() if g not in departed}
@@ -347,6 +364,7 @@ class GraphNode(Node):
         """Tell the plant (latched, on the ready topic) that this node hears its peers."""
         self._ready_pub = self.publisher(T.READY)
         self._ready_pub.publish(String(data=self.fqn))
+        self.get_logger().info(f"ready {process_age():.2f} s after process start")
 
     def outputs(self) -> list:
         """The publishers whose last messages must reach their subscribers before the node
@@ -517,7 +535,8 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
                 log = node.get_logger().error if status else node.get_logger().info
                 log(node.why)
         else:
-            node.get_logger().info(f"stopped by signal {signal.Signals(stop['signal']).name}")
+            node.reason = f"stopped by signal {signal.Signals(stop['signal']).name}"
+            node.get_logger().info(node.reason)
             node.on_stop()
         # the final state first (the recorder waits for it), then every output acknowledged
         node.publish_diagnostics()
@@ -543,6 +562,11 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         status = 0
     finally:
+        # the way out is bounded: a shutdown that hangs (seen once in rcl/Fast DDS after a
+        # node stopped at start-up) must not leave the process behind
+        guard = threading.Timer(EXIT_GRACE, _hung_exit, args=(name, status))
+        guard.daemon = True
+        guard.start()
         if node is not None:
             try:
                 node.on_exit()
@@ -550,4 +574,17 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
                 node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()
+        guard.cancel()
     return status
+
+
+#: wall seconds the node's way out (closing its files, destroying the node, rcl shutdown)
+#: may take before the process exits anyway
+EXIT_GRACE = 20.0
+
+
+def _hung_exit(name: str, status: int) -> None:
+    import os
+    print(f"[{name}] error: shutdown did not finish within {EXIT_GRACE:.0f} s; exiting "
+          f"with status {status or 1}", file=sys.stderr, flush=True)
+    os._exit(status or 1)

@@ -63,6 +63,8 @@ class PlantNode(base.GraphNode):
         ])
 
     def on_peers(self) -> None:
+        self.get_logger().info(f"sample 0 {base.process_age():.2f} s after process start "
+                               f"(imports, kernels, discovery, the peers' handshake)")
         self.t0 = time.monotonic()
         self.publish_sample()
 

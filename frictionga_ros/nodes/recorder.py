@@ -385,7 +385,7 @@ class RecorderNode(base.GraphNode):
                                         ",".join(sorted(self.node_params)))
             self.writer.set_custom_data("frictionga.complete",
                                         str(self.complete() and not self.status).lower())
-            if self.status:
+            if self.status != 0 and self.reason:  # a failure, or a signal (status None)
                 self.writer.set_custom_data("frictionga.stopped", self.reason)
             self.writer.set_custom_data("frictionga.deviations",
                                         json.dumps(self.deviations(), sort_keys=True))
