@@ -204,7 +204,11 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_
     summary not comparable); never a complete, comparable bag with another result."""
     from frictionga_ros.cli import main
     cfg = P.config_dir() / "case1.yaml"
-    args = ("progress_period:=0.5", "duration:=6.0")
+    # every timeout longer than the pause and the transport's recovery after it: a message
+    # whose sending the pause interrupted is resent on the writer's next heartbeat (Fast DDS:
+    # 3 s), so with the default 5 s and a 3 s pause the plant once gave up 2 s after SIGCONT
+    args = ("progress_period:=0.5", "duration:=6.0", "command_timeout:=10.0",
+            "idle_timeout:=10.0")
     with Procs(tmp_path) as procs:
         start_graph(procs, cfg, *args, bag=tmp_path / "bag")
         wait_for(lambda: "sample 500 " in procs.log("plant"), 90, "the run to start")

@@ -78,6 +78,8 @@ class RecorderNode(base.GraphNode):
         self.began = False
         self.node_params: dict[str, dict] = {}  # fully qualified node name -> its parameters
         self.names = {t.name: self.topic_name(t) for t in T.TABLE}  # row -> resolved name
+        from ..core.model import forward_kinematics, robot_record
+        forward_kinematics(0.1, -1.0, robot_record(P.validate({})))  # load the kernel now
         ns = self.get_namespace().strip("/")
         self.log_prefix = ns.replace("/", ".") + "." if ns else ""  # loggers of this namespace
         self.tf_pending: list[tuple[int, float, float]] = []  # (ns, q1, q2) to write as tf
