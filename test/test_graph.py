@@ -182,3 +182,24 @@ def test_two_graphs_in_one_domain_under_two_namespaces_each_equal_to_the_library
         assert info["custom_data"]["frictionga.namespace"] == ns
         assert "rejected" not in (out / "logs" / "plant.log").read_text().replace(
             "0 commands rejected", "")
+
+
+def test_a_remapped_graph_records_and_reports_the_remapped_names(tmp_path):
+    """Every node with the same remap (-r joint_states:=arm/joint_states): the recorder
+    resolves it as rclpy does, records /arm/joint_states, and the report reads the run."""
+    from conftest import run_case_env
+    out = tmp_path / "remapped"
+    proc = subprocess.run([str(ROOT / "scripts" / "run_case.sh"), "case1", str(out), "3", "--",
+                           "-p", "duration:=1.0", "-r", "joint_states:=arm/joint_states"],
+                          capture_output=True, text=True, timeout=300, env=run_case_env())
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())
+    info = meta["rosbag2_bagfile_information"]
+    topics = {t["topic_metadata"]["name"]: t["message_count"]
+              for t in info["topics_with_message_count"]}
+    assert topics["/arm/joint_states"] == 501 and "/joint_states" not in topics
+    assert json.loads(info["custom_data"]["frictionga.topics"])["joint_states"] == \
+        "/arm/joint_states"
+    s = json.loads((out / "summary.json").read_text())
+    lib = runner.run(P.load_case("case1", {"seed": 3, "duration": 1.0}))
+    assert s["generations"] == lib.history
