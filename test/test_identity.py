@@ -3,6 +3,7 @@ a foreign node commanding the plant, a second graph in the same domain and names
 the run with one clear error, and never exits 0 with a changed result."""
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -70,7 +71,10 @@ def test_a_duplicate_learner_stops_the_run(tmp_path):
     rc, err, _ = run_with(tmp_path, [learner])
     print(err)
     assert rc != 0, err
-    assert "a second publisher of /friction_compensation appeared" in err, err
+    # whichever of the learner's three streams a node matched first; the second learner is
+    # named once discovery has identified its node
+    assert re.search(r"a second publisher of /(friction_compensation|learner/candidate|"
+                     r"learner/best) appeared \(publishers: [^)]*/learner", err), err
     assert not (tmp_path / "run" / "summary.json").exists()
     assert_no_complete_bag(tmp_path)
 
