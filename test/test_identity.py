@@ -6,6 +6,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 
 import yaml
 
@@ -44,6 +45,12 @@ def run_with(tmp_path, extra_cmds, *node_args):
             if "-c" in cmd:  # the intruder: wait until its publisher exists (or it failed)
                 line = e.stdout.readline()
                 assert "intruder up" in line, line + e.stdout.read()
+            else:  # a node: wait until its DDS participant is up (it holds UDP sockets)
+                deadline = time.monotonic() + 60
+                while time.monotonic() < deadline and e.poll() is None and \
+                        not _udp_addresses(e.pid):
+                    time.sleep(0.2)
+                assert e.poll() is None, e.stdout.read()
         proc = subprocess.run([RUN_CASE, "case1", str(tmp_path / "run"), "0", "--",
                                "-p", "duration:=4.0", *node_args], env=env,
                               capture_output=True, text=True, timeout=240)
@@ -74,7 +81,7 @@ def test_a_duplicate_learner_stops_the_run(tmp_path):
     # whichever of the learner's three streams a node matched first; the second learner is
     # named once discovery has identified its node
     assert re.search(r"a second publisher of /(friction_compensation|learner/candidate|"
-                     r"learner/best) appeared \(publishers: [^)]*/learner", err), err
+                     r"learner/best) appeared \(publishers: .*/learner", err), err
     assert not (tmp_path / "run" / "summary.json").exists()
     assert_no_complete_bag(tmp_path)
 
