@@ -23,6 +23,7 @@ from .. import topics as T
 
 class ControllerNode(base.LockStepNode):
     node_name = "controller"
+    RESUME_GRACE = 3.0  # s beyond compensation_timeout after the controller itself was paused
 
     def __init__(self):
         super().__init__()
@@ -125,7 +126,9 @@ class ControllerNode(base.LockStepNode):
         from now (degraded mode is for a learner that is gone, not for a paused controller)."""
         super().on_resumed(gap)
         if self.since is not None:
-            self.since = time.monotonic()
+            # plus the transport's recovery: a u whose delivery the pause interrupted comes on
+            # the learner's next heartbeat (Fast DDS: 3 s); seen 0.5 s after a resume
+            self.since = time.monotonic() + self.RESUME_GRACE
 
     def diagnostic_status(self):
         level, message, values = super().diagnostic_status()
