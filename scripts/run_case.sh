@@ -146,7 +146,15 @@ while [ "${#name_of[@]}" -gt 0 ]; do
   done
   if [ "$(echo "$(date +%s.%N) - $t0 > $limit" | bc)" = 1 ]; then
     failed=${failed:-timeout}
-    echo "run_case: the run exceeded $limit s; stopping every node" >&2
+    still=""
+    for p in "${!name_of[@]}"; do still+=" ${name_of[$p]}"; kill -USR1 "$p" 2>/dev/null; done
+    echo "run_case: the run exceeded $limit s (FRICTIONGA_RUN_TIMEOUT); still running:$still;" \
+         "their Python stacks are in their logs; stopping every node" >&2
+    sleep 1
+    for n in $still; do
+      echo "    $n, last lines of its log:" >&2
+      grep -v '^  File\|^    \|^Thread\|^Current thread\|^$' "$out/logs/$n.log" | tail -n 3 | sed 's/^/      /' >&2
+    done
     break
   fi
 done
@@ -156,8 +164,9 @@ trap - INT TERM HUP
 wall=$(echo "$(date +%s.%N) - $t0" | bc)
 if [ -n "$failed" ]; then
   if [ "$failed" != timeout ]; then
-    why=$(grep -m1 -E "error|ERROR" "$out/logs/$failed.log" | sed 's/^\[[A-Z]*\] \[[0-9.]*\] //')
+    why=$(grep -m1 -E "error|ERROR|^Timeout \(" "$out/logs/$failed.log" | sed 's/^\[[A-Z]*\] \[[0-9.]*\] //')
     [ "$failed_rc" -ge 128 ] && why="killed by signal $((failed_rc - 128))${why:+; $why}"
+    [[ "$why" == Timeout\ \(* ]] && why="hung: its executor did not run for ${why#Timeout (} (its hang guard; every thread's Python stack is in $out/logs/$failed.log)"
     echo "run_case: FAILED: node '$failed' failed first (exit status $failed_rc): ${why:-see $out/logs/$failed.log}" >&2
   fi
   for n in recorder learner controller plant; do

@@ -34,10 +34,32 @@ def case1_run(tmp_path_factory):
     """scripts/run_case.sh case1 OUT 0, as a user runs it: the graph with the recorder, and
     the report from the bag. Shared by every test that looks at a recorded run."""
     out = tmp_path_factory.mktemp("graph") / "case1"
-    proc = subprocess.run([str(ROOT / "scripts" / "run_case.sh"), "case1", str(out), "0"],
-                          capture_output=True, text=True, timeout=300, env=run_case_env())
-    assert proc.returncode == 0, proc.stdout + proc.stderr
+    proc = run_case(["case1", str(out), "0"])
+    assert proc.returncode == 0, proc.stdout + proc.stderr + node_logs(out)
     return out
+
+
+#: run_case.sh's own time limit in the tests (s): below the subprocess timeout, so that a run
+#: that hangs is stopped by run_case.sh, which names the nodes still running and has each
+#: write its Python stacks to its log (node_logs shows them)
+RUN_LIMIT = 240
+
+
+def run_case(args, timeout=RUN_LIMIT + 60, env=None, **kw):
+    """scripts/run_case.sh ARGS, its output captured, bounded by its own time limit."""
+    env = dict(run_case_env() if env is None else env)
+    env.setdefault("FRICTIONGA_RUN_TIMEOUT", str(RUN_LIMIT))
+    return subprocess.run([str(ROOT / "scripts" / "run_case.sh"), *map(str, args)],
+                          capture_output=True, text=True, timeout=timeout, env=env, **kw)
+
+
+def node_logs(out, lines=60) -> str:
+    """The last ``lines`` lines of every node log of the run in ``out``, for a failure message."""
+    text = ""
+    for log in sorted((Path(out) / "logs").glob("*.log")):
+        tail = log.read_text(errors="replace").splitlines()[-lines:]
+        text += f"\n--- {log.name} (last {len(tail)} lines) ---\n" + "\n".join(tail)
+    return text
 
 
 @pytest.fixture(scope="session")

@@ -4,6 +4,7 @@ import os
 import re
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -230,3 +231,16 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_
         assert victim in ("learner", "recorder"), (victim, s.get("deviations"))
     if victim in ("controller", "plant"):
         assert s["generations"] == lib.history and "deviations" not in s
+
+
+def test_the_hang_guard_ends_a_process_whose_executor_stops_running():
+    """base.arm_hang_guard: a process that does not re-arm it in time (a hung executor: the
+    CI run whose nodes never ended) exits with status 1 and every thread's stack on stderr.
+    The guard is a C thread, so it fires while the main thread is stuck outside Python too."""
+    code = ("import time; from frictionga_ros.nodes.base import arm_hang_guard; "
+            "arm_hang_guard(0.5); time.sleep(30)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 1
+    assert proc.stderr.startswith("Timeout (0:00:00.500000)!")
+    assert "time.sleep(30)" in proc.stderr or 'File "<string>", line 1' in proc.stderr

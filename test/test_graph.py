@@ -187,12 +187,11 @@ def test_two_graphs_in_one_domain_under_two_namespaces_each_equal_to_the_library
 def test_a_remapped_graph_records_and_reports_the_remapped_names(tmp_path):
     """Every node with the same remap (-r joint_states:=arm/joint_states): the recorder
     resolves it as rclpy does, records /arm/joint_states, and the report reads the run."""
-    from conftest import run_case_env
+    from conftest import node_logs, run_case
     out = tmp_path / "remapped"
-    proc = subprocess.run([str(ROOT / "scripts" / "run_case.sh"), "case1", str(out), "3", "--",
-                           "-p", "duration:=1.0", "-r", "joint_states:=arm/joint_states"],
-                          capture_output=True, text=True, timeout=300, env=run_case_env())
-    assert proc.returncode == 0, proc.stdout + proc.stderr
+    proc = run_case(["case1", out, "3", "--", "-p", "duration:=1.0",
+                     "-r", "joint_states:=arm/joint_states"])
+    assert proc.returncode == 0, proc.stdout + proc.stderr + node_logs(out)
     meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())
     info = meta["rosbag2_bagfile_information"]
     topics = {t["topic_metadata"]["name"]: t["message_count"]

@@ -2,7 +2,6 @@
 measured (with a margin), their parameters, the stick fix, and graph == in-process."""
 import json
 import math
-import subprocess
 
 import numpy as np
 import pytest
@@ -13,7 +12,7 @@ from frictionga_ros.cli import main
 from frictionga_ros.core.learner import make_learner
 from frictionga_ros.core.plant import Plant
 
-from conftest import ROOT, case, run_case_env
+from conftest import case, node_logs, run_case
 
 # measured with `frictionga sim --case case1 --set learner=L` (seed 0), see docs/results.md:
 # ga 0.0055 / 0.268, ga_regression 0.0004 / 0.027, rls 0.0000 / 0.003, adaptive 0.0032 / 0.249
@@ -119,9 +118,8 @@ def test_graph_equals_in_process_bit_for_bit_for_each_learner(learner, tmp_path)
     short = {"population": 20, "generations": 10}
     out = tmp_path / learner
     args = [a for k, v in {"learner": learner, **short}.items() for a in ("-p", f"{k}:={v}")]
-    proc = subprocess.run([str(ROOT / "scripts" / "run_case.sh"), "case1", str(out), "0", "--",
-                           *args], capture_output=True, text=True, timeout=300, env=run_case_env())
-    assert proc.returncode == 0, proc.stdout + proc.stderr
+    proc = run_case(["case1", out, "0", "--", *args])
+    assert proc.returncode == 0, proc.stdout + proc.stderr + node_logs(out)
     s = json.loads((out / "summary.json").read_text())
     lib = runner.run(case(learner=learner, seed=0, **short))
     assert len(s["generations"]) == 10

@@ -7,6 +7,7 @@ Topic names are relative: a node started with ``-r __ns:=/arm`` publishes and su
 under /arm, remaps apply, and the ready handshake names nodes fully qualified."""
 from __future__ import annotations
 
+import faulthandler
 import json
 import signal
 import sys
@@ -173,6 +174,12 @@ class GraphNode(Node):
         self._diag_pub.publish(msg.diagnostics(self.current_sample(), self.dt or 0.0,
                                                f"frictionga_ros: {self.fqn}", "frictionga_arm",
                                                level, message, values))
+
+    def heartbeat(self) -> None:
+        """The 1 Hz steady timer: diagnostics, and the hang guard re-armed (the executor
+        runs)."""
+        arm_hang_guard(HANG_LIMIT)
+        self.publish_diagnostics()
 
     def progress(self) -> None:
         """The node's peers answered: reset the watchdog."""
@@ -513,6 +520,9 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
 
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):  # SIGHUP: a lost terminal
         signal.signal(sig, on_signal)
+    # SIGUSR1: every thread's Python stack to stderr (the node's log), the node going on;
+    # run_case.sh sends it to every node still running when a run exceeds its time limit
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     die_with_parent()
     node, status = None, 0
     try:
@@ -523,7 +533,8 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
         # signal is seen when no message comes (the EventsExecutor's spin_once has no timeout)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         node.create_timer(node.spin_timeout, node.guarded(node.watchdog), clock=steady)
-        node.create_timer(node.diagnostics_period, node.publish_diagnostics, clock=steady)
+        node.create_timer(node.diagnostics_period, node.guarded(node.heartbeat), clock=steady)
+        arm_hang_guard(HANG_LIMIT)
         node.progress()
         node.start()
         node.check_peers()
@@ -544,6 +555,7 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
         # give-up: idle_timeout); after a failure or a signal, briefly
         wait = float(getattr(node.p, "command_timeout", 5.0)) + 5.0 \
             if node.status == 0 else 1.0
+        arm_hang_guard(HANG_LIMIT + wait + EXIT_GRACE)  # the way out has its own bound
         if not node.flush(node.outputs() + [node._diag_pub], timeout=wait) and node.outputs() \
                 and node.status == 0:
             node.get_logger().warning(f"exiting with messages not acknowledged by every "
@@ -575,7 +587,21 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
         if rclpy.ok():
             rclpy.shutdown()
         guard.cancel()
+        faulthandler.cancel_dump_traceback_later()
     return status
+
+
+#: wall seconds the executor may go without running the node's 1 Hz heartbeat before the
+#: process is taken as hung (seen once in CI: a run whose nodes never ended): every thread's
+#: Python stack goes to the log, and the process exits with status 1. A C-level watchdog
+#: thread (faulthandler), so it fires even when the executor is stuck in C without the GIL;
+#: a node stopped (SIGSTOP) for longer than this exits as hung when it resumes.
+HANG_LIMIT = 120.0
+
+
+def arm_hang_guard(seconds: float) -> None:
+    """(Re)start the hang guard: exit 1, with the stacks logged, unless re-armed in time."""
+    faulthandler.dump_traceback_later(seconds, exit=True)
 
 
 #: wall seconds the node's way out (closing its files, destroying the node, rcl shutdown)
