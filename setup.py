@@ -30,6 +30,8 @@ setup(
         "mcap>=1.2",
         "matplotlib>=3.8",
         "tqdm>=4.60",
+        "pyarrow>=14",  # the sweep store (Parquet)
+        "dask[distributed]>=2024.1",  # sweeps on a cluster (and the `dask` command)
     ],
     extras_require={
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-std-msgs", "ros-jazzy-sensor-msgs",

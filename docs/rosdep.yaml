@@ -13,3 +13,11 @@ python3-mcap-ros2-support-pip:
   ubuntu:
     pip:
       packages: [mcap-ros2-support]
+python3-pyarrow-pip:
+  ubuntu:
+    pip:
+      packages: [pyarrow]
+python3-dask-distributed-pip:
+  ubuntu:
+    pip:
+      packages: ["dask[distributed]"]

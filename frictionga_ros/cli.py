@@ -132,17 +132,53 @@ def build_parser() -> argparse.ArgumentParser:
                      help="wall time of the run in s, for summary.json (run_case.sh passes it)")
     rep.set_defaults(func=cmd_report)
 
-    sw = sub.add_parser("sweep", help="parameter sweeps (the paper's Table IV)")
-    sw.add_argument("which", choices=["table-iv"])
-    sw.add_argument("--out", required=True)
-    sw.add_argument("--runs", type=int, default=5, help="runs (seeds 1..runs) per friction pair")
-    sw.add_argument("--mu", type=float, action="append",
+    sw = sub.add_parser("sweep", help="parameter sweeps: a grid, the paper's Table IV, the "
+                        "GA study; resumable, stored in Parquet, local cores or a Dask cluster")
+    swsub = sw.add_subparsers(dest="which", required=True)
+
+    def engine_args(p):
+        p.add_argument("--out", required=True, help="the sweep's folder: sweep.json and the "
+                       "Parquet dataset runs/ (the same command again resumes it)")
+        p.add_argument("--workers", type=int, default=0,
+                       help="local processes (0: one per core); not with --scheduler")
+        p.add_argument("--scheduler", metavar="ADDRESS",
+                       help="a Dask distributed scheduler (tcp://HOST:PORT) to run the tasks on")
+        p.add_argument("--task-size", type=int, default=200,
+                       help="runs per task (default 200)")
+        p.add_argument("--no-progress", action="store_true", help="no progress bar")
+        p.set_defaults(func=cmd_sweep)
+
+    gr = swsub.add_parser("grid", help="the cartesian product of parameter values x cases x "
+                          "seeds")
+    gr.add_argument("--case", action="append", metavar="NAME",
+                    help="a case (name or .yaml); repeatable; default case1")
+    gr.add_argument("--set", action="append", metavar="NAME=V1,V2,...",
+                    help="a dimension: the values of one parameter; repeatable")
+    gr.add_argument("--range", action="append", metavar="NAME=LO:HI:N",
+                    help="a dimension: N values from LO to HI, both included; repeatable")
+    gr.add_argument("--zip", action="append", metavar="N1,N2=A1/B1,A2/B2,...",
+                    help="a dimension of parameters that move together (Table IV's "
+                         "mu,sigma pairs); repeatable")
+    gr.add_argument("--seeds", default="1-1", metavar="A-B", help="seeds A..B (default 1-1)")
+    engine_args(gr)
+
+    t4 = swsub.add_parser("table-iv", help="the paper's Table IV: mu = 0.1 ... 1.0, sigma = 2 "
+                          "mu, seeds 1..runs, case 1's settings")
+    t4.add_argument("--runs", type=int, default=5, help="runs (seeds 1..runs) per friction pair")
+    t4.add_argument("--mu", type=float, action="append",
                     help="true mu values (default 0.1 ... 1.0); sigma = 2 mu")
-    sw.add_argument("--sigma-per-mu", type=float, default=2.0,
+    t4.add_argument("--sigma-per-mu", type=float, default=2.0,
                     help="true sigma = this times mu (Table IV: 2)")
-    sw.add_argument("--workers", type=int, default=0, help="processes (0: one per core)")
-    sw.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter")
-    sw.set_defaults(func=cmd_sweep)
+    t4.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter")
+    engine_args(t4)
+
+    st = swsub.add_parser("ga-study", help="the paper's GA over population x mutation "
+                          "probability x bits (docs/results.md's study), heat maps")
+    st.add_argument("--seeds", default="1-100", metavar="A-B",
+                    help="seeds per setting (default 1-100: 10,000 runs)")
+    st.add_argument("--markdown", metavar="FILE",
+                    help="also write the study's section of docs/results.md into FILE")
+    engine_args(st)
 
     cmp_ = sub.add_parser("compare", help="every learner (and the ideal and no compensation) "
                                           "over the same runs: Table IV, the cases, noise, "

@@ -22,6 +22,8 @@ KEYS = {
     "mcap": ("python3-mcap-pip", "mcap"),
     "mcap_ros2": ("python3-mcap-ros2-support-pip", "mcap-ros2-support"),
     "urdf_parser_py": ("urdfdom_py", "urdf-parser-py"),
+    "pyarrow": ("python3-pyarrow-pip", "pyarrow"),
+    "distributed": ("python3-dask-distributed-pip", "dask"),
 }
 
 

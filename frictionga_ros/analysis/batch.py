@@ -79,21 +79,38 @@ def _generation(st, k0, mu_e, sigma_e, xi, arms, ctrl, lp, substeps,
             r.obs_v, r.obs_e, r.obs_edot, r.obs_a_d, r.obs_m_t = now
 
 
-def run_batch(plist: list) -> list[dict]:
-    """Summaries (summary.json schema) of the runs of ``plist``, in order."""
+#: what the runs of one batch share (the shape of its arrays, the controller, the sensors);
+#: everything else (friction, the GA's settings, seeds) may differ from run to run
+SHARED = ("population", "generations", "dt", "substeps", "duration", "compensation", "learner",
+          "l1", "l2", "m1", "m2", "gravity", "surface_x2", "g_v", "g_e", "h_error",
+          "noise_x1", "noise_x1dot", "noise_f_n", "noise_relative", "torque_limit",
+          "max_normal_force", "max_torque", "max_speed", "fitness_indexing", "delta1", "delta2",
+          "f_n_desired", "x1d_amplitude", "x1d_omega", "q2_initial")
+
+
+def batchable(p) -> bool:
+    """Whether the batch engine runs ``p``: a learning period (duration 0) of the paper's GA."""
+    return p.duration == 0.0 and p.compensation == "learner" and p.learner == "ga"
+
+
+def batch_key(p) -> tuple:
+    """Runs with equal keys may share one batch."""
+    return tuple(getattr(p, f) for f in SHARED)
+
+
+def run_batch(plist: list, stops: str = "raise") -> list[dict]:
+    """Summaries (summary.json schema) of the runs of ``plist``, in order.
+
+    ``stops``: a run that crosses a safety limit raises SafetyStop ("raise"), or ("record")
+    gets a summary with ``stopped`` (the sample) and its reason, the rest of the batch
+    going on."""
     t_start = time.perf_counter()
     p0 = plist[0]
-    fixed = ("population", "generations", "dt", "substeps", "duration", "compensation", "learner")
     for p in plist:
-        if p.duration != 0.0 or p.compensation != "learner" or p.learner != "ga":
+        if not batchable(p):
             raise ValueError("the batch engine runs learning periods (duration 0) of the paper's "
                              "learner ga")
-        if any(getattr(p, f) != getattr(p0, f) for f in fixed):
-            raise ValueError("a batch shares " + ", ".join(fixed))
-        for f in ("l1", "l2", "m1", "m2", "gravity", "surface_x2", "g_v", "g_e", "h_error",
-                  "noise_x1", "noise_x1dot", "noise_f_n", "noise_relative", "torque_limit",
-                  "max_normal_force", "max_torque", "max_speed", "fitness_indexing", "delta1", "delta2", "f_n_desired",
-                  "x1d_amplitude", "x1d_omega", "q2_initial"):
+        for f in SHARED:
             if getattr(p, f) != getattr(p0, f):
                 raise ValueError(f"runs of one batch must share '{f}'")
     n_runs, n, gens = len(plist), p0.population, p0.generations
@@ -134,9 +151,13 @@ def run_batch(plist: list) -> list[dict]:
     out = []
     for b, p in enumerate(plist):
         if st[b]["stopped"]:
-            raise SafetyStop(f"run with mu = {p.mu}, sigma = {p.sigma}, seed {p.seed}: normal "
-                             f"a safety limit crossed at sample {int(st[b]['stopped'])} (torque, "
-                             f"normal force, speed or reach)")
+            why = (f"run with mu = {p.mu}, sigma = {p.sigma}, seed {p.seed}: a safety limit "
+                   f"crossed at sample {int(st[b]['stopped'])} (torque, normal force, speed or "
+                   f"reach)")
+            if stops == "raise":
+                raise SafetyStop(why)
+            out.append(S.stopped(p.as_dict(), int(st[b]["stopped"]), why, wall))
+            continue
         out.append(S.summarize(p.as_dict(), [h.as_dict() for h in gas[b].history], x1_true[b],
                                x1d, fn_true[b], wall, samples))
     return out

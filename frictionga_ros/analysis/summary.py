@@ -44,6 +44,18 @@ def summarize(params: dict[str, Any], generations: list[dict], x1: np.ndarray, x
     }
 
 
+def stopped(params: dict[str, Any], sample: int, why: str, wall_s: float) -> dict[str, Any]:
+    """The summary of a run that a safety stop ended at ``sample``: its metrics NaN (a sweep
+    records it and goes on), ``stopped`` and ``stop_reason`` saying where and why."""
+    nan = math.nan
+    return {"case": params["case"], "seed": params["seed"], "mu": params["mu"],
+            "sigma": params["sigma"], "samples": int(sample), "generations": [],
+            "delta_mu": nan, "delta_sigma": nan, "position_error_max": nan,
+            "position_error_rms": nan, "force_error_max": nan, "force_error_rms": nan,
+            "wall_s": float(wall_s), "params": params, "stopped": int(sample),
+            "stop_reason": why}
+
+
 def describe(s: dict[str, Any]) -> str:
     """A few lines for a person."""
     lines = [f"case {s['case']}  seed {s['seed']}  true mu = {s['mu']}  sigma = {s['sigma']}  "

@@ -1,12 +1,10 @@
 """``frictionga sweep table-iv``: the paper's Table IV, mu = 0.1 ... 1.0 with sigma = 2 mu, runs
-with seeds 1..R each, case 1's settings otherwise, through the batch engine on every core."""
+with seeds 1..R each, case 1's settings otherwise: a preset of ``frictionga sweep grid``
+(analysis/grid.py: resumable, Parquet, local cores or a Dask cluster)."""
 from __future__ import annotations
 
 import json
-import os
-import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from multiprocessing import get_context
+import sys
 from pathlib import Path
 
 from ..core import params as P
@@ -28,44 +26,29 @@ PAPER_TABLE_IV = {
 }
 
 
-def sweep_params(mus, runs: int, overrides: dict, sigma_per_mu: float = 2.0) -> list[list]:
-    """One list of Params per friction pair (sigma = sigma_per_mu * mu): seeds 1..runs."""
-    return [[P.load_case("case1", {**overrides, "mu": mu, "sigma": round(sigma_per_mu * mu, 10),
-                                   "seed": seed}) for seed in range(1, runs + 1)] for mu in mus]
+def table_iv_grid(mus, runs: int, overrides: dict, sigma_per_mu: float = 2.0):
+    """Table IV as a grid: the pairs (mu, sigma_per_mu * mu) x seeds 1..runs, case 1."""
+    from .grid import Dim, Grid
+    if runs < 1:
+        raise P.ParameterError("--runs must be at least 1")
+    pairs = [(P.SPECS["mu"].check(mu), P.SPECS["sigma"].check(round(sigma_per_mu * mu, 10)))
+             for mu in mus]
+    return Grid(["case1"], [Dim(("mu", "sigma"), pairs)], list(range(1, runs + 1)),
+                fixed=overrides)
 
 
-def _chunk(plist):
-    from .batch import run_batch
-    return run_batch(plist)
-
-
-def _warm() -> None:
-    """Compile the batch kernels once, before the workers fork."""
-    from .batch import run_batch
-    run_batch([P.load_case("case1", {"population": 2, "generations": 1})])
-
-
-def run_sweep(groups: list[list], workers: int = 0, progress: bool = True) -> list[list[dict]]:
-    workers = workers or os.cpu_count() or 1
-    _warm()
-    results: list = [None] * len(groups)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=sum(len(g) for g in groups), unit="run", desc="Table IV")
-    if workers == 1:
-        for i, g in enumerate(groups):
-            results[i] = _chunk(g)
-            bar and bar.update(len(g))
-    else:
-        with ProcessPoolExecutor(workers, mp_context=get_context("fork")) as pool:
-            futures = {pool.submit(_chunk, g): i for i, g in enumerate(groups)}
-            for f in as_completed(futures):
-                results[futures[f]] = f.result()
-                bar and bar.update(len(groups[futures[f]]))
-    if bar:
-        bar.close()
-    return results
+def summary_of(row: dict) -> dict:
+    """The summary.json schema of a stored run (its generations rebuilt from the store)."""
+    from .grid import METRICS
+    params = {k: row[k] for k in P.defaults() if k in row}
+    gens = [{"gen": i + 1, "mu": m, "sigma": s, "fitness": f} for i, (m, s, f) in
+            enumerate(zip(row["gen_mu"], row["gen_sigma"], row["gen_fitness"]))]
+    out = {"case": row["case"], "seed": row["seed"], "mu": row["mu"], "sigma": row["sigma"],
+           "samples": P.validate(params).samples, "generations": gens,
+           **{k: row[k] for k in METRICS}, "wall_s": row["wall_s"], "params": params}
+    if row["stopped"]:
+        out.update(stopped=row["stopped"], stop_reason=row["stop_reason"])
+    return out
 
 
 def table_markdown(rows: list[dict], runs: int) -> str:
@@ -99,26 +82,45 @@ def table_markdown(rows: list[dict], runs: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(args) -> int:
+def table_iv(args) -> int:
+    from . import grid as G
     overrides = dict(P.parse_assignment(s) for s in (args.set or []))
     mus = tuple(args.mu) if args.mu else MUS
-    if args.runs < 1:
-        raise P.ParameterError("--runs must be at least 1")
-    groups = sweep_params(mus, args.runs, overrides, args.sigma_per_mu)  # validates first
+    g = table_iv_grid(mus, args.runs, overrides, args.sigma_per_mu)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    results = run_sweep(groups, args.workers)
-    wall = time.perf_counter() - t0
-    rows = [{"mu": g[0].mu, "sigma": g[0].sigma,
-             "runs": [{"seed": p.seed, "delta_mu": s["delta_mu"], "delta_sigma": s["delta_sigma"],
-                       "summary": s} for p, s in zip(g, res)]} for g, res in zip(groups, results)]
+    res = G.run_grid(g, out, args.workers, args.scheduler, args.task_size,
+                     progress=not args.no_progress, desc="Table IV")
+    stored = {r["run_id"]: r for r in G.Store(out).read()}
+    rows = []
+    for mu, sigma in g.dims[0].values:
+        runs = [stored[G.run_id(d)] for d in g.runs() if d["mu"] == mu and d["sigma"] == sigma]
+        rows.append({"mu": mu, "sigma": sigma, "runs": [
+            {"seed": r["seed"], "delta_mu": r["delta_mu"], "delta_sigma": r["delta_sigma"],
+             "summary": summary_of(r)} for r in runs]})
     (out / "table_iv.json").write_text(json.dumps({"overrides": overrides, "runs": args.runs,
                                                    "rows": rows}, indent=1) + "\n")
     md = table_markdown(rows, args.runs)
     (out / "table_iv.md").write_text(md)
     print(md.split("| headline")[0].splitlines()[0])
     print("| headline" + md.split("| headline")[1])
-    print(f"{sum(len(g) for g in groups)} runs in {wall:.2f} s; wrote {out / 'table_iv.json'} "
-          f"and {out / 'table_iv.md'}")
+    print(G.summary_line(res, out))
+    print(f"wrote {out / 'table_iv.json'} and {out / 'table_iv.md'}")
     return 0
+
+
+def main(args) -> int:
+    from . import grid
+    if getattr(args, "scheduler", None) and args.workers:
+        raise P.ParameterError("--workers is for this machine's cores; with --scheduler the "
+                               "cluster's workers run the tasks")
+    try:
+        if args.which == "grid":
+            return grid.main(args)
+        if args.which == "table-iv":
+            return table_iv(args)
+        from . import study
+        return study.main(args)
+    except KeyboardInterrupt:
+        print(f"frictionga sweep: interrupted; every finished task is in {args.out}/runs; the "
+              f"same command resumes the sweep", file=sys.stderr)
+        return 130

@@ -1,0 +1,459 @@
+"""``frictionga sweep grid``: a cartesian grid of runs, resumable, stored in Parquet, on this
+machine's cores or on a Dask cluster.
+
+A grid is a list of dimensions, each a tuple of parameter names and the values they take
+together (``--set mu=0.1,0.2``: one name; ``--zip mu,sigma=0.1/0.2,0.2/0.4``: two names moving
+together, as Table IV's pairs), the cases, and the seeds. Every run of the product is
+validated before anything is written (a bad value stops the sweep with one error naming it).
+
+The store is a Parquet dataset folder, DIR/runs/, one file per finished task, written by the
+driver (never by a worker) through a temporary name and a rename, so that a file is either
+whole or absent. Each run has an id, the hash of its full parameter set; a sweep started again
+with the same command reads the ids already stored and runs only the others: each run is in
+the store exactly once, whatever stopped the sweep before (SIGINT, SIGKILL, a lost machine).
+DIR/sweep.json holds the grid; a different grid in the same DIR is refused.
+
+Tasks group runs that the batch engine can run together (``batch.batch_key``), at most
+``task_size`` runs each; runs it cannot take (other learners, a duration) run one by one
+through ``runner.run``. A run that crosses a safety limit is stored with ``stopped`` > 0 and
+NaN metrics; the sweep goes on.
+"""
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+import signal
+import sys
+import time
+import uuid
+from pathlib import Path
+from typing import Any, Iterable
+
+from ..core import params as P
+
+#: the store's format; a folder written by another version is refused
+FORMAT = 1
+#: summary metrics stored per run (summary.json's keys), then the per-generation estimates
+METRICS = ("delta_mu", "delta_sigma", "position_error_max", "position_error_rms",
+           "force_error_max", "force_error_rms")
+HISTORY = ("gen_mu", "gen_sigma", "gen_fitness")  # best-fit individual of each generation
+TASK_SIZE = 200
+
+
+class Dim:
+    """One dimension of the grid: ``names`` take ``values`` (tuples) together."""
+
+    def __init__(self, names: tuple[str, ...], values: list[tuple]):
+        self.names, self.values = names, values
+
+    def as_json(self) -> dict:
+        return {"names": list(self.names), "values": [list(v) for v in self.values]}
+
+
+def _check(name: str, raw: str, flag: str) -> Any:
+    spec = P.SPECS.get(name)
+    if spec is None:
+        raise P.ParameterError(f"{flag}: unknown parameter '{name}'; known parameters: "
+                               + ", ".join(sorted(P.SPECS)))
+    if spec.node_only or name in ("case", "seed"):
+        raise P.ParameterError(f"{flag}: '{name}' is not a parameter of a run that a grid "
+                               f"sweeps (use --case and --seeds)" if name in ("case", "seed")
+                               else f"{flag}: '{name}' is a node's own setting, not a "
+                               f"parameter of a run")
+    return spec.check(raw.strip())
+
+
+def parse_set(text: str) -> Dim:
+    """``NAME=V1,V2,...``."""
+    if "=" not in text:
+        raise P.ParameterError(f"--set takes NAME=V1,V2,..., got {text!r}")
+    name, raw = (t.strip() for t in text.split("=", 1))
+    items = [v for v in raw.split(",")]
+    if not raw or any(not v.strip() for v in items):
+        raise P.ParameterError(f"--set {name}: an empty value in {raw!r}")
+    return Dim((name,), [(_check(name, v, f"--set {name}"),) for v in items])
+
+
+def parse_range(text: str) -> Dim:
+    """``NAME=LO:HI:N``: N values from LO to HI, both included (N = 1: LO alone)."""
+    if "=" not in text or text.count(":") != 2:
+        raise P.ParameterError(f"--range takes NAME=LO:HI:N, got {text!r}")
+    name, raw = (t.strip() for t in text.split("=", 1))
+    lo_s, hi_s, n_s = raw.split(":")
+    try:
+        lo, hi, n = float(lo_s), float(hi_s), int(n_s)
+    except ValueError:
+        raise P.ParameterError(f"--range {name}={raw}: LO and HI must be numbers and N an "
+                               f"integer") from None
+    if n < 1:
+        raise P.ParameterError(f"--range {name}={raw}: N = {n} gives an empty range")
+    if hi < lo:
+        raise P.ParameterError(f"--range {name}={raw}: reversed (HI {hi} < LO {lo})")
+    if n > 1 and hi == lo:
+        raise P.ParameterError(f"--range {name}={raw}: LO = HI gives one value, not {n}")
+    spec = P.SPECS.get(name)
+    vals = [lo + (hi - lo) * i / (n - 1) if n > 1 else lo for i in range(n)]
+    if spec is not None and spec.kind is int:
+        if any(not float(v).is_integer() for v in vals):
+            raise P.ParameterError(f"--range {name}={raw}: '{name}' takes integers and the "
+                                   f"range's steps are not whole")
+        vals = [int(v) for v in vals]
+    else:
+        vals = [round(v, 12) for v in vals]  # 0.1 + 0.1 * 2 as 0.3, the value a user typed
+    return Dim((name,), [(_check(name, str(v), f"--range {name}"),) for v in vals])
+
+
+def parse_zip(text: str) -> Dim:
+    """``N1,N2=A1/B1,A2/B2,...``: the names take each tuple together."""
+    if "=" not in text:
+        raise P.ParameterError(f"--zip takes NAME1,NAME2=A1/B1,A2/B2,..., got {text!r}")
+    names_s, raw = (t.strip() for t in text.split("=", 1))
+    names = tuple(n.strip() for n in names_s.split(","))
+    if not raw:
+        raise P.ParameterError(f"--zip {names_s}: no values")
+    values = []
+    for item in raw.split(","):
+        parts = item.split("/")
+        if len(parts) != len(names):
+            raise P.ParameterError(f"--zip {names_s}: {item!r} has {len(parts)} values for "
+                                   f"{len(names)} names")
+        values.append(tuple(_check(n, v, f"--zip {names_s}") for n, v in zip(names, parts)))
+    return Dim(names, values)
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``A-B`` (both included) or ``A``."""
+    try:
+        a, _, b = text.partition("-")
+        lo, hi = int(a), int(b or a)
+    except ValueError:
+        raise P.ParameterError(f"--seeds takes A-B or A, got {text!r}") from None
+    if hi < lo:
+        raise P.ParameterError(f"--seeds {text}: reversed ({hi} < {lo})")
+    spec = P.SPECS["seed"]
+    spec.check(lo), spec.check(hi)
+    return list(range(lo, hi + 1))
+
+
+class Grid:
+    """The cases x dimensions x seeds of a sweep."""
+
+    def __init__(self, cases: list[str], dims: list[Dim], seeds: list[int],
+                 fixed: dict[str, Any] | None = None):
+        seen: dict[str, str] = {}
+        for d in dims:
+            for n in d.names:
+                if n in seen:
+                    raise P.ParameterError(f"parameter '{n}' is given twice ({seen[n]} and "
+                                           f"{'/'.join(d.names)})")
+                seen[n] = "/".join(d.names)
+        self.cases, self.dims, self.seeds = list(cases), dims, list(seeds)
+        self.fixed = dict(fixed or {})
+        self._base = {c: P.run_values(P.read_params_file(P.case_path(c))) for c in self.cases}
+
+    @property
+    def size(self) -> int:
+        return len(self.cases) * math.prod(len(d.values) for d in self.dims) * len(self.seeds)
+
+    def as_json(self) -> dict:
+        return {"format": FORMAT, "cases": self.cases, "dims": [d.as_json() for d in self.dims],
+                "seeds": [self.seeds[0], self.seeds[-1]] if self.seeds else [],
+                "fixed": self.fixed}
+
+    def runs(self) -> Iterable[dict]:
+        """Every run's full, validated parameter set (a plain dict), in grid order: a bad
+        combination raises ParameterError naming the run."""
+        for case in self.cases:
+            for combo in itertools.product(*(d.values for d in self.dims)):
+                over = dict(self.fixed)
+                for d, vals in zip(self.dims, combo):
+                    over.update(zip(d.names, vals))
+                for seed in self.seeds:
+                    values = {**self._base[case], **over, "seed": seed}
+                    try:
+                        yield P.validate(values).as_dict()
+                    except P.ParameterError as exc:
+                        raise P.ParameterError(f"case {case}, {over}, seed {seed}: {exc}") \
+                            from None
+
+
+def run_id(params: dict) -> str:
+    """The id of a run: a hash of its whole parameter set (equal sets, equal ids)."""
+    text = json.dumps(params, sort_keys=True, allow_nan=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+# ---------------------------------------------------------------------------------------------
+# the work of one task (runs in a worker: a process of this machine or a Dask worker)
+
+def run_task(plist: list[dict]) -> list[dict]:
+    """Store rows of the runs ``plist`` (full parameter dicts): one batch when the batch
+    engine takes them all (the planner groups them so), else one run after another."""
+    from .batch import batchable, run_batch
+    from . import runner, summary as S
+    from ..core.plant import SafetyStop
+    ps = [P.validate(d) for d in plist]
+    if all(batchable(p) for p in ps):
+        sums = run_batch(ps, stops="record")
+    else:
+        sums = []
+        for p in ps:
+            t0 = time.perf_counter()
+            try:
+                sums.append(runner.run(p).summary())
+            except SafetyStop as exc:
+                sums.append(S.stopped(p.as_dict(), -1, str(exc), time.perf_counter() - t0))
+    return [row(d, s) for d, s in zip(plist, sums)]
+
+
+def row(params: dict, s: dict) -> dict:
+    out = {"run_id": run_id(params), **params}
+    out.update({k: float(s[k]) for k in METRICS})
+    gens = s["generations"]
+    out["gen_mu"] = [float(g["mu"]) for g in gens]
+    out["gen_sigma"] = [float(g["sigma"]) for g in gens]
+    out["gen_fitness"] = [float(g["fitness"]) for g in gens]
+    out["stopped"] = int(s.get("stopped", 0))
+    out["stop_reason"] = s.get("stop_reason", "")
+    out["wall_s"] = float(s["wall_s"])
+    return out
+
+
+def _warm() -> None:
+    """Compile (or load from numba's cache) the batch kernels once, before workers fork."""
+    run_task([P.load_case("case1", {"population": 2, "generations": 1}).as_dict()])
+
+
+# ---------------------------------------------------------------------------------------------
+# the store
+
+def schema():
+    import pyarrow as pa
+    kinds = {bool: pa.bool_(), int: pa.int64(), float: pa.float64(), str: pa.string()}
+    fields = [pa.field("run_id", pa.string())]
+    fields += [pa.field(s.name, kinds[s.kind]) for s in P.rows()]
+    fields += [pa.field(k, pa.float64()) for k in METRICS]
+    fields += [pa.field(k, pa.list_(pa.float64())) for k in HISTORY]
+    fields += [pa.field("stopped", pa.int64()), pa.field("stop_reason", pa.string()),
+               pa.field("wall_s", pa.float64())]
+    return pa.schema(fields)
+
+
+class Store:
+    """DIR/sweep.json and the Parquet dataset DIR/runs/part-*.parquet."""
+
+    def __init__(self, out: Path):
+        self.out = Path(out)
+        self.dir = self.out / "runs"
+
+    def open(self, grid: Grid) -> None:
+        """Create the store for ``grid``, or check that the one in DIR is the same grid."""
+        spec = grid.as_json()
+        meta = self.out / "sweep.json"
+        if self.out.exists() and not self.out.is_dir():
+            raise P.ParameterError(f"--out {self.out} exists and is not a folder")
+        if meta.exists():
+            try:
+                old = json.loads(meta.read_text())
+            except (OSError, ValueError) as exc:
+                raise P.ParameterError(f"{meta} is not a sweep's description ({exc}); "
+                                       f"choose a new --out") from None
+            if old != json.loads(json.dumps(spec)):
+                raise P.ParameterError(f"{self.out} holds another sweep (its sweep.json differs "
+                                       f"from this command's grid); nothing changed there; "
+                                       f"choose a new --out or repeat that sweep's command")
+        elif self.out.exists() and any(self.out.iterdir()):
+            raise P.ParameterError(f"--out {self.out} is a folder with other files and no "
+                                   f"sweep.json; choose a new or empty --out")
+        self.dir.mkdir(parents=True, exist_ok=True)
+        if not meta.exists():
+            tmp = meta.with_name(".sweep.json.tmp")
+            tmp.write_text(json.dumps(spec, indent=1) + "\n")
+            os.replace(tmp, meta)
+        for stale in self.dir.glob(".tmp-*"):  # a write a kill interrupted: never renamed
+            stale.unlink()
+
+    def parts(self) -> list[Path]:
+        return sorted(self.dir.glob("part-*.parquet"))
+
+    def done_ids(self) -> set[str]:
+        import pyarrow.parquet as pq
+        ids: set[str] = set()
+        for part in self.parts():
+            col = pq.read_table(part, columns=["run_id"]).column("run_id").to_pylist()
+            dup = ids.intersection(col)
+            if dup:
+                raise RuntimeError(f"{part} repeats {len(dup)} runs already in the store "
+                                   f"(e.g. {sorted(dup)[0]}): the store is damaged")
+            ids.update(col)
+        return ids
+
+    def append(self, rows: list[dict]) -> Path:
+        """Write one finished task's rows as a new part file, whole or not at all."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+        table = pa.Table.from_pylist(rows, schema=schema())
+        name = f"part-{time.time_ns():020d}-{uuid.uuid4().hex[:8]}.parquet"
+        tmp = self.dir / f".tmp-{name}"
+        pq.write_table(table, tmp)
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, self.dir / name)
+        return self.dir / name
+
+    def read(self) -> list[dict]:
+        """Every stored row, in no particular order."""
+        import pyarrow.parquet as pq
+        rows: list[dict] = []
+        for part in self.parts():
+            rows += pq.read_table(part).to_pylist()
+        return rows
+
+
+def plan(runs: list[dict], task_size: int) -> list[list[dict]]:
+    """Tasks of at most ``task_size`` runs, each of runs that one batch can take together."""
+    from .batch import batch_key, batchable
+    groups: dict[tuple, list[dict]] = {}
+    for d in runs:
+        p = P.validate(d)
+        key = ("batch",) + batch_key(p) if batchable(p) else ("single", p.learner,
+                                                              p.population, p.generations)
+        groups.setdefault(key, []).append(d)
+    tasks = []
+    for g in groups.values():
+        tasks += [g[i:i + task_size] for i in range(0, len(g), task_size)]
+    return tasks
+
+
+# ---------------------------------------------------------------------------------------------
+# engines: this machine's cores, or a Dask cluster
+
+def _worker_init() -> None:
+    """A local worker: SIGINT is the driver's to handle; the worker dies with the driver
+    (a SIGKILL of the driver leaves no worker computing for nobody; Linux)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        import ctypes
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+
+
+def _local(tasks, workers: int):
+    """Yield each task's rows as it finishes, on ``workers`` forked processes."""
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from multiprocessing import get_context
+    if workers == 1:
+        for t in tasks:
+            yield run_task(t)
+        return
+    pool = ProcessPoolExecutor(workers, mp_context=get_context("fork"),
+                               initializer=_worker_init)
+    try:
+        futures = [pool.submit(run_task, t) for t in tasks]
+        for f in as_completed(futures):
+            yield f.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def connect(address: str, timeout: float = 10.0):
+    """A distributed.Client of the scheduler at ``address``, or one error naming it."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise P.ParameterError("--scheduler needs dask[distributed] (pip install "
+                               "'dask[distributed]')") from None
+    try:
+        return Client(address, timeout=timeout, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise P.ParameterError(f"--scheduler {address}: cannot reach a Dask scheduler there "
+                               f"within {timeout:.0f} s ({type(exc).__name__}: {exc})") from None
+
+
+def _dask(tasks, client, retries: int = 3):
+    """Yield each task's rows as it finishes on the cluster; a task whose worker died is run
+    again elsewhere (the scheduler's own rescheduling, and ``retries`` for errors)."""
+    from distributed import as_completed
+    futures = [client.submit(run_task, t, pure=False, retries=retries) for t in tasks]
+    try:
+        for f in as_completed(futures, loop=client.loop):
+            yield f.result()
+    finally:
+        client.cancel([f for f in futures if not f.done()])
+
+
+def run_grid(grid: Grid, out: Path, workers: int = 0, scheduler: str | None = None,
+             task_size: int = TASK_SIZE, progress: bool = True, desc: str = "sweep") -> dict:
+    """Run what the store in ``out`` lacks of ``grid``; the counts and the wall time."""
+    if task_size < 1:
+        raise P.ParameterError(f"--task-size {task_size}: must be at least 1")
+    if workers < 0:
+        raise P.ParameterError(f"--workers {workers}: must be 0 (every core) or more")
+    runs = list(grid.runs())  # every run validated before anything is written
+    ids = [run_id(d) for d in runs]
+    client = connect(scheduler) if scheduler else None
+    store = Store(out)
+    try:
+        store.open(grid)
+        done = store.done_ids()
+        todo = [d for d, i in zip(runs, ids) if i not in done]
+        unique = len(set(ids))
+        t0 = time.perf_counter()
+        tasks = plan(todo, task_size)
+        bar = None
+        if progress:
+            from tqdm import tqdm
+            bar = tqdm(total=unique, initial=unique - len({run_id(d) for d in todo}),
+                       unit="run", desc=desc, smoothing=0.05)
+        new = 0
+        try:
+            if client is None:
+                _warm()
+                engine = _local(tasks, workers or os.cpu_count() or 1)
+            else:
+                engine = _dask(tasks, client)
+            for rows in engine:
+                store.append(rows)
+                new += len(rows)
+                if bar is not None:
+                    bar.update(len(rows))
+        finally:
+            if bar is not None:
+                bar.close()
+        wall = time.perf_counter() - t0
+    finally:
+        if client is not None:
+            client.close()
+    return {"runs": unique, "new": new, "stored_before": unique - len(todo), "wall_s": wall,
+            "tasks": len(tasks), "parts": len(store.parts())}
+
+
+def summary_line(res: dict, out: Path) -> str:
+    rate = res["new"] / res["wall_s"] if res["wall_s"] > 0 and res["new"] else 0.0
+    return (f"{res['runs']} runs: {res['new']} run now in {res['wall_s']:.1f} s "
+            f"({rate:.1f} runs/s, {res['tasks']} tasks), {res['stored_before']} already in the "
+            f"store; {out / 'runs'} holds {res['parts']} Parquet files")
+
+
+def grid_from_args(args) -> Grid:
+    dims = [parse_set(t) for t in args.set or []]
+    dims += [parse_range(t) for t in args.range or []]
+    dims += [parse_zip(t) for t in args.zip or []]
+    cases = args.case or ["case1"]
+    for c in cases:
+        P.case_path(c)
+    return Grid(cases, dims, parse_seeds(args.seeds))
+
+
+def main(args) -> int:
+    grid = grid_from_args(args)
+    out = Path(args.out)
+    res = run_grid(grid, out, args.workers, args.scheduler, args.task_size,
+                   progress=not args.no_progress, desc="grid")
+    print(summary_line(res, out))
+    return 0
