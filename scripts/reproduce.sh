@@ -2,8 +2,9 @@
 # Reproduce the paper: the five cases and the no-compensation baseline through the node graph
 # with recording (a bag, figures and a summary each), the Table IV sweep in four variants
 # (E_t indexing paper/held x elitism off/on), case 2's noise with 0.1 % and 1 % on f_n
-# (5 seeds each), every learner compared on the same runs (frictionga compare), then
-# docs/results.md from those outputs.
+# (5 seeds each), every learner compared on the same runs (frictionga compare), the GA study
+# (frictionga sweep ga-study: 10,000 runs of the paper's GA over its settings, 200 of the
+# learners), then docs/results.md from those outputs.
 #
 #   scripts/reproduce.sh [OUTDIR]      (default runs/reproduce; it must not exist yet)
 set -euo pipefail
@@ -26,13 +27,15 @@ for v in "paper false" "held false" "paper true" "held true"; do
   name=$1_$([ "$2" = true ] && echo elite || echo noelite)
   echo "Table IV sweep: fitness_indexing=$1 elitism=$2" >&2
   frictionga sweep table-iv --out "$out/table_iv/$name" --set fitness_indexing=$1 --set elitism=$2 \
-    | grep -E "runs with|largest|median|runs in" | sed 's/^/      /' >&2
+    | grep -E "runs with|largest|median|run now in" | sed 's/^/      /' >&2
 done
 for fn in 0.001 0.01; do
   echo "Case 2 noise with noise_f_n = $fn, seeds 1-5" >&2
   frictionga sweep table-iv --out "$out/table_iv/noise_fn_$fn" --mu 0.5 --sigma-per-mu 4 \
-    --set noise_x1=0.001 --set noise_x1dot=0.005 --set noise_f_n=$fn | grep -E "runs in" | sed 's/^/      /' >&2
+    --set noise_x1=0.001 --set noise_x1dot=0.005 --set noise_f_n=$fn | grep -E "run now in" | sed 's/^/      /' >&2
 done
 echo "Learners compared (frictionga compare)" >&2
 frictionga compare --out "$out/compare" 2>/dev/null | grep -E "runs in" | sed 's/^/      /' >&2
+echo "The GA over its settings, and the learners over Table IV (frictionga sweep ga-study, 10,200 runs)" >&2
+frictionga sweep ga-study --out "$out/study" --no-progress | grep -E "run now in" | sed 's/^/      /' >&2
 frictionga results "$out" --out docs/results.md

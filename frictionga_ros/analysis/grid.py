@@ -313,9 +313,12 @@ class Store:
         return rows
 
 
-def plan(runs: list[dict], task_size: int) -> list[list[dict]]:
-    """Tasks of at most ``task_size`` runs, each of runs that one batch can take together."""
+def plan(runs: list[dict], task_size: int, min_tasks: int = 1) -> list[list[dict]]:
+    """Tasks of at most ``task_size`` runs, each of runs that one batch can take together;
+    smaller when that gives fewer than ``min_tasks`` tasks (so that every worker has work:
+    Table IV's 50 runs are one batch)."""
     from .batch import batch_key, batchable
+    task_size = max(1, min(task_size, math.ceil(len(runs) / max(min_tasks, 1))))
     groups: dict[tuple, list[dict]] = {}
     for d in runs:
         p = P.validate(d)
@@ -404,7 +407,9 @@ def run_grid(grid: Grid, out: Path, workers: int = 0, scheduler: str | None = No
         todo = [d for d, i in zip(runs, ids) if i not in done]
         unique = len(set(ids))
         t0 = time.perf_counter()
-        tasks = plan(todo, task_size)
+        slots = (sum(client.nthreads().values()) if client is not None
+                 else workers or os.cpu_count() or 1)
+        tasks = plan(todo, task_size, min_tasks=4 * slots)
         bar = None
         if progress:
             from tqdm import tqdm

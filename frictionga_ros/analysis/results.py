@@ -214,6 +214,12 @@ def write(rundir: Path, out: Path) -> None:
                   "`none` u = 0.", "", compare.markdown(rows["rows"], rows["wall_s"])]
         for fig in compare.figures(rows["rows"], figs):
             lines.append(f"![{fig.stem}](figures/{fig.name})")
+    study_md = rundir / "study" / "study.md"
+    if study_md.is_file():  # frictionga sweep ga-study: its own section, its figure
+        fig = rundir / "study" / "figures" / "ga_study.png"
+        if fig.is_file():
+            shutil.copyfile(fig, figs / fig.name)
+        lines += ["", study_md.read_text().rstrip("\n")]
     lines += ["", "## Where we differ from the paper, and why", ""]
     ev = evidence_figures(figs)
     lines += [
