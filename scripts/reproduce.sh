@@ -26,12 +26,12 @@ for v in "paper false" "held false" "paper true" "held true"; do
   set -- $v
   name=$1_$([ "$2" = true ] && echo elite || echo noelite)
   echo "Table IV sweep: fitness_indexing=$1 elitism=$2" >&2
-  frictionga sweep table-iv --out "$out/table_iv/$name" --set fitness_indexing=$1 --set elitism=$2 \
+  frictionga sweep table-iv --no-progress --out "$out/table_iv/$name" --set fitness_indexing=$1 --set elitism=$2 \
     | grep -E "runs with|largest|median|run now in" | sed 's/^/      /' >&2
 done
 for fn in 0.001 0.01; do
   echo "Case 2 noise with noise_f_n = $fn, seeds 1-5" >&2
-  frictionga sweep table-iv --out "$out/table_iv/noise_fn_$fn" --mu 0.5 --sigma-per-mu 4 \
+  frictionga sweep table-iv --no-progress --out "$out/table_iv/noise_fn_$fn" --mu 0.5 --sigma-per-mu 4 \
     --set noise_x1=0.001 --set noise_x1dot=0.005 --set noise_f_n=$fn | grep -E "run now in" | sed 's/^/      /' >&2
 done
 echo "Learners compared (frictionga compare)" >&2

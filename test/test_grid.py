@@ -127,6 +127,28 @@ def test_a_sweep_killed_mid_way_resumes_to_every_run_exactly_once(tmp_path):
     assert len(stored(out)) == 200
 
 
+def test_ctrl_c_stops_a_sweep_with_a_message_and_the_same_command_resumes_it(tmp_path):
+    out = tmp_path / "interrupted"
+    proc = subprocess.Popen(_sweep_cmd(out, "--workers", "2"), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for(lambda: len(list((out / "runs").glob("part-*"))) >= 5 or proc.poll() is not None,
+                 120, "five tasks stored")
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=30)
+    assert proc.returncode == 130, err
+    assert "interrupted; every finished task is in" in err and "Traceback" not in err
+    n = len(stored(out))
+    assert 5 <= n < 200
+    again = subprocess.run(_sweep_cmd(out), capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0 and f"{n} already in the store" in again.stdout
+    assert len(stored(out)) == 200 == len({json.loads(r)["run_id"] for r in stored(out)})
+
+
 def test_a_half_written_part_is_never_read(tmp_path):
     """A kill during a write leaves a .tmp- file (never renamed): the next start removes it
     and counts nothing from it."""
