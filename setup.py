@@ -32,6 +32,7 @@ setup(
         "tqdm>=4.60",
         "pyarrow>=14",  # the sweep store (Parquet)
         "dask[distributed]>=2024.1",  # sweeps on a cluster (and the `dask` command)
+        "mujoco>=3.1",  # the second plant (engine: mujoco)
     ],
     extras_require={
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-std-msgs", "ros-jazzy-sensor-msgs",

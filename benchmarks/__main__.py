@@ -1,4 +1,4 @@
-"""python -m benchmarks core|graph|sweep|soak|recorder [--repeat N] [--samples N] [--minutes M]"""
+"""python -m benchmarks core|graph|sweep|soak|recorder|mujoco [--repeat N] [--samples N] [--minutes M]"""
 from __future__ import annotations
 
 import argparse
@@ -8,7 +8,7 @@ import sys
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m benchmarks",
                                  description="speed benchmarks of frictionga_ros; print figures")
-    ap.add_argument("which", choices=["core", "graph", "sweep", "soak", "recorder"])
+    ap.add_argument("which", choices=["core", "graph", "sweep", "soak", "recorder", "mujoco"])
     ap.add_argument("--minutes", type=float, default=10.0, help="soak: simulated minutes")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--samples", type=int, default=0, help="graph: samples per run")
@@ -22,6 +22,8 @@ def main(args) -> int:
         from .graph import main as run
     elif args.which == "recorder":
         from .recorder import main as run
+    elif args.which == "mujoco":
+        from .mujoco import main as run
     elif args.which == "soak":
         from .graph import soak as run
     else:

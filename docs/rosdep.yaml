@@ -21,3 +21,7 @@ python3-dask-distributed-pip:
   ubuntu:
     pip:
       packages: ["dask[distributed]"]
+python3-mujoco-pip:
+  ubuntu:
+    pip:
+      packages: [mujoco]

@@ -205,7 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
     ur.add_argument("--set", action="append", metavar="NAME=VALUE")
     ur.set_defaults(func=cmd_urdf)
     be = sub.add_parser("bench", help="speed benchmarks; print figures")
-    be.add_argument("which", choices=["core", "graph", "sweep", "soak", "recorder"])
+    be.add_argument("which", choices=["core", "graph", "sweep", "soak", "recorder", "mujoco"])
     be.add_argument("--minutes", type=float, default=10.0, help="soak: simulated minutes")
     be.add_argument("--repeat", type=int, default=5)
     be.add_argument("--samples", type=int, default=0, help="graph benchmark: samples per run")

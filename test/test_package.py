@@ -24,6 +24,7 @@ KEYS = {
     "urdf_parser_py": ("urdfdom_py", "urdf-parser-py"),
     "pyarrow": ("python3-pyarrow-pip", "pyarrow"),
     "distributed": ("python3-dask-distributed-pip", "dask"),
+    "mujoco": ("python3-mujoco-pip", "mujoco"),
 }
 
 

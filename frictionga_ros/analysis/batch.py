@@ -89,8 +89,10 @@ SHARED = ("population", "generations", "dt", "substeps", "duration", "compensati
 
 
 def batchable(p) -> bool:
-    """Whether the batch engine runs ``p``: a learning period (duration 0) of the paper's GA."""
-    return p.duration == 0.0 and p.compensation == "learner" and p.learner == "ga"
+    """Whether the batch engine runs ``p``: a learning period (duration 0) of the paper's GA
+    on the native plant."""
+    return (p.duration == 0.0 and p.compensation == "learner" and p.learner == "ga"
+            and p.engine == "native")
 
 
 def batch_key(p) -> tuple:
@@ -109,7 +111,7 @@ def run_batch(plist: list, stops: str = "raise") -> list[dict]:
     for p in plist:
         if not batchable(p):
             raise ValueError("the batch engine runs learning periods (duration 0) of the paper's "
-                             "learner ga")
+                             "learner ga on the native plant")
         for f in SHARED:
             if getattr(p, f) != getattr(p0, f):
                 raise ValueError(f"runs of one batch must share '{f}'")

@@ -17,7 +17,7 @@ import numpy as np
 from . import summary
 from ..core.controller import Controller
 from ..core.learner import make_learner
-from ..core.plant import Plant
+from ..core.plant import make_plant
 from ..core.task import desired_motion
 
 TRACE_FIELDS = ("t", "x1", "x1d", "v", "f_n", "f_t", "f_n_measured", "u", "mu_e", "sigma_e",
@@ -52,7 +52,7 @@ def run(p, oracle: bool = False, progress: Callable[[int, int], None] | None = N
     compensation; nothing is learned).
     """
     start = time.perf_counter()
-    plant, controller, learner = Plant(p), Controller(p), make_learner(p)
+    plant, controller, learner = make_plant(p), Controller(p), make_learner(p)
     n = p.samples
     tr = {f: np.full(n + 1, np.nan) for f in TRACE_FIELDS}
     for k in range(n + 1):

@@ -93,6 +93,8 @@ COMPENSATIONS = ("learner", "none")
 LEARNERS = ("ga", "ga_regression", "rls", "adaptive")
 SELECTIONS = ("tournament", "roulette")
 INDEXINGS = ("paper", "held")
+ENGINES = ("native", "mujoco")
+MUJOCO_FRICTION = ("coulomb_viscous", "none")  # what the MuJoCo plant can apply
 
 NODES = ("plant", "controller", "learner", "recorder", "player")
 MAX_SAMPLES = 10_000_000  # samples of one run (5.6 h at 2 ms; its trace about 1 GB)
@@ -147,8 +149,22 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     _S("stick_velocity", 1e-4, "half width in m/s of the Karnopp stick band around v = 0", 0.0, 1.0,
        lo_open=True, takes=P_),
     # the plant's integrator and sensors
-    _S("substeps", 4, "RK4 steps per sample in the plant (the torque is held over the sample)", 1,
-       1000, takes=P_),
+    _S("engine", "native", "the plant's simulator: native (the constrained dynamics, RK4) or "
+       "mujoco (MuJoCo's arm pressing on a plane through its contact model: "
+       "core/mujoco_plant.py)", choices=ENGINES, takes=P_),
+    _S("substeps", 4, "integration steps per sample in the plant (RK4 steps, or MuJoCo steps of "
+       "dt / substeps); the torque is held over the sample", 1, 1000, takes=P_),
+    _S("mujoco_cone", "elliptic", "engine mujoco: the friction cone (elliptic: Coulomb's; "
+       "pyramidal: its facets)", choices=("elliptic", "pyramidal"), takes=P_),
+    _S("mujoco_impratio", 10.0, "engine mujoco: impratio, the friction constraint's stiffness "
+       "relative to the normal one (higher: less creep while sticking)", 1.0, 1000.0,
+       takes=P_),
+    _S("mujoco_timeconst", 0.02, "engine mujoco: the contact's solref time constant in s "
+       "(critically damped; MuJoCo's default; at least 2 MuJoCo steps)", 0.0, 1.0,
+       lo_open=True, takes=P_),
+    _S("mujoco_timeconst_friction", 1.0, "engine mujoco: solreffriction's time constant in s, "
+       "the friction dimensions' own (elliptic cone): stiffer friction references make the "
+       "sliding contact hop (docs/mujoco.md)", 0.0, 10.0, lo_open=True, takes=P_),
     _S("noise_x1", 0.0, "measurement noise amplitude on x1 (uniform, zero mean; case 2: 0.001)",
        0.0, 1.0, takes=P_),
     _S("noise_x1dot", 0.0, "measurement noise amplitude on x1dot (case 2: 0.005)", 0.0, 1.0,
@@ -338,6 +354,10 @@ def validate(values: dict[str, Any], node: str | None = None) -> Params:
                 raise ParameterError(f"{what} = {n:,} samples is more than a run may hold "
                                      f"({MAX_SAMPLES:,}); lower 'duration', 'population' or "
                                      f"'generations', or raise 'dt'")
+    if out.get("engine") == "mujoco" and out["friction_model"] not in MUJOCO_FRICTION:
+        raise ParameterError(f"parameter 'friction_model' = {out['friction_model']!r} is not "
+                             f"available with engine mujoco: it takes "
+                             f"{' or '.join(MUJOCO_FRICTION)}")
     if "surface_x2" in out:
         reach = out["l1"] + out["l2"]
         if out["surface_x2"] >= reach:

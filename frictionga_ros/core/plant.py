@@ -194,6 +194,10 @@ class Plant:
     def t(self) -> float:
         return self.k * self.dt
 
+    def true_joint_state(self) -> tuple[float, float, float, float]:
+        """The joint state of the true (x1, v), without noise: (q1, q2, qd1, qd2)."""
+        return surface_joint_state(self.x1, self.v, self.robot)
+
     def _noise(self, k: int) -> list[float]:
         """Row k of the run's noise stream uniform(-1, 1, (S, 3)), drawn in blocks."""
         while k >= self._xi_base + len(self._xi):
@@ -240,3 +244,11 @@ class Plant:
         self.x1, self.v, self.f_t, self.f_n = x1, v, f_t, f_n
         self._seen = tuple(state[4:])
         self.k += 1
+
+
+def make_plant(p):
+    """The plant of ``p.engine``: this module's Plant (native) or mujoco_plant.MujocoPlant."""
+    if getattr(p, "engine", "native") == "mujoco":
+        from .mujoco_plant import MujocoPlant
+        return MujocoPlant(p)
+    return Plant(p)

@@ -12,7 +12,6 @@ from std_msgs.msg import String
 
 from ..core import description
 from ..core import plant as core
-from ..core.model import surface_joint_state
 from . import base
 from . import messages as msg
 from .. import topics as T
@@ -23,7 +22,7 @@ class PlantNode(base.GraphNode):
 
     def __init__(self):
         super().__init__()
-        self.plant = core.Plant(self.p)
+        self.plant = core.make_plant(self.p)
         self.pub_js = self.publisher(T.JOINT_STATES)
         self.pub_wrench = self.publisher(T.CONTACT_WRENCH)
         self.pub_clock = self.publisher(T.CLOCK)
@@ -84,7 +83,7 @@ class PlantNode(base.GraphNode):
         self.pub_js.publish(js)
         self.pub_wrench.publish(wrench)
         self.pub_clock.publish(msg.clock(k, dt))
-        q1, q2, qd1, qd2 = surface_joint_state(plant.x1, plant.v, plant.robot)
+        q1, q2, qd1, qd2 = plant.true_joint_state()
         self.pub_true_js.publish(msg.joint_state(k, dt, (q1, q2), (qd1, qd2), plant.tau))
         self.pub_true_wrench.publish(msg.wrench(k, dt, plant.f_t, plant.f_n))
         if self.tf:

@@ -1,0 +1,52 @@
+"""The MuJoCo plant (docs/mujoco.md): its contact under the controller alone (case 1 without
+compensation, 10 s) for several contact settings, and its speed against the native plant."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from frictionga_ros.analysis import runner
+from frictionga_ros.core import params as P
+from frictionga_ros.core.controller import Controller
+from frictionga_ros.core.plant import make_plant
+
+VARIANTS = ((0.002, 0.002), (0.002, 0.2), (0.005, 0.5), (0.02, 1.0))
+
+
+def contact(over: dict) -> str:
+    p = P.load_case("case1", {"compensation": "none", "duration": 10.0, "engine": "mujoco",
+                              "max_normal_force": 1e5, **over})
+    plant, ctl = make_plant(p), Controller(p)
+    fn, v, ft = (np.zeros(p.samples) for _ in range(3))
+    for k in range(p.samples):
+        m = plant.measure()
+        cmd = ctl.command(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, 0.0)
+        plant.step(cmd.tau1, cmd.tau2)
+        fn[k], v[k], ft[k] = plant.f_n, plant.v, plant.f_t
+    on = fn != 0.0
+    sl = on & (np.abs(v) > 0.01)
+    ratio = np.abs(ft[sl] + p.sigma * v[sl]) / (p.mu * np.abs(fn[sl]))
+    lo, hi = np.percentile(fn[on], [1, 99])
+    return (f"samples without contact {int((~on).sum())} of {p.samples}; f_n p1..p99 "
+            f"{lo:.1f} .. {hi:.1f} N (min {fn.min():.1f}); sliding |f_t + sigma v| / (mu |f_n|) "
+            f"median {np.median(ratio):.3f}, p5 {np.percentile(ratio, 5):.3f}")
+
+
+def main(args) -> int:
+    for tc, tf in VARIANTS:
+        print(f"mujoco_timeconst {tc}, mujoco_timeconst_friction {tf}: "
+              + contact({"mujoco_timeconst": tc, "mujoco_timeconst_friction": tf}))
+    for engine, over in (("native", {}), ("mujoco", {}), ("mujoco", {"substeps": 1})):
+        p = P.load_case("case1", {"engine": engine, **over})
+        runner.run(p)
+        best = min(_timed(p) for _ in range(args.repeat))
+        print(f"case 1 in process, engine {engine} {over or ''}: best of {args.repeat} "
+              f"{best:.3f} s ({p.samples / best:,.0f} samples/s)")
+    return 0
+
+
+def _timed(p) -> float:
+    t0 = time.perf_counter()
+    runner.run(p)
+    return time.perf_counter() - t0

@@ -1,0 +1,201 @@
+"""A second, independent plant: the arm and the surface simulated by MuJoCo (``engine: mujoco``).
+
+The native plant (plant.py) integrates the constrained dynamics with the same robot model the
+controller uses. This one does not share it: MuJoCo integrates the two-joint arm of
+:func:`description.mjcf` (generated from the same parameter table) with its own contact
+model, so the end effector presses on the plane through a soft contact (it may sink in or
+lift off a little: measured, see docs) and slides with MuJoCo's contact friction.
+
+- Coulomb part: MuJoCo's contact friction, coefficient mu, elliptic cone by default (the
+  Coulomb cone itself; the pyramidal cone approximates it by facets); impratio 10 makes the
+  friction constraint stiffer than the normal one, so that a sticking contact creeps less.
+- Viscous part: -sigma v applied at the contact point as an external force (MuJoCo has no
+  viscous contact friction), v the end effector's velocity along x1 at the start of the
+  sample, held over the sample as the torque is (explicit), while in contact.
+- The torque is held over the sample (the motors' ctrl) for ``substeps`` MuJoCo steps of
+  dt / substeps each (the implicitfast integrator, the Newton solver).
+- Measured: the joint state from MuJoCo's qpos and qvel; f_n the x2 component of the contact
+  force on the end effector (MuJoCo's, the last step of the sample; 0 without contact).
+  Noise (case 2), as in the native plant, on x1, x1dot and f_n: the joint state moves by
+  J^-1 (dx1, 0) and J^-1 (dv, 0), the first-order equivalent of the native plant's exact
+  re-projection onto the surface.
+- True values for the ground-truth topics and the summary: x1 and v of the end effector, f_t
+  the friction along x1 on it (contact tangential force plus the viscous force), f_n.
+
+Friction models other than coulomb_viscous and none are refused with engine mujoco (the
+Stribeck and position-dependent terms would have to be explicit forces near v = 0).
+"""
+from __future__ import annotations
+
+from math import isfinite
+
+import numpy as np
+
+from .description import END, TIP_RADIUS, mjcf
+from .model import jacobian, robot_record, surface_joint_state, task_state
+from .params import MUJOCO_FRICTION as ENGINE_FRICTION, ParameterError
+from .plant import Measurement, SafetyStop, initial_x1
+
+
+def _mujoco():
+    try:
+        import mujoco
+    except ImportError:
+        raise ParameterError("parameter 'engine' = 'mujoco' needs the mujoco package "
+                             "(pip install mujoco)") from None
+    return mujoco
+
+
+class MujocoPlant:
+    """The arm on the surface in MuJoCo, stepped one sample at a time; the interface of
+    plant.Plant (measure, step, k, t, x1, v, f_t, f_n, tau, true_joint_state)."""
+
+    NOISE_BLOCK = 1024
+
+    def __init__(self, p):
+        if p.friction_model not in ENGINE_FRICTION:
+            raise ParameterError(f"parameter 'friction_model' = {p.friction_model!r} is not "
+                                 f"available with engine mujoco: it takes "
+                                 f"{' or '.join(ENGINE_FRICTION)}")
+        mj = _mujoco()
+        self.mj = mj
+        self.p = p
+        self.robot = robot_record(p)
+        self.dt, self.substeps = float(p.dt), int(p.substeps)
+        self.model = mj.MjModel.from_xml_string(mjcf(p))
+        self.data = mj.MjData(self.model)
+        self.sigma = p.sigma if p.friction_model != "none" else 0.0
+        self._site = mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_SITE, END)
+        self._tip = mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_GEOM, "tip")
+        self._body = self.model.geom_bodyid[self._tip]
+        self._jacp = np.zeros((3, self.model.nv))
+        self._force6 = np.zeros(6)
+        self._force, self._torque, self._point = np.zeros(3), np.zeros(3), np.zeros(3)
+        self.rng = np.random.default_rng([p.seed, 1])
+        self._xi, self._xi_base = [], 0
+        self._seen = None
+        self.k = 0
+        x1 = initial_x1(p)
+        q1, q2, _, _ = surface_joint_state(x1, 0.0, self.robot)
+        self.data.qpos[:] = (q1, q2)
+        self.data.qvel[:] = 0.0
+        mj.mj_forward(self.model, self.data)
+        self.tau = (0.0, 0.0)
+        self._read()
+
+    # -- the state -------------------------------------------------------------------------
+
+    @property
+    def t(self) -> float:
+        return self.k * self.dt
+
+    def _contact(self) -> tuple[float, float, float]:
+        """(f_x, f_z, penetration) of the contact on the end effector, world frame, N and m
+        (0, 0, -distance) without contact)."""
+        d, mj = self.data, self.mj
+        fx = fz = 0.0
+        depth = None
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if self._tip not in (c.geom1, c.geom2):
+                continue
+            mj.mj_contactForce(self.model, d, i, self._force6)
+            frame = c.frame.reshape(3, 3)
+            world = frame.T @ self._force6[:3]  # the force of geom1 on geom2, world frame
+            if c.geom1 == self._tip:
+                world = -world
+            fx += world[0]
+            fz += world[2]
+            depth = -c.dist if depth is None else max(depth, -c.dist)
+        return fx, fz, (depth if depth is not None else 0.0)
+
+    def _tip_velocity(self) -> tuple[float, float]:
+        self.mj.mj_jacSite(self.model, self.data, self._jacp, None, self._site)
+        v = self._jacp @ self.data.qvel
+        return float(v[0]), float(v[2])
+
+    def _read(self) -> None:
+        # the end effector's task state by eqs 21-22 from MuJoCo's joint state (equal to
+        # MuJoCo's site position up to rounding; so that a report that computes x1 from the
+        # recorded true joint state gives the in-process numbers bit for bit)
+        self.x1, self.x2, self.v, self.vz = task_state(*self.true_joint_state(), self.robot)
+        fx, fz, self.penetration = self._contact()
+        self.f_n = fz
+        self.f_t = fx - self.sigma * self.v if fz != 0.0 else 0.0
+
+    def true_joint_state(self) -> tuple[float, float, float, float]:
+        q, qd = self.data.qpos, self.data.qvel
+        return float(q[0]), float(q[1]), float(qd[0]), float(qd[1])
+
+    # -- sensors ---------------------------------------------------------------------------
+
+    def _noise(self, k: int) -> list[float]:
+        while k >= self._xi_base + len(self._xi):
+            self._xi_base += len(self._xi)
+            self._xi = self.rng.uniform(-1.0, 1.0, (self.NOISE_BLOCK, 3)).tolist()
+        return self._xi[k - self._xi_base]
+
+    def _measure(self, xi) -> tuple:
+        p = self.p
+        q1, q2, qd1, qd2 = self.true_joint_state()
+        s0, s1, s2 = ((abs(self.x1), abs(self.v), abs(self.f_n)) if p.noise_relative
+                      else (1.0, 1.0, 1.0))
+        dx, dv = p.noise_x1 * s0 * xi[0], p.noise_x1dot * s1 * xi[1]
+        if dx or dv:
+            j11, j12, j21, j22 = jacobian(q1, q2, self.robot)
+            det = j11 * j22 - j12 * j21
+            q1, q2 = q1 + dx * j22 / det, q2 - dx * j21 / det
+            qd1, qd2 = qd1 + dv * j22 / det, qd2 - dv * j21 / det
+        return q1, q2, qd1, qd2, self.f_n + p.noise_f_n * s2 * xi[2]
+
+    def measure(self) -> Measurement:
+        if self._seen is None:
+            self._seen = self._measure(self._noise(self.k))
+        q1, q2, qd1, qd2, f_n = self._seen
+        return Measurement(self.k, self.t, q1, q2, qd1, qd2, f_n)
+
+    # -- one sample ------------------------------------------------------------------------
+
+    def step(self, tau1: float, tau2: float) -> None:
+        """Hold (tau1, tau2) N m over sample k: ``substeps`` MuJoCo steps, each with the
+        viscous force at the contact point; the safety limits of plant.Plant.step."""
+        if not (isfinite(tau1) and isfinite(tau2)):
+            raise ValueError(f"non-finite torque ({tau1}, {tau2}) refused at sample {self.k}")
+        p, mj, m, d = self.p, self.mj, self.model, self.data
+        if max(abs(tau1), abs(tau2)) > p.max_torque:
+            raise SafetyStop(f"torque command ({tau1:.6g}, {tau2:.6g}) N m beyond max_torque = "
+                             f"{p.max_torque} N m at sample {self.k} (t = {self.t:.3f} s)")
+        saved = (d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.time)
+        d.ctrl[:] = (float(tau1), float(tau2))
+        # the viscous force -sigma v at the contact point, from the state at the start of the
+        # sample, held over the sample as the torque is
+        d.qfrc_applied[:] = 0.0
+        if self.sigma and self.f_n != 0.0:
+            self._force[0] = -self.sigma * self.v
+            self._point[:] = d.site_xpos[self._site]
+            self._point[2] += TIP_RADIUS
+            mj.mj_applyFT(m, d, self._force, self._torque, self._point, self._body,
+                          d.qfrc_applied)
+        mj.mj_step(m, d, nstep=self.substeps)
+        mj.mj_forward(m, d)  # contacts and their forces at the end of the sample
+        warn = d.warning[mj.mjtWarning.mjWARN_BADQACC].number
+        self._read()
+        bad = ""
+        if warn or not np.all(np.isfinite(d.qacc)):
+            bad = f"the MuJoCo integration failed at sample {self.k}"
+        elif not abs(self.f_n) <= p.max_normal_force:
+            bad = (f"normal force |f_n| = {abs(self.f_n):.1f} N exceeds max_normal_force = "
+                   f"{p.max_normal_force} N at sample {self.k + 1} "
+                   f"(t = {(self.k + 1) * self.dt:.3f} s)")
+        elif not (abs(self.v) <= p.max_speed and abs(self.x1) < p.l1 + p.l2):
+            bad = (f"end effector at x1 = {self.x1:.4g} m, v = {self.v:.4g} m/s beyond "
+                   f"max_speed = {p.max_speed} m/s or the reach l1 + l2 at sample {self.k + 1}")
+        if bad:
+            d.qpos[:], d.qvel[:], d.qacc_warmstart[:], d.time = saved
+            mj.mj_forward(m, d)
+            self._read()
+            raise SafetyStop(bad + ": stopped")
+        self.tau = (float(tau1), float(tau2))
+        self._seen = None
+        self.k += 1
+        self._seen = self._measure(self._noise(self.k))

@@ -1,0 +1,91 @@
+"""The MuJoCo plant (issue 15): the same controller and learners in front of a plant that is
+not their own model. Bounds are what was measured (docs/mujoco.md), with a margin."""
+import json
+
+import numpy as np
+import pytest
+
+from frictionga_ros.analysis import runner
+from frictionga_ros.cli import main
+from frictionga_ros.core import params as P
+from frictionga_ros.core.mujoco_plant import MujocoPlant
+from frictionga_ros.core.plant import Plant
+
+from conftest import case, node_logs, run_case
+
+
+def _run(**over):
+    return runner.run(case(engine="mujoco", **over))
+
+
+def test_without_friction_the_computed_torque_law_tracks_x1d_on_mujoco():
+    """No friction, no compensation: the controller's model against MuJoCo's arm."""
+    r = _run(friction_model="none", compensation="none", duration=4.0)
+    err = np.abs(r.trace["x1"] - r.trace["x1d"])
+    assert err.max() < 2e-3  # m
+    f = np.abs(np.abs(r.trace["f_n"][1:]) - 10.0)
+    assert np.median(f) < 0.5  # N, once pressing
+
+
+def test_with_friction_and_no_compensation_the_error_grows_as_in_the_native_plant():
+    over = dict(compensation="none", duration=10.0)
+    mj = runner.run(case(engine="mujoco", **over)).summary()["position_error_max"]
+    native = runner.run(case(**over)).summary()["position_error_max"]
+    assert native / 3 < mj < native * 3, (mj, native)
+
+
+def test_the_end_effector_stays_on_the_plane():
+    """Penetration and lift-off over a learning run of case 1 (the paper's GA acting)."""
+    p = case(engine="mujoco", population=20, generations=20)
+    plant = MujocoPlant(p)
+    from frictionga_ros.core.controller import Controller
+    from frictionga_ros.core.learner import make_learner
+    ctl, learner = Controller(p), make_learner(p)
+    x2 = []
+    for k in range(p.samples):
+        m = plant.measure()
+        out = learner.step(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, m.f_n)
+        cmd = ctl.command(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, out.u)
+        plant.step(cmd.tau1, cmd.tau2)
+        x2.append(plant.x2 - p.surface_x2)
+    x2 = np.array(x2)
+    assert x2.max() < 1e-3 and x2.min() > -1e-3, (x2.min(), x2.max())
+
+
+def test_the_mujoco_run_is_deterministic_and_the_papers_ga_finds_mu():
+    """Case 1 on MuJoCo with the paper's GA (seed 0), twice: the same generations; mu found
+    within 20 % (measured: delta_mu 0.063, delta_sigma 1.90; seeds 2-4: 0.012-0.016; seed 1
+    ends in a safety stop, docs/mujoco.md)."""
+    a = _run().summary()
+    b = _run().summary()
+    assert a["generations"] == b["generations"]
+    assert a["delta_mu"] < 0.1
+
+
+def test_the_graph_on_mujoco_equals_the_in_process_run_bit_for_bit(tmp_path):
+    """scripts/run_case.sh with -p engine:=mujoco (the plant node's only change) against
+    runner.run: every metric of the summary from the bag equal."""
+    out = tmp_path / "mujoco"
+    proc = run_case(["case1", out, "0", "--", "-p", "engine:=mujoco", "-p", "duration:=2.0"])
+    assert proc.returncode == 0, proc.stdout + proc.stderr + node_logs(out)
+    s = json.loads((out / "summary.json").read_text())
+    lib = runner.run(case(engine="mujoco", duration=2.0, seed=0)).summary()
+    assert s["params"]["engine"] == "mujoco"
+    for key in ("generations", "delta_mu", "delta_sigma", "position_error_max",
+                "position_error_rms", "force_error_max", "force_error_rms"):
+        assert s[key] == lib[key], key
+
+
+def test_friction_models_the_mujoco_plant_cannot_apply_are_refused(tmp_path, capsys):
+    with pytest.raises(P.ParameterError, match="not available with engine mujoco"):
+        MujocoPlant(case(engine="mujoco", friction_model="stribeck"))
+    assert main(["sim", "--case", "case3", "--set", "engine=mujoco", "--out",
+                 str(tmp_path / "x")]) == 2
+    assert "friction_model" in capsys.readouterr().err
+
+
+def test_the_native_plant_reports_its_true_joint_state_as_the_mujoco_one_does():
+    p = case()
+    for plant in (Plant(p), MujocoPlant(case(engine="mujoco"))):
+        q = plant.true_joint_state()
+        assert len(q) == 4 and all(np.isfinite(q))
