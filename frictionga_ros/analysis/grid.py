@@ -25,6 +25,7 @@ import itertools
 import json
 import math
 import os
+import re
 import signal
 import sys
 import time
@@ -204,8 +205,10 @@ def run_task(plist: list[dict]) -> list[dict]:
             t0 = time.perf_counter()
             try:
                 sums.append(runner.run(p).summary())
-            except SafetyStop as exc:
-                sums.append(S.stopped(p.as_dict(), -1, str(exc), time.perf_counter() - t0))
+            except SafetyStop as exc:  # its message names the sample ("at sample K")
+                at = re.search(r"at sample (\d+)", str(exc))
+                sums.append(S.stopped(p.as_dict(), int(at.group(1)) if at else -1, str(exc),
+                                      time.perf_counter() - t0))
     return [row(d, s) for d, s in zip(plist, sums)]
 
 
