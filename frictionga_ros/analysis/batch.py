@@ -90,9 +90,9 @@ SHARED = ("population", "generations", "dt", "substeps", "duration", "compensati
 
 def batchable(p) -> bool:
     """Whether the batch engine runs ``p``: a learning period (duration 0) of the paper's GA
-    on the native plant."""
+    on the native plant, without LuGre friction (whose bristle state the batch has not)."""
     return (p.duration == 0.0 and p.compensation == "learner" and p.learner == "ga"
-            and p.engine == "native")
+            and p.engine == "native" and p.friction_model != "lugre")
 
 
 def batch_key(p) -> tuple:

@@ -10,6 +10,10 @@ with c the Coulomb coefficient and r the velocity-dependent rest; they differ in
 - ``stribeck`` (eq 13): c = mu, r = sigma |v| + c1 exp(-(|v|/c2)^c3).
 - ``position_dependent`` (case 5): c = mu (1 + a sin(2 pi x1/lambda)), r = sigma |v| (1 + same).
 - ``none``: a frictionless surface.
+- ``lugre``: not of this form: the dynamic LuGre model (Canudas de Wit et al. 1995) with its
+  bristle state z, :func:`lugre_zdot` and :func:`lugre_force`; the plant integrates z with
+  x1 and v. Its levels Fc, Fs are forces in N (the model's own form), not coefficients of
+  |f_n|, and there is no separate static friction: sticking is the bristles' presliding.
 
 Static friction (eq 10) is resolved by the plant, which knows the applied force; its limit is
 f_max = f_max_ratio * c(x1) * |f_n|. A model is a record ``fp`` of dtype :data:`FRICTION`
@@ -27,9 +31,12 @@ from .params import FRICTION_MODELS
 FRICTION = np.dtype([("model", np.int64), ("mu", np.float64), ("sigma", np.float64),
                      ("c1", np.float64), ("c2", np.float64), ("c3", np.float64),
                      ("position_variation", np.float64), ("position_wavelength", np.float64),
-                     ("f_max_ratio", np.float64), ("stick_velocity", np.float64)])
-NONE, COULOMB_VISCOUS, STRIBECK, POSITION_DEPENDENT = range(4)
-assert FRICTION_MODELS == ("none", "coulomb_viscous", "stribeck", "position_dependent")
+                     ("f_max_ratio", np.float64), ("stick_velocity", np.float64),
+                     ("lugre_sigma0", np.float64), ("lugre_sigma1", np.float64),
+                     ("lugre_sigma2", np.float64), ("lugre_fc", np.float64),
+                     ("lugre_fs", np.float64), ("lugre_vs", np.float64)])
+NONE, COULOMB_VISCOUS, STRIBECK, POSITION_DEPENDENT, LUGRE = range(5)
+assert FRICTION_MODELS == ("none", "coulomb_viscous", "stribeck", "position_dependent", "lugre")
 
 
 def friction_record(p, model: str | None = None):
@@ -37,7 +44,8 @@ def friction_record(p, model: str | None = None):
     name = p.friction_model if model is None else model
     return np.array([(FRICTION_MODELS.index(name), p.mu, p.sigma, p.stribeck_c1, p.stribeck_c2,
                       p.stribeck_c3, p.position_variation, p.position_wavelength, p.f_max_ratio,
-                      p.stick_velocity)], dtype=FRICTION)[0]
+                      p.stick_velocity, p.lugre_sigma0, p.lugre_sigma1, p.lugre_sigma2,
+                      p.lugre_fc, p.lugre_fs, p.lugre_vs)], dtype=FRICTION)[0]
 
 
 @jit
@@ -64,6 +72,26 @@ def sliding_friction(v, f_n, x1, fp):
     c, r = sliding_parts(abs(v), x1, fp)
     s = 1.0 if v > 0.0 else -1.0
     return -s * (c * abs(f_n) + r)
+
+
+@jit
+def lugre_g(absv, fp):
+    """g(v) = Fc + (Fs - Fc) exp(-(v/vs)^2) in N: the steady-state friction level."""
+    return fp.lugre_fc + (fp.lugre_fs - fp.lugre_fc) * exp(-(absv / fp.lugre_vs) ** 2)
+
+
+@jit
+def lugre_zdot(v, z, fp):
+    """dz/dt = v - sigma0 |v| z / g(v) in m/s, the bristle state's rate."""
+    return v - fp.lugre_sigma0 * abs(v) * z / lugre_g(abs(v), fp)
+
+
+@jit
+def lugre_force(v, z, fp):
+    """f_t in N on the end effector: -(sigma0 z + sigma1 dz/dt + sigma2 v) (LuGre; the sign
+    of this project: friction opposes the motion, f_t < 0 for v > 0 at steady state)."""
+    return -(fp.lugre_sigma0 * z + fp.lugre_sigma1 * lugre_zdot(v, z, fp)
+             + fp.lugre_sigma2 * v)
 
 
 @jit

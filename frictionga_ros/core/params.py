@@ -88,7 +88,7 @@ class Spec:
         return value
 
 
-FRICTION_MODELS = ("none", "coulomb_viscous", "stribeck", "position_dependent")
+FRICTION_MODELS = ("none", "coulomb_viscous", "stribeck", "position_dependent", "lugre")
 COMPENSATIONS = ("learner", "none")
 LEARNERS = ("ga", "ga_regression", "rls", "adaptive")
 SELECTIONS = ("tournament", "roulette")
@@ -132,7 +132,8 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     _S("f_n_desired", 10.0, "desired normal force |f_n^d| in N pressed onto the surface (eq 24)",
        0.0, 1000.0, takes=CL),
     # the true friction of the plant, section 3.1
-    _S("friction_model", "coulomb_viscous", "friction of the plant's surface (section 3.1)",
+    _S("friction_model", "coulomb_viscous", "friction of the plant's surface (section 3.1; "
+       "lugre: the dynamic LuGre model, with its own parameters lugre_*, load-independent)",
        choices=FRICTION_MODELS, takes=P_),
     _S("mu", 0.5, "true Coulomb coefficient mu (eq 12), dimensionless", 0.0, 10.0, takes=P_),
     _S("sigma", 2.0, "true viscous coefficient sigma (eq 12) in N s/m", 0.0, 100.0, takes=P_),
@@ -144,6 +145,22 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        "with x1 (case 5)", 0.0, 1.0, takes=P_),
     _S("position_wavelength", 0.1, "wavelength in m along x1 of that variation (case 5)", 0.0, 100.0,
        lo_open=True, takes=P_),
+    # LuGre (Canudas de Wit, Olsson, Astrom & Lischinsky 1995, IEEE TAC 40(3) 419-425): the
+    # bristle state z, dz/dt = v - sigma0 |v| z / g(v), g(v) = Fc + (Fs - Fc) exp(-(v/vs)^2),
+    # f = sigma0 z + sigma1 dz/dt + sigma2 v. sigma0, sigma1, vs and Fs/Fc = 1.5 are that
+    # paper's values; Fc = 5 N and sigma2 = 2 N s/m are case 1's mu |f_n^d| and sigma
+    _S("lugre_sigma0", 1e5, "LuGre: bristle stiffness sigma0 in N/m (Canudas de Wit et al. 1995)",
+       0.0, 1e9, lo_open=True, takes=P_),
+    _S("lugre_sigma1", 316.2, "LuGre: bristle damping sigma1 in N s/m (sqrt(sigma0), ibid.)",
+       0.0, 1e6, takes=P_),
+    _S("lugre_sigma2", 2.0, "LuGre: viscous coefficient sigma2 in N s/m (case 1's sigma)", 0.0,
+       1000.0, takes=P_),
+    _S("lugre_fc", 5.0, "LuGre: Coulomb level Fc in N (case 1's mu |f_n^d| = 0.5 x 10 N)", 0.0,
+       1e4, lo_open=True, takes=P_),
+    _S("lugre_fs", 7.5, "LuGre: static (stiction) level Fs in N (1.5 Fc, ibid.)", 0.0, 1e4,
+       lo_open=True, takes=P_),
+    _S("lugre_vs", 0.001, "LuGre: Stribeck velocity vs in m/s (ibid.)", 0.0, 10.0, lo_open=True,
+       takes=P_),
     _S("f_max_ratio", 1.0, "static friction limit f_max = f_max_ratio * mu * |f_n| (eq 10)", 0.0,
        10.0, takes=P_),
     _S("stick_velocity", 1e-4, "half width in m/s of the Karnopp stick band around v = 0", 0.0, 1.0,

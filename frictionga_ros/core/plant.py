@@ -18,7 +18,7 @@ from math import isfinite, sqrt
 import numpy as np
 
 from ._jit import jit
-from .friction import FRICTION, friction_record, sliding_parts
+from .friction import FRICTION, friction_record, lugre_force, lugre_zdot, sliding_parts
 from .model import ROBOT, constrained_terms, cartesian_force, robot_record, surface_joint_state
 from .params import ParameterError
 
@@ -102,6 +102,42 @@ def integrate_sample(x1, v, tau1, tau2, dt, substeps, arm):
     return x1, v, f_t, f_n
 
 
+@jit
+def lugre_contact(x1, v, z, tau1, tau2, robot, fp):
+    """(x1ddot, f_t, f_n) with LuGre friction: f_t = lugre_force(v, z) is known from the state,
+    so eq 4 gives x1ddot and eq 5 f_n directly."""
+    q1, q2, qd1, qd2 = surface_joint_state(x1, v, robot)
+    m_t, m_n, h_t, h_n, j11, j12, j21, j22 = constrained_terms(q1, q2, qd1, qd2, robot)
+    t_t, t_n = cartesian_force(tau1, tau2, j11, j12, j21, j22)
+    f_t = lugre_force(v, z, fp)
+    acc = (f_t - (h_t - t_t)) / m_t
+    return acc, f_t, m_n * acc + h_n - t_n
+
+
+@jit
+def integrate_lugre(x1, v, z, tau1, tau2, dt, substeps, arm):
+    """Advance (x1, v, z) over one sample with LuGre friction (RK4 on the three states, the
+    torque held); returns (x1, v, z, f_t, f_n) at the end of the sample."""
+    h = dt / substeps
+    for _ in range(substeps):
+        a1 = lugre_contact(x1, v, z, tau1, tau2, arm, arm)[0]
+        k1 = lugre_zdot(v, z, arm)
+        x2_, v2, z2 = x1 + 0.5 * h * v, v + 0.5 * h * a1, z + 0.5 * h * k1
+        a2 = lugre_contact(x2_, v2, z2, tau1, tau2, arm, arm)[0]
+        k2 = lugre_zdot(v2, z2, arm)
+        x3_, v3, z3 = x1 + 0.5 * h * v2, v + 0.5 * h * a2, z + 0.5 * h * k2
+        a3 = lugre_contact(x3_, v3, z3, tau1, tau2, arm, arm)[0]
+        k3 = lugre_zdot(v3, z3, arm)
+        x4_, v4, z4 = x1 + h * v3, v + h * a3, z + h * k3
+        a4 = lugre_contact(x4_, v4, z4, tau1, tau2, arm, arm)[0]
+        k4 = lugre_zdot(v4, z4, arm)
+        x1 = x1 + h * (v + 2.0 * v2 + 2.0 * v3 + v4) / 6.0
+        v = v + h * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0
+        z = z + h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
+    _, f_t, f_n = lugre_contact(x1, v, z, tau1, tau2, arm, arm)
+    return x1, v, z, f_t, f_n
+
+
 NOISE = [("noise_x1", np.float64), ("noise_x1dot", np.float64), ("noise_f_n", np.float64),
          ("noise_relative", np.bool_)]
 # the plant's record: the robot, its surface and its sensors, one kernel argument (a numba
@@ -149,6 +185,8 @@ def warm_up(p) -> None:
     advance(x1, 0.0, 0.0, 0.0, float(p.dt), 1, 0.0, 0.0, 0.0, arm)
     measurement(x1, 0.0, -1.0, 0.0, 0.0, 0.0, arm)
     surface_acceleration(x1, 0.0, 0.0, 0.0, arm, arm)
+    if p.friction_model == "lugre":
+        integrate_lugre(x1, 0.0, 0.0, 0.0, 0.0, float(p.dt), 1, arm)
 
 
 def initial_x1(p) -> float:
@@ -188,7 +226,14 @@ class Plant:
         self.k = 0
         self.x1, self.v = initial_x1(p), 0.0
         self.tau = (0.0, 0.0)  # the torque held before the first command
-        _, self.f_t, self.f_n = surface_acceleration(self.x1, self.v, 0.0, 0.0, self.arm, self.arm)
+        self.lugre = p.friction_model == "lugre"
+        self.z = 0.0  # LuGre's bristle deflection in m (at rest, relaxed)
+        if self.lugre:
+            _, self.f_t, self.f_n = lugre_contact(self.x1, self.v, self.z, 0.0, 0.0, self.arm,
+                                                  self.arm)
+        else:
+            _, self.f_t, self.f_n = surface_acceleration(self.x1, self.v, 0.0, 0.0, self.arm,
+                                                         self.arm)
 
     @property
     def t(self) -> float:
@@ -226,13 +271,24 @@ class Plant:
             raise SafetyStop(f"torque command ({tau1:.6g}, {tau2:.6g}) N m beyond max_torque = "
                              f"{p.max_torque} N m at sample {self.k} (t = {self.t:.3f} s)")
         xi = self._noise(self.k + 1)
+        z = self.z
         try:
-            state = advance(self.x1, self.v, float(tau1), float(tau2), self.dt, self.substeps,
-                            xi[0], xi[1], xi[2], self.arm)
+            if self.lugre:
+                x1, v, z, f_t, f_n = integrate_lugre(self.x1, self.v, self.z, float(tau1),
+                                                     float(tau2), self.dt, self.substeps,
+                                                     self.arm)
+                state = (x1, v, f_t, f_n) + measurement(x1, v, f_n, xi[0], xi[1], xi[2],
+                                                        self.arm)
+            else:
+                state = advance(self.x1, self.v, float(tau1), float(tau2), self.dt,
+                                self.substeps, xi[0], xi[1], xi[2], self.arm)
         except ArithmeticError as exc:
             raise SafetyStop(f"the integration failed at sample {self.k} ({exc}): stopped") \
                 from None
         x1, v, f_t, f_n = state[:4]
+        if not (isfinite(x1) and isfinite(v) and isfinite(z)):
+            raise SafetyStop(f"the integration failed at sample {self.k} (non-finite state): "
+                             f"stopped")
         if not abs(f_n) <= p.max_normal_force:
             raise SafetyStop(f"normal force |f_n| = {abs(f_n):.1f} N exceeds "
                              f"max_normal_force = {p.max_normal_force} N at sample {self.k + 1} "
@@ -241,7 +297,7 @@ class Plant:
             raise SafetyStop(f"end effector at x1 = {x1:.4g} m, v = {v:.4g} m/s beyond max_speed "
                              f"= {p.max_speed} m/s or the reach l1 + l2 at sample {self.k + 1}")
         self.tau = (float(tau1), float(tau2))
-        self.x1, self.v, self.f_t, self.f_n = x1, v, f_t, f_n
+        self.x1, self.v, self.f_t, self.f_n, self.z = x1, v, f_t, f_n, z
         self._seen = tuple(state[4:])
         self.k += 1
 
