@@ -2,6 +2,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from frictionga_ros.analysis import runner
 from frictionga_ros.cli import main
@@ -10,7 +11,8 @@ from conftest import case
 
 SUMMARY_KEYS = {"case", "seed", "mu", "sigma", "samples", "generations", "delta_mu",
                 "delta_sigma", "position_error_max", "position_error_rms", "force_error_max",
-                "force_error_rms", "wall_s", "params"}
+                "force_error_rms", "wall_s", "params", "static_fit", "delta_mu_fit",
+                "delta_sigma_fit"}
 
 
 def test_case1_runs_its_fifty_generations(tmp_path, capsys):
@@ -41,3 +43,14 @@ def test_same_seed_same_run_bit_for_bit_and_seeds_differ():
 def test_no_compensation_applies_zero():
     r = runner.run(case("no_compensation"))
     assert np.all(r.trace["u"][:-1] == 0.0) and r.history == []
+
+
+def test_the_static_fit_of_the_native_coulomb_viscous_plant_is_its_truth():
+    """On the native plant with eq 12 the best static fit over the run is (mu, sigma) itself
+    (rms residual at rounding level): the fit then measures nothing but the learner."""
+    s = runner.run(case(mu=0.3, sigma=1.2, population=20, generations=20)).summary()
+    fit = s["static_fit"]
+    assert fit["mu"] == pytest.approx(0.3, abs=1e-9)
+    assert fit["sigma"] == pytest.approx(1.2, abs=1e-9)
+    assert fit["rms"] < 1e-9 and fit["samples"] > 100
+    assert s["delta_mu_fit"] == pytest.approx(s["delta_mu"], abs=1e-9)

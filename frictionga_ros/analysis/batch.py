@@ -35,7 +35,7 @@ LEARN = np.dtype([("dt", np.float64), ("g_v", np.float64), ("g_e", np.float64),
 
 @jit
 def _generation(st, k0, mu_e, sigma_e, xi, arms, ctrl, lp, substeps,
-                limit, bounds, x1_true, fn_true, fit, sats):
+                limit, bounds, x1_true, fn_true, v_true, ft_true, fit, sats):
     """Apply candidate j of each run at sample k0 + j (j < N), judging each at the next sample.
 
     st: (B,) records of STATE, the measurement and observation of sample k0 already in them;
@@ -70,6 +70,7 @@ def _generation(st, k0, mu_e, sigma_e, xi, arms, ctrl, lp, substeps,
                 continue
             r.x1, r.v, r.f_t, r.f_n = x1, v, f_t, f_n
             x1_true[b, k + 1], fn_true[b, k + 1] = x1, f_n
+            v_true[b, k + 1], ft_true[b, k + 1] = v, f_t
             q1, q2, qd1, qd2, f_nm = measurement(x1, v, f_n, xi[b, k + 1, 0], xi[b, k + 1, 1],
                                                  xi[b, k + 1, 2], arm)
             now = observe(q1, q2, qd1, qd2, (k + 1) * dt, lp.amplitude, lp.omega, arm)
@@ -130,10 +131,12 @@ def run_batch(plist: list, stops: str = "raise") -> list[dict]:
     st = np.zeros(n_runs, dtype=STATE)
     x1_true = np.zeros((n_runs, samples + 1))
     fn_true = np.zeros((n_runs, samples + 1))
+    v_true = np.zeros((n_runs, samples + 1))
+    ft_true = np.zeros((n_runs, samples + 1))
     for b, p in enumerate(plist):
         x1 = initial_x1(p)
         _, f_t, f_n = surface_acceleration(x1, 0.0, 0.0, 0.0, arms[b], arms[b])
-        x1_true[b, 0], fn_true[b, 0] = x1, f_n
+        x1_true[b, 0], fn_true[b, 0], ft_true[b, 0] = x1, f_n, f_t
         q1, q2, qd1, qd2, f_nm = measurement(x1, 0.0, f_n, xi[b, 0, 0], xi[b, 0, 1], xi[b, 0, 2],
                                              arms[b])
         obs = observe(q1, q2, qd1, qd2, 0.0, p.x1d_amplitude, p.x1d_omega, arms[b])
@@ -144,7 +147,7 @@ def run_batch(plist: list, stops: str = "raise") -> list[dict]:
         mu_e = np.array([ga.mu for ga in gas])
         sigma_e = np.array([ga.sigma for ga in gas])
         _generation(st, g * n, mu_e, sigma_e, xi, arms, ctrl, lp, p0.substeps, p0.torque_limit,
-                    bounds, x1_true, fn_true, fit, sats)
+                    bounds, x1_true, fn_true, v_true, ft_true, fit, sats)
         for b, ga in enumerate(gas):
             ga.tell_generation(fit[b])
     wall = (time.perf_counter() - t_start) / n_runs
@@ -161,5 +164,5 @@ def run_batch(plist: list, stops: str = "raise") -> list[dict]:
             out.append(S.stopped(p.as_dict(), int(st[b]["stopped"]), why, wall))
             continue
         out.append(S.summarize(p.as_dict(), [h.as_dict() for h in gas[b].history], x1_true[b],
-                               x1d, fn_true[b], wall, samples))
+                               x1d, fn_true[b], wall, samples, v=v_true[b], f_t=ft_true[b]))
     return out

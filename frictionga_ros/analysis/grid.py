@@ -36,10 +36,12 @@ from typing import Any, Iterable
 from ..core import params as P
 
 #: the store's format; a folder written by another version is refused
-FORMAT = 1
+FORMAT = 2
 #: summary metrics stored per run (summary.json's keys), then the per-generation estimates
 METRICS = ("delta_mu", "delta_sigma", "position_error_max", "position_error_rms",
-           "force_error_max", "force_error_rms")
+           "force_error_max", "force_error_rms", "delta_mu_fit", "delta_sigma_fit")
+#: the static fit of the plant's friction over the run (summary's static_fit), as fit_*
+FIT = ("mu", "sigma", "rms")
 HISTORY = ("gen_mu", "gen_sigma", "gen_fitness")  # best-fit individual of each generation
 TASK_SIZE = 200
 
@@ -215,6 +217,7 @@ def run_task(plist: list[dict]) -> list[dict]:
 def row(params: dict, s: dict) -> dict:
     out = {"run_id": run_id(params), **params}
     out.update({k: float(s[k]) for k in METRICS})
+    out.update({f"fit_{k}": float(s["static_fit"][k]) for k in FIT})
     gens = s["generations"]
     out["gen_mu"] = [float(g["mu"]) for g in gens]
     out["gen_sigma"] = [float(g["sigma"]) for g in gens]
@@ -239,6 +242,7 @@ def schema():
     fields = [pa.field("run_id", pa.string())]
     fields += [pa.field(s.name, kinds[s.kind]) for s in P.rows()]
     fields += [pa.field(k, pa.float64()) for k in METRICS]
+    fields += [pa.field(f"fit_{k}", pa.float64()) for k in FIT]
     fields += [pa.field(k, pa.list_(pa.float64())) for k in HISTORY]
     fields += [pa.field("stopped", pa.int64()), pa.field("stop_reason", pa.string()),
                pa.field("wall_s", pa.float64())]
@@ -264,6 +268,10 @@ class Store:
             except (OSError, ValueError) as exc:
                 raise P.ParameterError(f"{meta} is not a sweep's description ({exc}); "
                                        f"choose a new --out") from None
+            if old.get("format") != FORMAT:
+                raise P.ParameterError(f"{self.out} holds a sweep of store format "
+                                       f"{old.get('format')!r}, this version writes {FORMAT}; "
+                                       f"nothing changed there; choose a new --out")
             if old != json.loads(json.dumps(spec)):
                 raise P.ParameterError(f"{self.out} holds another sweep (its sweep.json differs "
                                        f"from this command's grid); nothing changed there; "

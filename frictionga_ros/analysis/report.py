@@ -15,7 +15,7 @@ import numpy as np
 
 from . import summary as S
 from .. import topics as T
-from ..core.model import forward_kinematics, robot_record
+from ..core.model import forward_kinematics, robot_record, task_state
 from ..core import params as P
 from ..core.params import ParameterError, validate
 from ..core.task import desired_motion
@@ -34,6 +34,8 @@ class Recording:
     f_n: np.ndarray  # true, N
     generations: list[dict]
     deviations: dict = None
+    v: np.ndarray | None = None  # true end-effector velocity along x1, m/s
+    f_t: np.ndarray | None = None  # true friction on the end effector, N
 
     @property
     def samples(self) -> int:
@@ -120,6 +122,8 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
     gw = data[T.TRUE_WRENCH.name][:n]
     t = np.array([_stamp(m) for m in gt])
     x1 = np.array([forward_kinematics(m.position[0], m.position[1], robot)[0] for m in gt])
+    v = np.array([task_state(m.position[0], m.position[1], m.velocity[0], m.velocity[1],
+                             robot)[2] for m in gt])
     # fitness -1: the learner has none (every learner but the GAs)
     gens = [{"gen": int(m.data[0]), "mu": float(m.data[1]), "sigma": float(m.data[2]),
              "fitness": float(m.data[3]) if m.data[3] >= 0.0 else float("nan")}
@@ -127,13 +131,15 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
     return Recording(
         params=params, complete=complete, t=t, x1=x1,
         f_n=np.array([m.wrench.force.y for m in gw]), generations=gens,
-        deviations={k: v for k, v in deviations.items() if k != "unconfirmed"})
+        deviations={k: n for k, n in deviations.items() if k != "unconfirmed"},
+        v=v, f_t=np.array([m.wrench.force.x for m in gw]))
 
 
 def summarize(rec: Recording, wall_s: float = float("nan")) -> dict:
     p = rec.params
     x1d = np.array([desired_motion(ti, p["x1d_amplitude"], p["x1d_omega"])[0] for ti in rec.t])
-    return S.summarize(p, rec.generations, rec.x1, x1d, rec.f_n, wall_s, rec.samples)
+    return S.summarize(p, rec.generations, rec.x1, x1d, rec.f_n, wall_s, rec.samples,
+                       v=rec.v, f_t=rec.f_t)
 
 
 def figures(rec: Recording, out: Path) -> list[Path]:

@@ -39,7 +39,7 @@ class Run:
     def summary(self) -> dict:
         tr = self.trace
         return summary.summarize(self.params, self.history, tr["x1"], tr["x1d"], tr["f_n"],
-                                 self.wall_s, self.samples)
+                                 self.wall_s, self.samples, v=tr["v"], f_t=tr["f_t"])
 
     def save_trace(self, path) -> None:
         np.savez_compressed(path, **self.trace)

@@ -4,7 +4,9 @@ Keys: case, seed, mu, sigma (true), samples, generations ([{gen, mu, sigma, fitn
 best-fit individual of each generation), delta_mu, delta_sigma (Table IV: mean of
 |best - true| over generations 41-50, i.e. the last ten), position_error_max/_rms
 (|x1 - x1d| in m over samples 0..S), force_error_max/_rms (| |f_n| - |f_n^d| | in N over samples
-1..S, the forces that follow a controller command), wall_s, params.
+1..S, the forces that follow a controller command), wall_s, params, static_fit ({mu, sigma,
+rms, samples}: the best fit of eq 12 to the plant's true friction over the run) and
+delta_mu_fit, delta_sigma_fit (Table IV's deviation from that fit instead of the truth).
 """
 from __future__ import annotations
 
@@ -27,12 +29,42 @@ def deviation(history: Iterable[dict], true_mu: float, true_sigma: float) -> tup
             float(np.mean([abs(g["sigma"] - true_sigma) for g in last])))
 
 
+#: sliding samples for the static fit: |v| at least this (m/s); slower ones are stick,
+#: breakaway and reversals, which eq 12 does not describe
+FIT_V_MIN = 0.01
+
+
+def static_fit(v, f_n, f_t, v_min: float = FIT_V_MIN) -> dict[str, float]:
+    """The best static fit of the paper's friction model (eq 12) to the plant's true friction
+    over a run: least squares (mu*, sigma*) of -f_t sgn(v) = mu |f_n| + sigma |v| over the
+    samples sliding at |v| >= v_min (arrays over samples 0..S, true values), with the rms
+    residual in N and the number of samples. On the native plant with coulomb_viscous it is
+    the true (mu, sigma); for any other friction it is what a static learner can at best
+    find, so learned estimates are compared with it ("delta_mu_fit", "delta_sigma_fit")."""
+    v, f_n, f_t = (np.asarray(a, dtype=float) for a in (v, f_n, f_t))
+    m = (np.abs(v) >= v_min) & np.isfinite(v) & np.isfinite(f_n) & np.isfinite(f_t)
+    nan = math.nan
+    if m.sum() < 2:
+        return {"mu": nan, "sigma": nan, "rms": nan, "samples": int(m.sum())}
+    a = np.column_stack([np.abs(f_n[m]), np.abs(v[m])])
+    y = -f_t[m] * np.sign(v[m])
+    sol, *_ = np.linalg.lstsq(a, y, rcond=None)
+    res = y - a @ sol
+    return {"mu": float(sol[0]), "sigma": float(sol[1]),
+            "rms": float(np.sqrt(np.mean(res ** 2))), "samples": int(m.sum())}
+
+
 def summarize(params: dict[str, Any], generations: list[dict], x1: np.ndarray, x1d: np.ndarray,
-              f_n: np.ndarray, wall_s: float, samples: int) -> dict[str, Any]:
-    """The summary of a run from its true trajectory (arrays over samples 0..S)."""
+              f_n: np.ndarray, wall_s: float, samples: int, v: np.ndarray | None = None,
+              f_t: np.ndarray | None = None) -> dict[str, Any]:
+    """The summary of a run from its true trajectory (arrays over samples 0..S); with the
+    true v and f_t, the static fit of the plant's friction and the deviations from it."""
     pos = np.abs(np.asarray(x1) - np.asarray(x1d))
     force = np.abs(np.abs(np.asarray(f_n)[1:]) - params["f_n_desired"])
     d_mu, d_sigma = deviation(generations, params["mu"], params["sigma"])
+    fit = (static_fit(v, f_n, f_t) if v is not None and f_t is not None else
+           {"mu": math.nan, "sigma": math.nan, "rms": math.nan, "samples": 0})
+    f_mu, f_sigma = deviation(generations, fit["mu"], fit["sigma"])
     return {
         "case": params["case"], "seed": params["seed"], "mu": params["mu"],
         "sigma": params["sigma"], "samples": int(samples), "generations": generations,
@@ -41,6 +73,7 @@ def summarize(params: dict[str, Any], generations: list[dict], x1: np.ndarray, x
         "force_error_max": float(force.max()) if force.size else math.nan,
         "force_error_rms": float(np.sqrt(np.mean(force ** 2))) if force.size else math.nan,
         "wall_s": float(wall_s), "params": params,
+        "static_fit": fit, "delta_mu_fit": f_mu, "delta_sigma_fit": f_sigma,
     }
 
 
@@ -53,7 +86,9 @@ def stopped(params: dict[str, Any], sample: int, why: str, wall_s: float) -> dic
             "delta_mu": nan, "delta_sigma": nan, "position_error_max": nan,
             "position_error_rms": nan, "force_error_max": nan, "force_error_rms": nan,
             "wall_s": float(wall_s), "params": params, "stopped": int(sample),
-            "stop_reason": why}
+            "stop_reason": why, "static_fit": {"mu": nan, "sigma": nan, "rms": nan,
+                                               "samples": 0},
+            "delta_mu_fit": nan, "delta_sigma_fit": nan}
 
 
 def describe(s: dict[str, Any]) -> str:

@@ -45,7 +45,9 @@ def summary_of(row: dict) -> dict:
             enumerate(zip(row["gen_mu"], row["gen_sigma"], row["gen_fitness"]))]
     out = {"case": row["case"], "seed": row["seed"], "mu": row["mu"], "sigma": row["sigma"],
            "samples": P.validate(params).samples, "generations": gens,
-           **{k: row[k] for k in METRICS}, "wall_s": row["wall_s"], "params": params}
+           **{k: row[k] for k in METRICS}, "wall_s": row["wall_s"], "params": params,
+           "static_fit": {"mu": row["fit_mu"], "sigma": row["fit_sigma"],
+                          "rms": row["fit_rms"]}}
     if row["stopped"]:
         out.update(stopped=row["stopped"], stop_reason=row["stop_reason"])
     return out
