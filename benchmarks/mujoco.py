@@ -1,5 +1,6 @@
 """The MuJoCo plant (docs/mujoco.md): its contact under the controller alone (case 1 without
-compensation, 10 s) for several contact settings, and its speed against the native plant."""
+compensation, 10 s) for several contact settings, under the paper's GA for several friction
+references, and its speed against the native plant."""
 from __future__ import annotations
 
 import time
@@ -33,10 +34,26 @@ def contact(over: dict) -> str:
             f"median {np.median(ratio):.3f}, p5 {np.percentile(ratio, 5):.3f}")
 
 
+def under_learning(tf: float) -> str:
+    """Case 1 with the paper's GA (seed 0) on MuJoCo with friction time constant tf."""
+    r = runner.run(P.load_case("case1", {"engine": "mujoco", "mujoco_timeconst_friction": tf}))
+    tr, s = r.trace, r.summary()
+    v, fn, ft = tr["v"], tr["f_n"], tr["f_t"]
+    sl = (np.abs(v) >= 0.01) & (fn != 0.0)
+    ratio = np.abs(ft[sl] + r.params["sigma"] * v[sl]) / (r.params["mu"] * np.abs(fn[sl]))
+    fit = s["static_fit"]
+    return (f"samples without contact {int((fn[1:] == 0.0).sum())}; friction / (mu |f_n|) "
+            f"sliding p5/p25/p50 {np.percentile(ratio, 5):.2f}/{np.percentile(ratio, 25):.2f}/"
+            f"{np.percentile(ratio, 50):.2f}; static fit mu* {fit['mu']:.3f} sigma* "
+            f"{fit['sigma']:.2f} (rms {fit['rms']:.2f} N); delta_mu {s['delta_mu']:.4f}")
+
+
 def main(args) -> int:
     for tc, tf in VARIANTS:
         print(f"mujoco_timeconst {tc}, mujoco_timeconst_friction {tf}: "
               + contact({"mujoco_timeconst": tc, "mujoco_timeconst_friction": tf}))
+    for tf in (0.02, 0.05, 0.1, 0.3, 1.0):
+        print(f"case 1, the paper's GA, mujoco_timeconst_friction {tf}: " + under_learning(tf))
     for engine, over in (("native", {}), ("mujoco", {}), ("mujoco", {"substeps": 1})):
         p = P.load_case("case1", {"engine": engine, **over})
         runner.run(p)

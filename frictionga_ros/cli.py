@@ -180,6 +180,12 @@ def build_parser() -> argparse.ArgumentParser:
                     help="also write the study's section of docs/results.md into FILE")
     engine_args(st)
 
+    pl = swsub.add_parser("plants", help="every learner against the native plant, LuGre "
+                          "friction and MuJoCo, over Table IV's pairs and cases 1-2, with the "
+                          "static fit of each plant's friction")
+    pl.add_argument("--seeds", default="1-5", metavar="A-B", help="seeds (default 1-5)")
+    engine_args(pl)
+
     cmp_ = sub.add_parser("compare", help="every learner (and the ideal and no compensation) "
                                           "over the same runs: Table IV, the cases, noise, "
                                           "friction ratios, with a hold phase")

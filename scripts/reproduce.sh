@@ -4,7 +4,8 @@
 # (E_t indexing paper/held x elitism off/on), case 2's noise with 0.1 % and 1 % on f_n
 # (5 seeds each), every learner compared on the same runs (frictionga compare), the GA study
 # (frictionga sweep ga-study: 10,000 runs of the paper's GA over its settings, 200 of the
-# learners), then docs/results.md from those outputs.
+# learners), every learner against the native plant, LuGre friction and MuJoCo (frictionga
+# sweep plants), then docs/results.md from those outputs.
 #
 #   scripts/reproduce.sh [OUTDIR]      (default runs/reproduce; it must not exist yet)
 set -euo pipefail
@@ -38,4 +39,6 @@ echo "Learners compared (frictionga compare)" >&2
 frictionga compare --out "$out/compare" 2>/dev/null | grep -E "runs in" | sed 's/^/      /' >&2
 echo "The GA over its settings, and the learners over Table IV (frictionga sweep ga-study, 10,200 runs)" >&2
 frictionga sweep ga-study --out "$out/study" --no-progress | grep -E "run now in" | sed 's/^/      /' >&2
+echo "Every learner against three plants (frictionga sweep plants, 1,200 runs)" >&2
+frictionga sweep plants --out "$out/plants" --no-progress | grep -E "run now in" | sed 's/^/      /' >&2
 frictionga results "$out" --out docs/results.md

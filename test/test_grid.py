@@ -1,6 +1,7 @@
 """``frictionga sweep grid`` (issue 14): the grid, the Parquet store that a stopped sweep
 resumes, a real local Dask cluster, and bad input."""
 import json
+import math
 import os
 import signal
 import subprocess
@@ -228,3 +229,24 @@ def test_a_sweep_on_a_dask_cluster_equals_the_local_one_even_when_a_worker_dies(
             proc.wait(timeout=30)
     assert proc.returncode == 0, err
     assert stored(killed) == stored(local) and len(stored(killed)) == 200
+
+
+def test_the_plants_study_aggregates_each_plant_against_its_static_fit(tmp_path):
+    """frictionga sweep plants' grid and tables on a few short runs (0.4 s each): the native
+    plant's fit is its truth, LuGre's and MuJoCo's are fitted, and the markdown has a row per
+    plant x learner."""
+    from frictionga_ros.analysis import study
+    g = study.plants_grid([1])
+    g.dims[1] = G.Dim(("learner",), [("rls",)])
+    g.dims[2] = G.Dim(g.dims[2].names, g.dims[2].values[4:5])  # mu = 0.5
+    g.fixed = {"population": 20, "generations": 10}
+    G.run_grid(g, tmp_path / "p", progress=False)
+    rows = G.Store(tmp_path / "p").read()
+    assert len(rows) == 2 * 3  # cases 1-2 x three plants
+    agg = study.aggregate_plants(rows)
+    native = agg["native/coulomb_viscous/rls"]
+    assert native["fit_mu_rel"] == pytest.approx(1.0, abs=1e-9) and native["fit_rms"] < 1e-9
+    for key in ("mujoco/coulomb_viscous/rls", "native/lugre/rls"):
+        assert all(math.isfinite(agg[key][k]) for k in ("fit_mu_rel", "fit_sigma_rel", "dm_fit"))
+    md = study.plants_markdown(agg, {"runs": 6, "wall_s": 1.0, "seeds": "1-1", "stopped": 0})
+    assert md.count("| rls |") == 3 and "| MuJoCo | rls | 2 (0) |" in md

@@ -220,6 +220,9 @@ def write(rundir: Path, out: Path) -> None:
         if fig.is_file():
             shutil.copyfile(fig, figs / fig.name)
         lines += ["", study_md.read_text().rstrip("\n")]
+    plants_md = rundir / "plants" / "plants.md"
+    if plants_md.is_file():  # frictionga sweep plants
+        lines += ["", plants_md.read_text().rstrip("\n")]
     lines += ["", "## Where we differ from the paper, and why", ""]
     ev = evidence_figures(figs)
     lines += [

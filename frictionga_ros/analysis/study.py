@@ -178,3 +178,88 @@ def main(args) -> int:
         Path(args.markdown).write_text(md)
     print(f"wrote {out / 'study.json'}, {out / 'study.md'} and {fig}")
     return 0
+
+
+# ---------------------------------------------------------------------------------------------
+# frictionga sweep plants: every learner against the native plant, LuGre friction and MuJoCo
+
+PLANTS = (("native", "coulomb_viscous"), ("native", "lugre"), ("mujoco", "coulomb_viscous"))
+
+
+def plants_grid(seeds: list[int]) -> G.Grid:
+    """Table IV's pairs x cases 1-2 x the three plants x every learner x seeds. For LuGre the
+    pair sets Fc = mu x 10 N (mu |f_n^d|), Fs = 1.5 Fc and sigma2 = sigma, so that its
+    static equivalent beyond a few vs is the pair itself."""
+    pairs = [(mu, round(2 * mu, 10), round(10 * mu, 10), round(15 * mu, 10), round(2 * mu, 10))
+             for mu in MUS]
+    return G.Grid(["case1", "case2"], [
+        G.Dim(("engine", "friction_model"), list(PLANTS)),
+        G.Dim(("learner",), [(name,) for name in P.LEARNERS]),
+        G.Dim(("mu", "sigma", "lugre_fc", "lugre_fs", "lugre_sigma2"), pairs)], seeds)
+
+
+def aggregate_plants(rows: list[dict]) -> dict:
+    out = {}
+    for engine, model in PLANTS:
+        for name in P.LEARNERS:
+            rs = [r for r in rows if (r["engine"], r["friction_model"], r["learner"])
+                  == (engine, model, name)]
+            ok = _ok(rs)
+
+            def med(key):
+                vals = [r[key] for r in ok if r[key] == r[key]]
+                return float(np.median(vals)) if vals else None
+            out[f"{engine}/{model}/{name}"] = {
+                "runs": len(rs), "stopped": len(rs) - len(ok),
+                "dm": med("delta_mu"), "ds": med("delta_sigma"),
+                "dm_fit": med("delta_mu_fit"), "ds_fit": med("delta_sigma_fit"),
+                "fit_mu_rel": (float(np.median([r["fit_mu"] / r["mu"] for r in ok]))
+                               if ok else None),
+                "fit_sigma_rel": (float(np.median([r["fit_sigma"] / r["sigma"] for r in ok]))
+                                  if ok else None),
+                "fit_rms": med("fit_rms")}
+    return out
+
+
+def plants_markdown(agg: dict, info: dict) -> str:
+    def f(x, nd=3):
+        return "-" if x is None else f"{x:.{nd}f}"
+    lines = [
+        "## The learners against three plants", "",
+        f"`frictionga sweep plants --out DIR` (seeds {info['seeds']}): every learner on Table "
+        f"IV's 10 pairs x cases 1 and 2 x three plants: the native plant with eq 12, the "
+        f"native plant with LuGre friction (Fc = 10 N x mu, Fs = 1.5 Fc, sigma2 = sigma; "
+        f"[lugre.md](lugre.md)) and MuJoCo ([mujoco.md](mujoco.md)); {info['runs']} runs in "
+        f"{info['wall_s']:.0f} s ({info['stopped']} stopped by a safety limit). Δ: Table IV's "
+        f"mean |estimate - value| over the last 10 generations, against the true pair, and "
+        f"against the **static fit**: the least-squares (mu*, sigma*) of -f_t sgn(v) = mu "
+        f"|f_n| + sigma |v| over the run's true friction at |v| >= 0.01 m/s (what a static "
+        f"model can at best represent; the true pair on the native plant). Medians over the "
+        f"runs that were not stopped.", "",
+        "| plant | learner | runs (stopped) | Δμ | Δσ | Δμ vs fit | Δσ vs fit | fit mu*/mu | "
+        "fit sigma*/sigma | fit rms (N) |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for key, a in agg.items():
+        engine, model, name = key.split("/")
+        plant = {"native/coulomb_viscous": "native, eq 12", "native/lugre": "native, LuGre",
+                 "mujoco/coulomb_viscous": "MuJoCo"}[f"{engine}/{model}"]
+        lines.append(f"| {plant} | {name} | {a['runs']} ({a['stopped']}) | {f(a['dm'], 4)} | "
+                     f"{f(a['ds'])} | {f(a['dm_fit'], 4)} | {f(a['ds_fit'])} | "
+                     f"{f(a['fit_mu_rel'])} | {f(a['fit_sigma_rel'])} | {f(a['fit_rms'])} |")
+    return "\n".join(lines) + "\n"
+
+
+def plants_main(args) -> int:
+    out = Path(args.out)
+    seeds = G.parse_seeds(args.seeds)
+    res = G.run_grid(plants_grid(seeds), out, args.workers, args.scheduler, args.task_size,
+                     progress=not args.no_progress, desc="plants")
+    print(G.summary_line(res, out))
+    rows = G.Store(out).read()
+    info = {"runs": len(rows), "wall_s": res["wall_s"], "seeds": f"{seeds[0]}-{seeds[-1]}",
+            "stopped": sum(1 for r in rows if r["stopped"])}
+    agg = aggregate_plants(rows)
+    (out / "plants.json").write_text(json.dumps({"info": info, "rows": agg}, indent=1) + "\n")
+    md = plants_markdown(agg, info)
+    (out / "plants.md").write_text(md)
+    print(md)
+    return 0

@@ -121,6 +121,8 @@ def main(args) -> int:
         if args.which == "table-iv":
             return table_iv(args)
         from . import study
+        if args.which == "plants":
+            return study.plants_main(args)
         return study.main(args)
     except KeyboardInterrupt:
         print(f"frictionga sweep: interrupted; every finished task is in {args.out}/runs; the "

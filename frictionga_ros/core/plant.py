@@ -13,7 +13,7 @@ sample (zero-order hold) and the state is advanced by ``substeps`` RK4 steps.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from math import isfinite, sqrt
+from math import ceil, isfinite, sqrt
 
 import numpy as np
 
@@ -115,25 +115,40 @@ def lugre_contact(x1, v, z, tau1, tau2, robot, fp):
 
 
 @jit
+def _lugre_rk4(x1, v, z, tau1, tau2, h, arm):
+    """One RK4 step of h s of (x1, v, z) with LuGre friction, the torque held."""
+    a1 = lugre_contact(x1, v, z, tau1, tau2, arm, arm)[0]
+    k1 = lugre_zdot(v, z, arm)
+    v2, z2 = v + 0.5 * h * a1, z + 0.5 * h * k1
+    a2 = lugre_contact(x1 + 0.5 * h * v, v2, z2, tau1, tau2, arm, arm)[0]
+    k2 = lugre_zdot(v2, z2, arm)
+    v3, z3 = v + 0.5 * h * a2, z + 0.5 * h * k2
+    a3 = lugre_contact(x1 + 0.5 * h * v2, v3, z3, tau1, tau2, arm, arm)[0]
+    k3 = lugre_zdot(v3, z3, arm)
+    v4, z4 = v + h * a3, z + h * k3
+    a4 = lugre_contact(x1 + h * v3, v4, z4, tau1, tau2, arm, arm)[0]
+    k4 = lugre_zdot(v4, z4, arm)
+    return (x1 + h * (v + 2.0 * v2 + 2.0 * v3 + v4) / 6.0,
+            v + h * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0,
+            z + h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0)
+
+
+@jit
 def integrate_lugre(x1, v, z, tau1, tau2, dt, substeps, arm):
     """Advance (x1, v, z) over one sample with LuGre friction (RK4 on the three states, the
-    torque held); returns (x1, v, z, f_t, f_n) at the end of the sample."""
-    h = dt / substeps
+    torque held); returns (x1, v, z, f_t, f_n) at the end of the sample.
+
+    The bristle state relaxes at the rate sigma0 |v| / g(v) (17,000 1/s at Fc = 1 N and
+    0.17 m/s), beyond RK4's stability at 0.5 ms: each of the ``substeps`` is cut into as many
+    equal steps as keep that rate (with twice the |v| at the start of the substep, g at its
+    smallest) times the step below 1.5; at most 1,000."""
+    hs = dt / substeps
+    g_min = min(arm.lugre_fc, arm.lugre_fs)
     for _ in range(substeps):
-        a1 = lugre_contact(x1, v, z, tau1, tau2, arm, arm)[0]
-        k1 = lugre_zdot(v, z, arm)
-        x2_, v2, z2 = x1 + 0.5 * h * v, v + 0.5 * h * a1, z + 0.5 * h * k1
-        a2 = lugre_contact(x2_, v2, z2, tau1, tau2, arm, arm)[0]
-        k2 = lugre_zdot(v2, z2, arm)
-        x3_, v3, z3 = x1 + 0.5 * h * v2, v + 0.5 * h * a2, z + 0.5 * h * k2
-        a3 = lugre_contact(x3_, v3, z3, tau1, tau2, arm, arm)[0]
-        k3 = lugre_zdot(v3, z3, arm)
-        x4_, v4, z4 = x1 + h * v3, v + h * a3, z + h * k3
-        a4 = lugre_contact(x4_, v4, z4, tau1, tau2, arm, arm)[0]
-        k4 = lugre_zdot(v4, z4, arm)
-        x1 = x1 + h * (v + 2.0 * v2 + 2.0 * v3 + v4) / 6.0
-        v = v + h * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0
-        z = z + h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
+        cut = max(1, min(1000, int(ceil(hs * arm.lugre_sigma0 * 2.0 * abs(v) / (1.5 * g_min)))))
+        h = hs / cut
+        for _ in range(cut):
+            x1, v, z = _lugre_rk4(x1, v, z, tau1, tau2, h, arm)
     _, f_t, f_n = lugre_contact(x1, v, z, tau1, tau2, arm, arm)
     return x1, v, z, f_t, f_n
 
