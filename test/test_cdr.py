@@ -37,6 +37,15 @@ def test_wrench_force_as_rclpy_reads_it(f, frame):
     assert cdr.wrench_force(serialize_message(m)) == f
 
 
+@settings(max_examples=40, deadline=None)
+@given(text=st.text(st.characters(blacklist_characters='\x00'), max_size=200))
+def test_string_data_as_rclpy_writes_it(text):
+    """The recorder's parameter messages (std_msgs/String with JSON) read back by reindex."""
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+    assert cdr.string_data(serialize_message(String(data=text))) == text
+
+
 def _store():
     from rosbags.typesys import Stores, get_typestore
     return get_typestore(Stores.ROS2_JAZZY)
@@ -81,3 +90,5 @@ def test_bytes_that_are_not_the_message_are_refused():
             cdr.joint_positions(bad)
         with pytest.raises(cdr.CdrError):
             cdr.wrench_force(bad)
+        with pytest.raises(cdr.CdrError):
+            cdr.string_data(bad)

@@ -132,13 +132,13 @@ def reindex(bag: str | Path, force: bool = False) -> dict:
 
 
 def _parameters(data: bytes, out: dict) -> None:
-    """A /frictionga/parameters message (CDR of std_msgs/String with the node's JSON)."""
-    import struct
+    """A /frictionga/parameters message (CDR of std_msgs/String with the node's JSON); one
+    that does not parse is left out (the report then says what is missing)."""
+    from ..nodes.cdr import string_data
     try:
-        (n,) = struct.unpack_from("<I", data, 4)
-        m = json.loads(bytes(data[8:8 + n - 1]).decode())
+        m = json.loads(string_data(data))
         out[str(m["node"])] = dict(m["params"])
-    except (ValueError, KeyError, TypeError, struct.error, UnicodeDecodeError):
+    except (ValueError, KeyError, TypeError):  # CdrError is a ValueError
         pass
 
 

@@ -1,6 +1,7 @@
 """The few CDR (little-endian, XCDR1 as rosbag2 stores it) encodings and decodings the recorder
 does per sample, with struct instead of a message library: reading the joint positions of a
-JointState and the force of a WrenchStamped, writing a TFMessage and a Vector3Stamped.
+JointState and the force of a WrenchStamped, writing a TFMessage and a Vector3Stamped, and
+(for `frictionga reindex`) reading a std_msgs/String.
 Measured here: a rosbags serialization of a two-transform TFMessage 41 us, an rclpy
 deserialization of a JointState 34 us; these take a few microseconds. Tests compare every
 function with rclpy's and rosbags' own (test/test_cdr.py).
@@ -109,3 +110,19 @@ def vector3_stamped(ns: int, vec, frame_id: str = "") -> bytes:
     w.string(frame_id)
     w.f64s(tuple(float(v) for v in vec))
     return w.bytes()
+
+
+def string_data(data: bytes) -> str:
+    """The ``data`` of a std_msgs/String (UTF-8, without its terminating NUL)."""
+    if len(data) < 9 or data[:2] != b"\x00\x01":
+        raise CdrError("not little-endian CDR")
+    try:
+        (n,) = _U32.unpack_from(data, 4)
+    except struct.error:
+        raise CdrError("too short for a String") from None
+    if n < 1 or 8 + n > len(data) or data[8 + n - 1] != 0:
+        raise CdrError("not a String (length or terminator)")
+    try:
+        return bytes(data[8:8 + n - 1]).decode()
+    except UnicodeDecodeError:
+        raise CdrError("a String that is not UTF-8") from None
