@@ -244,3 +244,29 @@ def test_the_hang_guard_ends_a_process_whose_executor_stops_running():
     assert proc.returncode == 1
     assert proc.stderr.startswith("Timeout (0:00:00.500000)!")
     assert "time.sleep(30)" in proc.stderr or 'File "<string>", line 1' in proc.stderr
+
+
+@pytest.mark.parametrize("sig", [signal.SIGHUP, signal.SIGINT])
+def test_a_signal_to_run_case_stops_every_node_and_closes_the_bag(tmp_path, sig):
+    """SIGHUP (a lost terminal) or SIGINT to run_case.sh itself mid-run: it says so, exits
+    128 + the signal, every node is gone, and the recorder closed its bag (metadata written,
+    marked incomplete with the reason)."""
+    out = tmp_path / "run"
+    proc = start_run(out, "-p", "duration:=60.0")
+    try:
+        wait_for(lambda: "sample 0 " in plant_log(out) or proc.poll() is not None, 120,
+                 "sample 0")
+        assert proc.poll() is None, proc.communicate()[1]
+        proc.send_signal(sig)
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate(timeout=30)
+    assert proc.returncode == 128 + sig
+    assert f"run_case: stopped by {signal.Signals(sig).name}; stopping every node" in stderr
+    assert "Traceback" not in stderr
+    assert not any(alive(int(p)) for p in pids(out).values())
+    meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())
+    custom = meta["rosbag2_bagfile_information"]["custom_data"]
+    assert custom["frictionga.complete"] == "false" and custom["frictionga.stopped"]
