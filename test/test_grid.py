@@ -6,6 +6,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 
 import pyarrow.parquet as pq
 import pytest
@@ -250,3 +251,20 @@ def test_the_plants_study_aggregates_each_plant_against_its_static_fit(tmp_path)
         assert all(math.isfinite(agg[key][k]) for k in ("fit_mu_rel", "fit_sigma_rel", "dm_fit"))
     md = study.plants_markdown(agg, {"runs": 6, "wall_s": 1.0, "seeds": "1-1", "stopped": 0})
     assert md.count("| rls |") == 3 and "| MuJoCo | rls | 2 (0) |" in md
+
+
+def test_a_ctrl_c_during_a_part_write_is_held_until_the_part_is_whole(tmp_path):
+    """A SIGINT that lands inside pyarrow's writer was once lost (printed as "Exception
+    ignored" in a finaliser; the sweep went on to exit 0): it is held until the part is
+    written and renamed, then raised."""
+    g = G.Grid(["case1"], [G.parse_set("mu=0.1")], [1])
+    store = G.Store(tmp_path / "s")
+    store.open(g)
+    rows = G.run_task([next(g.runs())])
+    with pytest.raises(KeyboardInterrupt):
+        with G._sigint_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # the handler runs here, in the main thread
+            store.append(rows)
+    assert len(store.parts()) == 1 and not list(store.dir.glob(".tmp-*"))
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler

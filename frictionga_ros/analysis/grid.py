@@ -28,6 +28,7 @@ import os
 import re
 import signal
 import sys
+import threading
 import time
 import uuid
 from pathlib import Path
@@ -375,6 +376,30 @@ def _local(tasks, workers: int):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+class _sigint_deferred:
+    """Hold a SIGINT that arrives while a part file is written until the write is done, then
+    raise KeyboardInterrupt: raised inside pyarrow's writer, it ends in a finaliser, where
+    Python prints "Exception ignored" and the sweep goes on (seen once in a fresh-clone CI
+    run). Outside the main thread, nothing (signals go to the main thread only)."""
+
+    def __enter__(self):
+        self.pending = False
+        self.old = None
+        if threading.current_thread() is threading.main_thread():
+            self.old = signal.signal(signal.SIGINT, self._hold)
+        return self
+
+    def _hold(self, _signum, _frame):
+        self.pending = True
+
+    def __exit__(self, *exc):
+        if self.old is not None:
+            signal.signal(signal.SIGINT, self.old)
+        if self.pending and exc[0] is None:
+            raise KeyboardInterrupt
+        return False
+
+
 def connect(address: str, timeout: float = 10.0):
     """A distributed.Client of the scheduler at ``address``, or one error naming it."""
     try:
@@ -434,7 +459,8 @@ def run_grid(grid: Grid, out: Path, workers: int = 0, scheduler: str | None = No
             else:
                 engine = _dask(tasks, client)
             for rows in engine:
-                store.append(rows)
+                with _sigint_deferred():  # a Ctrl-C inside pyarrow's writer would be lost
+                    store.append(rows)
                 new += len(rows)
                 if bar is not None:
                     bar.update(len(rows))
