@@ -151,19 +151,26 @@ def markdown(study: dict, figure: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _run(grid: G.Grid, out: Path, args, desc: str) -> tuple[list[dict], dict]:
+    """Run what the store in ``out`` lacks of ``grid`` (the sweep's engine arguments), print
+    its summary line; every stored row, and the counts and times of this invocation."""
+    res = G.run_grid(grid, out, args.workers, args.scheduler, args.task_size,
+                     progress=not args.no_progress, desc=desc)
+    print(G.summary_line(res, out))
+    rows = G.Store(out).read()
+    return rows, {"runs": len(rows), "wall_s": res["wall_s"], "new": res["new"],
+                  "runs_per_s": res["new"] / res["wall_s"] if res["new"] else float("nan"),
+                  "stopped": sum(1 for r in rows if r["stopped"])}
+
+
 def main(args) -> int:
     out = Path(args.out)
     seeds = G.parse_seeds(args.seeds)
     where = args.scheduler or "this machine's cores"
     study = {}
     for part, grid in (("ga", ga_grid(seeds)), ("learners", learners_grid())):
-        res = G.run_grid(grid, out / part, args.workers, args.scheduler, args.task_size,
-                         progress=not args.no_progress, desc=f"study: {part}")
-        print(G.summary_line(res, out / part))
-        rows = G.Store(out / part).read()
-        info = {"runs": len(rows), "wall_s": res["wall_s"], "new": res["new"], "where": where,
-                "runs_per_s": res["new"] / res["wall_s"] if res["new"] else float("nan"),
-                "stopped": sum(1 for r in rows if r["stopped"])}
+        rows, info = _run(grid, out / part, args, f"study: {part}")
+        info["where"] = where
         if part == "ga":
             info.update(cells=aggregate_ga(rows), seeds=f"{seeds[0]}-{seeds[-1]}",
                         per_cell=len(seeds))
@@ -251,12 +258,8 @@ def plants_markdown(agg: dict, info: dict) -> str:
 def plants_main(args) -> int:
     out = Path(args.out)
     seeds = G.parse_seeds(args.seeds)
-    res = G.run_grid(plants_grid(seeds), out, args.workers, args.scheduler, args.task_size,
-                     progress=not args.no_progress, desc="plants")
-    print(G.summary_line(res, out))
-    rows = G.Store(out).read()
-    info = {"runs": len(rows), "wall_s": res["wall_s"], "seeds": f"{seeds[0]}-{seeds[-1]}",
-            "stopped": sum(1 for r in rows if r["stopped"])}
+    rows, info = _run(plants_grid(seeds), out, args, "plants")
+    info["seeds"] = f"{seeds[0]}-{seeds[-1]}"
     agg = aggregate_plants(rows)
     (out / "plants.json").write_text(json.dumps({"info": info, "rows": agg}, indent=1) + "\n")
     md = plants_markdown(agg, info)

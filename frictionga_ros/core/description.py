@@ -143,10 +143,11 @@ def mjcf(p) -> str:
     Only the end effector's sphere (radius TIP_RADIUS, centred on the end effector) and the
     surface collide: a plane whose normal points down (-z) at z = surface_x2 + TIP_RADIUS,
     so that the end effector itself is on x2 = surface_x2 when the sphere touches it.
-    Contact: condim 3 (sliding friction only), friction mu on both geoms (MuJoCo takes the
-    larger), the cone ``mujoco_cone`` with ``mujoco_impratio``, solref (mujoco_timeconst, 1)
-    (critically damped), the Newton solver. Timestep dt / substeps; the torque is held over
-    the sample (the motors' ctrl). gravity along -z."""
+    Contact: one explicit pair (tip, surface), condim 3 (sliding friction only), friction mu,
+    the cone ``mujoco_cone`` with ``mujoco_impratio``, solref (mujoco_timeconst, 1) and
+    solreffriction (mujoco_timeconst_friction, 1) (critically damped; docs/mujoco.md says
+    why the friction's is the softer), the Newton solver. Timestep dt / substeps; the torque
+    is held over the sample (the motors' ctrl). gravity along -z."""
     l1, l2, h, r = p.l1, p.l2, p.surface_x2, TIP_RADIUS
     ts = p.dt / p.substeps
     mu = p.mu if p.friction_model != "none" else 0.0

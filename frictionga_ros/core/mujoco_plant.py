@@ -68,7 +68,6 @@ class MujocoPlant:
         self._site = mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_SITE, END)
         self._tip = mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_GEOM, "tip")
         self._body = self.model.geom_bodyid[self._tip]
-        self._jacp = np.zeros((3, self.model.nv))
         self._force6 = np.zeros(6)
         self._force, self._torque, self._point = np.zeros(3), np.zeros(3), np.zeros(3)
         self.rng = np.random.default_rng([p.seed, 1])
@@ -108,11 +107,6 @@ class MujocoPlant:
             fz += world[2]
             depth = -c.dist if depth is None else max(depth, -c.dist)
         return fx, fz, (depth if depth is not None else 0.0)
-
-    def _tip_velocity(self) -> tuple[float, float]:
-        self.mj.mj_jacSite(self.model, self.data, self._jacp, None, self._site)
-        v = self._jacp @ self.data.qvel
-        return float(v[0]), float(v[2])
 
     def _read(self) -> None:
         # the end effector's task state by eqs 21-22 from MuJoCo's joint state (equal to
@@ -196,6 +190,5 @@ class MujocoPlant:
             self._read()
             raise SafetyStop(bad + ": stopped")
         self.tau = (float(tau1), float(tau2))
-        self._seen = None
         self.k += 1
         self._seen = self._measure(self._noise(self.k))
