@@ -49,6 +49,7 @@ def under_learning(tf: float) -> str:
 
 
 def main(args) -> int:
+    checks()
     for tc, tf in VARIANTS:
         print(f"mujoco_timeconst {tc}, mujoco_timeconst_friction {tf}: "
               + contact({"mujoco_timeconst": tc, "mujoco_timeconst_friction": tf}))
@@ -67,3 +68,33 @@ def _timed(p) -> float:
     t0 = time.perf_counter()
     runner.run(p)
     return time.perf_counter() - t0
+
+
+def checks() -> None:
+    """The figures of docs/mujoco.md's table "What was measured" (the tests bound them)."""
+    from frictionga_ros.core.learner import make_learner
+    for engine in ("native", "mujoco"):
+        r = runner.run(P.load_case("case1", {"engine": engine, "friction_model": "none",
+                                             "compensation": "none", "duration": 10.0}))
+        e = np.abs(r.trace["x1"] - r.trace["x1d"])
+        f = np.abs(np.abs(r.trace["f_n"][1:]) - 10.0)
+        s = runner.run(P.load_case("case1", {"engine": engine, "compensation": "none",
+                                             "duration": 10.0})).summary()
+        print(f"{engine}: no friction, no compensation, 10 s: max |x1 - x1d| "
+              f"{e.max() * 1e3:.3f} mm (rms {np.sqrt(np.mean(e ** 2)) * 1e3:.3f}), |f_n| error "
+              f"median {np.median(f):.3f} max {f.max():.3f} N; friction, no compensation: "
+              f"max / rms {s['position_error_max'] * 1e3:.2f} / "
+              f"{s['position_error_rms'] * 1e3:.2f} mm")
+    for name in ("ga", "rls"):
+        p = P.load_case("case1", {"engine": "mujoco", "learner": name})
+        plant, ctl, learner = make_plant(p), Controller(p), make_learner(p)
+        gap, off = [], 0
+        for _ in range(p.samples):
+            m = plant.measure()
+            out = learner.step(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, m.f_n)
+            cmd = ctl.command(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, out.u)
+            plant.step(cmd.tau1, cmd.tau2)
+            gap.append(plant.x2 - p.surface_x2)
+            off += plant.f_n == 0.0
+        print(f"mujoco, case 1 learning run, {name}: x2 - l from {min(gap) * 1e6:.0f} to "
+              f"{max(gap) * 1e6:.0f} um; {off} of {p.samples} samples without contact")

@@ -33,8 +33,8 @@ import numpy as np
 
 from .description import END, TIP_RADIUS, mjcf
 from .model import jacobian, robot_record, surface_joint_state, task_state
-from .params import MUJOCO_FRICTION as ENGINE_FRICTION, ParameterError
-from .plant import Measurement, SafetyStop, initial_x1
+from .params import ParameterError
+from .plant import Measurement, NoiseStream, SafetyStop, initial_x1
 
 
 def _mujoco():
@@ -50,14 +50,8 @@ class MujocoPlant:
     """The arm on the surface in MuJoCo, stepped one sample at a time; the interface of
     plant.Plant (measure, step, k, t, x1, v, f_t, f_n, tau, true_joint_state)."""
 
-    NOISE_BLOCK = 1024
-
     def __init__(self, p):
-        if p.friction_model not in ENGINE_FRICTION:
-            raise ParameterError(f"parameter 'friction_model' = {p.friction_model!r} is not "
-                                 f"available with engine mujoco: it takes "
-                                 f"{' or '.join(ENGINE_FRICTION)}")
-        mj = _mujoco()
+        mj = _mujoco()  # (params.validate refuses the friction models it cannot apply)
         self.mj = mj
         self.p = p
         self.robot = robot_record(p)
@@ -70,8 +64,7 @@ class MujocoPlant:
         self._body = self.model.geom_bodyid[self._tip]
         self._force6 = np.zeros(6)
         self._force, self._torque, self._point = np.zeros(3), np.zeros(3), np.zeros(3)
-        self.rng = np.random.default_rng([p.seed, 1])
-        self._xi, self._xi_base = [], 0
+        self._noise = NoiseStream(p.seed)
         self._seen = None
         self.k = 0
         x1 = initial_x1(p)
@@ -122,12 +115,6 @@ class MujocoPlant:
         return float(q[0]), float(q[1]), float(qd[0]), float(qd[1])
 
     # -- sensors ---------------------------------------------------------------------------
-
-    def _noise(self, k: int) -> list[float]:
-        while k >= self._xi_base + len(self._xi):
-            self._xi_base += len(self._xi)
-            self._xi = self.rng.uniform(-1.0, 1.0, (self.NOISE_BLOCK, 3)).tolist()
-        return self._xi[k - self._xi_base]
 
     def _measure(self, xi) -> tuple:
         p = self.p

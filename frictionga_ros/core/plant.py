@@ -225,18 +225,32 @@ class Measurement:
     f_n: float  # N, x2 component of the reaction on the end effector (about -10 N)
 
 
+class NoiseStream:
+    """The run's measurement noise: row k of uniform(-1, 1, (S, 3)) from the generator
+    [seed, 1], drawn in blocks (the same stream as one draw a sample); every plant reads it."""
+
+    BLOCK = 1024  # samples of noise drawn at once
+
+    def __init__(self, seed: int):
+        self.rng = np.random.default_rng([seed, 1])
+        self._xi, self._base = [], 0
+
+    def __call__(self, k: int) -> list[float]:
+        while k >= self._base + len(self._xi):
+            self._base += len(self._xi)
+            self._xi = self.rng.uniform(-1.0, 1.0, (self.BLOCK, 3)).tolist()
+        return self._xi[k - self._base]
+
+
 class Plant:
     """The simulated arm on the surface, stepped one sample at a time (see module docstring)."""
-
-    NOISE_BLOCK = 1024  # samples of noise drawn at once (the same stream as one draw a sample)
 
     def __init__(self, p):
         self.p = p
         self.arm = plant_record(p)
         self.robot = self.arm  # the model kernels read the robot's fields of it
         self.dt, self.substeps = float(p.dt), int(p.substeps)
-        self.rng = np.random.default_rng([p.seed, 1])
-        self._xi, self._xi_base = [], 0
+        self._noise = NoiseStream(p.seed)
         self._seen = None  # the measurement of sample k, once made
         self.k = 0
         self.x1, self.v = initial_x1(p), 0.0
@@ -257,13 +271,6 @@ class Plant:
     def true_joint_state(self) -> tuple[float, float, float, float]:
         """The joint state of the true (x1, v), without noise: (q1, q2, qd1, qd2)."""
         return surface_joint_state(self.x1, self.v, self.robot)
-
-    def _noise(self, k: int) -> list[float]:
-        """Row k of the run's noise stream uniform(-1, 1, (S, 3)), drawn in blocks."""
-        while k >= self._xi_base + len(self._xi):
-            self._xi_base += len(self._xi)
-            self._xi = self.rng.uniform(-1.0, 1.0, (self.NOISE_BLOCK, 3)).tolist()
-        return self._xi[k - self._xi_base]
 
     def measure(self) -> Measurement:
         """The sensors at sample k: x1, x1dot and f_n with uniform zero-mean noise (case 2),
