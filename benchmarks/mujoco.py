@@ -50,12 +50,14 @@ def under_learning(tf: float) -> str:
 
 def main(args) -> int:
     checks()
-    for tc, tf in VARIANTS:
-        print(f"mujoco_timeconst {tc}, mujoco_timeconst_friction {tf}: "
-              + contact({"mujoco_timeconst": tc, "mujoco_timeconst_friction": tf}))
+    for tc, tf in VARIANTS:  # 4 MuJoCo steps a sample: the stiffest needs 2 at least
+        print(f"mujoco_timeconst {tc}, mujoco_timeconst_friction {tf}, 4 steps a sample: "
+              + contact({"mujoco_timeconst": tc, "mujoco_timeconst_friction": tf,
+                         "mujoco_substeps": 4}))
+    print("the default (0.02, 1.0), 1 step a sample: " + contact({}))
     for tf in (0.02, 0.05, 0.1, 0.3, 1.0):
         print(f"case 1, the paper's GA, mujoco_timeconst_friction {tf}: " + under_learning(tf))
-    for engine, over in (("native", {}), ("mujoco", {}), ("mujoco", {"substeps": 1})):
+    for engine, over in (("native", {}), ("mujoco", {}), ("mujoco", {"mujoco_substeps": 4})):
         p = P.load_case("case1", {"engine": engine, **over})
         runner.run(p)
         best = min(_timed(p) for _ in range(args.repeat))

@@ -12,8 +12,8 @@ lift off a little: measured, see docs) and slides with MuJoCo's contact friction
 - Viscous part: -sigma v applied at the contact point as an external force (MuJoCo has no
   viscous contact friction), v the end effector's velocity along x1 at the start of the
   sample, held over the sample as the torque is (explicit), while in contact.
-- The torque is held over the sample (the motors' ctrl) for ``substeps`` MuJoCo steps of
-  dt / substeps each (the implicitfast integrator, the Newton solver).
+- The torque is held over the sample (the motors' ctrl) for ``mujoco_substeps`` MuJoCo steps
+  of dt / mujoco_substeps each (the implicitfast integrator, the Newton solver); 1 by default.
 - Measured: the joint state from MuJoCo's qpos and qvel; f_n the x2 component of the contact
   force on the end effector (MuJoCo's, the last step of the sample; 0 without contact).
   Noise (case 2), as in the native plant, on x1, x1dot and f_n: the joint state moves by
@@ -55,7 +55,7 @@ class MujocoPlant:
         self.mj = mj
         self.p = p
         self.robot = robot_record(p)
-        self.dt, self.substeps = float(p.dt), int(p.substeps)
+        self.dt, self.substeps = float(p.dt), int(p.mujoco_substeps)
         self.model = mj.MjModel.from_xml_string(mjcf(p))
         self.data = mj.MjData(self.model)
         self.sigma = p.sigma if p.friction_model != "none" else 0.0
@@ -64,6 +64,17 @@ class MujocoPlant:
         self._body = self.model.geom_bodyid[self._tip]
         self._force6 = np.zeros(6)
         self._force, self._torque, self._point = np.zeros(3), np.zeros(3), np.zeros(3)
+        # the buffers MuJoCo writes into, held once (MjData's arrays are views of fixed memory)
+        d = self.data
+        self._qpos, self._qvel, self._qacc, self._ctrl = d.qpos, d.qvel, d.qacc, d.ctrl
+        self._applied, self._site_xpos = d.qfrc_applied, d.site_xpos[self._site]
+        self._state_spec = mj.mjtState.mjSTATE_INTEGRATION
+        self._saved = np.zeros(mj.mj_stateSize(self.model, self._state_spec))
+        self._frame = None
+        self._after_velocity = mj.mjtStage.mjSTAGE_VEL
+        self._badqacc = mj.mjtWarning.mjWARN_BADQACC
+        self._max_torque, self._max_f_n = float(p.max_torque), float(p.max_normal_force)
+        self._max_speed, self._reach = float(p.max_speed), float(p.l1 + p.l2)
         self._noise = NoiseStream(p.seed)
         self._seen = None
         self.k = 0
@@ -81,38 +92,37 @@ class MujocoPlant:
     def t(self) -> float:
         return self.k * self.dt
 
-    def _contact(self) -> tuple[float, float, float]:
-        """(f_x, f_z, penetration) of the contact on the end effector, world frame, N and m
-        (0, 0, -distance) without contact)."""
-        d, mj = self.data, self.mj
-        fx = fz = 0.0
-        depth = None
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if self._tip not in (c.geom1, c.geom2):
-                continue
-            mj.mj_contactForce(self.model, d, i, self._force6)
-            frame = c.frame.reshape(3, 3)
-            world = frame.T @ self._force6[:3]  # the force of geom1 on geom2, world frame
-            if c.geom1 == self._tip:
-                world = -world
-            fx += world[0]
-            fz += world[2]
-            depth = -c.dist if depth is None else max(depth, -c.dist)
-        return fx, fz, (depth if depth is not None else 0.0)
+    def _contact(self) -> tuple[float, float]:
+        """(f_x, f_z) of the contact on the end effector, world frame, N ((0, 0) without
+        contact). The one contact pair gives at most one contact; its frame is the plane's
+        (a fixed normal, tangents made from it), read once, at the first contact."""
+        d = self.data
+        if d.ncon == 0:
+            return 0.0, 0.0
+        if self._frame is None:
+            c = d.contact
+            sign = -1.0 if int(c.geom1[0]) == self._tip else 1.0  # geom1's force on geom2
+            r = c.frame[0].tolist()  # the frame's rows (normal, tangent 1, tangent 2), world
+            self._frame = (sign * r[0], sign * r[3], sign * r[6],
+                           sign * r[2], sign * r[5], sign * r[8])
+        self.mj.mj_contactForce(self.model, d, 0, self._force6)
+        f0, f1, f2 = self._force6[:3].tolist()
+        a0, a1, a2, b0, b1, b2 = self._frame
+        return a0 * f0 + a1 * f1 + a2 * f2, b0 * f0 + b1 * f1 + b2 * f2
 
     def _read(self) -> None:
         # the end effector's task state by eqs 21-22 from MuJoCo's joint state (equal to
         # MuJoCo's site position up to rounding; so that a report that computes x1 from the
         # recorded true joint state gives the in-process numbers bit for bit)
         self.x1, self.x2, self.v, self.vz = task_state(*self.true_joint_state(), self.robot)
-        fx, fz, self.penetration = self._contact()
+        fx, fz = self._contact()
         self.f_n = fz
         self.f_t = fx - self.sigma * self.v if fz != 0.0 else 0.0
 
     def true_joint_state(self) -> tuple[float, float, float, float]:
-        q, qd = self.data.qpos, self.data.qvel
-        return float(q[0]), float(q[1]), float(qd[0]), float(qd[1])
+        q1, q2 = self._qpos.tolist()
+        qd1, qd2 = self._qvel.tolist()
+        return q1, q2, qd1, qd2
 
     # -- sensors ---------------------------------------------------------------------------
 
@@ -138,41 +148,50 @@ class MujocoPlant:
     # -- one sample ------------------------------------------------------------------------
 
     def step(self, tau1: float, tau2: float) -> None:
-        """Hold (tau1, tau2) N m over sample k: ``substeps`` MuJoCo steps, each with the
+        """Hold (tau1, tau2) N m over sample k: ``mujoco_substeps`` MuJoCo steps, each with the
         viscous force at the contact point; the safety limits of plant.Plant.step."""
         if not (isfinite(tau1) and isfinite(tau2)):
             raise ValueError(f"non-finite torque ({tau1}, {tau2}) refused at sample {self.k}")
         p, mj, m, d = self.p, self.mj, self.model, self.data
-        if max(abs(tau1), abs(tau2)) > p.max_torque:
+        if max(abs(tau1), abs(tau2)) > self._max_torque:
             raise SafetyStop(f"torque command ({tau1:.6g}, {tau2:.6g}) N m beyond max_torque = "
                              f"{p.max_torque} N m at sample {self.k} (t = {self.t:.3f} s)")
-        saved = (d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.time)
-        d.ctrl[:] = (float(tau1), float(tau2))
+        mj.mj_getState(m, d, self._saved, self._state_spec)
+        self._ctrl[0], self._ctrl[1] = tau1, tau2
         # the viscous force -sigma v at the contact point, from the state at the start of the
         # sample, held over the sample as the torque is
-        d.qfrc_applied[:] = 0.0
+        self._applied.fill(0.0)
         if self.sigma and self.f_n != 0.0:
             self._force[0] = -self.sigma * self.v
-            self._point[:] = d.site_xpos[self._site]
+            self._point[:] = self._site_xpos
             self._point[2] += TIP_RADIUS
             mj.mj_applyFT(m, d, self._force, self._torque, self._point, self._body,
-                          d.qfrc_applied)
-        mj.mj_step(m, d, nstep=self.substeps)
+                          self._applied)
+        # The first of the sample's MuJoCo steps is mj_step's own two halves, its position and
+        # velocity stages taken from the mj_forward that ended the last sample (the same state,
+        # so the same numbers): mj_forwardSkip recomputes from the actuation on (the new ctrl
+        # and applied force), mj_implicit integrates (implicitfast).
+        mj.mj_forwardSkip(m, d, self._after_velocity, 1)
+        mj.mj_implicit(m, d)
+        if self.substeps > 1:
+            mj.mj_step(m, d, nstep=self.substeps - 1)
         mj.mj_forward(m, d)  # contacts and their forces at the end of the sample
-        warn = d.warning[mj.mjtWarning.mjWARN_BADQACC].number
+        warn = d.warning[self._badqacc].number if self.substeps > 1 else 0
         self._read()
+        qa1, qa2 = self._qacc.tolist()
         bad = ""
-        if warn or not np.all(np.isfinite(d.qacc)):
+        if warn or not (isfinite(qa1) and isfinite(qa2) and isfinite(self.x1)
+                        and isfinite(self.v)):
             bad = f"the MuJoCo integration failed at sample {self.k}"
-        elif not abs(self.f_n) <= p.max_normal_force:
+        elif not abs(self.f_n) <= self._max_f_n:
             bad = (f"normal force |f_n| = {abs(self.f_n):.1f} N exceeds max_normal_force = "
                    f"{p.max_normal_force} N at sample {self.k + 1} "
                    f"(t = {(self.k + 1) * self.dt:.3f} s)")
-        elif not (abs(self.v) <= p.max_speed and abs(self.x1) < p.l1 + p.l2):
+        elif not (abs(self.v) <= self._max_speed and abs(self.x1) < self._reach):
             bad = (f"end effector at x1 = {self.x1:.4g} m, v = {self.v:.4g} m/s beyond "
                    f"max_speed = {p.max_speed} m/s or the reach l1 + l2 at sample {self.k + 1}")
         if bad:
-            d.qpos[:], d.qvel[:], d.qacc_warmstart[:], d.time = saved
+            mj.mj_setState(m, d, self._saved, self._state_spec)
             mj.mj_forward(m, d)
             self._read()
             raise SafetyStop(bad + ": stopped")

@@ -169,8 +169,8 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     _S("engine", "native", "the plant's simulator: native (the constrained dynamics, RK4) or "
        "mujoco (MuJoCo's arm pressing on a plane through its contact model: "
        "core/mujoco_plant.py)", choices=ENGINES, takes=P_),
-    _S("substeps", 4, "integration steps per sample in the plant (RK4 steps, or MuJoCo steps of "
-       "dt / substeps); the torque is held over the sample", 1, 1000, takes=P_),
+    _S("substeps", 4, "engine native: RK4 steps per sample in the plant; the torque is held "
+       "over the sample", 1, 1000, takes=P_),
     _S("mujoco_cone", "elliptic", "engine mujoco: the friction cone (elliptic: Coulomb's; "
        "pyramidal: its facets)", choices=("elliptic", "pyramidal"), takes=P_),
     _S("mujoco_impratio", 10.0, "engine mujoco: impratio, the friction constraint's stiffness "
@@ -182,6 +182,9 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     _S("mujoco_timeconst_friction", 1.0, "engine mujoco: solreffriction's time constant in s, "
        "the friction dimensions' own (elliptic cone): stiffer friction references make the "
        "sliding contact hop (docs/mujoco.md)", 0.0, 10.0, lo_open=True, takes=P_),
+    _S("mujoco_substeps", 1, "engine mujoco: MuJoCo steps of dt / mujoco_substeps per sample, "
+       "the torque held (1: one 2 ms step, the contact measured as with 4: docs/mujoco.md)",
+       1, 1000, takes=P_),
     _S("noise_x1", 0.0, "measurement noise amplitude on x1 (uniform, zero mean; case 2: 0.001)",
        0.0, 1.0, takes=P_),
     _S("noise_x1dot", 0.0, "measurement noise amplitude on x1dot (case 2: 0.005)", 0.0, 1.0,
@@ -375,6 +378,12 @@ def validate(values: dict[str, Any], node: str | None = None) -> Params:
         raise ParameterError(f"parameter 'friction_model' = {out['friction_model']!r} is not "
                              f"available with engine mujoco: it takes "
                              f"{' or '.join(MUJOCO_FRICTION)}")
+    if out.get("engine") == "mujoco" and out["mujoco_timeconst"] < 2 * out["dt"] / out[
+            "mujoco_substeps"]:
+        raise ParameterError(f"parameter 'mujoco_timeconst' = {out['mujoco_timeconst']} s is "
+                             f"below 2 MuJoCo steps (2 dt / mujoco_substeps = "
+                             f"{2 * out['dt'] / out['mujoco_substeps']:g} s): MuJoCo's contact "
+                             f"is unstable there; raise it or 'mujoco_substeps'")
     if "surface_x2" in out:
         reach = out["l1"] + out["l2"]
         if out["surface_x2"] >= reach:
