@@ -231,6 +231,17 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_
         assert victim in ("learner", "recorder"), (victim, s.get("deviations"))
     if victim in ("controller", "plant"):
         assert s["generations"] == lib.history and "deviations" not in s
+    if victim == "learner":
+        # the controller ran degraded while the learner was stopped; the learner, run again,
+        # resyncs (the loop went on without it) and answers to the end: every node exits 0,
+        # the deviation is in the bag and the summary
+        assert status == {"recorder": 0, "learner": 0, "controller": 0, "plant": 0}, \
+            "\n".join(logs[n][-3000:] for n in ("recorder", "learner", "controller"))
+        assert s["comparable"] is False, s
+        dev = {node.lstrip("/"): d for node, d in s["deviations"].items()}
+        assert dev["controller"]["degraded_samples"] > 0, dev
+        assert "learning complete" in logs["learner"], logs["learner"]
+        print("deviations:", dev)
 
 
 def test_the_hang_guard_ends_a_process_whose_executor_stops_running():

@@ -121,6 +121,13 @@ class SimpleGA:
         self.i += 1
         return mu, sigma
 
+    def unask(self) -> None:
+        """The individual asked for last was never tried (its sample was lost): ask() gives
+        it again."""
+        if self.i <= self.told:
+            raise RuntimeError("unask() without a pending ask()")
+        self.i -= 1
+
     def tell(self, fitness: float) -> Best | None:
         """The fitness of the individual asked for last; returns the generation's best once
         the generation is complete (and breeds the next), else None."""

@@ -94,6 +94,12 @@ class FrictionLearner:
              f_n: float) -> Output:
         raise NotImplementedError
 
+    def resync(self) -> None:
+        """The loop went on without this learner's last answer (the learner node was paused
+        or starved and the controller ran degraded): what it applied at the last sample is not
+        judged; the next step starts afresh from its sample."""
+        self._prev = None
+
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) every kernel the learner calls, changing no
         state: a node calls this before the lock-step, so that no sample waits for it."""
@@ -177,6 +183,12 @@ class PaperGA(FrictionLearner):
     @property
     def history(self) -> list[Best]:
         return self.ga.history
+
+    def resync(self) -> None:
+        """As FrictionLearner.resync; the candidate that was never judged is tried again."""
+        if self._prev is not None:
+            self.ga.unask()
+        self._prev = None
 
     def warm_up(self) -> None:
         super().warm_up()

@@ -354,6 +354,10 @@ class GraphNode(Node):
         """The node ran again after ``gap`` s without running: what waited, waits afresh."""
         self._last_progress = time.monotonic()
 
+    def on_ahead(self, k: int) -> None:
+        """An input of sample k arrived while sample next_k < k is not done; by default the
+        node waits for next_k's other inputs (the lock-step)."""
+
     def tick(self) -> None:
         """The node's watchdog once started; subclasses raise NodeExit on a timeout."""
 
@@ -470,6 +474,8 @@ class LockStepNode(GraphNode):
         if nk is not None and k == nk - 1 and self.answer is not None:
             self.answer_pub.publish(self.answer)  # the plant sent k again: answer it again
             return
+        if nk is not None and k > nk:
+            self.on_ahead(k)
         why = self.inbox.put("js", k, tuple(state))
         if why:
             return self.reject(T.JOINT_STATES, why)

@@ -4,7 +4,8 @@ For each sample k it takes /joint_states and /friction_compensation stamped k an
 the joint torque on /joint_command stamped k.
 
 The learner is an outer loop and may fail: when u(k) has not come within
-``compensation_timeout`` wall seconds, the controller runs degraded, building u from the
+``compensation_timeout`` wall seconds of the learner's inputs for k (the joint state and the
+normal force, both seen here too), the controller runs degraded, building u from the
 learner's last best-fit estimate on /learner/best (u = 0 before the first generation) and the
 measured normal force; it logs this once, and goes back to the learner's u as soon as the
 learner answers again (a restarted learner starts a fresh search).
@@ -77,6 +78,8 @@ class ControllerNode(base.LockStepNode):
         except msg.MessageError as exc:
             return self.reject(T.CONTACT_WRENCH, str(exc))
         self.inbox.put("fn", k, f_n)
+        if self.since is None:
+            self.advance()  # the learner's timeout may start now
 
     def on_best(self, m) -> None:
         if len(m.data) == 4 and all(abs(x) < 1e6 for x in m.data):
@@ -104,7 +107,10 @@ class ControllerNode(base.LockStepNode):
                 u = self.fallback_u(q1, q2, qd1, qd2)
                 self.degraded_samples += 1
             else:
-                if self.since is None:
+                # the learner's time runs from when it has all it needs (this sample's joint
+                # state and normal force, seen here too): a plant paused between the two
+                # messages does not make the learner look lost
+                if self.since is None and box.has("fn"):
                     self.since = time.monotonic()
                 return  # wait for the learner (tick() decides when to stop waiting)
             self.since = None

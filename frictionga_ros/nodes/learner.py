@@ -7,6 +7,14 @@ estimate) and publishes u(k), the (mu_e, sigma_e) it applies, and at the end of 
 (a generation) its estimate; the topics are rows of frictionga_ros.topics. The measurement at
 the last sample only completes the last update. A learner started mid-run (after a crash)
 begins afresh at the latest sample for which it has both inputs.
+
+A learner paused or starved long enough for the controller to run degraded (it did not answer
+within compensation_timeout) finds, when it runs again, measurements of samples beyond the
+one it was answering: the loop went on without it. It resyncs rather than asking for what is
+gone (its history may no longer hold it): the candidate it had applied is not judged (the
+paper's GA tries it again), and it goes on from the latest sample for which it has both
+inputs, as a restarted learner does but with its search kept. The samples it never answered
+are counted (``skipped_samples`` in its diagnostics: a deviation the bag and the report carry).
 """
 from __future__ import annotations
 
@@ -30,6 +38,10 @@ class LearnerNode(base.LockStepNode):
         self.answer_pub = self.pub_u
         self.learner.warm_up()  # compile (or load) its kernels before the lock-step starts
         self.inbox = base.Inbox(("js", "fn"), next_k=None)
+        self.skipped_samples = 0  # samples the loop went on without this learner's answer
+        self.resyncs = 0
+        self._resync_from = None  # the sample it was answering when it resynced
+        self.resync_log = base.Throttle(1.0)
         self.subs = [self.subscription(T.JOINT_STATES, self.on_joint_state),
                      self.subscription(T.CONTACT_WRENCH, self.on_wrench)]
 
@@ -52,15 +64,41 @@ class LearnerNode(base.LockStepNode):
             k, f_n = msg.read_wrench(m, self.dt)
         except msg.MessageError as exc:
             return self.reject(T.CONTACT_WRENCH, str(exc))
+        if self.inbox.next_k is not None and k > self.inbox.next_k:
+            self.on_ahead(k)
         why = self.inbox.put("fn", k, f_n)
         if why and not (self.inbox.next_k is not None and k == self.inbox.next_k - 1):
             return self.reject(T.CONTACT_WRENCH, why)
         self.advance()
 
+    def on_ahead(self, k: int) -> None:
+        """A measurement of sample k > next_k: the plant went on, so the controller commanded
+        next_k without this learner's answer (it ran degraded while the learner was paused or
+        starved). Resync: see the module docstring."""
+        box = self.inbox
+        if not self.started or box.next_k is None:
+            return
+        if self._resync_from is None:
+            self._resync_from = box.next_k
+        self.resyncs += 1
+        if self.resync_log():
+            self.get_logger().warning(
+                f"measurement of sample {k} while sample {box.next_k} is unanswered: the loop "
+                f"went on without this learner (paused or starved); resuming at the latest "
+                f"sample, the candidate in flight not judged ({self.resyncs} resyncs)")
+        self.learner.resync()
+        box.next_k = None  # start again at the latest sample for which both inputs are in
+        for items in box.items.values():
+            for j in [j for j in items if j < k]:
+                del items[j]
+
     def advance(self) -> None:
         box = self.inbox
         while self.started and self.status is None and box.has("js", "fn"):
             k = box.next_k
+            if self._resync_from is not None:
+                self.skipped_samples += k - self._resync_from
+                self._resync_from = None
             q1, q2, qd1, qd2 = box.take("js")
             f_n = box.take("fn")
             try:
@@ -88,6 +126,15 @@ class LearnerNode(base.LockStepNode):
 
     def outputs(self):
         return [self.pub_u, self.pub_cand, self.pub_best]
+
+    def diagnostic_status(self):
+        level, message, values = super().diagnostic_status()
+        values.update(skipped_samples=self.skipped_samples, resyncs=self.resyncs,
+                      windows=len(self.learner.history) if self.learner.enabled else 0)
+        if level == "ok" and self.skipped_samples:
+            level, message = "warn", (f"{self.skipped_samples} samples went on without this "
+                                      f"learner ({self.resyncs} resyncs)")
+        return level, message, values
 
     def tick(self) -> None:
         if self.status is not None or not self.started:

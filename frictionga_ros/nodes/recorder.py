@@ -214,6 +214,9 @@ class RecorderNode(base.GraphNode):
                     self.finished.add(st.name)
                 if st.name in self.graph:
                     self.node_status[st.name] = {kv.key: kv.value for kv in st.values}
+                if st.name in self.graph and self.began and self.completed_at is None and \
+                        self.complete():  # a learner's last count may complete the bag
+                    self.completed_at = time.monotonic()
                 if st.name.endswith(self.peer_name("plant")):
                     self.plant_sample = int(next(kv.value for kv in st.values
                                                  if kv.key == "sample"))
@@ -289,10 +292,11 @@ class RecorderNode(base.GraphNode):
         return P.run_from_nodes(self.node_params, self.p.as_dict())
 
     #: what, in a node's diagnostics, makes a run deviate from the lock-step (and so not
-    #: comparable with an undisturbed run): samples commanded with the fallback u, a
-    #: publisher that replaced a lost one. Pauses and rejected messages alone do not change
-    #: the numbers (the lock-step waits; a repeated sample is answered again).
-    DEVIATIONS = ("degraded_samples", "replaced_publishers")
+    #: comparable with an undisturbed run): samples commanded with the fallback u, samples a
+    #: learner never answered (it resumed after the loop went on without it), a publisher
+    #: that replaced a lost one. Pauses and rejected messages alone do not change the numbers
+    #: (the lock-step waits; a repeated sample is answered again).
+    DEVIATIONS = ("degraded_samples", "skipped_samples", "replaced_publishers")
 
     def deviations(self) -> dict:
         """{node: {key: count}} of what made the run deviate, from the nodes' last
@@ -308,11 +312,27 @@ class RecorderNode(base.GraphNode):
             out["unconfirmed"] = {"final_diagnostics_missing": len(missing)}
         return out
 
+    def expected_now(self) -> dict[str, int]:
+        """The messages a complete bag holds: those of a whole run, less what a learner that
+        resynced never published (learner.py: its diagnostics count the samples the loop went
+        on without it, ``skipped_samples``, and the windows it closed, ``windows``)."""
+        out = dict(self.expected)
+        for name, values in self.node_status.items():
+            skipped, windows = (_count(values.get(k)) for k in ("skipped_samples", "windows"))
+            if not skipped:
+                continue
+            node = name.rsplit("/", 1)[-1]
+            for row in T.COUNTED:
+                if row.publisher == node and row.name in out:
+                    out[row.name] = (windows if row.count == "windows" else
+                                     max(0, out[row.name] - skipped))
+        return out
+
     def complete(self) -> bool:
-        return all(self.counts[t] >= n for t, n in self.expected.items())
+        return all(self.counts[t] >= n for t, n in self.expected_now().items())
 
     def missing(self) -> str:
-        return ", ".join(f"{t} {self.counts[t]}/{n}" for t, n in self.expected.items()
+        return ", ".join(f"{t} {self.counts[t]}/{n}" for t, n in self.expected_now().items()
                          if self.counts[t] < n)
 
     #: wall seconds between checkpoints: the pending MCAP chunk written out and the file
@@ -397,3 +417,9 @@ class RecorderNode(base.GraphNode):
 
 def main(argv=None) -> None:
     raise SystemExit(base.run(RecorderNode, argv))
+
+
+def _count(value) -> int:
+    """A diagnostics value that is a whole count, else 0."""
+    return int(value) if isinstance(value, str) and value.isdigit() else 0
+
