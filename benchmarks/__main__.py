@@ -1,4 +1,5 @@
-"""python -m benchmarks core|graph|sweep|soak|recorder|mujoco [--repeat N] [--samples N] [--minutes M]"""
+"""python -m benchmarks core|graph|sweep|soak|realtime|recorder|mujoco [--repeat N] [--samples N]
+[--minutes M] [--idle]"""
 from __future__ import annotations
 
 import argparse
@@ -8,8 +9,12 @@ import sys
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m benchmarks",
                                  description="speed benchmarks of frictionga_ros; print figures")
-    ap.add_argument("which", choices=["core", "graph", "sweep", "soak", "recorder", "mujoco"])
-    ap.add_argument("--minutes", type=float, default=10.0, help="soak: simulated minutes")
+    ap.add_argument("which", choices=["core", "graph", "sweep", "soak", "realtime", "recorder",
+                                      "mujoco"])
+    ap.add_argument("--minutes", type=float, default=10.0,
+                    help="soak, realtime: simulated minutes")
+    ap.add_argument("--idle", action="store_true",
+                    help="realtime: leave the other core idle (default: a busy loop on it)")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--samples", type=int, default=0, help="graph: samples per run")
     return ap
@@ -26,6 +31,8 @@ def main(args) -> int:
         from .mujoco import main as run
     elif args.which == "soak":
         from .graph import soak as run
+    elif args.which == "realtime":
+        from .graph import realtime as run
     else:
         from .sweep import main as run
     return run(args)

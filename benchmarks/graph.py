@@ -1,5 +1,7 @@
-"""``python -m benchmarks graph`` (or ``frictionga bench graph``): lock-step samples per second of the node graph (case 1), with
-and without the recorder, beside a bare three-process ring of the same message types."""
+"""``python -m benchmarks graph`` (or ``frictionga bench graph``): lock-step samples per second
+of the node graph (case 1), with and without the recorder, beside a bare three-process ring of
+the same message types (ring.py) and the graph's own messages without its work (skeleton.py);
+``soak``: a long recorded run's memory; ``realtime``: deadline misses paced at real time."""
 from __future__ import annotations
 
 import os
@@ -15,15 +17,30 @@ from .procs import Procs, start_graph
 TIMEOUT = 120.0
 
 
-def _ring(samples: int, env: dict, logdir: Path) -> float:
-    with Procs(logdir / "ring", env) as procs:
+def _ring(samples: int, env: dict, logdir: Path, raw: bool = False) -> float:
+    with Procs(logdir / ("ring_raw" if raw else "ring"), env) as procs:
         for role in "cba":
             procs.start(role, [sys.executable, "-m", "benchmarks.ring", role,
-                               str(samples)])
+                               str(samples)] + (["raw"] if raw else []))
         status = procs.wait(TIMEOUT)
         m = re.search(r"ring: (\d+) round trips in ([\d.]+) s", procs.log("a"))
         if not m or any(status.values()):
             raise RuntimeError(f"ring failed: {status}\n{procs.log('a')}")
+        return int(m.group(1)) / float(m.group(2))
+
+
+def _skeleton(samples: int, env: dict, logdir: Path, sink: bool) -> float:
+    """Samples/s of the graph's messages, as CDR bytes as the nodes send them, without the
+    nodes' work (skeleton.py), with the recording subscriber ``sink`` or without."""
+    with Procs(logdir / ("skeleton_sink" if sink else "skeleton"), env) as procs:
+        roles = ("sink",) * sink + ("learner", "controller", "plant")
+        for role in roles:
+            procs.start(role, [sys.executable, "-m", "benchmarks.skeleton", role, str(samples),
+                               "raw"] + (["sink"] if sink else []))
+        status = procs.wait(TIMEOUT)
+        m = re.search(r"skeleton: (\d+) samples in ([\d.]+) s", procs.log("plant"))
+        if not m or any(status.values()):
+            raise RuntimeError(f"skeleton failed: {status}\n{procs.log('plant')}")
         return int(m.group(1)) / float(m.group(2))
 
 
@@ -50,13 +67,23 @@ def main(args) -> int:
         for executor in ("events", "single"):
             env = dict(os.environ, FRICTIONGA_EXECUTOR=executor)
             ring = _ring(samples, env, Path(tmp) / executor)
+            ring_raw = _ring(samples, env, Path(tmp) / executor, raw=True)
+            skel = _skeleton(samples, env, Path(tmp) / executor, sink=False)
+            skel_rec = _skeleton(samples, env, Path(tmp) / executor, sink=True)
             graph, start, ready = _graph(samples, env, Path(tmp) / executor, record=False)
             rec, start_rec, ready_rec = _graph(samples, env, Path(tmp) / executor, record=True)
             rows.append((executor, ring, graph, rec))
-            print(f"{executor:7s} executor: bare ring {ring:7.0f} round trips/s | graph "
-                  f"{graph:6.0f} samples/s ({graph / ring:4.0%} of the ring) | graph + "
-                  f"recorder {rec:6.0f} samples/s ({rec / ring:4.0%}; real time is 500) | "
-                  f"start-up (process start to sample 0 in the plant; slowest peer ready): "
+            print(f"{executor} executor, {samples} samples (real time is 500 samples/s):\n"
+                  f"  bare ring, message objects (issue 13's reference) {ring:.0f} round trips/s"
+                  f"; as CDR bytes {ring_raw:.0f}\n"
+                  f"  skeleton (the graph's messages as bytes, no work) {skel:.0f} samples/s, "
+                  f"with a recording subscriber {skel_rec:.0f}\n"
+                  f"  graph {graph:.0f} samples/s: {graph / ring:.0%} of the ring, "
+                  f"{graph / ring_raw:.0%} of the bytes ring, {graph / skel:.0%} of the skeleton"
+                  f"\n  graph + recorder {rec:.0f} samples/s: {rec / ring:.0%} of the ring, "
+                  f"{rec / ring_raw:.0%} of the bytes ring, {rec / skel_rec:.0%} of the "
+                  f"skeleton with its subscriber\n"
+                  f"  start-up (process start to sample 0 in the plant; slowest peer ready): "
                   f"{start:.2f} s ({ready:.2f} s), with the recorder {start_rec:.2f} s "
                   f"({ready_rec:.2f} s)", flush=True)
     return 0
@@ -109,4 +136,39 @@ def soak(args) -> int:
               f"({change:+.1%}; target within 10 %)")
     print(f"samples/s: minute 1 {first[1]:.0f}, last minute {end[1]:.0f} "
           f"({(end[1] - first[1]) / first[1]:+.1%})")
+    return 0
+
+
+def realtime(args) -> int:
+    """The graph paced at real time (real_time_factor 1.0) with the recorder, for ``--minutes``
+    simulated minutes (10), with a busy loop on the other core unless ``--idle``: the samples
+    the plant published more than one sample period after their wall-clock due time (its
+    deadline misses) and the latest, from its last log line."""
+    import subprocess
+    cfg = P.config_dir() / "case1.yaml"
+    minutes = args.minutes
+    busy = None if args.idle else subprocess.Popen(
+        [sys.executable, "-c", "while True: pass"], stdin=subprocess.DEVNULL)
+    try:
+        with tempfile.TemporaryDirectory(prefix="frictionga-realtime-") as tmp, \
+                Procs(Path(tmp) / "logs") as procs:
+            print(f"realtime: {minutes:g} simulated minutes paced at 500 Hz, case 1 with the "
+                  f"recorder, the other core {'idle' if busy is None else 'busy'}", flush=True)
+            start_graph(procs, cfg, f"duration:={minutes * 60.0:.1f}", "progress_period:=60.0",
+                        "real_time_factor:=1.0", "idle_timeout:=10.0", bag=f"{tmp}/bag")
+            status = procs.wait(minutes * 60.0 * 1.5 + 120)
+            log = procs.log("plant")
+    finally:
+        if busy is not None:
+            busy.kill()
+            busy.wait()
+    m = re.search(r"run complete: (\d+) samples .* in ([\d.]+) s wall.*paced at .*: (\d+) "
+                  r"samples late by more than one period, the latest by ([\d.]+) ms", log)
+    if not m or any(status.values()):
+        print(f"realtime: failed: {status}\n{log[-2000:]}")
+        return 1
+    n, wall, misses, worst = int(m.group(1)), float(m.group(2)), int(m.group(3)), m.group(4)
+    print(f"realtime: {n} samples in {wall:.1f} s wall ({n / wall:.1f} samples/s); deadline "
+          f"misses (a sample later than one period, 2 ms): {misses} ({misses / n:.3%}); the "
+          f"latest sample {worst} ms late; goal: none", flush=True)
     return 0

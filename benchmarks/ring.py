@@ -1,9 +1,10 @@
 """A bare three-process lock-step ring, the ceiling of the graph's step rate (benchmark only).
 
-``python -m benchmarks.ring a|b|c SAMPLES``: ``a`` publishes a JointState stamped k
+``python -m benchmarks.ring a|b|c SAMPLES [raw]``: ``a`` publishes a JointState stamped k
 on /ring/a; ``b`` answers with a WrenchStamped on /ring/b; ``c`` answers with a JointState on
 /ring/c; ``a`` then sends k+1. Same message types, QoS and executor as the graph, no
-computation. ``a`` prints ``ring: N round trips in T s``.
+computation; message objects, or with ``raw`` their CDR bytes (messages.encode_*, taken raw),
+as the graph's nodes send them. ``a`` prints ``ring: N round trips in T s``.
 """
 from __future__ import annotations
 
@@ -20,24 +21,34 @@ DT = 0.002
 
 
 class Ring(Node):
-    def __init__(self, role: str, samples: int):
+    def __init__(self, role: str, samples: int, raw: bool = False):
         super().__init__(f"ring_{role}", start_parameter_services=False)
         self.role, self.samples, self.status, self.why = role, samples, None, ""
+        self.raw = raw
         out = {"a": ("/ring/a", msg.JointState), "b": ("/ring/b", msg.WrenchStamped),
                "c": ("/ring/c", msg.JointState)}[role]
         inp = {"a": ("/ring/c", msg.JointState), "b": ("/ring/a", msg.JointState),
                "c": ("/ring/b", msg.WrenchStamped)}[role]
         self.pub = self.create_publisher(out[1], out[0], msg.STREAM_QOS)
-        self.create_subscription(inp[1], inp[0], self.on_msg, msg.STREAM_QOS)
+        self.create_subscription(inp[1], inp[0], self.on_msg, msg.STREAM_QOS, raw=raw)
+        self.reader = inp[1]
 
     def send(self, k: int) -> None:
-        if self.pub.msg_type is msg.JointState:
+        if self.raw:
+            self.pub.publish(msg.encode_joint_state(k, DT, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0))
+                             if self.pub.msg_type is msg.JointState else
+                             msg.encode_wrench(k, DT, 0.0, 0.0))
+        elif self.pub.msg_type is msg.JointState:
             self.pub.publish(msg.joint_state(k, DT, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)))
         else:
             self.pub.publish(msg.wrench(k, DT, 0.0, 0.0))
 
     def on_msg(self, m) -> None:
-        k = msg.sample_of(m.header.stamp, DT)
+        if self.raw:
+            k = (msg.read_joint_state(m, DT) if self.reader is msg.JointState else
+                 msg.read_wrench(m, DT))[0]
+        else:
+            k = msg.sample_of(m.header.stamp, DT)
         if self.role != "a":
             self.send(k)
             if k >= self.samples:
@@ -54,7 +65,7 @@ class Ring(Node):
 def main() -> int:
     role, samples = sys.argv[1], int(sys.argv[2])
     rclpy.init()
-    node = Ring(role, samples)
+    node = Ring(role, samples, raw="raw" in sys.argv[3:])
     ex = base.make_executor()
     ex.add_node(node)
     if role == "a":

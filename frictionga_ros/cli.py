@@ -67,8 +67,8 @@ def cmd_bench(args) -> int:
         raise P.ParameterError("the benchmarks are in the source tree (benchmarks/): run "
                                "'python -m benchmarks ...' from a checkout of frictionga_ros")
     sys.path.insert(0, str(root))
-    from benchmarks.__main__ import main as bench_main
-    return bench_main(args)
+    from benchmarks.__main__ import main as bench_main, parser as bench_parser
+    return bench_main(bench_parser().parse_args(args.args))
 
 
 def cmd_report(args) -> int:
@@ -210,11 +210,11 @@ def build_parser() -> argparse.ArgumentParser:
     ur.add_argument("--case", default="case1")
     ur.add_argument("--set", action="append", metavar="NAME=VALUE")
     ur.set_defaults(func=cmd_urdf)
-    be = sub.add_parser("bench", help="speed benchmarks; print figures")
-    be.add_argument("which", choices=["core", "graph", "sweep", "soak", "recorder", "mujoco"])
-    be.add_argument("--minutes", type=float, default=10.0, help="soak: simulated minutes")
-    be.add_argument("--repeat", type=int, default=5)
-    be.add_argument("--samples", type=int, default=0, help="graph benchmark: samples per run")
+    bench_help = ("speed benchmarks; print figures. Takes the arguments of 'python -m "
+                  "benchmarks' (from a checkout): core|graph|sweep|soak|realtime|recorder|mujoco "
+                  "[--repeat N] [--samples N] [--minutes M] [--idle]")
+    be = sub.add_parser("bench", help=bench_help, description=bench_help)
+    be.add_argument("args", nargs=argparse.REMAINDER, metavar="BENCHMARK [OPTIONS]")
     be.set_defaults(func=cmd_bench)
     return ap
 

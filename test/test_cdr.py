@@ -92,3 +92,62 @@ def test_bytes_that_are_not_the_message_are_refused():
             cdr.wrench_force(bad)
         with pytest.raises(cdr.CdrError):
             cdr.string_data(bad)
+
+
+# -- the lock-step streams as the nodes publish and take them (messages.encode_*, read_*) --
+
+def _same(a, b) -> bool:
+    """Two messages equal field by field (rclpy's messages compare by value)."""
+    return a == b
+
+
+@settings(max_examples=60, deadline=None)
+@given(k=st.integers(0, 10**8), q=st.tuples(floats, floats), qd=st.tuples(floats, floats),
+       e=st.tuples(floats, floats))
+def test_the_nodes_cdr_is_what_rclpy_reads_as_the_message(k, q, qd, e):
+    """Each encoder's bytes, deserialised by rclpy, are the message the object builder makes;
+    each reader gives, from rclpy's serialisation of the object, what it gives from the object."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    from frictionga_ros.nodes import messages as msg
+    dt = 0.002
+    pairs = [(msg.encode_joint_state(k, dt, q, qd, e), msg.joint_state(k, dt, q, qd, e)),
+             (msg.encode_joint_command(k, dt, *e), msg.joint_command(k, dt, *e)),
+             (msg.encode_wrench(k, dt, q[0], q[1]), msg.wrench(k, dt, q[0], q[1])),
+             (msg.encode_clock(k, dt), msg.clock(k, dt)),
+             (msg.encode_candidate(k, dt, *qd, e[0]), msg.candidate(k, dt, *qd, e[0]))]
+    for raw, obj in pairs:
+        assert _same(deserialize_message(raw, type(obj)), obj), type(obj)
+        # rclpy's bytes: the same, but for what padding holds (rclpy leaves it unset) and
+        # trailing bytes after the last field (Fast CDR's buffer)
+        theirs = serialize_message(obj)
+        assert len(theirs) >= len(raw)
+        assert _same(deserialize_message(theirs[:len(raw)], type(obj)), obj)
+    small = all(abs(x) < 1.0 for x in q + qd + e)  # within the plausibility limits
+    if small:
+        for raw, obj in pairs[:1]:
+            assert msg.read_joint_state(raw, dt) == msg.read_joint_state(obj, dt) == \
+                msg.read_joint_state(serialize_message(obj), dt)
+        raw, obj = pairs[1]
+        assert msg.read_joint_command(raw, dt) == msg.read_joint_command(obj, dt) == \
+            msg.read_joint_command(serialize_message(obj), dt)
+        raw, obj = pairs[2]
+        for field in "xy":
+            assert msg.read_wrench(raw, dt, field) == msg.read_wrench(obj, dt, field) == \
+                msg.read_wrench(serialize_message(obj), dt, field)
+
+
+@settings(max_examples=300, deadline=None)
+@given(data=st.binary(max_size=200), cut=st.integers(0, 120))
+def test_bytes_that_are_no_message_are_refused_with_a_message_error(data, cut):
+    """Garbage, and every truncation of a real message: MessageError (a rejection), never
+    another exception."""
+    from frictionga_ros.nodes import messages as msg
+    real = [msg.encode_joint_state(3, 0.002, (0.1, 0.2), (0.0, 0.0), (0.0, 0.0)),
+            msg.encode_wrench(3, 0.002, 0.0, -10.0), msg.encode_joint_command(3, 0.002, 1.0, 2.0)]
+    for blob in [data] + [r[:cut] for r in real] + [r[:4] + data for r in real]:
+        for read in (msg.read_joint_state, msg.read_joint_command,
+                     lambda b, dt: msg.read_wrench(b, dt, "y")):
+            try:
+                read(blob, 0.002)
+            except msg.MessageError:
+                pass

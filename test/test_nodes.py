@@ -13,8 +13,12 @@ NAN = float("nan")
 
 
 def capture(publisher):
+    """What ``publisher`` is given, as messages (the lock-step streams are published as CDR
+    bytes: read back with rclpy's own deserialisation)."""
+    from rclpy.serialization import deserialize_message
     sent = []
-    publisher.publish = sent.append
+    publisher.publish = lambda m: sent.append(
+        deserialize_message(m, publisher.msg_type) if isinstance(m, bytes) else m)
     return sent
 
 

@@ -275,8 +275,9 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        node_only=True),
     _S("progress_period", 60.0, "plant: simulated seconds between progress lines in the log",
        0.01, 1e6, takes=P_, node_only=True),
-    _S("compensation_timeout", 0.5, "controller: wall seconds to wait for u(k) from the learner "
-       "before running degraded on its last best-fit estimate", 0.001, 3600.0, takes=C_,
+    _S("compensation_timeout", 0.5, "controller: wall seconds to wait for u(k) from the learner, "
+       "from when the learner's inputs for k are in, before running degraded on its last "
+       "best-fit estimate", 0.001, 3600.0, takes=C_,
        node_only=True),
     _S("path", "", "recorder: bag folder to create; empty: bags/<case>_<date-time>",
        takes=("recorder",), node_only=True),

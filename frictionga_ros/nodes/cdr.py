@@ -1,10 +1,14 @@
-"""The few CDR (little-endian, XCDR1 as rosbag2 stores it) encodings and decodings the recorder
-does per sample, with struct instead of a message library: reading the joint positions of a
-JointState and the force of a WrenchStamped, writing a TFMessage and a Vector3Stamped, and
-(for `frictionga reindex`) reading a std_msgs/String.
+"""The CDR (little-endian, XCDR1: what rclpy and rosbag2 put on the wire and in bags) of the
+graph's per-sample messages, with struct instead of a message library. The nodes publish and
+take their lock-step streams as these bytes (rclpy publishes bytes as they are and hands a raw
+subscription the bytes), so no Python message object is built or converted per sample: that
+conversion was most of a node's time (benchmarks.skeleton: the graph's messages as objects
+about 1,100 samples/s, as bytes about 3,200). The recorder reads the joint positions of a
+JointState and the force of a WrenchStamped, writes a TFMessage and a Vector3Stamped, and
+(for `frictionga reindex`) reads a std_msgs/String.
 Measured here: a rosbags serialization of a two-transform TFMessage 41 us, an rclpy
 deserialization of a JointState 34 us; these take a few microseconds. Tests compare every
-function with rclpy's and rosbags' own (test/test_cdr.py).
+function with rclpy's and rosbags' own, byte for byte (test/test_cdr.py).
 
 Offsets are counted from the end of the 4-byte encapsulation header; primitives are aligned
 to their size.
@@ -126,3 +130,183 @@ def string_data(data: bytes) -> str:
         return bytes(data[8:8 + n - 1]).decode()
     except UnicodeDecodeError:
         raise CdrError("a String that is not UTF-8") from None
+
+
+# -- the lock-step streams: fixed layouts packed in one call, read with every bound checked --
+
+def _prefix(frame_id: str, names=None) -> bytes:
+    """The bytes after a header's stamp: frame_id, and for a JointState its names."""
+    w = _Writer()
+    w.stamp(0)
+    w.string(frame_id)
+    if names is not None:
+        w.u32(len(names))
+        for n in names:
+            w.string(n)
+    return bytes(w.b[8:])
+
+
+class JointStateCoder:
+    """sensor_msgs/JointState with a fixed frame_id and joint names, stamped per message."""
+
+    def __init__(self, names, frame_id: str = ""):
+        self.names, self.frame_id = list(names), frame_id
+        self.prefix = _prefix(frame_id, self.names)
+        self._structs: dict[tuple[int, int, int], struct.Struct] = {}
+        self._fast: dict[int, tuple[struct.Struct, tuple[int, int, int]]] = {}
+
+    def _struct(self, lens: tuple[int, int, int]) -> struct.Struct:
+        fmt, off = f"<iI{len(self.prefix)}s", 8 + len(self.prefix)
+        for n in lens:
+            pad = (-off) % 4
+            fmt, off = fmt + f"{pad}xI", off + pad + 4
+            if n:  # an empty sequence is its length alone (as Fast CDR writes it)
+                pad = (-off) % 8
+                fmt, off = fmt + f"{pad}x{n}d", off + pad + 8 * n
+        return struct.Struct(fmt)
+
+    def expect(self, *lens: tuple[int, int, int]) -> "JointStateCoder":
+        """Read messages of these array lengths fast (decode); returns self."""
+        for n in lens:
+            st = self._structs.get(n) or self._structs.setdefault(n, self._struct(n))
+            self._fast[4 + st.size] = (st, n)
+        return self
+
+    def decode(self, data) -> tuple:
+        """As :func:`read_joint_state`; one unpack when the message has this coder's frame_id,
+        names and an expected layout, the general reader otherwise."""
+        fast = self._fast.get(len(data))
+        if fast is not None and bytes(data[:4]) == HEADER and \
+                data[12:12 + len(self.prefix)] == self.prefix:
+            st, (n1, n2, n3) = fast
+            v = st.unpack_from(data, 4)
+            lens, i = (v[3], v[4 + n1], v[5 + n1 + n2]), 4
+            if lens == (n1, n2, n3):
+                p, i = v[i:i + n1], i + n1 + 1
+                q, i = v[i:i + n2], i + n2 + 1
+                return v[0], v[1], self.frame_id, self.names, p, q, v[i:i + n3]
+        return read_joint_state(data)
+
+    def encode(self, ns: int, position, velocity, effort) -> bytes:
+        lens = (len(position), len(velocity), len(effort))
+        st = self._structs.get(lens)
+        if st is None:
+            st = self._structs[lens] = self._struct(lens)
+        return HEADER + st.pack(ns // 1_000_000_000, ns % 1_000_000_000, self.prefix,
+                                lens[0], *position, lens[1], *velocity, lens[2], *effort)
+
+
+class WrenchStampedCoder:
+    """geometry_msgs/WrenchStamped with a fixed frame_id (force, torque: 3 floats each)."""
+
+    def __init__(self, frame_id: str):
+        prefix = _prefix(frame_id)
+        pad = (-(8 + len(prefix))) % 8
+        self._st = struct.Struct(f"<iI{len(prefix)}s{pad}x6d")
+        self.prefix, self.frame_id = prefix, frame_id
+
+    def encode(self, ns: int, force, torque=(0.0, 0.0, 0.0)) -> bytes:
+        return HEADER + self._st.pack(ns // 1_000_000_000, ns % 1_000_000_000, self.prefix,
+                                      *force, *torque)
+
+    def decode(self, data) -> tuple:
+        """As :func:`read_wrench_stamped`; one unpack when the frame_id is this coder's."""
+        if len(data) == 4 + self._st.size and bytes(data[:4]) == HEADER and \
+                data[12:12 + len(self.prefix)] == self.prefix:
+            v = self._st.unpack_from(data, 4)
+            return v[0], v[1], self.frame_id, v[3:6], v[6:9]
+        return read_wrench_stamped(data)
+
+
+class Vector3StampedCoder(WrenchStampedCoder):
+    """geometry_msgs/Vector3Stamped with a fixed frame_id."""
+
+    def __init__(self, frame_id: str = ""):
+        prefix = _prefix(frame_id)
+        pad = (-(8 + len(prefix))) % 8
+        self._st = struct.Struct(f"<iI{len(prefix)}s{pad}x3d")
+        self.prefix = prefix
+
+    def encode(self, ns: int, vector) -> bytes:  # type: ignore[override]
+        return HEADER + self._st.pack(ns // 1_000_000_000, ns % 1_000_000_000, self.prefix,
+                                      *vector)
+
+
+_STAMP = struct.Struct("<iI")
+
+
+def clock(ns: int) -> bytes:
+    """A rosgraph_msgs/Clock."""
+    return HEADER + _STAMP.pack(ns // 1_000_000_000, ns % 1_000_000_000)
+
+
+class _Reader:
+    """Sequential reads of a CDR body, every one bounds-checked (CdrError beyond the end)."""
+
+    def __init__(self, data, what: str):
+        if len(data) < 12 or bytes(data[:2]) != b"\x00\x01":
+            raise CdrError(f"not a little-endian CDR {what}")
+        self.data, self.off, self.what = data, 0, what
+
+    def _need(self, n: int) -> int:
+        start = 4 + self.off
+        if start + n > len(self.data):
+            raise CdrError(f"truncated {self.what}")
+        self.off += n
+        return start
+
+    def align(self, n: int) -> None:
+        self.off += (-self.off) % n
+
+    def stamp(self) -> tuple[int, int]:
+        self.align(4)
+        return _STAMP.unpack_from(self.data, self._need(8))
+
+    def u32(self) -> int:
+        self.align(4)
+        return _U32.unpack_from(self.data, self._need(4))[0]
+
+    def string(self) -> str:
+        n = self.u32()
+        if n < 1:
+            raise CdrError(f"a string without its terminator in a {self.what}")
+        start = self._need(n)
+        raw = bytes(self.data[start:start + n])
+        if raw[-1] != 0:
+            raise CdrError(f"a string without its terminator in a {self.what}")
+        try:
+            return raw[:-1].decode()
+        except UnicodeDecodeError:
+            raise CdrError(f"a string that is not UTF-8 in a {self.what}") from None
+
+    def f64s(self, n: int) -> tuple[float, ...]:
+        if n == 0:  # an empty sequence is its length alone
+            return ()
+        self.align(8)
+        return struct.unpack_from(f"<{n}d", self.data, self._need(8 * n))
+
+    def f64_sequence(self, limit: int = 64) -> tuple[float, ...]:
+        n = self.u32()
+        if n > limit:
+            raise CdrError(f"a sequence of {n} values in a {self.what} (at most {limit} read)")
+        return self.f64s(n)
+
+
+def read_joint_state(data) -> tuple:
+    """(sec, nanosec, frame_id, names, position, velocity, effort) of a sensor_msgs/JointState."""
+    r = _Reader(data, "JointState")
+    sec, nsec = r.stamp()
+    frame = r.string()
+    n = r.u32()
+    if n > 64:
+        raise CdrError(f"a JointState naming {n} joints (at most 64 read)")
+    names = [r.string() for _ in range(n)]
+    return sec, nsec, frame, names, r.f64_sequence(), r.f64_sequence(), r.f64_sequence()
+
+
+def read_wrench_stamped(data) -> tuple:
+    """(sec, nanosec, frame_id, force (x, y, z), torque (x, y, z)) of a WrenchStamped."""
+    r = _Reader(data, "WrenchStamped")
+    sec, nsec = r.stamp()
+    frame = r.string()
+    return sec, nsec, frame, r.f64s(3), r.f64s(3)

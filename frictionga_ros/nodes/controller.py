@@ -39,9 +39,9 @@ class ControllerNode(base.LockStepNode):
         self.f_n = -self.p.f_n_desired
         self.since = None  # wall time since which next_k's joint state waits for u
         self.heard_learner = False  # degraded mode only for a learner once heard and then lost
-        self.sub_js = self.subscription(T.JOINT_STATES, self.on_joint_state)
-        self.sub_u = self.subscription(T.COMPENSATION, self.on_u)
-        self.subscription(T.CONTACT_WRENCH, self.on_wrench)
+        self.sub_js = self.subscription(T.JOINT_STATES, self.on_joint_state, raw=True)
+        self.sub_u = self.subscription(T.COMPENSATION, self.on_u, raw=True)
+        self.subscription(T.CONTACT_WRENCH, self.on_wrench, raw=True)
         self.subscription(T.BEST, self.on_best)
         core.warm_up(self.p)  # compile (or load) every kernel now, not in the lock-step
 
@@ -119,7 +119,7 @@ class ControllerNode(base.LockStepNode):
                 self.get_logger().warning(
                     f"torque saturated at {self.controller.limit} N m (sample {k}, "
                     f"{self.controller.saturations} so far)")
-            self.answer = msg.joint_command(k, self.dt, cmd.tau1, cmd.tau2)
+            self.answer = msg.encode_joint_command(k, self.dt, cmd.tau1, cmd.tau2)
             self.pub.publish(self.answer)
             box.advance()
             self.progress()

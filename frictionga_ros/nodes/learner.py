@@ -42,8 +42,8 @@ class LearnerNode(base.LockStepNode):
         self.resyncs = 0
         self._resync_from = None  # the sample it was answering when it resynced
         self.resync_log = base.Throttle(1.0)
-        self.subs = [self.subscription(T.JOINT_STATES, self.on_joint_state),
-                     self.subscription(T.CONTACT_WRENCH, self.on_wrench)]
+        self.subs = [self.subscription(T.JOINT_STATES, self.on_joint_state, raw=True),
+                     self.subscription(T.CONTACT_WRENCH, self.on_wrench, raw=True)]
 
     def start(self) -> None:
         js, fn = self.subs
@@ -119,10 +119,10 @@ class LearnerNode(base.LockStepNode):
                     f"{self.p.learner}: estimate of window {best.gen}: mu_e = {best.mu:.4f}, "
                     f"sigma_e = {best.sigma:.4f}" if best else "no compensation"))
                 return
-            self.answer = msg.wrench(k, self.dt, out.u, 0.0)
+            self.answer = msg.encode_wrench(k, self.dt, out.u, 0.0)
             self.pub_u.publish(self.answer)
-            self.pub_cand.publish(msg.candidate(k, self.dt, out.mu_e, out.sigma_e,
-                                                -1.0 if math.isnan(out.fitness) else out.fitness))
+            self.pub_cand.publish(msg.encode_candidate(
+                k, self.dt, out.mu_e, out.sigma_e, -1.0 if math.isnan(out.fitness) else out.fitness))
 
     def outputs(self):
         return [self.pub_u, self.pub_cand, self.pub_best]

@@ -17,6 +17,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
+from . import cdr
 from .. import topics as T
 from ..core import description
 
@@ -84,10 +85,14 @@ def stamp(k: int, dt: float) -> Time:
 
 def sample_of(t: Time, dt: float) -> int:
     """The sample index a stamp names; MessageError unless it is a whole sample."""
-    ns = t.sec * 1_000_000_000 + t.nanosec
+    return _sample(t.sec, t.nanosec, dt)
+
+
+def _sample(sec: int, nanosec: int, dt: float) -> int:
+    ns = sec * 1_000_000_000 + nanosec
     step = dt_ns(dt)
     if ns < 0 or ns % step:
-        raise MessageError(f"stamp {t.sec}.{t.nanosec:09d} s is not a whole multiple of dt = {dt} s")
+        raise MessageError(f"stamp {sec}.{nanosec:09d} s is not a whole multiple of dt = {dt} s")
     return ns // step
 
 
@@ -100,16 +105,29 @@ def _finite(name: str, values, limit: float) -> list[float]:
     return vals
 
 
-def _joint_arrays(msg: JointState, fields: tuple[str, ...], what: str) -> list[list[float]]:
-    if list(msg.name) != JOINTS:
-        raise MessageError(f"{what} names joints {list(msg.name)}, expected {JOINTS}")
+def _joint_arrays(names, arrays: dict, fields: tuple[str, ...], what: str) -> list[list[float]]:
+    if list(names) != JOINTS:
+        raise MessageError(f"{what} names joints {list(names)}, expected {JOINTS}")
     out = []
     for f in fields:
-        arr = getattr(msg, f)
+        arr = arrays[f]
         if len(arr) != len(JOINTS):
             raise MessageError(f"{what} has {len(arr)} {f} values, expected {len(JOINTS)}")
         out.append(_finite(f"{what} {f}", arr, LIMITS[f]))
     return out
+
+
+def _joint_state_fields(m) -> tuple:
+    """(sec, nanosec, names, {position, velocity, effort}) of a JointState, as a message
+    object or as its CDR bytes (a raw subscription's)."""
+    if isinstance(m, (bytes, bytearray, memoryview)):
+        try:
+            sec, nsec, _, names, pos, vel, eff = _JS.decode(m)
+        except cdr.CdrError as exc:
+            raise MessageError(str(exc)) from None
+        return sec, nsec, names, {"position": pos, "velocity": vel, "effort": eff}
+    return (m.header.stamp.sec, m.header.stamp.nanosec, m.name,
+            {"position": m.position, "velocity": m.velocity, "effort": m.effort})
 
 
 def joint_state(k: int, dt: float, q, qd, effort) -> JointState:
@@ -121,10 +139,11 @@ def joint_state(k: int, dt: float, q, qd, effort) -> JointState:
     return msg
 
 
-def read_joint_state(msg: JointState, dt: float):
-    """(k, q1, q2, qd1, qd2) of a /joint_states message."""
-    k = sample_of(msg.header.stamp, dt)
-    (q1, q2), (qd1, qd2) = _joint_arrays(msg, ("position", "velocity"), "joint state")
+def read_joint_state(msg, dt: float):
+    """(k, q1, q2, qd1, qd2) of a /joint_states message (a JointState or its CDR bytes)."""
+    sec, nsec, names, arrays = _joint_state_fields(msg)
+    k = _sample(sec, nsec, dt)
+    (q1, q2), (qd1, qd2) = _joint_arrays(names, arrays, ("position", "velocity"), "joint state")
     return k, q1, q2, qd1, qd2
 
 
@@ -136,10 +155,11 @@ def joint_command(k: int, dt: float, tau1: float, tau2: float) -> JointState:
     return msg
 
 
-def read_joint_command(msg: JointState, dt: float):
-    """(k, tau1, tau2) of a /joint_command message."""
-    k = sample_of(msg.header.stamp, dt)
-    ((tau1, tau2),) = _joint_arrays(msg, ("effort",), "torque command")
+def read_joint_command(msg, dt: float):
+    """(k, tau1, tau2) of a /joint_command message (a JointState or its CDR bytes)."""
+    sec, nsec, names, arrays = _joint_state_fields(msg)
+    k = _sample(sec, nsec, dt)
+    ((tau1, tau2),) = _joint_arrays(names, arrays, ("effort",), "torque command")
     return k, tau1, tau2
 
 
@@ -151,12 +171,21 @@ def wrench(k: int, dt: float, fx: float, fy: float) -> WrenchStamped:
     return msg
 
 
-def read_wrench(msg: WrenchStamped, dt: float, field: str = "y"):
-    """(k, force.<field>) of a WrenchStamped in the surface frame."""
-    if msg.header.frame_id != SURFACE_FRAME:
-        raise MessageError(f"wrench in frame '{msg.header.frame_id}', expected '{SURFACE_FRAME}'")
-    k = sample_of(msg.header.stamp, dt)
-    (value,) = _finite("force", [getattr(msg.wrench.force, field)], LIMITS["force"])
+def read_wrench(msg, dt: float, field: str = "y"):
+    """(k, force.<field>) of a WrenchStamped in the surface frame (a message or its CDR)."""
+    if isinstance(msg, (bytes, bytearray, memoryview)):
+        try:
+            sec, nsec, frame, force, _ = _WRENCH.decode(msg)
+        except cdr.CdrError as exc:
+            raise MessageError(str(exc)) from None
+        value = force["xyz".index(field)]
+    else:
+        sec, nsec, frame = msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id
+        value = getattr(msg.wrench.force, field)
+    if frame != SURFACE_FRAME:
+        raise MessageError(f"wrench in frame '{frame}', expected '{SURFACE_FRAME}'")
+    k = _sample(sec, nsec, dt)
+    (value,) = _finite("force", [value], LIMITS["force"])
     return k, value
 
 
@@ -169,6 +198,38 @@ def candidate(k: int, dt: float, mu_e: float, sigma_e: float, fitness: float) ->
     msg.header.stamp = stamp(k, dt)
     msg.vector.x, msg.vector.y, msg.vector.z = float(mu_e), float(sigma_e), float(fitness)
     return msg
+
+
+# The lock-step streams as the nodes publish them: the CDR bytes of the messages above (the
+# same bytes on the wire, no message object per sample; cdr.py says why), test/test_cdr.py
+_JS = cdr.JointStateCoder(JOINTS).expect((2, 2, 2), (0, 0, 2))
+_WRENCH = cdr.WrenchStampedCoder(SURFACE_FRAME)
+_VECTOR = cdr.Vector3StampedCoder("")
+
+
+def encode_joint_state(k: int, dt: float, q, qd, effort) -> bytes:
+    """:func:`joint_state` as CDR bytes."""
+    return _JS.encode(k * dt_ns(dt), q, qd, effort)
+
+
+def encode_joint_command(k: int, dt: float, tau1: float, tau2: float) -> bytes:
+    """:func:`joint_command` as CDR bytes."""
+    return _JS.encode(k * dt_ns(dt), (), (), (tau1, tau2))
+
+
+def encode_wrench(k: int, dt: float, fx: float, fy: float) -> bytes:
+    """:func:`wrench` as CDR bytes."""
+    return _WRENCH.encode(k * dt_ns(dt), (fx, fy, 0.0))
+
+
+def encode_clock(k: int, dt: float) -> bytes:
+    """:func:`clock` as CDR bytes."""
+    return cdr.clock(k * dt_ns(dt))
+
+
+def encode_candidate(k: int, dt: float, mu_e: float, sigma_e: float, fitness: float) -> bytes:
+    """:func:`candidate` as CDR bytes."""
+    return _VECTOR.encode(k * dt_ns(dt), (mu_e, sigma_e, fitness))
 
 
 def best(gen: int, mu: float, sigma: float, fitness: float) -> Float64MultiArray:

@@ -28,7 +28,7 @@ class PlantNode(base.GraphNode):
         self.pub_clock = self.publisher(T.CLOCK)
         self.pub_true_js = self.publisher(T.TRUE_JOINT_STATES)
         self.pub_true_wrench = self.publisher(T.TRUE_WRENCH)
-        self.sub = self.subscription(T.JOINT_COMMAND, self.on_command)
+        self.sub = self.subscription(T.JOINT_COMMAND, self.on_command, raw=True)
         self.peers_ready: set[str] = set()
         self.subscription(T.READY, self.on_ready)
         # the arm for 3D tools: its URDF latched, as robot_state_publisher would
@@ -43,6 +43,10 @@ class PlantNode(base.GraphNode):
         core.warm_up(self.p)  # compile (or load) the kernels, so that no sample waits for them
         self.pace = self.p.real_time_factor
         self.duplicates = 0
+        # paced runs (real_time_factor > 0): samples published later than their wall-clock
+        # due time t0 + k dt / pace by more than one sample period, and the latest of all
+        self.deadline_misses = 0
+        self.max_lateness = 0.0  # s
 
     def on_ready(self, m) -> None:
         self.peers_ready.add(m.data)
@@ -70,22 +74,27 @@ class PlantNode(base.GraphNode):
     def publish_sample(self) -> None:
         plant, k, dt = self.plant, self.plant.k, self.dt
         if self.pace > 0.0:
-            delay = self.t0 + k * dt / self.pace - time.monotonic()
+            due = self.t0 + k * dt / self.pace
+            delay = due - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
+            else:  # late: the graph did not keep up with the wall clock for this sample
+                self.max_lateness = max(self.max_lateness, -delay)
+                if -delay > dt / self.pace:
+                    self.deadline_misses += 1
         every = max(1, int(round(self.p.progress_period / dt)))
         if k and k % every == 0:
             self.get_logger().info(f"sample {k} (t = {k * dt:.1f} s) at "
                                    f"{time.monotonic() - self.t0:.2f} s wall")
         m = plant.measure()
-        js = msg.joint_state(k, dt, (m.q1, m.q2), (m.qd1, m.qd2), plant.tau)
-        wrench = msg.wrench(k, dt, 0.0, m.f_n)  # friction is not measured: force.x = 0
-        self.pub_js.publish(js)
-        self.pub_wrench.publish(wrench)
-        self.pub_clock.publish(msg.clock(k, dt))
+        # the lock-step streams as CDR bytes (messages.encode_*: the same bytes on the wire)
+        self.pub_js.publish(msg.encode_joint_state(k, dt, (m.q1, m.q2), (m.qd1, m.qd2),
+                                                   plant.tau))
+        self.pub_wrench.publish(msg.encode_wrench(k, dt, 0.0, m.f_n))  # f_t is not measured
+        self.pub_clock.publish(msg.encode_clock(k, dt))
         q1, q2, qd1, qd2 = plant.true_joint_state()
-        self.pub_true_js.publish(msg.joint_state(k, dt, (q1, q2), (qd1, qd2), plant.tau))
-        self.pub_true_wrench.publish(msg.wrench(k, dt, plant.f_t, plant.f_n))
+        self.pub_true_js.publish(msg.encode_joint_state(k, dt, (q1, q2), (qd1, qd2), plant.tau))
+        self.pub_true_wrench.publish(msg.encode_wrench(k, dt, plant.f_t, plant.f_n))
         if self.tf:
             self.pub_tf.publish(msg.tf_message(k, dt, description.link_transforms(
                 m.q1, m.q2, self.p)))
@@ -93,7 +102,10 @@ class PlantNode(base.GraphNode):
             self.finish(0, f"run complete: {self.samples} samples "
                            f"({self.samples * dt:.1f} s simulated) in "
                            f"{time.monotonic() - self.t0:.1f} s wall, {self.rejected} commands "
-                           f"rejected, {self.duplicates} duplicates ignored")
+                           f"rejected, {self.duplicates} duplicates ignored"
+                           + (f"; paced at {self.pace:g} x real time: {self.deadline_misses} "
+                              f"samples late by more than one period, the latest by "
+                              f"{self.max_lateness * 1e3:.1f} ms" if self.pace > 0.0 else ""))
 
     def on_command(self, m) -> None:
         try:
@@ -124,6 +136,9 @@ class PlantNode(base.GraphNode):
     def diagnostic_status(self):
         level, message, values = super().diagnostic_status()
         values.update(duplicate_commands=self.duplicates, samples=self.samples)
+        if self.pace > 0.0:
+            values.update(deadline_misses=self.deadline_misses,
+                          max_lateness_ms=round(self.max_lateness * 1e3, 3))
         return level, message, values
 
     def tick(self) -> None:
