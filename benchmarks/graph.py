@@ -8,6 +8,7 @@ import os
 import re
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from frictionga_ros.core import params as P
@@ -17,16 +18,19 @@ from .procs import Procs, start_graph
 TIMEOUT = 120.0
 
 
-def _ring(samples: int, env: dict, logdir: Path, raw: bool = False) -> float:
+def _ring(samples: int, env: dict, logdir: Path, raw: bool = False) -> tuple[float, float]:
+    """(round trips/s, wall s from the processes' start to the last one's exit)"""
     with Procs(logdir / ("ring_raw" if raw else "ring"), env) as procs:
+        t0 = time.monotonic()
         for role in "cba":
             procs.start(role, [sys.executable, "-m", "benchmarks.ring", role,
                                str(samples)] + (["raw"] if raw else []))
         status = procs.wait(TIMEOUT)
+        whole = time.monotonic() - t0
         m = re.search(r"ring: (\d+) round trips in ([\d.]+) s", procs.log("a"))
         if not m or any(status.values()):
             raise RuntimeError(f"ring failed: {status}\n{procs.log('a')}")
-        return int(m.group(1)) / float(m.group(2))
+        return int(m.group(1)) / float(m.group(2)), whole
 
 
 def _skeleton(samples: int, env: dict, logdir: Path, sink: bool) -> float:
@@ -44,20 +48,23 @@ def _skeleton(samples: int, env: dict, logdir: Path, sink: bool) -> float:
         return int(m.group(1)) / float(m.group(2))
 
 
-def _graph(samples: int, env: dict, logdir: Path, record: bool) -> tuple[float, float, float]:
-    """(samples/s, plant start-up to sample 0 in s, the slowest peer's start-up to ready in s)"""
+def _graph(samples: int, env: dict, logdir: Path, record: bool) -> tuple[float, ...]:
+    """(samples/s, plant start-up to sample 0 in s, the slowest peer's start-up to ready in s,
+    wall s from the processes' start to the last one's exit: the bag closed)"""
     cfg = P.config_dir() / "case1.yaml"
     dur = f"duration:={samples * 0.002:.3f}"
     with Procs(logdir / ("graph_rec" if record else "graph"), env) as procs:
+        t0 = time.monotonic()
         start_graph(procs, cfg, dur, bag=procs.logdir / "bag" if record else None)
         status = procs.wait(TIMEOUT)
+        whole = time.monotonic() - t0
         m = re.search(r"run complete: (\d+) samples .* in ([\d.]+) s wall", procs.log("plant"))
         if not m or any(status.values()):
             raise RuntimeError(f"graph failed: {status}\n{procs.log('plant')}")
         start = re.search(r"sample 0 ([\d.]+) s after process start", procs.log("plant"))
         ready = [float(x) for n in ("learner", "controller", "recorder") if n in status
                  for x in re.findall(r"ready ([\d.]+) s after process start", procs.log(n))]
-        return int(m.group(1)) / float(m.group(2)), float(start.group(1)), max(ready)
+        return int(m.group(1)) / float(m.group(2)), float(start.group(1)), max(ready), whole
 
 
 def main(args) -> int:
@@ -66,12 +73,13 @@ def main(args) -> int:
     with tempfile.TemporaryDirectory(prefix="frictionga-bench-") as tmp:
         for executor in ("events", "single"):
             env = dict(os.environ, FRICTIONGA_EXECUTOR=executor)
-            ring = _ring(samples, env, Path(tmp) / executor)
-            ring_raw = _ring(samples, env, Path(tmp) / executor, raw=True)
+            ring, ring_whole = _ring(samples, env, Path(tmp) / executor)
+            ring_raw, _ = _ring(samples, env, Path(tmp) / executor, raw=True)
             skel = _skeleton(samples, env, Path(tmp) / executor, sink=False)
             skel_rec = _skeleton(samples, env, Path(tmp) / executor, sink=True)
-            graph, start, ready = _graph(samples, env, Path(tmp) / executor, record=False)
-            rec, start_rec, ready_rec = _graph(samples, env, Path(tmp) / executor, record=True)
+            graph, start, ready, _ = _graph(samples, env, Path(tmp) / executor, record=False)
+            rec, start_rec, ready_rec, rec_whole = _graph(samples, env, Path(tmp) / executor,
+                                                          record=True)
             rows.append((executor, ring, graph, rec))
             print(f"{executor} executor, {samples} samples (real time is 500 samples/s):\n"
                   f"  bare ring, message objects (issue 13's reference) {ring:.0f} round trips/s"
@@ -83,6 +91,9 @@ def main(args) -> int:
                   f"\n  graph + recorder {rec:.0f} samples/s: {rec / ring:.0%} of the ring, "
                   f"{rec / ring_raw:.0%} of the bytes ring, {rec / skel_rec:.0%} of the "
                   f"skeleton with its subscriber\n"
+                  f"  whole processes, start to the last exit: ring {ring_whole:.2f} s, the "
+                  f"recorded graph {rec_whole:.2f} s ({rec_whole / ring_whole:.2f} x; "
+                  f"run_case.sh adds the report, about 5 s of bag reading and figures)\n"
                   f"  start-up (process start to sample 0 in the plant; slowest peer ready): "
                   f"{start:.2f} s ({ready:.2f} s), with the recorder {start_rec:.2f} s "
                   f"({ready_rec:.2f} s)", flush=True)
@@ -99,7 +110,6 @@ def _rss_mb(pid: int) -> float:
 def soak(args) -> int:
     """A long run (default 10 simulated minutes) with the recorder: each node's resident
     memory and the graph's samples per second, minute by minute."""
-    import time
     minutes = args.minutes
     cfg = P.config_dir() / "case1.yaml"
     common = (f"duration:={minutes * 60.0:.1f}", "progress_period:=60.0")

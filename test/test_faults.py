@@ -95,6 +95,37 @@ def test_a_node_killed_mid_run(tmp_path, victim):
             assert re.search(r"within [\d.]+ s", logs[n]), every
 
 
+#: runs ``argv`` with writes limited to LIMIT bytes a file: a write beyond fails (EFBIG, as a
+#: full disk fails with ENOSPC: an OSError from the same write calls), SIGXFSZ ignored
+_FSIZE = ("import os, resource, signal, sys; signal.signal(signal.SIGXFSZ, signal.SIG_IGN); "
+          "n = int(sys.argv[1]); resource.setrlimit(resource.RLIMIT_FSIZE, (n, n)); "
+          "os.execv(sys.argv[2], sys.argv[2:])")
+
+
+def test_a_bag_whose_writes_fail_mid_run_is_one_clear_error_and_reindexes(tmp_path):
+    """The recorder's disk full mid-run (simulated: a 1 MB file size limit on the recorder
+    process): the recorder stops with one line naming the bag, the error and the way out
+    (reindex); the run goes on without it; the bag, reindexed, opens and reports as
+    incomplete."""
+    cfg = P.config_dir() / "case1.yaml"
+    bag = tmp_path / "bag"
+    args = ("duration:=4.0", "wait_for:=learner,controller,recorder")
+    with Procs(tmp_path) as procs:
+        procs.start("recorder", [sys.executable, "-c", _FSIZE, str(1_000_000)]
+                    + node_argv("recorder", cfg, *args, f"path:={bag}"))
+        for n in ("learner", "controller", "plant"):
+            procs.start(n, node_argv(n, cfg, *args))
+        status = procs.wait(120)
+        logs = {n: procs.log(n) for n in status}
+    assert status == {"recorder": 1, "learner": 0, "controller": 0, "plant": 0}, logs
+    errors = [line for line in logs["recorder"].splitlines() if "[ERROR]" in line]
+    assert any(f"cannot write the bag {bag}" in line and "File too large" in line
+               and f"frictionga reindex {bag}" in line for line in errors), logs["recorder"]
+    assert "Traceback" not in logs["recorder"], logs["recorder"]
+    assert "run complete: 2000 samples" in logs["plant"]
+    check_reindexed(bag, tmp_path / "rep", samples=2000)
+
+
 def test_a_restarted_learner_takes_over_again(tmp_path):
     cfg = P.config_dir() / "case1.yaml"
     args = ("duration:=15.0", "progress_period:=0.5", "real_time_factor:=1.0")
@@ -151,7 +182,7 @@ def test_two_graphs_at_once_each_equal_their_library_run(tmp_path):
         assert s["generations"] == ref["generations"] and len(s["generations"]) == 20
 
 
-def check_reindexed(bag, rep):
+def check_reindexed(bag, rep, samples=4000):
     """A bag its recorder did not close: reindexed, it opens with rosbags and with the mcap
     reader's index, and the report reads it as incomplete."""
     from mcap.reader import make_reader
@@ -175,7 +206,7 @@ def check_reindexed(bag, rep):
     assert main(["report", str(bag), "--out", str(rep)]) == 2  # incomplete: refused
     assert main(["report", str(bag), "--out", str(rep), "--incomplete"]) == 0
     s = json.loads((rep / "summary.json").read_text())
-    assert s["complete"] is False and s["mu"] == 0.5 and 0 < s["samples"] < 4000
+    assert s["complete"] is False and s["mu"] == 0.5 and 0 < s["samples"] < samples
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])

@@ -94,6 +94,7 @@ class RecorderNode(base.GraphNode):
                       for n in ("plant", "controller", "learner")]
         self.finished: set[str] = set()
         self.node_status: dict[str, dict] = {}  # each node's latest diagnostics values
+        self._expected_now: dict[str, int] | None = None  # expected_now(), until diagnostics
 
     def start(self) -> None:
         self.subs = {t.name: self.subscription(t, (lambda data, t=t: self.on_message(t, data)),
@@ -214,6 +215,7 @@ class RecorderNode(base.GraphNode):
                     self.finished.add(st.name)
                 if st.name in self.graph:
                     self.node_status[st.name] = {kv.key: kv.value for kv in st.values}
+                    self._expected_now = None
                 if st.name in self.graph and self.began and self.completed_at is None and \
                         self.complete():  # a learner's last count may complete the bag
                     self.completed_at = time.monotonic()
@@ -316,6 +318,8 @@ class RecorderNode(base.GraphNode):
         """The messages a complete bag holds: those of a whole run, less what a learner that
         resynced never published (learner.py: its diagnostics count the samples the loop went
         on without it, ``skipped_samples``, and the windows it closed, ``windows``)."""
+        if self._expected_now is not None:
+            return self._expected_now
         out = dict(self.expected)
         for name, values in self.node_status.items():
             skipped, windows = (_count(values.get(k)) for k in ("skipped_samples", "windows"))
@@ -326,6 +330,7 @@ class RecorderNode(base.GraphNode):
                 if row.publisher == node and row.name in out:
                     out[row.name] = (windows if row.count == "windows" else
                                      max(0, out[row.name] - skipped))
+        self._expected_now = out  # until the next diagnostics
         return out
 
     def complete(self) -> bool:
