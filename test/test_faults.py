@@ -17,7 +17,7 @@ from frictionga_ros.analysis import runner
 from frictionga_ros.core.plant import SafetyStop
 from benchmarks.procs import Procs, node_argv, start_graph
 
-from conftest import ROOT, case, run_case_env, wait_for
+from conftest import ROOT, case, node_logs, run_case_env, wait_for
 
 RUN_CASE = str(ROOT / "scripts" / "run_case.sh")
 
@@ -158,12 +158,14 @@ def test_the_graph_stops_on_the_normal_force_limit(tmp_path):
     out = tmp_path / "run"
     proc = start_run(out, "-p", "mu_max:=100.0", "-p", "sigma_max:=100.0")
     try:
-        _, stderr = proc.communicate(timeout=120)
+        # (a CI run once hung here for 120 s: a node stopped by SIGTERM did not exit; the way
+        # out now has its own hang guard, about 21 s, that logs the stacks)
+        _, stderr = proc.communicate(timeout=200)
     finally:
         if proc.poll() is None:
             proc.terminate()  # run_case.sh stops its nodes (and they die with it anyway)
             proc.communicate(timeout=30)
-    assert proc.returncode == 1
+    assert proc.returncode == 1, stderr + node_logs(out)
     assert "node 'plant' failed first (exit status 3): " in stderr
     assert "safety stop: normal force" in stderr
     assert not any(alive(int(p)) for p in pids(out).values())

@@ -561,7 +561,10 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
         # give-up: idle_timeout); after a failure or a signal, briefly
         wait = float(getattr(node.p, "command_timeout", 5.0)) + 5.0 \
             if node.status == 0 else 1.0
-        arm_hang_guard(HANG_LIMIT + wait + EXIT_GRACE)  # the way out has its own bound
+        # the way out has its own bound: a node that hangs there (a CI run once waited 120 s
+        # for a node stopped by SIGTERM after another's safety stop) writes its stacks to its
+        # log and exits 1 after the flush's wait and EXIT_GRACE, not after HANG_LIMIT
+        arm_hang_guard(wait + EXIT_GRACE)
         if not node.flush(node.outputs() + [node._diag_pub], timeout=wait) and node.outputs() \
                 and node.status == 0:
             node.get_logger().warning(f"exiting with messages not acknowledged by every "
