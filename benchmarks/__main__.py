@@ -1,5 +1,5 @@
 """python -m benchmarks core|graph|sweep|soak|realtime|recorder|mujoco [--repeat N] [--samples N]
-[--minutes M] [--idle]"""
+[--minutes M] [--idle] [--fifo PRIO]"""
 from __future__ import annotations
 
 import argparse
@@ -15,6 +15,9 @@ def parser() -> argparse.ArgumentParser:
                     help="soak, realtime: simulated minutes")
     ap.add_argument("--idle", action="store_true",
                     help="realtime: leave the other core idle (default: a busy loop on it)")
+    ap.add_argument("--fifo", type=int, default=0, metavar="PRIO",
+                    help="realtime: the lock-step nodes under SCHED_FIFO at PRIO "
+                         "(FRICTIONGA_SCHED_FIFO; needs root or an rtprio limit)")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--samples", type=int, default=0, help="graph: samples per run")
     return ap

@@ -151,7 +151,8 @@ def soak(args) -> int:
 
 def realtime(args) -> int:
     """The graph paced at real time (real_time_factor 1.0) with the recorder, for ``--minutes``
-    simulated minutes (10), with a busy loop on the other core unless ``--idle``: the samples
+    simulated minutes (10), with a busy loop on the other core unless ``--idle``, the lock-step
+    nodes under SCHED_FIFO with ``--fifo PRIO``: the samples
     the plant published more than one sample period after their wall-clock due time (its
     deadline misses) and the latest, from its last log line."""
     import subprocess
@@ -159,26 +160,36 @@ def realtime(args) -> int:
     minutes = args.minutes
     busy = None if args.idle else subprocess.Popen(
         [sys.executable, "-c", "while True: pass"], stdin=subprocess.DEVNULL)
+    env = dict(os.environ, **({"FRICTIONGA_SCHED_FIFO": str(args.fifo)} if args.fifo else {}))
     try:
         with tempfile.TemporaryDirectory(prefix="frictionga-realtime-") as tmp, \
-                Procs(Path(tmp) / "logs") as procs:
+                Procs(Path(tmp) / "logs", env) as procs:
             print(f"realtime: {minutes:g} simulated minutes paced at 500 Hz, case 1 with the "
-                  f"recorder, the other core {'idle' if busy is None else 'busy'}", flush=True)
+                  f"recorder, the other core {'idle' if busy is None else 'busy'}, "
+                  + (f"plant, controller and learner under SCHED_FIFO {args.fifo}" if args.fifo
+                     else "the default scheduler"), flush=True)
             start_graph(procs, cfg, f"duration:={minutes * 60.0:.1f}", "progress_period:=60.0",
                         "real_time_factor:=1.0", "idle_timeout:=10.0", bag=f"{tmp}/bag")
             status = procs.wait(minutes * 60.0 * 1.5 + 120)
             log = procs.log("plant")
+            others = {n: procs.log(n) for n in status if n != "plant"}
     finally:
         if busy is not None:
             busy.kill()
             busy.wait()
     m = re.search(r"run complete: (\d+) samples .* in ([\d.]+) s wall.*paced at .*: (\d+) "
-                  r"samples late by more than one period, the latest by ([\d.]+) ms", log)
-    if not m or any(status.values()):
+                  r"samples late by more than one period, the latest by ([\d.]+) ms \(sample "
+                  r"(\d+)\)", log)
+    if not m:
         print(f"realtime: failed: {status}\n{log[-2000:]}")
         return 1
-    n, wall, misses, worst = int(m.group(1)), float(m.group(2)), int(m.group(3)), m.group(4)
+    n, wall, misses, worst, at = (int(m.group(1)), float(m.group(2)), int(m.group(3)),
+                                  m.group(4), int(m.group(5)))
     print(f"realtime: {n} samples in {wall:.1f} s wall ({n / wall:.1f} samples/s); deadline "
           f"misses (a sample later than one period, 2 ms): {misses} ({misses / n:.3%}); the "
-          f"latest sample {worst} ms late; goal: none", flush=True)
-    return 0
+          f"latest sample {worst} ms late (sample {at}, t = {at * 0.002:.1f} s); goal: none",
+          flush=True)
+    for name, text in others.items():
+        last = [line for line in text.splitlines() if line.strip()][-2:]
+        print(f"  {name}: exit {status[name]}: " + " | ".join(last)[-400:], flush=True)
+    return 0 if not any(status.values()) else 1

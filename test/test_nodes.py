@@ -119,6 +119,17 @@ def test_bad_parameters_stop_the_node_with_a_clear_error(node, args, words):
     assert "Traceback" not in proc.stderr + proc.stdout
 
 
+@pytest.mark.parametrize("value", ["abc", "0", "99"])
+def test_a_bad_real_time_priority_stops_the_node_with_a_clear_error(value):
+    """FRICTIONGA_SCHED_FIFO (base.real_time_scheduling) out of 1-98: exit 2, one line."""
+    import os
+    proc = subprocess.run([executable("plant")], capture_output=True, text=True, timeout=60,
+                          env=dict(os.environ, FRICTIONGA_SCHED_FIFO=value))
+    assert proc.returncode == 2, proc.stderr
+    assert f"FRICTIONGA_SCHED_FIFO={value!r}: a SCHED_FIFO priority 1-98" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
 def test_a_node_without_peers_gives_up_and_says_what_it_waited_for():
     proc = run_node("controller", "-p", "startup_timeout:=1.0")
     assert proc.returncode == 1

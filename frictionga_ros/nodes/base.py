@@ -510,10 +510,39 @@ def die_with_parent() -> None:
         signal.raise_signal(signal.SIGTERM)
 
 
+def real_time_scheduling(name: str) -> None:
+    """``FRICTIONGA_SCHED_FIFO=P`` (1-98): the lock-step nodes (plant, controller, learner;
+    not the recorder, which is outside the lock-step and must not take their cores) run under
+    Linux's SCHED_FIFO at priority P, set before rclpy starts its threads (they inherit it).
+    Needs CAP_SYS_NICE (root) or an rtprio limit (ulimit -r). ValueError says what is wrong."""
+    import os
+    raw = os.environ.get("FRICTIONGA_SCHED_FIFO", "").strip()
+    if not raw or name == "recorder":
+        return
+    try:
+        prio = int(raw)
+    except ValueError:
+        prio = 0
+    if not 1 <= prio <= 98:
+        raise ValueError(f"FRICTIONGA_SCHED_FIFO={raw!r}: a SCHED_FIFO priority 1-98 is "
+                         f"expected (unset: the default scheduler)")
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
+    except (OSError, AttributeError) as exc:
+        raise ValueError(f"FRICTIONGA_SCHED_FIFO={prio}: cannot run under SCHED_FIFO "
+                         f"({getattr(exc, 'strerror', None) or exc}): it needs CAP_SYS_NICE "
+                         f"(root) or an rtprio limit (ulimit -r {prio})") from None
+
+
 def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
     """init, spin until the node finishes or a signal arrives, shut down; the exit status."""
     argv = sys.argv if argv is None else argv
     name = getattr(factory, "node_name", "node")
+    try:
+        real_time_scheduling(name)
+    except ValueError as exc:
+        print(f"[{name}] error: {exc}", file=sys.stderr, flush=True)
+        return 2
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # noqa: BLE001 - rcl's own error type is not exported

@@ -88,9 +88,6 @@ class LearnerNode(base.LockStepNode):
                 f"sample, the candidate in flight not judged ({self.resyncs} resyncs)")
         self.learner.resync()
         box.next_k = None  # start again at the latest sample for which both inputs are in
-        for items in box.items.values():
-            for j in [j for j in items if j < k]:
-                del items[j]
 
     def advance(self) -> None:
         box = self.inbox

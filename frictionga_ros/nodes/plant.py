@@ -47,6 +47,7 @@ class PlantNode(base.GraphNode):
         # due time t0 + k dt / pace by more than one sample period, and the latest of all
         self.deadline_misses = 0
         self.max_lateness = 0.0  # s
+        self.latest_sample = 0  # the sample that was latest
 
     def on_ready(self, m) -> None:
         self.peers_ready.add(m.data)
@@ -79,7 +80,8 @@ class PlantNode(base.GraphNode):
             if delay > 0:
                 time.sleep(delay)
             else:  # late: the graph did not keep up with the wall clock for this sample
-                self.max_lateness = max(self.max_lateness, -delay)
+                if -delay > self.max_lateness:
+                    self.max_lateness, self.latest_sample = -delay, k
                 if -delay > dt / self.pace:
                     self.deadline_misses += 1
         every = max(1, int(round(self.p.progress_period / dt)))
@@ -105,7 +107,8 @@ class PlantNode(base.GraphNode):
                            f"rejected, {self.duplicates} duplicates ignored"
                            + (f"; paced at {self.pace:g} x real time: {self.deadline_misses} "
                               f"samples late by more than one period, the latest by "
-                              f"{self.max_lateness * 1e3:.1f} ms" if self.pace > 0.0 else ""))
+                              f"{self.max_lateness * 1e3:.1f} ms (sample "
+                              f"{self.latest_sample})" if self.pace > 0.0 else ""))
 
     def on_command(self, m) -> None:
         try:
