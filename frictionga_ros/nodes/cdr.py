@@ -109,11 +109,7 @@ def tf_message(ns: int, transforms) -> bytes:
 
 def vector3_stamped(ns: int, vec, frame_id: str = "") -> bytes:
     """A geometry_msgs/Vector3Stamped stamped ``ns``."""
-    w = _Writer()
-    w.stamp(ns)
-    w.string(frame_id)
-    w.f64s(tuple(float(v) for v in vec))
-    return w.bytes()
+    return Vector3StampedCoder(frame_id).encode(ns, tuple(float(v) for v in vec))
 
 
 def string_data(data: bytes) -> str:
