@@ -625,7 +625,11 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
         if rclpy.ok():
             rclpy.shutdown()
         guard.cancel()
-        faulthandler.cancel_dump_traceback_later()
+        # Python's teardown after this (rclpy's EventsExecutor destroyed with run()'s frame)
+        # was seen to hang once in CI, in an event handler's __exit__ after a complete run:
+        # the hang guard stays armed for it, so such a process ends (stacks in its log,
+        # status 1) after EXIT_GRACE instead of at the run's time limit
+        arm_hang_guard(EXIT_GRACE)
     return status
 
 
