@@ -38,6 +38,7 @@ class ControllerNode(base.LockStepNode):
         self.best = (0.0, 0.0)  # the learner's latest best-fit (mu_e, sigma_e)
         self.f_n = -self.p.f_n_desired
         self.since = None  # wall time since which next_k's joint state waits for u
+        self.grace_until = 0.0  # after the controller's own pause: no timeout before this
         self.heard_learner = False  # degraded mode only for a learner once heard and then lost
         self.sub_js = self.subscription(T.JOINT_STATES, self.on_joint_state, raw=True)
         self.sub_u = self.subscription(T.COMPENSATION, self.on_u, raw=True)
@@ -111,7 +112,7 @@ class ControllerNode(base.LockStepNode):
                 # state and normal force, seen here too): a plant paused between the two
                 # messages does not make the learner look lost
                 if self.since is None and box.has("fn"):
-                    self.since = time.monotonic()
+                    self.since = max(time.monotonic(), self.grace_until)
                 return  # wait for the learner (tick() decides when to stop waiting)
             self.since = None
             cmd = self.controller.command(k, k * self.dt, q1, q2, qd1, qd2, u)
@@ -131,10 +132,12 @@ class ControllerNode(base.LockStepNode):
         """The controller itself was paused: the learner gets its compensation_timeout again
         from now (degraded mode is for a learner that is gone, not for a paused controller)."""
         super().on_resumed(gap)
+        # plus the transport's recovery: a u whose delivery the pause interrupted comes on
+        # the learner's next heartbeat (Fast DDS: 3 s); seen 0.5 s after a resume. Also for a
+        # sample whose inputs are taken only after the resume (a CI run went degraded so)
+        self.grace_until = time.monotonic() + self.RESUME_GRACE
         if self.since is not None:
-            # plus the transport's recovery: a u whose delivery the pause interrupted comes on
-            # the learner's next heartbeat (Fast DDS: 3 s); seen 0.5 s after a resume
-            self.since = time.monotonic() + self.RESUME_GRACE
+            self.since = self.grace_until
 
     def diagnostic_status(self):
         level, message, values = super().diagnostic_status()
