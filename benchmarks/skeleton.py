@@ -51,7 +51,6 @@ class Skeleton(Node):
                      for t, (ty, who) in TOPICS.items() if who == role}
         self.raw = raw
         self.have: dict[str, int] = {}
-        self.got = 0
         for t in TAKES[role]:
             self.create_subscription(TOPICS[t][0], NS + t, self._taker(t), msg.STREAM_QOS,
                                      raw=raw)
@@ -87,7 +86,6 @@ class Skeleton(Node):
     def on_msg(self, topic: str, k: int) -> None:
         role = self.role
         if role == "sink":
-            self.got += 1
             if topic == JS and k >= self.samples:
                 self.status = 0
             return
