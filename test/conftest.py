@@ -29,6 +29,20 @@ def case(name="case1", **over):
     return P.load_case(name, over)
 
 
+#: what differs between two runs of the same parameters by nature: how long they took, what
+#: made them (summary.json's "versions" is the same within one environment, compared anyway)
+NOT_RESULTS = ("wall_s",)
+
+
+def differing(a: dict, b: dict, keys=None) -> list[str]:
+    """The keys of summary ``b`` (or ``keys``) whose values differ from ``a``'s, floats
+    compared exactly (their repr round-trips; NaN equals NaN)."""
+    import json
+    keys = [k for k in (keys or b) if k not in NOT_RESULTS]
+    return [k for k in keys if json.dumps(a.get(k), sort_keys=True)
+            != json.dumps(b.get(k), sort_keys=True)]
+
+
 @pytest.fixture(scope="session")
 def case1_run(tmp_path_factory):
     """scripts/run_case.sh case1 OUT 0, as a user runs it: the graph with the recorder, and

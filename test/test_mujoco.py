@@ -14,7 +14,7 @@ from frictionga_ros.core import params as P
 from frictionga_ros.core.mujoco_plant import MujocoPlant
 from frictionga_ros.core.plant import Plant
 
-from conftest import case, node_logs, run_case
+from conftest import case, differing, node_logs, run_case
 
 
 def _run(**over):
@@ -69,16 +69,24 @@ def test_the_mujoco_run_is_deterministic_and_the_papers_ga_finds_mu():
 
 def test_the_graph_on_mujoco_equals_the_in_process_run_bit_for_bit(tmp_path):
     """scripts/run_case.sh with -p engine:=mujoco (the plant node's only change) against
-    runner.run: every metric of the summary from the bag equal."""
+    runner.run: every number of the summary from the bag equal (static_fit included), and
+    the report's per-sample t, x1, v and x1d equal the runner's (core.truth)."""
+    from frictionga_ros.analysis import report
+    from frictionga_ros.core.truth import desired_path
     out = tmp_path / "mujoco"
     proc = run_case(["case1", out, "0", "--", "-p", "engine:=mujoco", "-p", "duration:=2.0"])
     assert proc.returncode == 0, proc.stdout + proc.stderr + node_logs(out)
     s = json.loads((out / "summary.json").read_text())
-    lib = runner.run(case(engine="mujoco", duration=2.0, seed=0)).summary()
+    run = runner.run(case(engine="mujoco", duration=2.0, seed=0))
+    lib = run.summary()
     assert s["params"]["engine"] == "mujoco"
-    for key in ("generations", "delta_mu", "delta_sigma", "position_error_max",
-                "position_error_rms", "force_error_max", "force_error_rms"):
-        assert s[key] == lib[key], key
+    assert differing(s, lib) == []
+    rec = report.read(out / "bag")
+    p = rec.params
+    for name, mine in (("t", rec.t), ("x1", rec.x1), ("v", rec.v), ("f_n", rec.f_n),
+                       ("f_t", rec.f_t),
+                       ("x1d", desired_path(rec.t, p["x1d_amplitude"], p["x1d_omega"])[0])):
+        assert np.array_equal(mine, run.trace[name]), name
 
 
 def test_friction_models_the_mujoco_plant_cannot_apply_are_refused(tmp_path, capsys):
@@ -143,3 +151,33 @@ def test_the_kernels_run_as_python_with_numba_disabled_and_give_the_same_numbers
     compiled = [float(r.trace["x1"][-1]), float(r.trace["f_n"][-1]), r.summary()["delta_mu"],
                 r.summary()["position_error_rms"]]
     assert json.loads(out.stdout.strip().splitlines()[-1]) == pytest.approx(compiled, rel=1e-9)
+
+
+def _case1_run(p, samples=1500):
+    from frictionga_ros.core.controller import Controller
+    plant, ctl = MujocoPlant(p), Controller(p)
+    out = []
+    for _ in range(samples):
+        m = plant.measure()
+        cmd = ctl.command(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, 0.3)
+        plant.step(cmd.tau1, cmd.tau2)
+        out.append((plant.x1, plant.v, plant.f_n, plant.f_t) + plant.true_joint_state())
+    return plant, np.array(out)
+
+
+def test_mujoco_releases_the_compiled_calls_were_not_tested_for_get_the_bindings(monkeypatch):
+    """_mjc calls libmujoco by address only for the releases in _mjc.TESTED; another release
+    is named in one warning and the plant calls the bindings instead: the same numbers."""
+    import mujoco
+    from frictionga_ros.core import _mjc
+    p = case(engine="mujoco", mu=0.4, sigma=1.5)
+    loaded = mujoco.mj_versionString()
+    assert loaded in _mjc.TESTED, f"the lock's MuJoCo {loaded} is not among _mjc.TESTED"
+    compiled, fast = _case1_run(p)
+    assert compiled.calls == "compiled"
+    monkeypatch.setattr(_mjc, "TESTED", ("0.0.1",))
+    with pytest.warns(RuntimeWarning, match=f"MuJoCo {loaded} is loaded.*tested for MuJoCo "
+                                            r"0\.0\.1.*bindings"):
+        plant, slow = _case1_run(p)
+    assert plant.calls == "bindings"
+    assert np.array_equal(fast, slow)

@@ -12,13 +12,18 @@ from conftest import case
 SUMMARY_KEYS = {"case", "seed", "mu", "sigma", "samples", "generations", "delta_mu",
                 "delta_sigma", "position_error_max", "position_error_rms", "force_error_max",
                 "force_error_rms", "wall_s", "params", "static_fit", "delta_mu_fit",
-                "delta_sigma_fit"}
+                "delta_sigma_fit", "versions"}
 
 
 def test_case1_runs_its_fifty_generations(tmp_path, capsys):
     assert main(["sim", "--case", "case1", "--seed", "0", "--out", str(tmp_path)]) == 0
     s = json.loads((tmp_path / "summary.json").read_text())
     assert set(s) == SUMMARY_KEYS
+    import mujoco
+    import numpy
+    assert s["versions"]["numpy"] == numpy.__version__
+    assert s["versions"]["mujoco"] == mujoco.__version__
+    assert all(s["versions"][k] for k in ("numba", "llvmlite", "rclpy", "frictionga_ros"))
     assert [g["gen"] for g in s["generations"]] == list(range(1, 51))
     assert s["samples"] == 5000 and s["params"]["population"] == 100
     for g in s["generations"]:

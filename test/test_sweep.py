@@ -8,6 +8,8 @@ from frictionga_ros.analysis import batch, runner
 from frictionga_ros.core import params as P
 from frictionga_ros.cli import main
 
+from conftest import differing
+
 
 def test_plant_noise_stream_drawn_at_once_equals_per_sample_draws():
     a = np.random.default_rng([4, 1])
@@ -22,11 +24,12 @@ def test_plant_noise_stream_drawn_at_once_equals_per_sample_draws():
                                                   "elitism": True})])
 def test_batch_engine_equals_the_object_loop_bit_for_bit(name, over):
     p = P.load_case(name, over)
-    (fast,) = batch.run_batch([p])
-    ref = runner.run(p).summary()
-    for key in ("generations", "delta_mu", "delta_sigma", "position_error_max",
-                "position_error_rms", "force_error_max", "force_error_rms", "params"):
-        assert fast[key] == ref[key], key
+    traces = []
+    (fast,) = batch.run_batch([p], traces=traces)
+    run = runner.run(p)
+    assert differing(fast, run.summary()) == []
+    for name in ("t", "x1", "v", "x1d", "f_n", "f_t"):
+        assert np.array_equal(traces[0][name], run.trace[name]), name
 
 
 def test_reduced_sweep_structure_and_entries_equal_separate_sim_runs(tmp_path, capsys):

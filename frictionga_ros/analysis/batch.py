@@ -21,7 +21,8 @@ from ..core.ga import SimpleGA
 from ..core.learner import judge, observe
 from ..core.plant import (PLANT, SafetyStop, initial_x1, integrate_sample, measurement,
                           plant_record, surface_acceleration)
-from ..core.task import desired_motion
+from ..core.model import robot_record, surface_joint_state
+from ..core.truth import desired_path, sample_times, task_path
 
 # the state of each run between samples: the plant's, the last measurement and its observation
 STATE = np.dtype([(f, np.float64) for f in (
@@ -35,13 +36,14 @@ LEARN = np.dtype([("dt", np.float64), ("g_v", np.float64), ("g_e", np.float64),
 
 @jit
 def _generation(st, k0, mu_e, sigma_e, xi, arms, ctrl, lp, substeps,
-                limit, bounds, x1_true, fn_true, v_true, ft_true, fit, sats):
+                limit, bounds, q_true, fn_true, ft_true, fit, sats):
     """Apply candidate j of each run at sample k0 + j (j < N), judging each at the next sample.
 
     st: (B,) records of STATE, the measurement and observation of sample k0 already in them;
     arms: (B,) PLANT records (each run's friction); ctrl: the CONTROL record; lp: LEARN;
     bounds: the plant's safety limits (max_torque, max_normal_force, max_speed, l1 + l2): a
-    run that crosses one stops there, as the Plant's safety stop does.
+    run that crosses one stops there, as the Plant's safety stop does. q_true (B, S+1, 4):
+    the true joint state of each sample, as Plant.true_joint_state gives it.
     """
     n_runs, n = mu_e.shape
     dt = lp.dt
@@ -69,8 +71,9 @@ def _generation(st, k0, mu_e, sigma_e, xi, arms, ctrl, lp, substeps,
                 fit[b, j] = 0.0
                 continue
             r.x1, r.v, r.f_t, r.f_n = x1, v, f_t, f_n
-            x1_true[b, k + 1], fn_true[b, k + 1] = x1, f_n
-            v_true[b, k + 1], ft_true[b, k + 1] = v, f_t
+            q_true[b, k + 1, 0], q_true[b, k + 1, 1], q_true[b, k + 1, 2], q_true[b, k + 1, 3] = \
+                surface_joint_state(x1, v, arm)
+            fn_true[b, k + 1], ft_true[b, k + 1] = f_n, f_t
             q1, q2, qd1, qd2, f_nm = measurement(x1, v, f_n, xi[b, k + 1, 0], xi[b, k + 1, 1],
                                                  xi[b, k + 1, 2], arm)
             now = observe(q1, q2, qd1, qd2, (k + 1) * dt, lp.amplitude, lp.omega, arm)
@@ -101,8 +104,9 @@ def batch_key(p) -> tuple:
     return tuple(getattr(p, f) for f in SHARED)
 
 
-def run_batch(plist: list, stops: str = "raise") -> list[dict]:
-    """Summaries (summary.json schema) of the runs of ``plist``, in order.
+def run_batch(plist: list, stops: str = "raise", traces: list | None = None) -> list[dict]:
+    """Summaries (summary.json schema) of the runs of ``plist``, in order; with ``traces``
+    (a list), each run's true t, x1, v, x1d, f_n, f_t (arrays over samples 0..S) appended.
 
     ``stops``: a run that crosses a safety limit raises SafetyStop ("raise"), or ("record")
     gets a summary with ``stopped`` (the sample) and its reason, the rest of the batch
@@ -129,14 +133,14 @@ def run_batch(plist: list, stops: str = "raise") -> list[dict]:
     xi = np.array([np.random.default_rng([p.seed, 1]).uniform(-1.0, 1.0, (samples + 1, 3))
                    for p in plist])
     st = np.zeros(n_runs, dtype=STATE)
-    x1_true = np.zeros((n_runs, samples + 1))
+    q_true = np.zeros((n_runs, samples + 1, 4))
     fn_true = np.zeros((n_runs, samples + 1))
-    v_true = np.zeros((n_runs, samples + 1))
     ft_true = np.zeros((n_runs, samples + 1))
     for b, p in enumerate(plist):
         x1 = initial_x1(p)
         _, f_t, f_n = surface_acceleration(x1, 0.0, 0.0, 0.0, arms[b], arms[b])
-        x1_true[b, 0], fn_true[b, 0], ft_true[b, 0] = x1, f_n, f_t
+        q_true[b, 0] = surface_joint_state(x1, 0.0, arms[b])
+        fn_true[b, 0], ft_true[b, 0] = f_n, f_t
         q1, q2, qd1, qd2, f_nm = measurement(x1, 0.0, f_n, xi[b, 0, 0], xi[b, 0, 1], xi[b, 0, 2],
                                              arms[b])
         obs = observe(q1, q2, qd1, qd2, 0.0, p.x1d_amplitude, p.x1d_omega, arms[b])
@@ -147,12 +151,12 @@ def run_batch(plist: list, stops: str = "raise") -> list[dict]:
         mu_e = np.array([ga.mu for ga in gas])
         sigma_e = np.array([ga.sigma for ga in gas])
         _generation(st, g * n, mu_e, sigma_e, xi, arms, ctrl, lp, p0.substeps, p0.torque_limit,
-                    bounds, x1_true, fn_true, v_true, ft_true, fit, sats)
+                    bounds, q_true, fn_true, ft_true, fit, sats)
         for b, ga in enumerate(gas):
             ga.tell_generation(fit[b])
     wall = (time.perf_counter() - t_start) / n_runs
-    t = np.arange(samples + 1) * p0.dt
-    x1d = np.array([desired_motion(ti, p0.x1d_amplitude, p0.x1d_omega)[0] for ti in t])
+    t = sample_times(samples, p0.dt)
+    x1d = desired_path(t, p0.x1d_amplitude, p0.x1d_omega)[0]
     out = []
     for b, p in enumerate(plist):
         if st[b]["stopped"]:
@@ -162,7 +166,13 @@ def run_batch(plist: list, stops: str = "raise") -> list[dict]:
             if stops == "raise":
                 raise SafetyStop(why)
             out.append(S.stopped(p.as_dict(), int(st[b]["stopped"]), why, wall))
+            if traces is not None:
+                traces.append(None)
             continue
-        out.append(S.summarize(p.as_dict(), [h.as_dict() for h in gas[b].history], x1_true[b],
-                               x1d, fn_true[b], wall, samples, v=v_true[b], f_t=ft_true[b]))
+        x1, v = task_path(q_true[b], robot_record(p))
+        if traces is not None:
+            traces.append({"t": t, "x1": x1, "v": v, "x1d": x1d, "f_n": fn_true[b],
+                           "f_t": ft_true[b]})
+        out.append(S.summarize(p.as_dict(), [h.as_dict() for h in gas[b].history], x1,
+                               x1d, fn_true[b], wall, samples, v=v, f_t=ft_true[b]))
     return out

@@ -15,10 +15,10 @@ import numpy as np
 
 from . import summary as S
 from .. import topics as T
-from ..core.model import forward_kinematics, robot_record, task_state
 from ..core import params as P
+from ..core.model import robot_record
 from ..core.params import ParameterError, validate
-from ..core.task import desired_motion
+from ..core.truth import desired_path, sample_index, task_path
 
 
 class BagError(ParameterError):
@@ -36,14 +36,19 @@ class Recording:
     deviations: dict = None
     v: np.ndarray | None = None  # true end-effector velocity along x1, m/s
     f_t: np.ndarray | None = None  # true friction on the end effector, N
+    versions: dict | None = None  # what recorded the run (custom_data frictionga.versions)
 
     @property
     def samples(self) -> int:
         return len(self.t) - 1
 
 
-def _stamp(msg) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+def _sample(msg, dt: float) -> int:
+    """The sample k a ground-truth message's stamp names (core.truth: t = k * dt)."""
+    try:
+        return sample_index(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, dt)
+    except ValueError as exc:
+        raise BagError(f"a ground-truth message's stamp names no sample: {exc}") from None
 
 
 def metadata(path: Path) -> dict:
@@ -98,6 +103,12 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
             deviations = {"unreadable": {"frictionga.deviations": 1}}
         if not isinstance(deviations, dict):
             deviations = {"unreadable": {"frictionga.deviations": 1}}
+        try:
+            made_by = json.loads(custom.get("frictionga.versions", "null"))
+        except (TypeError, ValueError):
+            made_by = None
+        if not (isinstance(made_by, dict) and all(isinstance(v, str) for v in made_by.values())):
+            made_by = {"unrecorded": "the bag does not say which versions recorded it"}
         if not complete and not incomplete:
             why = custom.get("frictionga.stopped") or "the run or its recorder stopped early"
             raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: {why}); "
@@ -120,10 +131,10 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
     n = min(len(data[T.TRUE_JOINT_STATES.name]), len(data[T.TRUE_WRENCH.name]))
     gt = data[T.TRUE_JOINT_STATES.name][:n]  # an incomplete bag may end between the two
     gw = data[T.TRUE_WRENCH.name][:n]
-    t = np.array([_stamp(m) for m in gt])
-    x1 = np.array([forward_kinematics(m.position[0], m.position[1], robot)[0] for m in gt])
-    v = np.array([task_state(m.position[0], m.position[1], m.velocity[0], m.velocity[1],
-                             robot)[2] for m in gt])
+    dt = float(recorded.dt)
+    t = np.array([_sample(m, dt) for m in gt], dtype=np.int64) * dt
+    x1, v = task_path([(m.position[0], m.position[1], m.velocity[0], m.velocity[1]) for m in gt],
+                      robot)
     # fitness -1: the learner has none (every learner but the GAs)
     gens = [{"gen": int(m.data[0]), "mu": float(m.data[1]), "sigma": float(m.data[2]),
              "fitness": float(m.data[3]) if m.data[3] >= 0.0 else float("nan")}
@@ -132,14 +143,14 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
         params=params, complete=complete, t=t, x1=x1,
         f_n=np.array([m.wrench.force.y for m in gw]), generations=gens,
         deviations={k: n for k, n in deviations.items() if k != "unconfirmed"},
-        v=v, f_t=np.array([m.wrench.force.x for m in gw]))
+        v=v, f_t=np.array([m.wrench.force.x for m in gw]), versions=made_by)
 
 
 def summarize(rec: Recording, wall_s: float = float("nan")) -> dict:
     p = rec.params
-    x1d = np.array([desired_motion(ti, p["x1d_amplitude"], p["x1d_omega"])[0] for ti in rec.t])
+    x1d = desired_path(rec.t, p["x1d_amplitude"], p["x1d_omega"])[0]
     return S.summarize(p, rec.generations, rec.x1, x1d, rec.f_n, wall_s, rec.samples,
-                       v=rec.v, f_t=rec.f_t)
+                       v=rec.v, f_t=rec.f_t, made_by=rec.versions)
 
 
 def figures(rec: Recording, out: Path) -> list[Path]:
@@ -148,7 +159,7 @@ def figures(rec: Recording, out: Path) -> list[Path]:
     import matplotlib.pyplot as plt
     p = rec.params
     out.mkdir(parents=True, exist_ok=True)
-    x1d = np.array([desired_motion(ti, p["x1d_amplitude"], p["x1d_omega"])[0] for ti in rec.t])
+    x1d = desired_path(rec.t, p["x1d_amplitude"], p["x1d_omega"])[0]
     title = f"{p['case']} (seed {p['seed']}): mu = {p['mu']}, sigma = {p['sigma']} N s/m"
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     ax[0].plot(rec.t, rec.x1, label="x1 (true)")

@@ -17,11 +17,14 @@ import numpy as np
 from . import summary
 from ..core.controller import Controller
 from ..core.learner import make_learner
+from ..core.model import robot_record
 from ..core.plant import make_plant
-from ..core.task import desired_motion
+from ..core.truth import desired_path, sample_times, task_path
 
 TRACE_FIELDS = ("t", "x1", "x1d", "v", "f_n", "f_t", "f_n_measured", "u", "mu_e", "sigma_e",
-                "tau1", "tau2", "fitness")  # fitness[k]: F of the candidate of sample k-1
+                "tau1", "tau2", "fitness", "q1", "q2", "qd1", "qd2")
+# fitness[k]: F of the candidate of sample k-1; q1..qd2: the plant's true joint state, from
+# which t, x1, v and x1d are computed as every other path computes them (core.truth)
 
 
 @dataclass
@@ -58,8 +61,7 @@ def run(p, oracle: bool = False, progress: Callable[[int, int], None] | None = N
     for k in range(n + 1):
         m = plant.measure()
         out = learner.step(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, m.f_n)
-        tr["t"][k], tr["x1"][k], tr["v"][k] = m.t, plant.x1, plant.v
-        tr["x1d"][k] = desired_motion(m.t, p.x1d_amplitude, p.x1d_omega)[0]
+        tr["q1"][k], tr["q2"][k], tr["qd1"][k], tr["qd2"][k] = plant.true_joint_state()
         tr["f_n"][k], tr["f_t"][k], tr["f_n_measured"][k] = plant.f_n, plant.f_t, m.f_n
         tr["fitness"][k] = out.fitness
         if k == n:
@@ -71,5 +73,9 @@ def run(p, oracle: bool = False, progress: Callable[[int, int], None] | None = N
         plant.step(cmd.tau1, cmd.tau2)
         if progress is not None and k % 500 == 0:
             progress(k, n)
+    tr["t"] = sample_times(n, p.dt)
+    tr["x1"], tr["v"] = task_path(np.column_stack([tr[f] for f in ("q1", "q2", "qd1", "qd2")]),
+                                  robot_record(p))
+    tr["x1d"] = desired_path(tr["t"], p.x1d_amplitude, p.x1d_omega)[0]
     history = [g.as_dict() for g in learner.history] if learner.enabled else []
     return Run(p.as_dict(), tr, history, time.perf_counter() - start, controller.saturations)

@@ -5,8 +5,9 @@ best-fit individual of each generation), delta_mu, delta_sigma (Table IV: mean o
 |best - true| over generations 41-50, i.e. the last ten), position_error_max/_rms
 (|x1 - x1d| in m over samples 0..S), force_error_max/_rms (| |f_n| - |f_n^d| | in N over samples
 1..S, the forces that follow a controller command), wall_s, params, static_fit ({mu, sigma,
-rms, samples}: the best fit of eq 12 to the plant's true friction over the run) and
-delta_mu_fit, delta_sigma_fit (Table IV's deviation from that fit instead of the truth).
+rms, samples}: the best fit of eq 12 to the plant's true friction over the run),
+delta_mu_fit, delta_sigma_fit (Table IV's deviation from that fit instead of the truth) and
+versions ({package: version} of what computed the run: :data:`VERSIONED`).
 """
 from __future__ import annotations
 
@@ -18,6 +19,26 @@ from typing import Any, Iterable
 import numpy as np
 
 TABLE_IV_GENERATIONS = 10
+
+#: the packages whose versions a summary records: what its numbers depend on
+VERSIONED = ("frictionga_ros", "numpy", "numba", "llvmlite", "mujoco", "rclpy")
+
+
+def versions() -> dict[str, str]:
+    """{package: installed version} of :data:`VERSIONED` in this environment ("" if absent;
+    rclpy from its PyPI wheel ros-jazzy-rclpy or a ROS install's rclpy)."""
+    from importlib import metadata
+    out = {}
+    for name in VERSIONED:
+        found = ""
+        for dist in ((name, "ros-jazzy-rclpy") if name == "rclpy" else (name,)):
+            try:
+                found = metadata.version(dist)
+                break
+            except metadata.PackageNotFoundError:
+                continue
+        out[name] = found
+    return out
 
 
 def deviation(history: Iterable[dict], true_mu: float, true_sigma: float) -> tuple[float, float]:
@@ -56,9 +77,10 @@ def static_fit(v, f_n, f_t, v_min: float = FIT_V_MIN) -> dict[str, float]:
 
 def summarize(params: dict[str, Any], generations: list[dict], x1: np.ndarray, x1d: np.ndarray,
               f_n: np.ndarray, wall_s: float, samples: int, v: np.ndarray | None = None,
-              f_t: np.ndarray | None = None) -> dict[str, Any]:
+              f_t: np.ndarray | None = None, made_by: dict | None = None) -> dict[str, Any]:
     """The summary of a run from its true trajectory (arrays over samples 0..S); with the
-    true v and f_t, the static fit of the plant's friction and the deviations from it."""
+    true v and f_t, the static fit of the plant's friction and the deviations from it.
+    ``made_by``: the versions that computed the run (default: this environment's)."""
     pos = np.abs(np.asarray(x1) - np.asarray(x1d))
     force = np.abs(np.abs(np.asarray(f_n)[1:]) - params["f_n_desired"])
     d_mu, d_sigma = deviation(generations, params["mu"], params["sigma"])
@@ -74,6 +96,7 @@ def summarize(params: dict[str, Any], generations: list[dict], x1: np.ndarray, x
         "force_error_rms": float(np.sqrt(np.mean(force ** 2))) if force.size else math.nan,
         "wall_s": float(wall_s), "params": params,
         "static_fit": fit, "delta_mu_fit": f_mu, "delta_sigma_fit": f_sigma,
+        "versions": dict(made_by) if made_by is not None else versions(),
     }
 
 
@@ -88,7 +111,7 @@ def stopped(params: dict[str, Any], sample: int, why: str, wall_s: float) -> dic
             "wall_s": float(wall_s), "params": params, "stopped": int(sample),
             "stop_reason": why, "static_fit": {"mu": nan, "sigma": nan, "rms": nan,
                                                "samples": 0},
-            "delta_mu_fit": nan, "delta_sigma_fit": nan}
+            "delta_mu_fit": nan, "delta_sigma_fit": nan, "versions": versions()}
 
 
 def describe(s: dict[str, Any]) -> str:

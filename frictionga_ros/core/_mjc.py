@@ -6,6 +6,12 @@ the data and the data's fixed buffers (numpy views) are passed to the kernels as
 and :func:`ccall` calls an address with the C signature its arguments give (a pointer passed
 as a 64-bit integer: the same register on the x86-64 and AArch64 C conventions). Nothing is
 baked into the compiled code, so numba's disk cache stays valid from one process to the next.
+
+A call by address has no type check: a C function whose signature changed in another MuJoCo
+release would corrupt memory rather than fail. So the calls are made only for the MuJoCo
+releases they were written and tested against (:data:`TESTED`, checked by
+:func:`compiled_calls`); with any other, the plant makes the same calls through the mujoco
+package's bindings, which check their arguments (the same C functions: the same numbers).
 """
 from __future__ import annotations
 
@@ -17,6 +23,12 @@ import numpy as np
 from llvmlite import ir
 from numba import config, types
 from numba.extending import intrinsic
+
+#: the MuJoCo releases (mj_versionString) whose C signatures of :data:`FUNCTIONS` the kernels
+#: were written and tested against: mj_getState(m, d, double*, int), mj_applyFT(m, d, double*,
+#: double*, double*, int, double*), mj_forwardSkip(m, d, int, int), mj_implicit(m, d),
+#: mj_step(m, d), mj_forward(m, d)
+TESTED = ("4.0.1", "4.1.0")
 
 #: the C functions the kernels call, in the order of their slots in :func:`functions`
 FUNCTIONS = ("mj_getState", "mj_applyFT", "mj_forwardSkip", "mj_implicit", "mj_step",
@@ -78,6 +90,18 @@ def _library(mujoco) -> ctypes.CDLL:
     if not found:
         raise ImportError(f"libmujoco not found beside the mujoco package in {here}")
     return ctypes.CDLL(found[0])
+
+
+def compiled_calls(mujoco) -> tuple[bool, str]:
+    """Whether the kernels may call this MuJoCo's C functions by address, and why not: the
+    loaded library's version must be one of :data:`TESTED`."""
+    loaded = str(mujoco.mj_versionString())
+    if loaded in TESTED:
+        return True, ""
+    return False, (f"MuJoCo {loaded} is loaded; the compiled sample's C calls were written and "
+                   f"tested for MuJoCo {', '.join(TESTED)}: the plant calls MuJoCo through its "
+                   f"Python bindings instead (the same numbers, slower); install one of those "
+                   f"(scripts/env.sh installs the lock file's) for the compiled sample")
 
 
 def functions(mujoco) -> list[int]:

@@ -24,7 +24,10 @@ lift off a little: measured, see docs) and slides with MuJoCo's contact friction
   the friction along x1 on it (contact tangential force plus the viscous force), f_n.
 
 A sample is one compiled call (:func:`_sample`): the kernel calls MuJoCo's C functions by
-address (_mjc.py), so that the Python around a dozen binding calls is gone.
+address (_mjc.py), so that the Python around a dozen binding calls is gone. That is done only
+for the MuJoCo releases the calls were tested against (_mjc.TESTED); with another release the
+plant makes the same calls through the mujoco bindings (:meth:`MujocoPlant._sample_bindings`,
+the same numbers) and says so once (``calls``: "compiled" or "bindings").
 
 Friction models other than coulomb_viscous and none are refused with engine mujoco (the
 Stribeck and position-dependent terms would have to be explicit forces near v = 0).
@@ -149,9 +152,15 @@ class MujocoPlant:
         self._wrench = np.zeros(9)
         self._site_xpos = d.site_xpos[site]
         warning = d.warning.number  # int32 counts, a strided view of mjData's warning table
+        compiled, why = _mjc.compiled_calls(mj)
+        self.calls = "compiled" if compiled else "bindings"
+        if not compiled:
+            import warnings
+            warnings.warn(why, RuntimeWarning, stacklevel=2)
         a = _mjc.address
         self._table = np.array(
-            [self.model._address, d._address, *_mjc.functions(mj),
+            [self.model._address, d._address,
+             *(_mjc.functions(mj) if compiled else [0] * len(_mjc.FUNCTIONS)),
              a(d.qpos), a(d.qvel), a(d.qacc), a(d.ctrl), a(d.qfrc_applied),
              a(self._site_xpos), a(d.sensordata), a(self._saved), a(self._wrench),
              warning.ctypes.data + warning.strides[0] * int(mj.mjtWarning.mjWARN_BADQACC)],
@@ -195,6 +204,29 @@ class MujocoPlant:
 
     # -- one sample ------------------------------------------------------------------------
 
+    def _sample_bindings(self, tau1: float, tau2: float, xi) -> tuple:
+        """:func:`_sample` through the mujoco package's bindings: the same C functions in the
+        same order with the same arguments, for a MuJoCo the compiled calls were not tested
+        against."""
+        mj, m, d = self.mj, self.model, self.data
+        mj.mj_getState(m, d, self._saved, self._spec)
+        d.ctrl[:] = (tau1, tau2)
+        d.qfrc_applied[:] = 0.0
+        if self.sigma != 0.0 and self.f_n != 0.0:
+            w, site = self._wrench, self._site_xpos
+            w[:] = 0.0
+            w[0] = -self.sigma * self.v
+            w[6], w[7], w[8] = site[0], site[1], site[2] + TIP_RADIUS
+            mj.mj_applyFT(m, d, w[0:3], w[3:6], w[6:9], self._body, d.qfrc_applied)
+        mj.mj_forwardSkip(m, d, self._stage, 1)
+        mj.mj_implicit(m, d)
+        for _ in range(self.substeps - 1):
+            mj.mj_step(m, d)
+        mj.mj_forward(m, d)
+        warnings = int(d.warning[int(mj.mjtWarning.mjWARN_BADQACC)].number)
+        return _observe(self._table, self.sigma, xi[0], xi[1], xi[2], self.arm) + (
+            float(d.qacc[0]), float(d.qacc[1]), warnings)
+
     def step(self, tau1: float, tau2: float) -> None:
         """Hold (tau1, tau2) N m over sample k: ``mujoco_substeps`` MuJoCo steps, each with the
         viscous force at the contact point; the safety limits of plant.Plant.step."""
@@ -205,9 +237,12 @@ class MujocoPlant:
             raise SafetyStop(f"torque command ({tau1:.6g}, {tau2:.6g}) N m beyond max_torque = "
                              f"{p.max_torque} N m at sample {self.k} (t = {self.t:.3f} s)")
         xi = self._noise(self.k + 1)
-        out = _sample(self._table, self._spec, self._stage, self.substeps, self._body,
-                      float(tau1), float(tau2), self.sigma, self.v, self.f_n,
-                      xi[0], xi[1], xi[2], self.arm)
+        if self.calls == "compiled":
+            out = _sample(self._table, self._spec, self._stage, self.substeps, self._body,
+                          float(tau1), float(tau2), self.sigma, self.v, self.f_n,
+                          xi[0], xi[1], xi[2], self.arm)
+        else:
+            out = self._sample_bindings(float(tau1), float(tau2), xi)
         x1, _, v, _, f_n = out[:5]
         qa1, qa2, warnings = out[11:]
         bad = ""

@@ -18,7 +18,9 @@ typestore, since tf2_msgs is not among the ROS 2 wheels on PyPI.
 custom_data in metadata.yaml: frictionga.params (this run's parameters, JSON),
 frictionga.complete ("true" when every expected message arrived), frictionga.samples,
 frictionga.parameters_from (the nodes whose parameters make frictionga.params),
-frictionga.topics (row name -> recorded name, JSON), frictionga.namespace.
+frictionga.topics (row name -> recorded name, JSON), frictionga.namespace,
+frictionga.versions (the versions of the packages the run's numbers depend on, JSON: the
+recorder's environment, which run_case.sh and the tests share with the other nodes).
 """
 from __future__ import annotations
 
@@ -78,9 +80,10 @@ class RecorderNode(base.GraphNode):
         self.began = False
         self.node_params: dict[str, dict] = {}  # fully qualified node name -> its parameters
         self.names = {t.name: self.topic_name(t) for t in T.TABLE}  # row -> resolved name
-        from ..core._jit import held
-        from ..core.model import forward_kinematics, robot_record
-        forward_kinematics(0.1, -1.0, held(robot_record(P.validate({}))))  # load the kernel now
+        from ..core.model import robot_record
+        from ..core.truth import desired_path, task_path
+        task_path([(0.1, -1.0, 0.0, 0.0)], robot_record(P.validate({})))  # load the kernels now
+        desired_path([0.0], 0.3, 0.5)
         ns = self.get_namespace().strip("/")
         self.log_prefix = ns.replace("/", ".") + "." if ns else ""  # loggers of this namespace
         self.tf_pending: list[tuple[int, float, float]] = []  # (ns, q1, q2) to write as tf
@@ -128,6 +131,8 @@ class RecorderNode(base.GraphNode):
         self.writer.set_custom_data("frictionga.topics", json.dumps(
             {t.name: self.names[t.name] for t in T.RECORDED + T.WRITTEN}))
         self.writer.set_custom_data("frictionga.namespace", self.get_namespace())
+        from ..analysis.summary import versions
+        self.writer.set_custom_data("frictionga.versions", json.dumps(versions()))
         self.writer.open()
         self.store = store
         self.conn = {}
@@ -245,25 +250,28 @@ class RecorderNode(base.GraphNode):
         robot = self.robot()
         if robot is None:
             return
-        from ..core._jit import held
-        from ..core.model import forward_kinematics, robot_record
-        from ..core.task import desired_motion
+        from ..core.model import robot_record
+        from ..core.truth import desired_path, sample_index, task_path
         if not self.counts[T.TF_STATIC.name]:
             self.writer.write(self.conn[T.TF_STATIC.name], 0,
                               cdr.tf_message(0, description.static_transforms(robot)))
             self.counts[T.TF_STATIC.name] = 1
-            self.kinematics = held(robot_record(robot))
+            self.kinematics = robot_record(robot)
         pending, self.tf_pending = self.tf_pending, []
         for ns, q1, q2 in pending:
             self.writer.write(self.conn[T.TF.name], ns,
                               cdr.tf_message(ns, description.link_transforms(q1, q2, robot)))
         self.counts[T.TF.name] += len(pending)
         pending, self.task_pending = self.task_pending, []
-        for row, ns, value in pending:
+        # x1 and x1d as the report computes them (core.truth), in one call for what is pending
+        at = [i for i, (row, _, _) in enumerate(pending) if row is T.TASK_POSITION]
+        x1 = task_path([(*pending[i][2], 0.0, 0.0) for i in at], self.kinematics)[0]
+        x1d = desired_path([sample_index(pending[i][1], self.dt) * self.dt for i in at],
+                           robot.x1d_amplitude, robot.x1d_omega)[0]
+        position = {i: (float(a), float(b), float(a - b)) for i, a, b in zip(at, x1, x1d)}
+        for i, (row, ns, value) in enumerate(pending):
             if row is T.TASK_POSITION:
-                x1 = forward_kinematics(value[0], value[1], self.kinematics)[0]
-                x1d = desired_motion(ns * 1e-9, robot.x1d_amplitude, robot.x1d_omega)[0]
-                vec = (x1, x1d, x1 - x1d)
+                vec = position[i]
             else:
                 vec = (abs(value), robot.f_n_desired, abs(value) - robot.f_n_desired)
             self.writer.write(self.conn[row.name], ns, cdr.vector3_stamped(ns, vec))
