@@ -36,14 +36,15 @@ LEARN = np.dtype([("dt", np.float64), ("g_v", np.float64), ("g_e", np.float64),
 
 @jit
 def _generation(st, k0, mu_e, sigma_e, xi, arms, ctrl, lp, substeps,
-                limit, bounds, q_true, fn_true, ft_true, fit, sats):
+                limit, bounds, q_true, fn_true, ft_true, u_applied, fit, sats):
     """Apply candidate j of each run at sample k0 + j (j < N), judging each at the next sample.
 
     st: (B,) records of STATE, the measurement and observation of sample k0 already in them;
     arms: (B,) PLANT records (each run's friction); ctrl: the CONTROL record; lp: LEARN;
     bounds: the plant's safety limits (max_torque, max_normal_force, max_speed, l1 + l2): a
     run that crosses one stops there, as the Plant's safety stop does. q_true (B, S+1, 4):
-    the true joint state of each sample, as Plant.true_joint_state gives it.
+    the true joint state of each sample, as Plant.true_joint_state gives it; u_applied (B,
+    S+1): the u of each sample.
     """
     n_runs, n = mu_e.shape
     dt = lp.dt
@@ -58,6 +59,7 @@ def _generation(st, k0, mu_e, sigma_e, xi, arms, ctrl, lp, substeps,
             t = k * dt
             prev = (r.obs_v, r.obs_e, r.obs_edot, r.obs_a_d, r.obs_m_t)
             u = compensation(mu_e[b, j], sigma_e[b, j], r.f_n_measured, prev[0])
+            u_applied[b, k] = u
             tau1, tau2 = computed_torque(r.q1, r.q2, r.qd1, r.qd2, t, u, ctrl)
             tau1, tau2, sat = saturate(tau1, tau2, limit)
             sats[b] += sat
@@ -94,9 +96,12 @@ SHARED = ("population", "generations", "dt", "substeps", "duration", "compensati
 
 def batchable(p) -> bool:
     """Whether the batch engine runs ``p``: a learning period (duration 0) of the paper's GA
-    on the native plant, without LuGre friction (whose bristle state the batch has not)."""
+    on the native plant, without LuGre friction (whose bristle state the batch has not), under
+    the paper's compensation law without safeguards."""
     return (p.duration == 0.0 and p.compensation == "learner" and p.learner == "ga"
-            and p.engine == "native" and p.friction_model != "lugre")
+            and p.engine == "native" and p.friction_model != "lugre"
+            and p.compensation_law == "measured" and p.compensation_cap == 0.0
+            and p.compensation_slew == 0.0)
 
 
 def batch_key(p) -> tuple:
@@ -136,6 +141,7 @@ def run_batch(plist: list, stops: str = "raise", traces: list | None = None) -> 
     q_true = np.zeros((n_runs, samples + 1, 4))
     fn_true = np.zeros((n_runs, samples + 1))
     ft_true = np.zeros((n_runs, samples + 1))
+    u_applied = np.full((n_runs, samples + 1), np.nan)
     for b, p in enumerate(plist):
         x1 = initial_x1(p)
         _, f_t, f_n = surface_acceleration(x1, 0.0, 0.0, 0.0, arms[b], arms[b])
@@ -151,12 +157,12 @@ def run_batch(plist: list, stops: str = "raise", traces: list | None = None) -> 
         mu_e = np.array([ga.mu for ga in gas])
         sigma_e = np.array([ga.sigma for ga in gas])
         _generation(st, g * n, mu_e, sigma_e, xi, arms, ctrl, lp, p0.substeps, p0.torque_limit,
-                    bounds, q_true, fn_true, ft_true, fit, sats)
+                    bounds, q_true, fn_true, ft_true, u_applied, fit, sats)
         for b, ga in enumerate(gas):
             ga.tell_generation(fit[b])
     wall = (time.perf_counter() - t_start) / n_runs
     t = sample_times(samples, p0.dt)
-    x1d = desired_path(t, p0.x1d_amplitude, p0.x1d_omega)[0]
+    x1d, x1d_dot = desired_path(t, p0.x1d_amplitude, p0.x1d_omega)[:2]
     out = []
     for b, p in enumerate(plist):
         if st[b]["stopped"]:
@@ -174,5 +180,6 @@ def run_batch(plist: list, stops: str = "raise", traces: list | None = None) -> 
             traces.append({"t": t, "x1": x1, "v": v, "x1d": x1d, "f_n": fn_true[b],
                            "f_t": ft_true[b]})
         out.append(S.summarize(p.as_dict(), [h.as_dict() for h in gas[b].history], x1,
-                               x1d, fn_true[b], wall, samples, v=v, f_t=ft_true[b]))
+                               x1d, fn_true[b], wall, samples, v=v, f_t=ft_true[b],
+                               x1d_dot=x1d_dot, u=u_applied[b]))
     return out

@@ -37,6 +37,7 @@ class Recording:
     v: np.ndarray | None = None  # true end-effector velocity along x1, m/s
     f_t: np.ndarray | None = None  # true friction on the end effector, N
     versions: dict | None = None  # what recorded the run (custom_data frictionga.versions)
+    u: np.ndarray | None = None  # the compensation applied over samples 0..S-1 (nan at S), N
 
     @property
     def samples(self) -> int:
@@ -114,7 +115,8 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
             raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: {why}); "
                            f"refusing to analyse it (--incomplete reads what it holds)")
         # what the analysis reads: the true trajectory and the learner's windows
-        rows = {names[t.name]: t.name for t in (T.TRUE_JOINT_STATES, T.TRUE_WRENCH, T.BEST)}
+        rows = {names[t.name]: t.name for t in (T.TRUE_JOINT_STATES, T.TRUE_WRENCH, T.BEST,
+                                                T.COMPENSATION)}
         data: dict[str, list] = {name: [] for name in rows.values()}
         conns = [c for c in reader.connections if c.topic in rows]
         try:
@@ -143,14 +145,26 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
         params=params, complete=complete, t=t, x1=x1,
         f_n=np.array([m.wrench.force.y for m in gw]), generations=gens,
         deviations={k: n for k, n in deviations.items() if k != "unconfirmed"},
-        v=v, f_t=np.array([m.wrench.force.x for m in gw]), versions=made_by)
+        v=v, f_t=np.array([m.wrench.force.x for m in gw]), versions=made_by,
+        u=_per_sample(data[T.COMPENSATION.name], n, dt))
+
+
+def _per_sample(msgs, n: int, dt: float) -> np.ndarray:
+    """u (wrench.force.x) of /friction_compensation by sample, over samples 0..n-1; nan
+    where the bag has none (sample S, or an incomplete bag)."""
+    u = np.full(n, np.nan)
+    for m in msgs:
+        k = _sample(m, dt)
+        if 0 <= k < n:
+            u[k] = m.wrench.force.x
+    return u
 
 
 def summarize(rec: Recording, wall_s: float = float("nan")) -> dict:
     p = rec.params
-    x1d = desired_path(rec.t, p["x1d_amplitude"], p["x1d_omega"])[0]
+    x1d, x1d_dot = desired_path(rec.t, p["x1d_amplitude"], p["x1d_omega"])[:2]
     return S.summarize(p, rec.generations, rec.x1, x1d, rec.f_n, wall_s, rec.samples,
-                       v=rec.v, f_t=rec.f_t, made_by=rec.versions)
+                       v=rec.v, f_t=rec.f_t, made_by=rec.versions, x1d_dot=x1d_dot, u=rec.u)
 
 
 def figures(rec: Recording, out: Path) -> list[Path]:

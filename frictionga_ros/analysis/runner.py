@@ -16,12 +16,12 @@ import numpy as np
 
 from . import summary
 from ..core.controller import Controller
-from ..core.learner import make_learner
+from ..core.learner import Fixed, make_learner
 from ..core.model import robot_record
 from ..core.plant import make_plant
 from ..core.truth import desired_path, sample_times, task_path
 
-TRACE_FIELDS = ("t", "x1", "x1d", "v", "f_n", "f_t", "f_n_measured", "u", "mu_e", "sigma_e",
+TRACE_FIELDS = ("t", "x1", "x1d", "x1d_dot", "v", "f_n", "f_t", "f_n_measured", "u", "mu_e", "sigma_e",
                 "tau1", "tau2", "fitness", "q1", "q2", "qd1", "qd2")
 # fitness[k]: F of the candidate of sample k-1; q1..qd2: the plant's true joint state, from
 # which t, x1, v and x1d are computed as every other path computes them (core.truth)
@@ -42,20 +42,24 @@ class Run:
     def summary(self) -> dict:
         tr = self.trace
         return summary.summarize(self.params, self.history, tr["x1"], tr["x1d"], tr["f_n"],
-                                 self.wall_s, self.samples, v=tr["v"], f_t=tr["f_t"])
+                                 self.wall_s, self.samples, v=tr["v"], f_t=tr["f_t"],
+                                 x1d_dot=tr["x1d_dot"], u=tr["u"])
 
     def save_trace(self, path) -> None:
         np.savez_compressed(path, **self.trace)
 
 
-def run(p, oracle: bool = False, progress: Callable[[int, int], None] | None = None) -> Run:
+def run(p, oracle: bool = False, progress: Callable[[int, int], None] | None = None,
+        fixed: tuple[float, float] | None = None) -> Run:
     """Run the closed loop for ``p.samples`` samples.
 
     ``oracle``: u = -f_t, the true friction read from the plant (a test of the ideal
-    compensation; nothing is learned).
+    compensation; nothing is learned). ``fixed``: (mu_e, sigma_e) applied from sample 0 under
+    the compensation law instead of a learner's (core.learner.Fixed; a reference).
     """
     start = time.perf_counter()
-    plant, controller, learner = make_plant(p), Controller(p), make_learner(p)
+    plant, controller = make_plant(p), Controller(p)
+    learner = make_learner(p) if fixed is None else Fixed(p, *fixed)
     n = p.samples
     tr = {f: np.full(n + 1, np.nan) for f in TRACE_FIELDS}
     for k in range(n + 1):
@@ -76,6 +80,6 @@ def run(p, oracle: bool = False, progress: Callable[[int, int], None] | None = N
     tr["t"] = sample_times(n, p.dt)
     tr["x1"], tr["v"] = task_path(np.column_stack([tr[f] for f in ("q1", "q2", "qd1", "qd2")]),
                                   robot_record(p))
-    tr["x1d"] = desired_path(tr["t"], p.x1d_amplitude, p.x1d_omega)[0]
+    tr["x1d"], tr["x1d_dot"] = desired_path(tr["t"], p.x1d_amplitude, p.x1d_omega)[:2]
     history = [g.as_dict() for g in learner.history] if learner.enabled else []
     return Run(p.as_dict(), tr, history, time.perf_counter() - start, controller.saturations)

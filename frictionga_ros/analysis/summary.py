@@ -6,8 +6,9 @@ best-fit individual of each generation), delta_mu, delta_sigma (Table IV: mean o
 (|x1 - x1d| in m over samples 0..S), force_error_max/_rms (| |f_n| - |f_n^d| | in N over samples
 1..S, the forces that follow a controller command), wall_s, params, static_fit ({mu, sigma,
 rms, samples}: the best fit of eq 12 to the plant's true friction over the run),
-delta_mu_fit, delta_sigma_fit (Table IV's deviation from that fit instead of the truth) and
-versions ({package: version} of what computed the run: :data:`VERSIONED`).
+delta_mu_fit, delta_sigma_fit (Table IV's deviation from that fit instead of the truth),
+versions ({package: version} of what computed the run: :data:`VERSIONED`) and the tracking
+measures of :func:`tracking` (``tracking``: {name: value}).
 """
 from __future__ import annotations
 
@@ -75,12 +76,74 @@ def static_fit(v, f_n, f_t, v_min: float = FIT_V_MIN) -> dict[str, float]:
             "rms": float(np.sqrt(np.mean(res ** 2))), "samples": int(m.sum())}
 
 
+#: |v| below this (m/s) counts as stuck: the native plant's Karnopp band (stick_velocity)
+STICK_V = 1e-4
+#: how long after a reversal of x1d_dot its peak error is looked for, s
+REVERSAL_WINDOW = 0.3
+
+
+def _sign_changes(a: np.ndarray) -> int:
+    """How often the sign of ``a`` changes, exact zeros skipped."""
+    s = np.sign(a[np.isfinite(a)])
+    s = s[s != 0.0]
+    return int(np.count_nonzero(s[1:] != s[:-1]))
+
+
+def tracking(params: dict[str, Any], x1, x1d, vd, v, u=None) -> dict[str, float]:
+    """Tracking measures of a run (true values over samples 0..S; ``vd`` = x1d_dot, ``u`` the
+    compensation applied over samples 0..S-1, nan where none), per phase: ``learn`` the
+    samples 0..N*N_gen (eq 20), ``hold`` those after (nan for a run no longer than that):
+
+    - position_rms_*, position_max_*: |x1 - x1d| in m;
+    - reversals_*: sign changes of x1d_dot in the phase; reversal_peak_*: the largest |x1 - x1d|
+      within REVERSAL_WINDOW s after any of them, m; stick_per_reversal_*: the time |v| is below
+      STICK_V (stuck) in the phase per reversal in it, s;
+    - v_sign_changes_hold against x1d_dot_sign_changes_hold (= reversals_hold): a limit cycle
+      shows as more sign changes of v than of x1d_dot;
+    - u_variation_hold: the total variation sum |u(k+1) - u(k)| of u while holding, N.
+    """
+    x1, x1d, vd, v = (np.asarray(a, dtype=float) for a in (x1, x1d, vd, v))
+    e = np.abs(x1 - x1d)
+    n = len(e)
+    dt = float(params["dt"])
+    learned = min(n - 1, int(params["population"]) * int(params["generations"]))
+    phases = {"learn": slice(0, learned + 1), "hold": slice(learned + 1, n)}
+    sd = np.sign(vd)
+    rev = np.nonzero(sd[1:] * sd[:-1] < 0.0)[0] + 1  # the first sample of each new sign
+    window = int(round(REVERSAL_WINDOW / dt))
+    nan = math.nan
+    out: dict[str, float] = {}
+    for name, sl in phases.items():
+        part = e[sl]
+        lo, hi = sl.start, sl.stop
+        mine = rev[(rev >= lo) & (rev < hi)]
+        out[f"position_rms_{name}"] = float(np.sqrt(np.mean(part ** 2))) if part.size else nan
+        out[f"position_max_{name}"] = float(part.max()) if part.size else nan
+        out[f"reversals_{name}"] = int(mine.size)
+        out[f"reversal_peak_{name}"] = (max(float(e[r:r + window + 1].max()) for r in mine)
+                                        if mine.size else nan)
+        stuck = int(np.count_nonzero(np.abs(v[sl]) < STICK_V))
+        out[f"stick_per_reversal_{name}"] = stuck * dt / mine.size if mine.size else nan
+    hold = phases["hold"]
+    out["v_sign_changes_hold"] = _sign_changes(v[hold]) if v[hold].size else 0
+    out["x1d_dot_sign_changes_hold"] = _sign_changes(vd[hold]) if vd[hold].size else 0
+    if u is not None:
+        uh = np.asarray(u, dtype=float)[hold]
+        uh = uh[np.isfinite(uh)]
+        out["u_variation_hold"] = float(np.abs(np.diff(uh)).sum()) if uh.size > 1 else nan
+    else:
+        out["u_variation_hold"] = nan
+    return out
+
+
 def summarize(params: dict[str, Any], generations: list[dict], x1: np.ndarray, x1d: np.ndarray,
               f_n: np.ndarray, wall_s: float, samples: int, v: np.ndarray | None = None,
-              f_t: np.ndarray | None = None, made_by: dict | None = None) -> dict[str, Any]:
+              f_t: np.ndarray | None = None, made_by: dict | None = None,
+              x1d_dot: np.ndarray | None = None, u: np.ndarray | None = None) -> dict[str, Any]:
     """The summary of a run from its true trajectory (arrays over samples 0..S); with the
     true v and f_t, the static fit of the plant's friction and the deviations from it.
-    ``made_by``: the versions that computed the run (default: this environment's)."""
+    ``made_by``: the versions that computed the run (default: this environment's); with v and
+    ``x1d_dot`` (and ``u``), the tracking measures."""
     pos = np.abs(np.asarray(x1) - np.asarray(x1d))
     force = np.abs(np.abs(np.asarray(f_n)[1:]) - params["f_n_desired"])
     d_mu, d_sigma = deviation(generations, params["mu"], params["sigma"])
@@ -97,6 +160,8 @@ def summarize(params: dict[str, Any], generations: list[dict], x1: np.ndarray, x
         "wall_s": float(wall_s), "params": params,
         "static_fit": fit, "delta_mu_fit": f_mu, "delta_sigma_fit": f_sigma,
         "versions": dict(made_by) if made_by is not None else versions(),
+        "tracking": (tracking(params, x1, x1d, x1d_dot, v, u)
+                     if v is not None and x1d_dot is not None else {}),
     }
 
 
@@ -111,7 +176,8 @@ def stopped(params: dict[str, Any], sample: int, why: str, wall_s: float) -> dic
             "wall_s": float(wall_s), "params": params, "stopped": int(sample),
             "stop_reason": why, "static_fit": {"mu": nan, "sigma": nan, "rms": nan,
                                                "samples": 0},
-            "delta_mu_fit": nan, "delta_sigma_fit": nan, "versions": versions()}
+            "delta_mu_fit": nan, "delta_sigma_fit": nan, "versions": versions(),
+            "tracking": {}}
 
 
 def describe(s: dict[str, Any]) -> str:
@@ -128,6 +194,13 @@ def describe(s: dict[str, Any]) -> str:
                  f"rms {s['position_error_rms'] * 1e3:.3f} mm")
     lines.append(f"force error ||f_n| - f_n^d|: max {s['force_error_max']:.3f} N  "
                  f"rms {s['force_error_rms']:.3f} N")
+    tr = s.get("tracking") or {}
+    if tr.get("reversals_hold"):
+        lines.append(f"while holding: position rms {tr['position_rms_hold'] * 1e3:.3f} mm, max "
+                     f"{tr['position_max_hold'] * 1e3:.3f} mm; reversal peak "
+                     f"{tr['reversal_peak_hold'] * 1e3:.3f} mm; stuck "
+                     f"{tr['stick_per_reversal_hold'] * 1e3:.0f} ms per reversal; v changed sign "
+                     f"{tr['v_sign_changes_hold']} times (x1d_dot {tr['x1d_dot_sign_changes_hold']})")
     return "\n".join(lines)
 
 

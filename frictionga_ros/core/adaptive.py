@@ -5,6 +5,9 @@ With u = phi . theta_e the closed loop of eqs 4 and 6 is
     M_t (e_ddot + g_v e_dot + g_e e) = u + f_t = phi . (theta_e - theta),
     phi = (|f_n| sgn(x1dot), x1dot),  theta = (mu, sigma),  e = x1 - x1d,
 
+(phi is the compensation law's regressor, core/compensation.py: under another law than the
+paper's, phi . theta_e is the u applied and the friction is phi . theta only while v_c = v)
+
 a stable second-order error filter driven by the parameter error. With the filtered tracking
 error s = e_dot + lambda e and 0 < lambda < g_v the map from the drive to s is strictly
 positive real, so the gradient (Lyapunov) law
@@ -34,7 +37,7 @@ class Adaptive(EstimatingLearner):
         v, e, edot = now.obs[0], now.obs[1], now.obs[2]
         f_n = now.f_n
         s = edot + self.lam * e
-        sgn = 0.0 if v == 0.0 else (1.0 if v > 0.0 else -1.0)
+        phi1, phi2 = self.law.regressor(f_n, v, now.t)
         mu_e, sigma_e = self.theta
-        self.theta = self.project(mu_e - self.dt * self.gamma[0] * abs(f_n) * sgn * s,
-                                  sigma_e - self.dt * self.gamma[1] * v * s)
+        self.theta = self.project(mu_e - self.dt * self.gamma[0] * phi1 * s,
+                                  sigma_e - self.dt * self.gamma[1] * phi2 * s)

@@ -1,8 +1,9 @@
 """The outer loop: the friction learners, and the paper's on-line genetic learner of section 3.2.
 
 Every learner has one interface (:class:`FrictionLearner`): at each sample k it receives the
-measured joint state and normal force and answers with the compensation force
-u(k) = mu_e |f_n(k)| sgn(x1dot(k)) + sigma_e x1dot(k) of its current (mu_e, sigma_e); once per
+measured joint state and normal force and answers with the compensation force u(k) of its
+current (mu_e, sigma_e) under the compensation law (core/compensation.py; the paper's:
+u = mu_e |f_n(k)| sgn(x1dot(k)) + sigma_e x1dot(k)); once per
 window of N samples (a GA generation, 0.2 s) it reports an estimate, the paper's "best-fit
 value"; after the learning period of N * N_gen samples (eq 20) it holds its last estimate.
 The parameter ``learner`` picks one (:func:`make_learner`):
@@ -23,8 +24,8 @@ from math import isfinite
 import numpy as np
 
 from ._jit import held, jit, record
+from .compensation import CompensationLaw
 from .fitness import fitness
-from .friction import compensation
 from .ga import Best, SimpleGA
 from .model import constrained_terms, robot_record, task_state
 from .task import desired_motion
@@ -71,6 +72,7 @@ class FrictionLearner:
         self.robot = held(robot_record(p))
         self.enabled = p.compensation == "learner"
         self.dt = float(p.dt)
+        self.law = CompensationLaw(p)
 
     @property
     def best(self) -> Best | None:
@@ -104,8 +106,8 @@ class FrictionLearner:
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) every kernel the learner calls, changing no
         state: a node calls this before the lock-step, so that no sample waits for it."""
-        now = observe(0.0, -1.0, 0.0, 0.0, 0.0, 0.3, 0.5, self.robot)
-        compensation(0.0, 0.0, -10.0, now[0])
+        observe(0.0, -1.0, 0.0, 0.0, 0.0, 0.3, 0.5, self.robot)
+        self.law.warm_up()
 
 
 class EstimatingLearner(FrictionLearner):
@@ -152,7 +154,7 @@ class EstimatingLearner(FrictionLearner):
                 window = self.close_window(k // self.n)
         learning = k < self.n * self.generations
         mu_e, sigma_e = self.estimate()
-        u = compensation(mu_e, sigma_e, f_n, obs[0])
+        u = self.law(mu_e, sigma_e, f_n, obs[0], t)
         self._prev = (now, u) if learning else None
         return Output(k, u, mu_e, sigma_e, learning, window, float("nan"))
 
@@ -220,9 +222,28 @@ class PaperGA(FrictionLearner):
             self._prev = now
         else:
             mu_e, sigma_e = self.held
-        return Output(k, compensation(mu_e, sigma_e, f_n, now[0]), mu_e, sigma_e, learning, best,
+        return Output(k, self.law(mu_e, sigma_e, f_n, now[0], t), mu_e, sigma_e, learning, best,
                       score)
 
+
+
+class Fixed(EstimatingLearner):
+    """A reference, not a learner: applies a given (mu_e, sigma_e) from sample 0 under the
+    compensation law (``frictionga compare``'s "true parameters": the true pair, what any
+    learner under that law can reach at best); no windows."""
+
+    def __init__(self, p, mu_e: float, sigma_e: float):
+        super().__init__(p)
+        self.theta = (float(mu_e), float(sigma_e))
+
+    def project(self, mu_e: float, sigma_e: float) -> tuple[float, float]:
+        return mu_e, sigma_e
+
+    def update(self, k, prev, u, now) -> None:
+        pass
+
+    def close_window(self, gen: int) -> Best:
+        return None
 
 
 def make_learner(p, rng: np.random.Generator | None = None) -> FrictionLearner:

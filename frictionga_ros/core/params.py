@@ -91,6 +91,7 @@ class Spec:
 FRICTION_MODELS = ("none", "coulomb_viscous", "stribeck", "position_dependent", "lugre")
 COMPENSATIONS = ("learner", "none")
 LEARNERS = ("ga", "ga_regression", "rls", "adaptive")
+LAWS = ("measured", "desired", "blend", "smooth")  # core/compensation.py
 SELECTIONS = ("tournament", "roulette")
 INDEXINGS = ("paper", "held")
 ENGINES = ("native", "mujoco")
@@ -215,6 +216,20 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     _S("learner", "ga", "the friction learner: ga (the paper's, section 3.2), ga_regression (a "
        "GA judged by the friction residual over all recorded samples), rls (recursive least "
        "squares), adaptive (Lyapunov adaptive law)", choices=LEARNERS, takes=L_),
+    # the law that turns an estimate into u (core/compensation.py); the learner applies it,
+    # the controller too when it runs degraded on the last estimate
+    _S("compensation_law", "measured", "how u is built from (mu_e, sigma_e): measured (the "
+       "paper's, sgn and viscous term of the measured x1dot), desired (of x1d_dot, eq 23), "
+       "blend (of x1dot + compensation_blend (x1d_dot - x1dot)), smooth (the blend's velocity "
+       "with tanh(v / compensation_smoothing) for sgn)", choices=LAWS, takes=CL),
+    _S("compensation_blend", 0.5, "blend, smooth: beta of the compensation velocity "
+       "x1dot + beta (x1d_dot - x1dot); 0 measured, 1 desired", 0.0, 1.0, takes=CL),
+    _S("compensation_smoothing", 0.005, "smooth: v_eps in m/s of tanh(v / v_eps) in place of "
+       "sgn(v)", 0.0, 10.0, lo_open=True, takes=CL),
+    _S("compensation_cap", 0.0, "the largest |u| applied, in N (0: no cap)", 0.0, 1e4,
+       takes=CL),
+    _S("compensation_slew", 0.0, "the largest change of u per second, in N/s (0: no limit)",
+       0.0, 1e9, takes=CL),
     _S("population", 100, "population size N (Table II)", 2, 100000, takes=ALL),
     _S("generations", 50, "number of generations N_gen (Table II)", 1, 100000, takes=ALL),
     _S("crossover_probability", 0.98, "single-point crossover probability (Table II)", 0.0, 1.0,

@@ -18,7 +18,7 @@ from __future__ import annotations
 import time
 
 from ..core import controller as core
-from ..core.friction import compensation
+from ..core.compensation import CompensationLaw
 from ..core.model import task_state
 from . import base
 from . import messages as msg
@@ -39,6 +39,8 @@ class ControllerNode(base.LockStepNode):
         self.degraded_samples = 0  # samples commanded with the fallback u
         self.saturation_log = base.Throttle(1.0)
         self.best = (0.0, 0.0)  # the learner's latest best-fit (mu_e, sigma_e)
+        self.law = CompensationLaw(self.p)  # the learner's law, for the degraded mode
+        self.law.warm_up()
         self.f_n = -self.p.f_n_desired
         self.since = None  # wall time since which next_k's joint state waits for u
         self.grace_until = 0.0  # after the controller's own pause: no timeout before this
@@ -91,12 +93,13 @@ class ControllerNode(base.LockStepNode):
         if len(m.data) == 4 and all(abs(x) < 1e6 for x in m.data):
             self.best = (float(m.data[1]), float(m.data[2]))
 
-    def fallback_u(self, q1, q2, qd1, qd2) -> float:
-        """u from the last best-fit estimate and the measured normal force (degraded mode)."""
+    def fallback_u(self, k, q1, q2, qd1, qd2) -> float:
+        """u from the last best-fit estimate and the measured normal force under the run's
+        compensation law (degraded mode)."""
         if self.inbox.has("fn"):
             self.f_n = self.inbox.take("fn")
         v = task_state(q1, q2, qd1, qd2, self.controller.robot)[2]
-        return compensation(self.best[0], self.best[1], self.f_n, v)
+        return self.law(self.best[0], self.best[1], self.f_n, v, k * self.p.dt)
 
     def advance(self) -> None:
         box = self.inbox
@@ -110,7 +113,7 @@ class ControllerNode(base.LockStepNode):
             if box.has("u") and not self.degraded:
                 u = box.take("u")
             elif self.degraded:
-                u = self.fallback_u(q1, q2, qd1, qd2)
+                u = self.fallback_u(k, q1, q2, qd1, qd2)
                 self.degraded_samples += 1
                 self.pace_degraded(k)
             else:
