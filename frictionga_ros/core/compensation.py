@@ -9,8 +9,8 @@ Canudas de Wit 1994; ../shared/notes/compensation.md). With the compensation vel
 
 - ``measured``: v_c = v, the paper's law (bit for bit friction.compensation);
 - ``desired``: v_c = x1d_dot (eq 23), model-based feedforward on the reference;
-- ``blend``: v_c = v + beta (x1d_dot - v), beta = ``compensation_blend`` in [0, 1]
-  (0: measured, 1: desired; sot-torque-control's blended velocity);
+- ``blend``: v_c = (1 - beta) v + beta x1d_dot, beta = ``compensation_blend`` in [0, 1]
+  (0: measured, 1: desired, each exactly; sot-torque-control's blended velocity);
 - ``smooth``: the blend's v_c with sgn replaced by tanh(v_c / v_eps), v_eps =
   ``compensation_smoothing`` in m/s (a smoothed sign against chatter at v_c = 0);
 
@@ -38,7 +38,7 @@ def law_velocity(law, v, vd, beta):
         return v
     if law == DESIRED:
         return vd
-    return v + beta * (vd - v)
+    return (1.0 - beta) * v + beta * vd
 
 
 @jit

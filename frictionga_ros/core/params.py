@@ -220,10 +220,11 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     # the controller too when it runs degraded on the last estimate
     _S("compensation_law", "measured", "how u is built from (mu_e, sigma_e): measured (the "
        "paper's, sgn and viscous term of the measured x1dot), desired (of x1d_dot, eq 23), "
-       "blend (of x1dot + compensation_blend (x1d_dot - x1dot)), smooth (the blend's velocity "
-       "with tanh(v / compensation_smoothing) for sgn)", choices=LAWS, takes=CL),
+       "blend (of (1 - beta) x1dot + beta x1d_dot, beta = compensation_blend), smooth (the "
+       "blend's velocity with tanh(v / compensation_smoothing) for sgn)", choices=LAWS,
+       takes=CL),
     _S("compensation_blend", 0.5, "blend, smooth: beta of the compensation velocity "
-       "x1dot + beta (x1d_dot - x1dot); 0 measured, 1 desired", 0.0, 1.0, takes=CL),
+       "(1 - beta) x1dot + beta x1d_dot; 0 measured, 1 desired", 0.0, 1.0, takes=CL),
     _S("compensation_smoothing", 0.005, "smooth: v_eps in m/s of tanh(v / v_eps) in place of "
        "sgn(v)", 0.0, 10.0, lo_open=True, takes=CL),
     _S("compensation_cap", 0.0, "the largest |u| applied, in N (0: no cap)", 0.0, 1e4,
