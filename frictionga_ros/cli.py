@@ -193,6 +193,13 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--group", action="append",
                       help="only these groups: table_iv, cases, noise_f_n, ratio, ablation")
     cmp_.add_argument("--workers", type=int, default=0, help="processes (0: one per core)")
+    cmp_.add_argument("--law", action="append", metavar="LAW[,LAW...]",
+                      help="compare learners x these compensation laws ("
+                      + ", ".join(P.LAWS) + ") beside the frictionless plant, the ideal "
+                      "compensation and none")
+    cmp_.add_argument("--set", action="append", metavar="NAME=VALUE",
+                      help="a parameter of every run (e.g. engine=mujoco)")
+    cmp_.add_argument("--no-progress", action="store_true", help="no progress bar")
     cmp_.set_defaults(func=cmd_compare)
 
     res = sub.add_parser("results", help="docs/results.md from the outputs of reproduce.sh")

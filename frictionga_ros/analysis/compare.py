@@ -15,7 +15,13 @@ Metrics of a run: delta_mu, delta_sigma (Table IV's: windows 41-50), the time at
 window estimates come within 1 % of mu and 5 % of sigma and stay there for the rest of the
 learning period (window ends, 0.2 s resolution; nan: never), and the position error
 |x1 - x1d| and force error ||f_n| - |f_n^d|| (true values) while learning (samples
-0..N*N_gen) and while holding (the samples after).
+0..N*N_gen) and while holding (the samples after), with summary.tracking's measures.
+
+With ``--law`` (one or more compensation laws, core/compensation.py) the comparison is of
+learners x laws instead: every learner and ``true`` (the true mu, sigma applied from sample 0:
+what any learner under that law can reach at best) under each law, beside the references
+``frictionless`` (the same plant with friction_model none and no compensation: the physical
+limit of tracking), ``ideal`` (u = -f_t, the test oracle) and ``none`` (u = 0).
 """
 from __future__ import annotations
 
@@ -33,6 +39,11 @@ from ..core import params as P
 
 HOLD_DURATION = 20.0  # s: 10 s learning, 10 s holding
 METHODS = P.LEARNERS + ("ideal", "none")
+REFERENCES = ("frictionless", "ideal", "none")
+UNDER_LAWS = P.LEARNERS + ("true",)  # what runs under each law of --law
+#: the goals of the compensation issue (22): hold rms within this factor of the frictionless
+#: plant's, the largest error while learning, the spare sign changes of v per reversal
+HOLD_GOAL, LEARN_MAX_GOAL, SPARE_SIGN_CHANGES = 1.2, 0.001, 2
 ABLATION = {"roulette selection": {"rga_selection": "roulette"},
             "no elitism": {"rga_elitism": False},
             "mutation 0.002": {"rga_mutation_probability": 0.002}}
@@ -63,6 +74,10 @@ def method_overrides(method: str) -> tuple[dict, bool]:
         return {"compensation": "none"}, True
     if method == "none":
         return {"compensation": "none"}, False
+    if method == "frictionless":
+        return {"compensation": "none", "friction_model": "none"}, False
+    if method == "true":
+        return {"compensation": "learner"}, False
     return {"compensation": "learner", "learner": method}, False
 
 
@@ -86,7 +101,7 @@ def metrics(run, p) -> dict:
     s = run.summary()
     times = np.array([g["gen"] * p.population * p.dt for g in h])
     rms = (lambda a: float(np.sqrt(np.mean(a ** 2))) if a.size else math.nan)
-    return {
+    return {**s["tracking"],
         "delta_mu": s["delta_mu"], "delta_sigma": s["delta_sigma"],
         "mu_final": h[-1]["mu"] if h else math.nan, "sigma_final": h[-1]["sigma"] if h else math.nan,
         "t_mu_1pct": settles(times, np.array([g["mu"] for g in h]), p.mu, 0.01) if h else math.nan,
@@ -104,14 +119,30 @@ def _one(task: tuple) -> dict:
     from . import runner
     group, case, over, method, variant, extra = task
     m_over, oracle = method_overrides(method)
-    p = P.load_case(case, {**over, **m_over, **extra, "duration": HOLD_DURATION})
-    run = runner.run(p, oracle=oracle)
-    row = {"group": group, "case": case, "method": method, "variant": variant,
+    p = P.load_case(case, {**over, **extra, **m_over, "duration": HOLD_DURATION})
+    run = runner.run(p, oracle=oracle, fixed=(p.mu, p.sigma) if method == "true" else None)
+    law = p.compensation_law if method in UNDER_LAWS else "-"
+    row = {"group": group, "case": case, "method": method, "variant": variant, "law": law,
+           "engine": p.engine, "friction_model": p.friction_model,
            "mu": p.mu, "sigma": p.sigma, "seed": p.seed, "overrides": {**over, **extra},
            **metrics(run, p)}
     if not (group == "cases" and case == "case1"):
         row.pop("windows")
     return row
+
+
+def law_tasks(groups: tuple[str, ...] | None, laws: tuple[str, ...], extra: dict) -> list[tuple]:
+    """The runs of a learners x laws comparison (module docstring), each with ``extra``."""
+    out = []
+    for group, case, over in scenarios():
+        if groups and group not in groups:
+            continue
+        for method in REFERENCES:
+            out.append((group, case, over, method, "", dict(extra)))
+        for method in UNDER_LAWS:
+            for law in laws:
+                out.append((group, case, over, method, "", {**extra, "compensation_law": law}))
+    return out
 
 
 def tasks(groups: tuple[str, ...] | None = None) -> list[tuple]:
@@ -271,6 +302,147 @@ def markdown(rows: list[dict], wall: float | None = None) -> str:
     return "\n".join(lines)
 
 
+def _key(r: dict) -> str:
+    return json.dumps([r["group"], r["case"], r["overrides"].get("mu"), r["overrides"].get(
+        "sigma"), r["overrides"].get("seed"), r["overrides"].get("noise_f_n")])
+
+
+def law_goals(rows: list[dict]) -> list[dict]:
+    """Each (method, law) against the compensation issue's goals: hold rms within HOLD_GOAL x
+    the frictionless run's, learning max within LEARN_MAX_GOAL, no limit cycle."""
+    ref = {_key(r): r for r in rows if r["method"] == "frictionless"}
+    out = []
+    for method in UNDER_LAWS:
+        for law in dict.fromkeys(r["law"] for r in rows if r["method"] == method):
+            mine = [r for r in rows if r["method"] == method and r["law"] == law]
+            ratio = {_key(r): r["pos_rms_hold"] / ref[_key(r)]["pos_rms_hold"] for r in mine
+                     if _key(r) in ref}
+            tab = [r for r in mine if r["group"] == "table_iv"]
+            cases = {r["case"]: r for r in mine if r["group"] == "cases"}
+            rat = [r for r in mine if r["group"] == "ratio"]
+            within = (lambda r: ratio.get(_key(r), math.inf) <= HOLD_GOAL)
+            cycles = [r for r in mine if r["v_sign_changes_hold"] > r["x1d_dot_sign_changes_hold"]
+                      + SPARE_SIGN_CHANGES * r["reversals_hold"]]
+            out.append({
+                "method": method, "law": law, "runs": len(mine),
+                "ratio_median": float(np.median(list(ratio.values()))) if ratio else math.nan,
+                "ratio_max": max(ratio.values(), default=math.nan),
+                "table_iv_within": sum(map(within, tab)), "table_iv_n": len(tab),
+                "cases_within": [c for c in ("case1", "case2", "case4") if c in cases
+                                 and within(cases[c])],
+                "ratio_within": sum(map(within, rat)), "ratio_n": len(rat),
+                "learn_max_ok": sum(r["pos_max_learn"] <= LEARN_MAX_GOAL for r in tab
+                                    + [cases[c] for c in ("case1",) if c in cases]),
+                "learn_max_n": len(tab) + ("case1" in cases),
+                "limit_cycles": len(cycles)})
+    return out
+
+
+def law_markdown(rows: list[dict], wall: float | None = None) -> str:
+    """The learners x laws tables (docs/compensation.md and DIR/compare.md)."""
+    ref = {_key(r): r for r in rows if r["method"] == "frictionless"}
+    ideal = {_key(r): r for r in rows if r["method"] == "ideal"}
+    lines = ["Every learner under every compensation law, and `true` (the true μ, σ applied "
+             "from sample 0 under the law), on the same runs, 20 s each (10 s learning, then "
+             "10 s holding); generated by `frictionga compare --law ...`"
+             + (f" ({len(rows)} runs in {wall:.0f} s on {os.cpu_count()} cores)" if wall else "")
+             + ". Position errors |x1 - x1d| of the true state in mm, median over the runs "
+             "(largest in brackets); `/ frictionless`: each run's hold rms divided by the "
+             "frictionless run's (the same plant with friction_model none and no "
+             "compensation: the physical limit); reversal peak: the largest error within 0.3 s "
+             "after a reversal of x1d_dot while holding; stuck: time with |v| < 1e-4 m/s per "
+             "reversal while holding; spare sign changes: the largest, over the runs, of the "
+             "sign changes of v while holding beyond those of x1d_dot; u variation: total "
+             "variation of u while holding over the ideal compensation's.", ""]
+    groups = [("table_iv", "Table IV (50 runs)"), ("cases", "the paper's cases 1-5, seed 0"),
+              ("noise_f_n", "case 2 with 0.1 % and 1 % noise on f_n (10 runs)"),
+              ("ratio", "σ/μ from 0.5 to 5 at μ = 0.2, 0.5 (8 runs)")]
+    med = (lambda vals, scale=1.0, nd=3: f"{_f(float(np.median(vals)), nd, scale)} "
+           f"({_f(float(np.max(vals)), nd, scale)})" if len(vals) else "-")
+    for group, title in groups:
+        g = [r for r in rows if r["group"] == group]
+        if not g:
+            continue
+        lines += [f"### {title}", "",
+                  "| method | law | hold rms | hold rms / frictionless | learning max | "
+                  "reversal peak (hold) | stuck per reversal, ms | spare sign changes of v | "
+                  "u variation / ideal's |", "|---|---|---|---|---|---|---|---|---|"]
+        combos = [(m, "-") for m in REFERENCES] + [
+            (m, law) for m in UNDER_LAWS for law in dict.fromkeys(
+                r["law"] for r in g if r["method"] == m)]
+        for method, law in combos:
+            m = [r for r in g if r["method"] == method and r["law"] == law]
+            if not m:
+                continue
+            ratio = [r["pos_rms_hold"] / ref[_key(r)]["pos_rms_hold"] for r in m
+                     if _key(r) in ref]
+            tv = [r["u_variation_hold"] / ideal[_key(r)]["u_variation_hold"] for r in m
+                  if _key(r) in ideal and ideal[_key(r)]["u_variation_hold"] > 0]
+            spare = max(r["v_sign_changes_hold"] - r["x1d_dot_sign_changes_hold"] for r in m)
+            lines.append(
+                f"| {method} | {law} | {med([r['pos_rms_hold'] for r in m], 1e3)} | "
+                f"{med(ratio, 1.0, 2)} | {med([r['pos_max_learn'] for r in m], 1e3, 2)} | "
+                f"{med([r['reversal_peak_hold'] for r in m], 1e3, 2)} | "
+                f"{med([r['stick_per_reversal_hold'] for r in m], 1e3, 0)} | {spare} | "
+                f"{med(tv, 1.0, 2) if method not in ('frictionless', 'none') else '-'} |")
+        lines.append("")
+    goals = law_goals(rows)
+    if goals and any(r["group"] == "table_iv" for r in rows):
+        lines += ["### Against the goals of the compensation issue", "",
+                  f"Hold rms within {HOLD_GOAL} x the frictionless run's in 50 of 50 Table IV "
+                  f"runs, in cases 1, 2 and 4 and for σ/μ from 0.5 to 5; the largest error "
+                  f"while learning at most {LEARN_MAX_GOAL * 1e3:g} mm in case 1 and the 50 "
+                  f"Table IV runs; no limit cycle (v changes sign while holding at most "
+                  f"{SPARE_SIGN_CHANGES} times per reversal more than x1d_dot).", "",
+                  "| method | law | hold / frictionless, median (max) | Table IV within | "
+                  "cases within | σ/μ runs within | learning max ≤ 1 mm | limit cycles |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for gr in goals:
+            lines.append(f"| {gr['method']} | {gr['law']} | {_f(gr['ratio_median'], 2)} "
+                         f"({_f(gr['ratio_max'], 2)}) | {gr['table_iv_within']} of "
+                         f"{gr['table_iv_n']} | {', '.join(gr['cases_within']) or 'none'} | "
+                         f"{gr['ratio_within']} of {gr['ratio_n']} | {gr['learn_max_ok']} of "
+                         f"{gr['learn_max_n']} | {gr['limit_cycles']} of {gr['runs']} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def reversal_figure(path: Path, laws: tuple[str, ...], learner: str = "rls",
+                    extra: dict | None = None) -> Path:
+    """A zoom on the hold phase's first reversal of x1d_dot (t = 4 pi s) in case 1, seed 0:
+    x1 - x1d, v and u for ``learner`` under each law, the frictionless run and the ideal."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from . import runner
+    extra = extra or {}
+    runs = [(f"{learner}, {law}", {**extra, "learner": learner, "compensation_law": law}, False)
+            for law in laws]
+    runs += [("frictionless", {**extra, "compensation": "none", "friction_model": "none"}, False),
+             ("ideal (u = -f_t)", {**extra, "compensation": "none"}, True)]
+    fig, ax = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
+    t_r = 4 * math.pi / 0.5 / 2  # x1d_dot = A omega sin(omega t) changes sign at t = k pi / omega
+    for name, over, oracle in runs:
+        p = P.load_case("case1", {"seed": 0, "duration": HOLD_DURATION, **over})
+        tr = runner.run(p, oracle=oracle).trace
+        w = (tr["t"] > t_r - 0.2) & (tr["t"] < t_r + 0.8)
+        ax[0].plot(tr["t"][w], (tr["x1"] - tr["x1d"])[w] * 1e3, label=name)
+        ax[1].plot(tr["t"][w], tr["v"][w] * 1e3, label=name)
+        ax[2].plot(tr["t"][w], tr["u"][w], label=name)
+    ax[1].plot(tr["t"][w], tr["x1d_dot"][w] * 1e3, "k--", lw=0.8, label="x1d_dot")
+    ax[0].set_ylabel("x1 - x1d [mm]")
+    ax[1].set_ylabel("v [mm/s]")
+    ax[2].set_ylabel("u [N]")
+    ax[2].set_xlabel("t [s]")
+    ax[0].legend(fontsize=7, loc="upper right")
+    ax[0].set_title(f"Case 1, seed 0: the reversal of x1d_dot at t = {t_r:.2f} s while holding")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def figures(rows: list[dict], out: Path) -> list[Path]:
     """compare_table_iv.png (delta_sigma per learner over Table IV) and compare_case1.png
     (window estimates of each learner in case 1)."""
@@ -328,19 +500,34 @@ def main(args) -> int:
     for g in groups or ():
         if g not in known:
             raise P.ParameterError(f"--group {g!r}: known groups are {', '.join(known)}")
+    laws = tuple(l for arg in (getattr(args, "law", None) or ()) for l in arg.split(","))
+    for law in laws:
+        if law not in P.LAWS:
+            raise P.ParameterError(f"--law {law!r}: the laws are {', '.join(P.LAWS)}")
+    extra = {}
+    for item in getattr(args, "set", None) or ():
+        name, value = P.parse_assignment(item)
+        extra[name] = value
+    P.load_case("case1", extra)  # every --set checked before anything runs
     out = Path(args.out)
     if out.exists() and any(out.iterdir()):
         raise P.ParameterError(f"--out {out} exists and is not empty; nothing is overwritten")
-    todo = tasks(groups)
+    todo = law_tasks(groups, laws, extra) if laws else [
+        (g, c, o, m, v, {**e, **extra}) for g, c, o, m, v, e in tasks(groups)]
     t0 = time.perf_counter()
-    rows = run_compare(todo, args.workers)
+    rows = run_compare(todo, args.workers, progress=not getattr(args, "no_progress", False))
     wall = time.perf_counter() - t0
     out.mkdir(parents=True, exist_ok=True)
     (out / "compare.json").write_text(json.dumps({"wall_s": wall, "cores": os.cpu_count(),
+                                                  "laws": list(laws), "set": extra,
                                                   "rows": rows}, indent=1) + "\n")
-    md = markdown(rows, wall)
-    (out / "compare.md").write_text("# Learners compared\n\n" + md)
-    figures(rows, out / "figures")
+    md = law_markdown(rows, wall) if laws else markdown(rows, wall)
+    (out / "compare.md").write_text(("# Compensation laws compared\n\n" if laws
+                                     else "# Learners compared\n\n") + md)
+    if laws:
+        reversal_figure(out / "figures" / "reversal.png", laws, extra=extra)
+    else:
+        figures(rows, out / "figures")
     print(md)
     print(f"{len(rows)} runs in {wall:.1f} s; wrote {out / 'compare.json'}, {out / 'compare.md'} "
           f"and {out / 'figures'}")

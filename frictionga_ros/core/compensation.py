@@ -54,6 +54,16 @@ def regressor(law, f_n, v, vd, beta, v_eps):
 
 
 @jit
+def _limit(u, cap, slew_step, u_prev):
+    """u (N) within the cap and the slew step from u_prev (each off at 0; u_prev nan: none)."""
+    if cap > 0.0:
+        u = min(cap, max(-cap, u))
+    if slew_step > 0.0 and u_prev == u_prev:
+        u = min(u_prev + slew_step, max(u_prev - slew_step, u))
+    return u
+
+
+@jit
 def law_force(law, mu_e, sigma_e, f_n, v, vd, beta, v_eps, cap, slew_step, u_prev):
     """u in N of the module docstring; ``slew_step`` = compensation_slew * dt (N, 0: none),
     ``u_prev`` the u of the previous sample (nan: none)."""
@@ -62,11 +72,7 @@ def law_force(law, mu_e, sigma_e, f_n, v, vd, beta, v_eps, cap, slew_step, u_pre
     else:
         phi1, phi2 = regressor(law, f_n, v, vd, beta, v_eps)
         u = mu_e * phi1 + sigma_e * phi2
-    if cap > 0.0:
-        u = min(cap, max(-cap, u))
-    if slew_step > 0.0 and u_prev == u_prev:
-        u = min(u_prev + slew_step, max(u_prev - slew_step, u))
-    return u
+    return _limit(u, cap, slew_step, u_prev)
 
 
 class CompensationLaw:
@@ -96,8 +102,20 @@ class CompensationLaw:
         return regressor(self.law, f_n, v, self.desired_velocity(t), self.beta, self.v_eps)
 
     def __call__(self, mu_e: float, sigma_e: float, f_n: float, v: float, t: float) -> float:
+        """u in N, the safeguards applied."""
         u = law_force(self.law, mu_e, sigma_e, f_n, v, self.desired_velocity(t), self.beta,
                       self.v_eps, self.cap, self.slew_step, self.u_prev)
+        self.u_prev = u if isfinite(u) else float("nan")
+        return u
+
+    def static(self, mu_e: float, sigma_e: float, f_n: float, v: float, t: float) -> float:
+        """The law's u in N before the safeguards (no state changed)."""
+        return law_force(self.law, mu_e, sigma_e, f_n, v, self.desired_velocity(t), self.beta,
+                         self.v_eps, 0.0, 0.0, float("nan"))
+
+    def apply(self, u: float) -> float:
+        """The safeguards applied to a u (N) built otherwise, as the u of this sample."""
+        u = _limit(u, self.cap, self.slew_step, self.u_prev)
         self.u_prev = u if isfinite(u) else float("nan")
         return u
 
@@ -105,4 +123,5 @@ class CompensationLaw:
         """Compile (or load) the kernels, changing no state."""
         for law in range(len(LAWS)):
             law_force(law, 0.5, 2.0, -10.0, 0.01, 0.02, 0.5, 0.01, 0.0, 0.0, float("nan"))
+        _limit(1.0, 0.0, 0.0, float("nan"))
         desired_motion(0.0, self.amplitude, self.omega)

@@ -14,7 +14,9 @@ The parameter ``learner`` picks one (:func:`make_learner`):
   (:class:`frictionga_ros.core.regression.RLS`): the friction force reconstructed from every sample
   (eq 14), a GA and recursive least squares on it;
 - ``adaptive`` (:class:`frictionga_ros.core.adaptive.Adaptive`): a Lyapunov adaptive law on the
-  tracking error.
+  tracking error;
+- ``dob``, ``rls_dob`` (:class:`frictionga_ros.core.observer.ResidualObserver`): a disturbance
+  observer on the friction residual of eq 14, alone or beside rls's static model.
 """
 from __future__ import annotations
 
@@ -259,4 +261,7 @@ def make_learner(p, rng: np.random.Generator | None = None) -> FrictionLearner:
     if p.learner == "adaptive":
         from .adaptive import Adaptive
         return Adaptive(p)
+    if p.learner in ("dob", "rls_dob"):
+        from .observer import ResidualObserver
+        return ResidualObserver(p, static=p.learner == "rls_dob")
     raise ValueError(f"unknown learner {p.learner!r}")

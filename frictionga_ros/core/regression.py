@@ -96,7 +96,10 @@ class RLS(_Regression):
         self.theta = (0.0, 0.0)
 
     def update(self, k, prev, u, now) -> None:
-        valid, phi1, phi2, y = self.sample(prev, u, now)
+        self.update_with(*self.sample(prev, u, now))
+
+    def update_with(self, valid: bool, phi1: float, phi2: float, y: float) -> None:
+        """The RLS step on one regression sample (skipped unless ``valid``)."""
         if not valid:
             return
         p11, p12, p22 = self.P
