@@ -410,7 +410,8 @@ def law_markdown(rows: list[dict], wall: float | None = None) -> str:
 def reversal_figure(path: Path, laws: tuple[str, ...], learner: str = "rls",
                     extra: dict | None = None) -> Path:
     """A zoom on the hold phase's first reversal of x1d_dot (t = 4 pi s) in case 1, seed 0:
-    x1 - x1d, v and u for ``learner`` under each law, the frictionless run and the ideal."""
+    x1 - x1d, v and u for ``learner`` under each law, rls_dob under the desired law, the
+    frictionless run and the ideal."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -418,6 +419,8 @@ def reversal_figure(path: Path, laws: tuple[str, ...], learner: str = "rls",
     extra = extra or {}
     runs = [(f"{learner}, {law}", {**extra, "learner": learner, "compensation_law": law}, False)
             for law in laws]
+    runs.append(("rls_dob, desired (recommended)", {**extra, "learner": "rls_dob",
+                                                    "compensation_law": "desired"}, False))
     runs += [("frictionless", {**extra, "compensation": "none", "friction_model": "none"}, False),
              ("ideal (u = -f_t)", {**extra, "compensation": "none"}, True)]
     fig, ax = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
