@@ -34,6 +34,19 @@ def case(name="case1", **over):
 NOT_RESULTS = ("wall_s",)
 
 
+def truth_differs(bag, trace) -> list[str]:
+    """The per-sample truths (t, x1, v, f_n, f_t, x1d) of the report of ``bag`` that are not
+    equal element by element to the in-process ``trace``'s (runner.Run.trace)."""
+    import numpy as np
+    from frictionga_ros.analysis import report
+    from frictionga_ros.core.truth import desired_path
+    rec = report.read(bag)
+    p = rec.params
+    mine = {"t": rec.t, "x1": rec.x1, "v": rec.v, "f_n": rec.f_n, "f_t": rec.f_t,
+            "x1d": desired_path(rec.t, p["x1d_amplitude"], p["x1d_omega"])[0]}
+    return [k for k, a in mine.items() if not np.array_equal(a, trace[k])]
+
+
 def differing(a: dict, b: dict, keys=None) -> list[str]:
     """The keys of summary ``b`` (or ``keys``) whose values differ from ``a``'s, floats
     compared exactly (their repr round-trips; NaN equals NaN)."""

@@ -14,7 +14,7 @@ import yaml
 from frictionga_ros.core import params as P
 from frictionga_ros.analysis import runner
 
-from conftest import differing
+from conftest import differing, truth_differs
 
 ROOT = Path(__file__).resolve().parent.parent
 PER_SAMPLE = {"/clock": 5001, "/joint_states": 5001, "/contact_wrench": 5001,
@@ -25,19 +25,11 @@ PER_SAMPLE = {"/clock": 5001, "/joint_states": 5001, "/contact_wrench": 5001,
 def test_graph_equals_the_library_bit_for_bit(case1_run):
     """Every number of summary.json (static_fit included) from the bag equals the in-process
     run's, and so do the per-sample t, x1, v and x1d (core.truth: one definition)."""
-    from frictionga_ros.analysis import report
     s = json.loads((case1_run / "summary.json").read_text())
     lib = runner.run(P.load_case("case1", {"seed": 0}))
     assert len(s["generations"]) == 50
-    ref = lib.summary()
-    assert differing(s, ref) == []
-    from frictionga_ros.core.truth import desired_path
-    rec = report.read(case1_run / "bag")
-    p = rec.params
-    for name, mine in (("t", rec.t), ("x1", rec.x1), ("v", rec.v), ("f_n", rec.f_n),
-                       ("f_t", rec.f_t),
-                       ("x1d", desired_path(rec.t, p["x1d_amplitude"], p["x1d_omega"])[0])):
-        assert np.array_equal(mine, lib.trace[name]), name
+    assert differing(s, lib.summary()) == []
+    assert truth_differs(case1_run / "bag", lib.trace) == []
 
 
 def test_bag_through_an_independent_reader(case1_run):

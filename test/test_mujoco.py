@@ -14,7 +14,7 @@ from frictionga_ros.core import params as P
 from frictionga_ros.core.mujoco_plant import MujocoPlant
 from frictionga_ros.core.plant import Plant
 
-from conftest import case, differing, node_logs, run_case
+from conftest import case, differing, node_logs, run_case, truth_differs
 
 
 def _run(**over):
@@ -71,8 +71,6 @@ def test_the_graph_on_mujoco_equals_the_in_process_run_bit_for_bit(tmp_path):
     """scripts/run_case.sh with -p engine:=mujoco (the plant node's only change) against
     runner.run: every number of the summary from the bag equal (static_fit included), and
     the report's per-sample t, x1, v and x1d equal the runner's (core.truth)."""
-    from frictionga_ros.analysis import report
-    from frictionga_ros.core.truth import desired_path
     out = tmp_path / "mujoco"
     proc = run_case(["case1", out, "0", "--", "-p", "engine:=mujoco", "-p", "duration:=2.0"])
     assert proc.returncode == 0, proc.stdout + proc.stderr + node_logs(out)
@@ -81,12 +79,7 @@ def test_the_graph_on_mujoco_equals_the_in_process_run_bit_for_bit(tmp_path):
     lib = run.summary()
     assert s["params"]["engine"] == "mujoco"
     assert differing(s, lib) == []
-    rec = report.read(out / "bag")
-    p = rec.params
-    for name, mine in (("t", rec.t), ("x1", rec.x1), ("v", rec.v), ("f_n", rec.f_n),
-                       ("f_t", rec.f_t),
-                       ("x1d", desired_path(rec.t, p["x1d_amplitude"], p["x1d_omega"])[0])):
-        assert np.array_equal(mine, run.trace[name]), name
+    assert truth_differs(out / "bag", run.trace) == []
 
 
 def test_friction_models_the_mujoco_plant_cannot_apply_are_refused(tmp_path, capsys):

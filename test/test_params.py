@@ -7,7 +7,7 @@ from frictionga_ros.cli import main
 
 def test_every_case_file_loads_and_uses_known_names():
     assert set(P.case_names()) == {"case1", "case2", "case3", "case4", "case5",
-                                   "no_compensation"}
+                                   "no_compensation", "recommended"}
     for name in P.case_names():
         raw = P.read_params_file(P.config_dir() / f"{name}.yaml")
         assert set(raw) == {"/**"} and set(raw["/**"]) <= set(P.SPECS)
@@ -15,6 +15,11 @@ def test_every_case_file_loads_and_uses_known_names():
         assert p.case == name
     assert P.load_case("case2").noise_x1dot == 0.005
     assert P.load_case("case4").h_error == 0.01
+    # the paper's cases keep the paper's law; the recommended one is kept apart
+    assert all(P.load_case(c).compensation_law == "measured" for c in P.case_names()
+               if c != "recommended")
+    rec = P.load_case("recommended")
+    assert (rec.learner, rec.compensation_law, rec.duration) == ("rls_dob", "desired", 20.0)
 
 
 def test_defaults_are_the_papers():

@@ -15,6 +15,8 @@ The parameter ``learner`` picks one (:func:`make_learner`):
   (eq 14), a GA and recursive least squares on it;
 - ``adaptive`` (:class:`frictionga_ros.core.adaptive.Adaptive`): a Lyapunov adaptive law on the
   tracking error;
+- ``rls_extended`` (:class:`frictionga_ros.core.regression.ExtendedRLS`): rls over a richer
+  model (a Stribeck term, position harmonics of both coefficients);
 - ``dob``, ``rls_dob`` (:class:`frictionga_ros.core.observer.ResidualObserver`): a disturbance
   observer on the friction residual of eq 14, alone or beside rls's static model.
 """
@@ -99,6 +101,10 @@ class FrictionLearner:
              f_n: float) -> Output:
         raise NotImplementedError
 
+    def describe_model(self) -> str:
+        """The learner's whole model, where it has more than (mu_e, sigma_e); else ""."""
+        return ""
+
     def resync(self) -> None:
         """The loop went on without this learner's last answer (the learner node was paused
         or starved and the controller ran degraded): what it applied at the last sample is not
@@ -133,6 +139,10 @@ class EstimatingLearner(FrictionLearner):
     def update(self, k: int, prev: "Seen", u: float, now: "Seen") -> None:
         raise NotImplementedError
 
+    def compensate(self, mu_e: float, sigma_e: float, now: "Seen", t: float) -> float:
+        """u(k) of the estimate under the compensation law, at the measurement ``now``."""
+        return self.law(mu_e, sigma_e, now.f_n, now.obs[0], t)
+
     def estimate(self) -> tuple[float, float]:
         """The (mu_e, sigma_e) applied now."""
         return self.project(*self.theta)
@@ -143,12 +153,21 @@ class EstimatingLearner(FrictionLearner):
         self.history.append(Best(gen, mu_e, sigma_e, float("nan")))
         return self.history[-1]
 
-    def step(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
-             f_n: float) -> Output:
+    def seen(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
+             f_n: float) -> "Seen | Output":
+        """The measurement of sample k as a :class:`Seen`, or the Output of a learner that is
+        off (compensation none: u = 0)."""
         obs = self.observe(k, t, q1, q2, qd1, qd2, f_n)
         if not self.enabled:
             return Output(k, 0.0, 0.0, 0.0, False, None, float("nan"))
-        now = Seen(t, q1, q2, qd1, qd2, f_n, obs)
+        return Seen(t, q1, q2, qd1, qd2, f_n, obs)
+
+    def step(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
+             f_n: float) -> Output:
+        now = self.seen(k, t, q1, q2, qd1, qd2, f_n)
+        if isinstance(now, Output):
+            return now
+        obs = now.obs
         window = None
         if self._prev is not None:
             self.update(k, self._prev[0], self._prev[1], now)
@@ -156,7 +175,7 @@ class EstimatingLearner(FrictionLearner):
                 window = self.close_window(k // self.n)
         learning = k < self.n * self.generations
         mu_e, sigma_e = self.estimate()
-        u = self.law(mu_e, sigma_e, f_n, obs[0], t)
+        u = self.compensate(mu_e, sigma_e, now, t)
         self._prev = (now, u) if learning else None
         return Output(k, u, mu_e, sigma_e, learning, window, float("nan"))
 
@@ -261,6 +280,9 @@ def make_learner(p, rng: np.random.Generator | None = None) -> FrictionLearner:
     if p.learner == "adaptive":
         from .adaptive import Adaptive
         return Adaptive(p)
+    if p.learner == "rls_extended":
+        from .regression import ExtendedRLS
+        return ExtendedRLS(p)
     if p.learner in ("dob", "rls_dob"):
         from .observer import ResidualObserver
         return ResidualObserver(p, static=p.learner == "rls_dob")

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 from math import exp, isfinite, pi
 
-from .learner import Output, Seen
+from .learner import Output
 from .regression import RLS
 
 
@@ -51,10 +51,10 @@ class ResidualObserver(RLS):
 
     def step(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
              f_n: float) -> Output:
-        obs = self.observe(k, t, q1, q2, qd1, qd2, f_n)
-        if not self.enabled:
-            return Output(k, 0.0, 0.0, 0.0, False, None, float("nan"))
-        now = Seen(t, q1, q2, qd1, qd2, f_n, obs)
+        now = self.seen(k, t, q1, q2, qd1, qd2, f_n)
+        if isinstance(now, Output):
+            return now
+        obs = now.obs
         learning = k < self.n * self.generations
         window = None
         if self._last is not None:

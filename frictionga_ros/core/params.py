@@ -90,7 +90,7 @@ class Spec:
 
 FRICTION_MODELS = ("none", "coulomb_viscous", "stribeck", "position_dependent", "lugre")
 COMPENSATIONS = ("learner", "none")
-LEARNERS = ("ga", "ga_regression", "rls", "adaptive", "dob", "rls_dob")
+LEARNERS = ("ga", "ga_regression", "rls", "adaptive", "rls_extended", "dob", "rls_dob")
 LAWS = ("measured", "desired", "blend", "smooth")  # core/compensation.py
 SELECTIONS = ("tournament", "roulette")
 INDEXINGS = ("paper", "held")
@@ -215,7 +215,8 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        choices=COMPENSATIONS, takes=("learner", "recorder")),
     _S("learner", "ga", "the friction learner: ga (the paper's, section 3.2), ga_regression (a "
        "GA judged by the friction residual over all recorded samples), rls (recursive least "
-       "squares), adaptive (Lyapunov adaptive law), dob (a disturbance observer on the "
+       "squares), adaptive (Lyapunov adaptive law), rls_extended (rls over eq 12 plus a "
+       "Stribeck term and position harmonics), dob (a disturbance observer on the "
        "friction residual of eq 14, model-free), rls_dob (rls's static model with that "
        "observer on what it lacks)", choices=LEARNERS, takes=L_),
     # the law that turns an estimate into u (core/compensation.py); the learner applies it,
@@ -269,6 +270,10 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        0.0, 1.0, takes=L_),
     _S("rga_elitism", True, "ga_regression: copy the best individual into the next generation",
        takes=L_),
+    _S("extended_stribeck_velocity", 0.01, "rls_extended: v_s in m/s of its Stribeck term "
+       "s exp(-(v/v_s)^2)", 0.0, 10.0, lo_open=True, takes=L_),
+    _S("extended_wavelength", 0.1, "rls_extended: wavelength in m along x1 of its position "
+       "harmonics", 0.0, 100.0, lo_open=True, takes=L_),
     _S("observer_cutoff", 50.0, "dob, rls_dob: bandwidth f_c in Hz of the observer's Q filter "
        "(first order, alpha = 1 - exp(-2 pi f_c dt))", 0.0, 250.0, lo_open=True, takes=L_),
     _S("adaptive_lambda", 5.0, "adaptive: lambda in 1/s of the tracking error s = edot + lambda e "

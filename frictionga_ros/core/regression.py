@@ -159,3 +159,68 @@ class RegressionGA(_Regression):
         self.theta = (best.mu, best.sigma)
         self.history.append(best)
         return best
+
+
+class ExtendedRLS(_Regression):
+    """``rls_extended``: recursive least squares over a richer friction model than eq 12,
+
+        y = theta . phi,  phi = (|f_n| s, vbar, s exp(-(vbar/v_s)^2),
+                                 |f_n| s sin(2 pi x/lam), |f_n| s cos(2 pi x/lam),
+                                 vbar sin(2 pi x/lam), vbar cos(2 pi x/lam)),
+
+    s = sgn(vbar), x the mean position x1 over the sample: Coulomb and viscous friction
+    (theta_1 = mu, theta_2 = sigma), a Stribeck term of amplitude theta_3 in N (v_s =
+    ``extended_stribeck_velocity``, the Gaussian form of Canudas de Wit et al. 1995) and the
+    first harmonic of a variation of both coefficients with position (wavelength lam =
+    ``extended_wavelength``). The same regression samples as rls (regression_v_min), the same
+    forgetting factor and initial covariance. The applied u is the model at the compensation
+    law's velocity v_c (core/compensation.py): mu_e and sigma_e through the law, the other
+    terms added before its safeguards. The estimate per sample and per window is (theta_1,
+    theta_2), clipped to the box; :meth:`describe_model` names all seven."""
+
+    NAMES = ("mu", "sigma", "stribeck_N", "mu_sin", "mu_cos", "sigma_sin", "sigma_cos")
+
+    def __init__(self, p):
+        super().__init__(p)
+        self.lam = float(p.rls_forgetting)
+        self.v_s = float(p.extended_stribeck_velocity)
+        self.k_x = 2.0 * np.pi / float(p.extended_wavelength)
+        self.P = np.eye(7) * float(p.rls_p0)
+        self.full = np.zeros(7)
+        self.theta = (0.0, 0.0)
+
+    def regressors(self, f_n: float, v: float, x: float) -> np.ndarray:
+        """phi of the class docstring at velocity v (m/s), position x (m), normal force f_n."""
+        s = 0.0 if v == 0.0 else (1.0 if v > 0.0 else -1.0)
+        c = abs(f_n) * s
+        sn, cs = np.sin(self.k_x * x), np.cos(self.k_x * x)
+        return np.array([c, v, s * np.exp(-(v / self.v_s) ** 2), c * sn, c * cs, v * sn, v * cs])
+
+    def update(self, k, prev, u, now) -> None:
+        valid, phi1, phi2, y = self.sample(prev, u, now)
+        if not valid:
+            return
+        x = 0.5 * (prev.obs[1] + now.obs[1]) + 0.5 * (self.law_x1d(prev.t) + self.law_x1d(now.t))
+        phi = self.regressors(now.f_n, phi2, x)
+        g = self.P @ phi
+        gain = g / (self.lam + phi @ g)
+        self.full = self.full + gain * (y - phi @ self.full)
+        self.P = (self.P - np.outer(gain, g)) / self.lam
+        self.theta = (float(self.full[0]), float(self.full[1]))
+
+    def law_x1d(self, t: float) -> float:
+        """x1d at t (eq 23), m: with the error e of the observation, the measured x1 = e + x1d."""
+        from .task import desired_motion
+        return desired_motion(t, self.p.x1d_amplitude, self.p.x1d_omega)[0]
+
+    def compensate(self, mu_e: float, sigma_e: float, now, t: float) -> float:
+        """u of the whole model under the law at the measurement ``now``."""
+        law = self.law
+        f_n, v = now.f_n, now.obs[0]
+        vc = law.regressor(f_n, v, t)[1]
+        phi = self.regressors(f_n, vc, now.obs[1] + self.law_x1d(t))
+        rest = float(phi[2:] @ self.full[2:])
+        return law.apply(law.static(mu_e, sigma_e, f_n, v, t) + rest)
+
+    def describe_model(self) -> str:
+        return ", ".join(f"{n} = {x:.4g}" for n, x in zip(self.NAMES, self.full))

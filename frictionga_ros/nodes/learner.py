@@ -112,9 +112,11 @@ class LearnerNode(base.LockStepNode):
                                               -1.0 if math.isnan(g.fitness) else g.fitness))
             if k >= self.samples:
                 best = self.learner.best
+                model = self.learner.describe_model()
                 self.finish(0, "learning complete: " + (
                     f"{self.p.learner}: estimate of window {best.gen}: mu_e = {best.mu:.4f}, "
-                    f"sigma_e = {best.sigma:.4f}" if best else "no compensation"))
+                    f"sigma_e = {best.sigma:.4f}" if best else "no compensation")
+                    + (f"; model: {model}" if model else ""))
                 return
             self.answer = msg.encode_wrench(k, self.dt, out.u, 0.0)
             self.pub_u.publish(self.answer)
