@@ -25,7 +25,8 @@ PLANTS = {
 }
 GOAL = {"case1": 1.2, "case2": 1.2, "case4 (H error)": 1.2, "case3 (Stribeck)": 1.5,
         "case5 (position)": 1.5, "LuGre": 1.5, "MuJoCo": 2.0}
-PAIRS = (("rls", "measured"), ("rls", "desired"), ("adaptive", "desired"), ("dob", "desired"),
+PAIRS = (("rls", "measured"), ("rls", "desired"), ("adaptive", "desired"),
+         ("rls_extended", "desired"), ("dob", "desired"),
          ("rls_dob", "desired"), ("rls_dob", "measured"))
 SEEDS = range(5)
 

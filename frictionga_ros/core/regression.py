@@ -174,8 +174,8 @@ class ExtendedRLS(_Regression):
     first harmonic of a variation of both coefficients with position (wavelength lam =
     ``extended_wavelength``). The same regression samples as rls (regression_v_min), the same
     forgetting factor and initial covariance. The applied u is the model at the compensation
-    law's velocity v_c (core/compensation.py): mu_e and sigma_e through the law, the other
-    terms added before its safeguards. The estimate per sample and per window is (theta_1,
+    law's velocity v_c (core/compensation.py), its coefficients projected onto the box
+    (:meth:`compensate`). The estimate per sample and per window is (theta_1,
     theta_2), clipped to the box; :meth:`describe_model` names all seven."""
 
     NAMES = ("mu", "sigma", "stribeck_N", "mu_sin", "mu_cos", "sigma_sin", "sigma_cos")
@@ -214,13 +214,22 @@ class ExtendedRLS(_Regression):
         return desired_motion(t, self.p.x1d_amplitude, self.p.x1d_omega)[0]
 
     def compensate(self, mu_e: float, sigma_e: float, now, t: float) -> float:
-        """u of the whole model under the law at the measurement ``now``."""
-        law = self.law
+        """u of the whole model under the law at the measurement ``now``: the coefficients at
+        the measured x1 (mu and sigma with their harmonics) clipped to the box Omega and the
+        Stribeck amplitude to [0, mu_max |f_n|], so that a model not yet identified (the
+        harmonics are not, before the arm has moved along x1) cannot push harder than the
+        box allows."""
+        law, th = self.law, self.full
         f_n, v = now.f_n, now.obs[0]
+        x = now.obs[1] + self.law_x1d(t)
+        sn, cs = np.sin(self.k_x * x), np.cos(self.k_x * x)
+        mu_x, sigma_x = self.project(th[0] + th[3] * sn + th[4] * cs,
+                                     th[1] + th[5] * sn + th[6] * cs)
+        amplitude = min(max(float(th[2]), 0.0), self.box[1] * abs(f_n))
         vc = law.regressor(f_n, v, t)[1]
-        phi = self.regressors(f_n, vc, now.obs[1] + self.law_x1d(t))
-        rest = float(phi[2:] @ self.full[2:])
-        return law.apply(law.static(mu_e, sigma_e, f_n, v, t) + rest)
+        s = 0.0 if vc == 0.0 else (1.0 if vc > 0.0 else -1.0)
+        return law.apply(law.static(float(mu_x), float(sigma_x), f_n, v, t)
+                         + amplitude * s * float(np.exp(-(vc / self.v_s) ** 2)))
 
     def describe_model(self) -> str:
         return ", ".join(f"{n} = {x:.4g}" for n, x in zip(self.NAMES, self.full))
