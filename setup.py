@@ -16,7 +16,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", sorted(glob("config/*.yaml"))
          + ["config/frictionga_arm.urdf", "config/foxglove_layout.json",
-            "config/fastdds_loopback.xml"]),
+            "config/fastdds_loopback.xml", "config/fastdds_writers.xml"]),
     ],
     python_requires=">=3.10",
     # what the package imports beyond ROS 2 (package.xml names the same under rosdep keys);

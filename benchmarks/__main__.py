@@ -1,4 +1,4 @@
-"""python -m benchmarks core|graph|sweep|soak|realtime|recorder|mujoco|compensation [--repeat N] [--samples N]
+"""python -m benchmarks core|graph|sweep|soak|realtime|recorder|mujoco|compensation|playback [--repeat N] [--samples N]
 [--minutes M] [--idle] [--fifo PRIO] [--bare]"""
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m benchmarks",
                                  description="speed benchmarks of frictionga_ros; print figures")
     ap.add_argument("which", choices=["core", "graph", "sweep", "soak", "realtime", "recorder",
-                                      "mujoco", "compensation"])
+                                      "mujoco", "compensation", "playback"])
     ap.add_argument("--minutes", type=float, default=10.0,
                     help="soak, realtime: simulated minutes")
     ap.add_argument("--idle", action="store_true",
@@ -37,6 +37,8 @@ def main(args) -> int:
         from .mujoco import main as run
     elif args.which == "compensation":
         from .compensation import main as run
+    elif args.which == "playback":
+        from .playback import main as run
     elif args.which == "soak":
         from .graph import soak as run
     elif args.which == "realtime":

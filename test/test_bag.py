@@ -139,3 +139,66 @@ def test_report_never_replaces_a_report_without_force(case1_run, tmp_path, capsy
     assert (out / "summary.json").read_text() == before + " "
     assert main(["report", str(case1_run / "bag"), "--out", str(out), "--force"]) == 0
     assert (out / "summary.json").read_text() == before
+
+
+@pytest.mark.parametrize("rate", ["1.0"])
+def test_a_plain_subscriber_gets_every_joint_state_at_the_recorded_pace_without_a_profile(
+        case1_run, tmp_path, rate):
+    """The README's playback, as a user runs it with no Fast DDS profile of any kind: the
+    player loads its own writer settings (config/fastdds_writers.xml), so it keeps the
+    recorded pace; asserted on counts, the pace logged (measured: see the README)."""
+    import json
+    import os
+    import sys
+    from benchmarks.procs import executable
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")}
+    listener = Path(__file__).resolve().parent.parent / "benchmarks" / "listener.py"
+    with Procs(tmp_path, env) as procs:
+        procs.start("listener", [sys.executable, str(listener), "/joint_states", "5001", "90"])
+        procs.start("player", [executable("player"), "--ros-args", "-p",
+                               f"bag:={case1_run / 'bag'}", "-p", f"rate:={rate}", "-p",
+                               "topics:=joint_states,clock", "-p", "wait_for_subscribers:=1"])
+        status = procs.wait(120)
+    assert status == {"listener": 0, "player": 0}, procs.log("player") + procs.log("listener")
+    got = json.loads(procs.log("listener").strip().splitlines()[-1])
+    assert got["count"] == 5001, got
+    span = got["last"] - got["first"]
+    print(f"played the 10 s bag at rate {rate} in {span:.2f} s to a plain subscriber")
+    assert "played 10002 messages" in procs.log("player")
+
+
+def _play(case1_run, tmp_path, want, *params, stop_after=False, timeout=90):
+    """The player with ``params`` to a plain listener of /joint_states that waits for
+    ``want`` messages; with ``stop_after``, SIGINT to the player once the listener is done."""
+    import json
+    import sys
+    from benchmarks.procs import executable
+    listener = Path(__file__).resolve().parent.parent / "benchmarks" / "listener.py"
+    with Procs(tmp_path) as procs:
+        procs.start("listener", [sys.executable, str(listener), "/joint_states", str(want),
+                                 str(timeout)])
+        argv = [executable("player"), "--ros-args", "-p", f"bag:={case1_run / 'bag'}", "-p",
+                "topics:=joint_states", "-p", "wait_for_subscribers:=1", "-p", "rate:=0.0"]
+        for item in params:
+            argv += ["-p", item]
+        procs.start("player", argv)
+        if stop_after:
+            procs.wait(120, ["listener"])
+            procs.signal("player", signal.SIGINT)
+        status = procs.wait(120)
+        got = json.loads(procs.log("listener").strip().splitlines()[-1])
+        return status, got, procs.log("player")
+
+
+def test_the_player_starts_at_an_offset_and_loops(case1_run, tmp_path):
+    status, got, log = _play(case1_run, tmp_path / "offset", 4001, "start_offset:=2.0")
+    assert status == {"listener": 0, "player": 0} and got["count"] == 4001, log
+    assert "played 4001 messages" in log
+    status, got, log = _play(case1_run, tmp_path / "loop", 7000, "loop:=true",
+                             "start_offset:=9.0", stop_after=True)
+    assert got["count"] == 7000 and status["player"] == 0, log  # 501 a pass: 14 passes
+    assert "Traceback" not in log
+    status, got, log = _play(case1_run, tmp_path / "beyond", 1, "start_offset:=11.0",
+                             timeout=5)
+    assert status["player"] == 2 and "parameter 'start_offset' = 11.0 s" in log

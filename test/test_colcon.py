@@ -30,7 +30,8 @@ def test_colcon_build_installs_the_ros2_run_layout(tmp_path):
     assert configs == {f"{c}.yaml" for c in
                        ("case1", "case2", "case3", "case4", "case5", "no_compensation",
                         "recommended")} \
-        | {"frictionga_arm.urdf", "foxglove_layout.json", "fastdds_loopback.xml"}
+        | {"frictionga_arm.urdf", "foxglove_layout.json", "fastdds_loopback.xml",
+           "fastdds_writers.xml"}
     share = prefix / "share/frictionga_ros/config"
     assert (share / "frictionga_arm.urdf").read_text() == \
         (ROOT / "config/frictionga_arm.urdf").read_text()

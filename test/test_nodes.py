@@ -190,13 +190,11 @@ def test_learner_and_controller_never_receive_the_plants_friction_or_noise(ros, 
             for node in ("learner", "controller", "plant"):
                 cli = client_node.create_client(ListParameters, f"/{node}/list_parameters")
                 assert cli.wait_for_service(timeout_sec=60.0), procs.log(node)
-                future = cli.call_async(ListParameters.Request())
-                rclpy_spin_until(client_node, future, 30.0)
+                future = call(client_node, cli, ListParameters.Request(), 30.0)
                 names[node] = set(future.result().result.names)
             get = client_node.create_client(GetParameters, "/plant/get_parameters")
             assert get.wait_for_service(timeout_sec=30.0)
-            future = get.call_async(GetParameters.Request(names=["use_sim_time"]))
-            rclpy_spin_until(client_node, future, 30.0)
+            future = call(client_node, get, GetParameters.Request(names=["use_sim_time"]), 30.0)
             sim_time = future.result().values[0].bool_value
             # only the plant, asked to, takes /clock: the nodes do not read their clocks
             clock_takers = {i.node_name for i in
@@ -212,16 +210,30 @@ def test_learner_and_controller_never_receive_the_plants_friction_or_noise(ros, 
             "use_sim_time", "start_type_description_service"}  # and rclpy's own
 
 
-def rclpy_spin_until(node, future, timeout):
+def call(node, client, request, timeout, resend=2.0):
+    """The answered future of a service call, the request sent again every ``resend`` s until
+    one is answered: a server can take a request before its response writer has matched the
+    client's reader, and a response sent then is lost (rmw_fastrtps; the client's
+    wait_for_service does not wait for that match). A CI run lost one here."""
     import time
     from rclpy.executors import SingleThreadedExecutor
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     deadline = time.monotonic() + timeout
-    while not future.done() and time.monotonic() < deadline:
-        ex.spin_once(timeout_sec=0.05)
-    ex.remove_node(node)
-    assert future.done(), "no answer from the parameter service"
+    futures = []
+    try:
+        while time.monotonic() < deadline:
+            futures.append(client.call_async(request))
+            again = min(deadline, time.monotonic() + resend)
+            while time.monotonic() < again and not any(f.done() for f in futures):
+                ex.spin_once(timeout_sec=0.05)
+            done = [f for f in futures if f.done()]
+            if done:
+                return done[0]
+    finally:
+        ex.remove_node(node)
+    raise AssertionError(f"no answer from the parameter service in {timeout} s "
+                         f"({len(futures)} requests)")
 
 
 def test_the_recorder_expects_the_windows_of_a_learner_that_resynced_without_skipping():

@@ -314,6 +314,11 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        "as possible", 0.0, 1000.0, takes=("player",), node_only=True),
     _S("topics", "", "player: comma-separated topics to play; empty: every topic of the graph",
        takes=("player",), node_only=True),
+    _S("start_offset", 0.0, "player: recorded seconds to skip from the bag's start (ros2 bag "
+       "play --start-offset)", 0.0, 1e6, takes=("player",), node_only=True),
+    _S("loop", False, "player: play the bag again from start_offset when it ends, until "
+       "stopped (ros2 bag play --loop); /clock restarts with it", takes=("player",),
+       node_only=True),
     _S("wait_for_subscribers", 0, "player: subscribers of the first played topic to wait for "
        "before playing", 0, 100, takes=("player",), node_only=True),
 ]}

@@ -543,6 +543,34 @@ def real_time_scheduling(name: str) -> None:
                          f"(root) or an rtprio limit (ulimit -r {prio})") from None
 
 
+#: the Fast DDS profile a node loads for itself when the user gave none (config/)
+WRITER_PROFILE = "fastdds_writers.xml"
+
+
+def transport_profile() -> str:
+    """Point Fast DDS at config/fastdds_writers.xml (writers' heartbeat 100 ms) unless a
+    profile is set already (FASTRTPS_DEFAULT_PROFILES_FILE or FASTDDS_DEFAULT_PROFILES_FILE,
+    as run_case.sh sets its own), another RMW is chosen, or FRICTIONGA_TRANSPORT_PROFILE=none;
+    before rclpy.init, which is when Fast DDS reads it. Returns the profile in force ("" for
+    Fast DDS's defaults)."""
+    import os
+    env = os.environ
+    given = env.get("FASTRTPS_DEFAULT_PROFILES_FILE") or env.get("FASTDDS_DEFAULT_PROFILES_FILE")
+    if given:
+        return given
+    if env.get("FRICTIONGA_TRANSPORT_PROFILE", "").lower() == "none" or \
+            env.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") != "rmw_fastrtps_cpp":
+        return ""
+    try:
+        path = P.config_dir() / WRITER_PROFILE
+    except P.ParameterError:
+        return ""
+    if not path.is_file():
+        return ""
+    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(path)
+    return str(path)
+
+
 def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
     """init, spin until the node finishes or a signal arrives, shut down; the exit status."""
     argv = sys.argv if argv is None else argv
@@ -552,6 +580,7 @@ def run(factory: Callable[[], GraphNode], argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"[{name}] error: {exc}", file=sys.stderr, flush=True)
         return 2
+    transport_profile()
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # noqa: BLE001 - rcl's own error type is not exported

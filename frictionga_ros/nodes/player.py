@@ -1,5 +1,8 @@
 """player: republishes a recorded bag, so that a node can run against recorded data.
 
+``start_offset`` skips the bag's first seconds, ``loop`` plays it again until stopped (as
+ros2 bag play's --start-offset and --loop).
+
 Every message goes out as recorded (the CDR bytes, on its topic, with its type and the
 graph's QoS), in log-time order: /clock from the bag (or made from the log times when the
 bag has none) carries the simulated time. ``rate`` 1.0 replays at the recorded pace (or
@@ -67,10 +70,23 @@ class PlayerNode(base.GraphNode):
         self.make_clock = T.CLOCK.name not in recorded
         if self.make_clock:
             self.pubs[T.CLOCK.name] = self.publisher(T.CLOCK)
-        self.stream = self.reader.messages(connections=[recorded[t] for t in wanted])
-        self.pending = next(self.stream, None)
+        self.connections = [recorded[t] for t in wanted]
         self.sent = 0
+        self.passes = 0
+        self.rewind()
+        if self.pending is None:
+            raise base.NodeExit(2, f"parameter 'start_offset' = {self.p.start_offset} s: "
+                                   f"nothing of {path} is left to play after it")
+
+    def rewind(self) -> None:
+        """Start (again) at start_offset: the first message at or after the bag's first log
+        time plus start_offset seconds."""
+        start = self.reader.start_time + round(self.p.start_offset * 1e9)
+        self.stream = self.reader.messages(connections=self.connections, start=start)
+        self.pending = next(self.stream, None)
         self.t_bag0 = self.pending[1] if self.pending else 0
+        self.t_wall0 = time.monotonic()
+        self.passes += 1
 
     @staticmethod
     def custom_data(path: Path) -> dict:
@@ -104,6 +120,9 @@ class PlayerNode(base.GraphNode):
                 for pub in self.pubs.values():
                     pub.wait_for_all_acked(Duration(seconds=10))
             self.pending = next(self.stream, None)
+            if self.pending is None and self.p.loop:
+                self.flush(self.pubs.values(), timeout=10.0)
+                self.rewind()
         if self.pending is None and self.status is None:
             self.flush(self.pubs.values(), timeout=10.0)
             self.finish(0, f"played {self.sent} messages of "

@@ -1,0 +1,17 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!-- Fast DDS writer settings that every node of this package loads for itself when it starts
+     with no Fast DDS profile of the user's (FASTRTPS_DEFAULT_PROFILES_FILE unset): started by
+     hand, by `ros2 run` or by a test, a node then behaves as under scripts/run_case.sh, whose
+     config/fastdds_loopback.xml has the same writer settings (plus loopback-only UDP).
+     Writers send a heartbeat every 100 ms (Fast DDS: 3 s): a publisher that waits until its
+     subscribers acknowledged what it sent (the player every half history, every node at the
+     end of a run) waits for acknowledgements that answer heartbeats; with 3 s the player took
+     67.8 s for a 10 s bag at rate 1.0 and a run's end waited 1.6 s. Transports, discovery and
+     everything else stay Fast DDS's defaults. -->
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <data_writer profile_name="frictionga_writer" is_default_profile="true">
+    <times>
+      <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+    </times>
+  </data_writer>
+</profiles>
