@@ -169,8 +169,10 @@ def test_a_plain_subscriber_gets_every_joint_state_at_the_recorded_pace_without_
 
 
 def _play(case1_run, tmp_path, want, *params, stop_after=False, timeout=90):
-    """The player with ``params`` to a plain listener of /joint_states that waits for
-    ``want`` messages; with ``stop_after``, SIGINT to the player once the listener is done."""
+    """The player at rate 2 with ``params`` to a plain listener of /joint_states that waits
+    for ``want`` messages; with ``stop_after``, SIGINT to the player once the listener is done.
+    (At rate 0 a Python listener falls behind the player and its KEEP_LAST history drops the
+    oldest: 3,790 and 3,941 of 4,001 in 2 of 4 runs here; see the player's docstring.)"""
     import json
     import sys
     from benchmarks.procs import executable
@@ -179,7 +181,7 @@ def _play(case1_run, tmp_path, want, *params, stop_after=False, timeout=90):
         procs.start("listener", [sys.executable, str(listener), "/joint_states", str(want),
                                  str(timeout)])
         argv = [executable("player"), "--ros-args", "-p", f"bag:={case1_run / 'bag'}", "-p",
-                "topics:=joint_states", "-p", "wait_for_subscribers:=1", "-p", "rate:=0.0"]
+                "topics:=joint_states", "-p", "wait_for_subscribers:=1", "-p", "rate:=2.0"]
         for item in params:
             argv += ["-p", item]
         procs.start("player", argv)
@@ -202,3 +204,26 @@ def test_the_player_starts_at_an_offset_and_loops(case1_run, tmp_path):
     status, got, log = _play(case1_run, tmp_path / "beyond", 1, "start_offset:=11.0",
                              timeout=5)
     assert status["player"] == 2 and "parameter 'start_offset' = 11.0 s" in log
+
+
+def test_a_bag_re_recorded_from_its_playback_reports_the_original_numbers(case1_run, tmp_path):
+    """Every recorded topic played (at the recorded pace, which the recorder keeps up with as
+    it does with the graph) into a recorder of its own, then `frictionga
+    report` on the new bag: every number of summary.json equal to the original run's."""
+    import json
+    from benchmarks.procs import executable
+    from conftest import differing
+    bag = tmp_path / "again"
+    with Procs(tmp_path / "logs") as procs:
+        procs.start("recorder", node_argv("recorder", P.config_dir() / "case1.yaml",
+                                          f"path:={bag}", "wait_for:=learner,controller,recorder"))
+        procs.start("player", [executable("player"), "--ros-args", "-p",
+                               f"bag:={case1_run / 'bag'}", "-p", "rate:=1.0", "-p",
+                               "wait_for_subscribers:=1", "-p", "wait_for_all_topics:=true"])
+        status = procs.wait(120)
+    assert status == {"recorder": 0, "player": 0}, statuses(status, {"recorder": 0, "player": 0},
+                                                           tmp_path / "logs")
+    assert main(["report", str(bag), "--out", str(tmp_path / "report")]) == 0
+    again = json.loads((tmp_path / "report" / "summary.json").read_text())
+    original = json.loads((case1_run / "summary.json").read_text())
+    assert differing(again, original) == []

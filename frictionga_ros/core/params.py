@@ -321,6 +321,9 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        node_only=True),
     _S("wait_for_subscribers", 0, "player: subscribers of the first played topic to wait for "
        "before playing", 0, 100, takes=("player",), node_only=True),
+    _S("wait_for_all_topics", False, "player: wait for wait_for_subscribers subscribers of "
+       "every played topic, not only the first (to re-record a playback)",
+       takes=("player",), node_only=True),
 ]}
 
 

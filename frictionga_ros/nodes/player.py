@@ -6,9 +6,13 @@ ros2 bag play's --start-offset and --loop).
 Every message goes out as recorded (the CDR bytes, on its topic, with its type and the
 graph's QoS), in log-time order: /clock from the bag (or made from the log times when the
 bag has none) carries the simulated time. ``rate`` 1.0 replays at the recorded pace (or
-slower), 0 as fast as the subscribers take it: at any rate the player waits for their
-acknowledgements every half history (messages.DEPTH / 2 messages), so a slow subscriber
-loses nothing (a listener under load once lost 844 of 5,001 /joint_states at rate 5).
+slower), 0 as fast as the subscribers acknowledge: at any rate the player waits for their
+acknowledgements every half history (messages.DEPTH / 2 messages), so that a subscriber
+that keeps up is never more than that behind (a listener under load once lost 844 of 5,001
+/joint_states at rate 5 without it). An acknowledgement says a message reached the
+subscriber's history, not that the subscriber took it: a KEEP_LAST subscriber slower than
+the player (at rate 0, a Python listener of depth 1000 in 2 of 4 runs here) drops the oldest;
+for a lossless playback as fast as possible use KEEP_ALL, or a rate it keeps up with.
 
     player --ros-args -p bag:=runs/case1/bag -p topics:=joint_states,contact_wrench,clock
 
@@ -95,10 +99,14 @@ class PlayerNode(base.GraphNode):
         return custom if isinstance(custom, dict) else {}
 
     def start(self) -> None:
+        # wait_for_all_topics: every played topic matched before the first message (a
+        # recorder of the playback: a topic matched late would miss its first messages,
+        # VOLATILE, and the recorder close incomplete); else the first topic only
         n = self.p.wait_for_subscribers
-        first = self.pubs[self.topics[0]]
-        self.peers = [(f"{n} subscribers of {self.topic_name(T.BY_NAME[self.topics[0]])}",
-                       lambda: first.get_subscription_count() >= n)]
+        waited = self.topics if self.p.wait_for_all_topics else self.topics[:1]
+        self.peers = [(f"{n} subscribers of {self.topic_name(T.BY_NAME[t])}",
+                       lambda pub=self.pubs[t]: pub.get_subscription_count() >= n)
+                      for t in waited]
 
     def on_peers(self) -> None:
         self.t_wall0 = time.monotonic()
