@@ -37,7 +37,7 @@ def test_player_republishes_a_recorded_run(ros, case1_run, tmp_path):
         procs.domain.release()  # play in this process's domain
         procs.env = env_dom.env()
         procs.start("player", [node_argv("player", P.config_dir() / "case1.yaml")[0],
-                               "--ros-args", "-p", f"bag:={case1_run / 'bag'}", "-p", "rate:=5.0",
+                               "--ros-args", "-p", f"bag:={case1_run / 'bag'}", "-p", "rate:=2.0",
                                "-p", "topics:=" + ",".join(topics),
                                "-p", "wait_for_subscribers:=1"])
         deadline = time.monotonic() + 120
