@@ -39,13 +39,15 @@ def _env(extra: dict) -> dict:
 
 
 def play(bag: Path, rate: float, extra: dict, logdir: Path) -> dict:
+    from frictionga_ros import topics as T
     from .procs import Procs, executable
+    played = f"{T.JOINT_STATES.name},{T.CLOCK.name}"
     with Procs(logdir, _env(extra)) as procs:
         procs.start("listener", [sys.executable, str(ROOT / "benchmarks" / "listener.py"),
-                                 "/joint_states", "5001", "300"])
+                                 T.JOINT_STATES.default, "5001", "300"])
         t0 = time.monotonic()
         procs.start("player", [executable("player"), "--ros-args", "-p", f"bag:={bag}", "-p",
-                               f"rate:={rate}", "-p", "topics:=joint_states,clock", "-p",
+                               f"rate:={rate}", "-p", f"topics:={played}", "-p",
                                "wait_for_subscribers:=1"])
         status = procs.wait(400)
         wall = time.monotonic() - t0
@@ -71,8 +73,8 @@ def main(args) -> int:
         subprocess.run([str(ROOT / "scripts" / "run_case.sh"), "case1", str(tmp / "case1")],
                        check=True, capture_output=True)
         bag = tmp / "case1" / "bag"
-        print("playback of case 1 (5,001 /joint_states and /clock, 10 s simulated) to a plain "
-              "subscriber:")
+        print("playback of case 1 (its 5,001 joint states and clock messages, 10 s simulated) "
+              "to a plain subscriber:")
         for name, extra in PROFILES.items():
             for rate in (0.0, 1.0):
                 r = play(bag, rate, extra, tmp / f"play-{len(name)}-{rate}")

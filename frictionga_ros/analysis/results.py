@@ -132,6 +132,11 @@ def write(rundir: Path, out: Path) -> None:
         if f.is_file():
             found[name] = json.loads(f.read_text())
             lines.append(_case_row(name, found[name]))
+    made_by = next((s["versions"] for s in found.values() if s.get("versions")), None)
+    if made_by:
+        lines[4:4] = ["Made with " + ", ".join(f"{k} {v}" for k, v in made_by.items())
+                      + " (each run's summary.json `versions`; the install is "
+                      "requirements.lock's, scripts/env.sh).", ""]
     lines += ["", "What the paper says and what we see:", ""]
     for name, claim in CASES:
         if name not in found:

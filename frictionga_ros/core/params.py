@@ -317,7 +317,7 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     _S("start_offset", 0.0, "player: recorded seconds to skip from the bag's start (ros2 bag "
        "play --start-offset)", 0.0, 1e6, takes=("player",), node_only=True),
     _S("loop", False, "player: play the bag again from start_offset when it ends, until "
-       "stopped (ros2 bag play --loop); /clock restarts with it", takes=("player",),
+       "stopped (ros2 bag play --loop); the played clock restarts with it", takes=("player",),
        node_only=True),
     _S("wait_for_subscribers", 0, "player: subscribers of the first played topic to wait for "
        "before playing", 0, 100, takes=("player",), node_only=True),
