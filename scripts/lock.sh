@@ -42,7 +42,8 @@ old, new = pins(sys.argv[1]), pins(sys.argv[2])
 changed = [f"  {n}: {old.get(n, '(none)')} -> {new.get(n, '(removed)')}"
            for n in sorted(set(old) | set(new)) if old.get(n) != new.get(n)]
 print("requirements.lock: " + (f"{len(changed)} changed (old -> new)" if changed else "unchanged"))
-print("\n".join(changed))
+if changed:
+    print("\n".join(changed))
 PY
 cp "$scratch/requirements.lock" requirements.lock
 source scripts/env.sh   # requirements.lock is newer than .venv: reinstalled from it

@@ -2,7 +2,8 @@
 # Reproduce the paper: the five cases and the no-compensation baseline through the node graph
 # with recording (a bag, figures and a summary each), the Table IV sweep in four variants
 # (E_t indexing paper/held x elitism off/on), case 2's noise with 0.1 % and 1 % on f_n
-# (5 seeds each), every learner compared on the same runs (frictionga compare), the GA study
+# (5 seeds each), every learner compared on the same runs (frictionga compare), and under
+# every compensation law beside the frictionless plant (frictionga compare --law), the GA study
 # (frictionga sweep ga-study: 10,000 runs of the paper's GA over its settings, 200 of the
 # learners), every learner against the native plant, LuGre friction and MuJoCo (frictionga
 # sweep plants), then docs/results.md from those outputs.
@@ -37,6 +38,9 @@ for fn in 0.001 0.01; do
 done
 echo "Learners compared (frictionga compare)" >&2
 frictionga compare --out "$out/compare" 2>/dev/null | grep -E "runs in" | sed 's/^/      /' >&2
+echo "Compensation laws: every learner under every law (frictionga compare --law)" >&2
+frictionga compare --out "$out/compensation" --group table_iv --group cases --group noise_f_n --group ratio \
+  --law measured,desired,blend,smooth --no-progress 2>/dev/null | grep -E "runs in" | sed 's/^/      /' >&2
 echo "The GA over its settings, and the learners over Table IV (frictionga sweep ga-study, 10,200 runs)" >&2
 frictionga sweep ga-study --out "$out/study" --no-progress | grep -E "run now in" | sed 's/^/      /' >&2
 echo "Every learner against three plants (frictionga sweep plants, 1,200 runs)" >&2

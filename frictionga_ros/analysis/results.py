@@ -210,15 +210,33 @@ def write(rundir: Path, out: Path) -> None:
         from . import compare
         rows = json.loads(cmp_file.read_text())
         lines += ["", "## Learners compared", "",
-                  "The paper's GA (`ga`) beside three learners of this project (`learner` "
-                  "parameter; docstrings of frictionga_ros/learner.py, regression.py and "
-                  "adaptive.py): `ga_regression`, a GA judged by the rms residual of the "
-                  "friction regression over every recorded sample; `rls`, recursive least "
-                  "squares on the same regression; `adaptive`, a Lyapunov adaptive law on the "
-                  "tracking error s = edot + lambda e. `ideal` is u = -f_t (the test oracle), "
-                  "`none` u = 0.", "", compare.markdown(rows["rows"], rows["wall_s"])]
+                  "The paper's GA (`ga`) beside the learners of this project (`learner` "
+                  "parameter; docstrings of frictionga_ros/core/learner.py, regression.py, "
+                  "adaptive.py and observer.py): `ga_regression`, a GA judged by the rms "
+                  "residual of the friction regression over every recorded sample; `rls`, "
+                  "recursive least squares on the same regression; `adaptive`, a Lyapunov "
+                  "adaptive law on the tracking error s = edot + lambda e; `rls_extended`, "
+                  "rls over eq 12 plus a Stribeck term and position harmonics; `dob`, a "
+                  "disturbance observer on the friction residual; `rls_dob`, rls with that "
+                  "observer. All under the paper's compensation law here (`measured`); the "
+                  "laws are compared in the next section. `ideal` is u = -f_t (the test "
+                  "oracle), `none` u = 0.", "", compare.markdown(rows["rows"], rows["wall_s"])]
         for fig in compare.figures(rows["rows"], figs):
             lines.append(f"![{fig.stem}](figures/{fig.name})")
+    laws_file = rundir / "compensation" / "compare.json"
+    if laws_file.is_file():  # frictionga compare --law ...: learners x laws
+        from . import compare
+        rows = json.loads(laws_file.read_text())
+        lines += ["", "## Compensation laws: learners x laws against the frictionless plant",
+                  "", "Every learner under every compensation law (`compensation_law`, "
+                  "frictionga_ros/core/compensation.py) and `true` (the true μ, σ under the "
+                  "law), beside `frictionless` (the same plant with friction_model none and "
+                  "no compensation: the limit of tracking), `ideal` and `none`; "
+                  "[docs/compensation.md](compensation.md) has the discussion.", "",
+                  compare.law_markdown(rows["rows"], rows["wall_s"])]
+        fig = compare.reversal_figure(figs / "compensation_reversal.png",
+                                      tuple(rows.get("laws") or P.LAWS))
+        lines.append(f"![a reversal](figures/{fig.name})")
     study_md = rundir / "study" / "study.md"
     if study_md.is_file():  # frictionga sweep ga-study: its own section, its figure
         fig = rundir / "study" / "figures" / "ga_study.png"
