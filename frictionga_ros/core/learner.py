@@ -167,7 +167,6 @@ class EstimatingLearner(FrictionLearner):
         now = self.seen(k, t, q1, q2, qd1, qd2, f_n)
         if isinstance(now, Output):
             return now
-        obs = now.obs
         window = None
         if self._prev is not None:
             self.update(k, self._prev[0], self._prev[1], now)

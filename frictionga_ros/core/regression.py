@@ -33,6 +33,7 @@ from .controller import computed_torque, control_record
 from .ga import Best, SimpleGA
 from .learner import EstimatingLearner
 from .model import cartesian_force, constrained_terms, task_state
+from .task import desired_motion
 
 
 @jit
@@ -210,7 +211,6 @@ class ExtendedRLS(_Regression):
 
     def law_x1d(self, t: float) -> float:
         """x1d at t (eq 23), m: with the error e of the observation, the measured x1 = e + x1d."""
-        from .task import desired_motion
         return desired_motion(t, self.p.x1d_amplitude, self.p.x1d_omega)[0]
 
     def compensate(self, mu_e: float, sigma_e: float, now, t: float) -> float:
