@@ -15,6 +15,7 @@ import numpy as np
 
 from . import summary as S
 from ..core._jit import jit
+from ..core.compensation import CompensationLaw
 from ..core.controller import computed_torque, control_record, saturate
 from ..core.friction import compensation
 from ..core.ga import SimpleGA
@@ -100,8 +101,7 @@ def batchable(p) -> bool:
     the paper's compensation law without safeguards."""
     return (p.duration == 0.0 and p.compensation == "learner" and p.learner == "ga"
             and p.engine == "native" and p.friction_model != "lugre"
-            and p.compensation_law == "measured" and p.compensation_cap == 0.0
-            and p.compensation_slew == 0.0)
+            and CompensationLaw(p).plain)
 
 
 def batch_key(p) -> tuple:

@@ -102,11 +102,8 @@ class CompensationLaw:
         return regressor(self.law, f_n, v, self.desired_velocity(t), self.beta, self.v_eps)
 
     def __call__(self, mu_e: float, sigma_e: float, f_n: float, v: float, t: float) -> float:
-        """u in N, the safeguards applied."""
-        u = law_force(self.law, mu_e, sigma_e, f_n, v, self.desired_velocity(t), self.beta,
-                      self.v_eps, self.cap, self.slew_step, self.u_prev)
-        self.u_prev = u if isfinite(u) else float("nan")
-        return u
+        """u in N, the safeguards applied (the u of this sample)."""
+        return self.apply(self.static(mu_e, sigma_e, f_n, v, t))
 
     def static(self, mu_e: float, sigma_e: float, f_n: float, v: float, t: float) -> float:
         """The law's u in N before the safeguards (no state changed)."""
