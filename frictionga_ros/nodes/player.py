@@ -76,7 +76,6 @@ class PlayerNode(base.GraphNode):
             self.pubs[T.CLOCK.name] = self.publisher(T.CLOCK)
         self.connections = [recorded[t] for t in wanted]
         self.sent = 0
-        self.passes = 0
         self.rewind()
         if self.pending is None:
             raise base.NodeExit(2, f"parameter 'start_offset' = {self.p.start_offset} s: "
@@ -90,7 +89,6 @@ class PlayerNode(base.GraphNode):
         self.pending = next(self.stream, None)
         self.t_bag0 = self.pending[1] if self.pending else 0
         self.t_wall0 = time.monotonic()
-        self.passes += 1
 
     @staticmethod
     def custom_data(path: Path) -> dict:
