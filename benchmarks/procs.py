@@ -21,13 +21,17 @@ class Domain:
     def __init__(self):
         self.fd = None
         for d in random.sample(range(1, 201), 200):
-            fd = os.open(f"/tmp/frictionga-domain-{d}.lock", os.O_CREAT | os.O_RDWR, 0o666)
+            path = f"/tmp/frictionga-domain-{d}.lock"
+            fd = os.open(path, os.O_CREAT | os.O_RDWR, 0o666)
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                # the holder removes the file at release: a lock on a removed file is no lock
+                if os.fstat(fd).st_ino != os.stat(path).st_ino:
+                    raise OSError("removed meanwhile")
             except OSError:
                 os.close(fd)
                 continue
-            self.fd, self.id = fd, d
+            self.fd, self.id, self.path = fd, d, path
             return
         raise RuntimeError("no free ROS domain id")
 
@@ -38,7 +42,12 @@ class Domain:
         return env
 
     def release(self) -> None:
+        """Remove the lock file (still held, so no other run holds it) and let go."""
         if self.fd is not None:
+            try:
+                os.unlink(self.path)
+            except OSError:
+                pass
             os.close(self.fd)
             self.fd = None
 

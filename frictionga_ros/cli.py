@@ -146,6 +146,9 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--task-size", type=int, default=200,
                        help="runs per task (default 200)")
         p.add_argument("--no-progress", action="store_true", help="no progress bar")
+        p.add_argument("--max-runs", type=int, default=200_000,
+                       help="refuse a grid of more runs (default 200,000: about 0.4 GB of "
+                            "parameter sets in memory)")
         p.set_defaults(func=cmd_sweep)
 
     gr = swsub.add_parser("grid", help="the cartesian product of parameter values x cases x "

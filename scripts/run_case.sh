@@ -10,9 +10,10 @@
 # The ROS domain is ROS_DOMAIN_ID when it is set, else a free one of this machine.
 # Writes OUTDIR/bag (rosbag2, MCAP), OUTDIR/logs/NODE.log, OUTDIR/summary.json,
 # OUTDIR/summary.md and OUTDIR/figures/*.png. Exits non-zero, naming the node, if any node
-# fails; leaves no process behind. FRICTIONGA_RUN_TIMEOUT (s, default 900) bounds the run.
+# fails; leaves no process behind. FRICTIONGA_RUN_TIMEOUT (s; default 120 s plus 20 ms a sample)
+# bounds the run.
 set -uo pipefail
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 namespace=""
 while [ $# -gt 0 ]; do
   case $1 in
@@ -39,20 +40,31 @@ if [ -e "$out/bag" ]; then
   echo "run_case: $out/bag exists already; choose a new OUTDIR (nothing is overwritten)" >&2
   exit 2
 fi
-params=$(python -c "
+# the case file, the seed and every -p NAME:=VALUE of the extra arguments checked before any
+# node starts; prints the case file and the run's samples
+checked=$(python -c "
 import sys
 from frictionga_ros.core import params as P
 try:
-    name = sys.argv[1]
+    name, seed, extra = sys.argv[1], sys.argv[2], sys.argv[3:]
     path = P.case_path(name)
-    over = {'seed': int(sys.argv[2])} if sys.argv[2] else {}
-    P.load_case(str(path), over)  # the run as a whole, then each node as it will read it
+    if seed and not seed.isdigit():
+        raise ValueError(f'SEED {seed!r} is not a whole number')
+    over = {'seed': int(seed)} if seed else {}
+    for flag, item in zip(extra, extra[1:]):
+        if flag in ('-p', '--param') and ':=' in item:
+            key = item.split(':=', 1)[0]
+            if key not in P.SPECS and key != 'use_sim_time':
+                raise P.ParameterError(P.unknown_message(key))
+    run = P.load_case(str(path), over)  # the run as a whole, then each node as it reads it
     for node in ('plant', 'controller', 'learner', 'recorder'):
         P.load_case(str(path), over, node=node)
     print(path)
+    print(run.samples)
 except (P.ParameterError, ValueError) as exc:
     sys.exit(f'run_case: {exc}')
-" "$case_arg" "$seed") || exit 2
+" "$case_arg" "$seed" "${extra[@]}") || exit 2
+params=$(sed -n 1p <<<"$checked") samples=$(sed -n 2p <<<"$checked")
 mkdir -p "$out/logs" || exit 2
 
 # the ROS domain: the one set in the environment, else one no other run on this machine
@@ -62,13 +74,19 @@ if [ -n "${ROS_DOMAIN_ID:-}" ]; then
     echo "run_case: ROS_DOMAIN_ID '$ROS_DOMAIN_ID' is not a domain id (0 to 232)" >&2; exit 2
   fi
 else
+  # the lock file is removed at the end while still held; a lock taken on a file that was
+  # removed meanwhile (its inode no longer the path's) does not count
   exec {lockfd}>/dev/null
   for d in $(shuf -i 1-200); do
-    exec {lockfd}>"/tmp/frictionga-domain-$d.lock"
-    if flock -n "$lockfd"; then export ROS_DOMAIN_ID=$d; break; fi
+    lockfile=/tmp/frictionga-domain-$d.lock
+    exec {lockfd}>"$lockfile"
+    if flock -n "$lockfd" && [ "$(stat -L -c %i "/proc/$$/fd/$lockfd")" = "$(stat -c %i "$lockfile" 2>/dev/null)" ]; then
+      export ROS_DOMAIN_ID=$d; held_lock=$lockfile; break
+    fi
   done
   [ -n "${ROS_DOMAIN_ID:-}" ] || { echo "run_case: no free ROS domain id" >&2; exit 1; }
 fi
+release_domain() { [ -n "${held_lock:-}" ] && rm -f "$held_lock"; held_lock=""; }
 # Fast DDS on the loopback interface only, no shared memory (config/fastdds_loopback.xml:
 # nothing bound on other interfaces, nothing left in /dev/shm by a killed node); discovery
 # range SUBNET so that rmw_fastrtps keeps the profile's transports (LOCALHOST adds sockets on
@@ -107,7 +125,7 @@ cleanup() {
 }
 on_signal() {  # a signal to run_case itself: every node stopped (each closes what it wrote)
   echo "run_case: stopped by SIG$1; stopping every node (the bag, if any, in $out/bag)" >&2
-  cleanup; exit $((128 + $2))
+  cleanup; release_domain; exit $((128 + $2))
 }
 trap 'on_signal INT 2' INT
 trap 'on_signal TERM 15' TERM
@@ -125,7 +143,9 @@ start_node plant
 # themselves within their timeouts (a lost learner even lets the run go on, degraded). The
 # loop wakes at least once a second (a one-second sleep holding none of our output) and
 # reaps every node that has ended, so that no exit is missed whatever wait -n reports.
-limit=${FRICTIONGA_RUN_TIMEOUT:-900}
+# the default limit follows the run's length: 120 s for start-up and the end, and 20 ms a
+# sample (the graph runs about 1 ms a sample on this project's 2-core machines)
+limit=${FRICTIONGA_RUN_TIMEOUT:-$((120 + samples / 50))}
 failed="" failed_rc=0 tick=""
 node_ended() {  # pid, status
   local name=${name_of[$1]:-}
@@ -162,6 +182,7 @@ while [ "${#name_of[@]}" -gt 0 ]; do
 done
 [ -n "$tick" ] && kill "$tick" 2>/dev/null
 cleanup
+release_domain
 trap - INT TERM HUP
 wall=$(echo "$(date +%s.%N) - $t0" | bc)
 if [ -n "$failed" ]; then

@@ -102,7 +102,10 @@ def test_a_foreign_node_commanding_the_plant_stops_the_run_before_a_command_is_a
     rc, err, outs = run_with(tmp_path, [[sys.executable, "-c", FOREIGN, "60"]])
     assert rc != 0, err
     # the intruder is named once discovery has identified its node
-    assert "a second publisher of /joint_command appeared (publishers: " in err, err
+    # the intruder alone (before the controller) or beside it
+    assert re.search(r"a publisher of /joint_command that is not the graph's /controller "
+                     r"appeared \(node /intruder\)|a second publisher of /joint_command "
+                     r"appeared \(publishers: ", err), err
     assert not (tmp_path / "run" / "summary.json").exists()
     assert_no_complete_bag(tmp_path)
     plant = (tmp_path / "run" / "logs" / "plant.log").read_text()

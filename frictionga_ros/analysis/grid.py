@@ -37,7 +37,7 @@ from typing import Any, Iterable
 from ..core import params as P
 
 #: the store's format; a folder written by another version is refused
-FORMAT = 2
+FORMAT = 3
 #: summary metrics stored per run (summary.json's keys), then the per-generation estimates
 METRICS = ("delta_mu", "delta_sigma", "position_error_max", "position_error_rms",
            "force_error_max", "force_error_rms", "delta_mu_fit", "delta_sigma_fit")
@@ -45,6 +45,21 @@ METRICS = ("delta_mu", "delta_sigma", "position_error_max", "position_error_rms"
 FIT = ("mu", "sigma", "rms")
 HISTORY = ("gen_mu", "gen_sigma", "gen_fitness")  # best-fit individual of each generation
 TASK_SIZE = 200
+#: the most runs a grid may have unless --max-runs says otherwise: every run's parameter set
+#: is held in memory while the sweep runs, about RUN_BYTES each (measured: 1.7 kB)
+MAX_RUNS = 200_000
+RUN_BYTES = 2_000
+
+
+class StoreError(P.ParameterError):
+    """A store that is not this grid's whole and only: one line, naming the file."""
+
+
+def check_size(n: int, limit: int, what: str) -> None:
+    if n > limit:
+        raise P.ParameterError(f"{what} has {n:,} runs, more than --max-runs {limit:,} (about "
+                               f"{n * RUN_BYTES / 1e9:.1f} GB of parameter sets in memory); "
+                               f"raise --max-runs or split the sweep")
 
 
 class Dim:
@@ -81,8 +96,9 @@ def parse_set(text: str) -> Dim:
     return Dim((name,), [(_check(name, v, f"--set {name}"),) for v in items])
 
 
-def parse_range(text: str) -> Dim:
-    """``NAME=LO:HI:N``: N values from LO to HI, both included (N = 1: LO alone)."""
+def parse_range(text: str, limit: int = MAX_RUNS) -> Dim:
+    """``NAME=LO:HI:N``: N values from LO to HI, both included (N = 1: LO alone); N at most
+    ``limit`` (a grid's size limit)."""
     if "=" not in text or text.count(":") != 2:
         raise P.ParameterError(f"--range takes NAME=LO:HI:N, got {text!r}")
     name, raw = (t.strip() for t in text.split("=", 1))
@@ -94,6 +110,7 @@ def parse_range(text: str) -> Dim:
                                f"integer") from None
     if n < 1:
         raise P.ParameterError(f"--range {name}={raw}: N = {n} gives an empty range")
+    check_size(n, limit, f"--range {name}={raw}")
     if hi < lo:
         raise P.ParameterError(f"--range {name}={raw}: reversed (HI {hi} < LO {lo})")
     if n > 1 and hi == lo:
@@ -251,29 +268,37 @@ def schema():
 
 
 class Store:
-    """DIR/sweep.json and the Parquet dataset DIR/runs/part-*.parquet."""
+    """DIR/sweep.json and the Parquet dataset DIR/runs/part-*.parquet.
+
+    sweep.json holds the grid and its ``digest`` (a hash of the grid's description): one
+    edited by hand no longer matches it and is refused. Every part file carries the grid's
+    digest in its Parquet metadata (``frictionga.grid``) beside its ``run_id`` column; a part of
+    another grid, one holding a run that is not of this grid or already in another part, or
+    one that cannot be read is refused with one error naming the file: nothing of it is read
+    into the results."""
 
     def __init__(self, out: Path):
         self.out = Path(out)
         self.dir = self.out / "runs"
+        self.grid_digest: str | None = None
+
+    @staticmethod
+    def digest(spec: dict) -> str:
+        return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:20]
 
     def open(self, grid: Grid) -> None:
         """Create the store for ``grid``, or check that the one in DIR is the same grid."""
-        spec = grid.as_json()
+        spec = json.loads(json.dumps(grid.as_json()))
         meta = self.out / "sweep.json"
         if self.out.exists() and not self.out.is_dir():
             raise P.ParameterError(f"--out {self.out} exists and is not a folder")
         if meta.exists():
-            try:
-                old = json.loads(meta.read_text())
-            except (OSError, ValueError) as exc:
-                raise P.ParameterError(f"{meta} is not a sweep's description ({exc}); "
-                                       f"choose a new --out") from None
+            old = self.description()
             if old.get("format") != FORMAT:
                 raise P.ParameterError(f"{self.out} holds a sweep of store format "
                                        f"{old.get('format')!r}, this version writes {FORMAT}; "
                                        f"nothing changed there; choose a new --out")
-            if old != json.loads(json.dumps(spec)):
+            if old != spec:
                 raise P.ParameterError(f"{self.out} holds another sweep (its sweep.json differs "
                                        f"from this command's grid); nothing changed there; "
                                        f"choose a new --out or repeat that sweep's command")
@@ -283,31 +308,71 @@ class Store:
         self.dir.mkdir(parents=True, exist_ok=True)
         if not meta.exists():
             tmp = meta.with_name(".sweep.json.tmp")
-            tmp.write_text(json.dumps(spec, indent=1) + "\n")
+            tmp.write_text(json.dumps({**spec, "digest": self.digest(spec)}, indent=1) + "\n")
             os.replace(tmp, meta)
+        self.grid_digest = self.digest(spec)
         for stale in self.dir.glob(".tmp-*"):  # a write a kill interrupted: never renamed
             stale.unlink()
+
+    def description(self) -> dict:
+        """sweep.json without its digest, checked against it."""
+        meta = self.out / "sweep.json"
+        try:
+            old = json.loads(meta.read_text())
+            digest = old.pop("digest")
+        except (OSError, ValueError, KeyError, AttributeError, TypeError) as exc:
+            raise StoreError(f"{meta} is not a sweep's description ({type(exc).__name__}: "
+                             f"{exc}); choose a new --out") from None
+        if digest != self.digest(old):
+            raise StoreError(f"{meta} was edited after the sweep wrote it (its digest does not "
+                             f"match its content); nothing changed there; choose a new --out")
+        return old
 
     def parts(self) -> list[Path]:
         return sorted(self.dir.glob("part-*.parquet"))
 
-    def done_ids(self) -> set[str]:
+    def _table(self, part: Path, columns=None):
+        """A part file's table, its grid checked; StoreError naming the file."""
         import pyarrow.parquet as pq
-        ids: set[str] = set()
+        try:
+            meta = pq.read_metadata(part).metadata or {}
+            table = pq.read_table(part, columns=columns)
+        except Exception as exc:  # noqa: BLE001 - pyarrow's errors for a damaged file
+            raise StoreError(f"{part} cannot be read as a part of the store ({type(exc).__name__}"
+                             f": {str(exc).splitlines()[0] if str(exc) else ''}): truncated or "
+                             f"not a Parquet file; move it out of {self.dir} and run the "
+                             f"same command again (its runs are run again)") from None
+        mine = self.grid_digest or self.digest(self.description())
+        theirs = meta.get(b"frictionga.grid", b"").decode(errors="replace")
+        if theirs != mine:
+            raise StoreError(f"{part} is a part of another grid (frictionga.grid "
+                             f"{theirs or 'missing'}, this store's is {mine}); move it out of "
+                             f"{self.dir}")
+        return table
+
+    def done_ids(self, grid_ids: set[str] | None = None) -> set[str]:
+        """The run ids stored: each part of this grid, each run in one part only, and (with
+        ``grid_ids``) every run one of the grid's."""
+        ids: dict[str, Path] = {}
         for part in self.parts():
-            col = pq.read_table(part, columns=["run_id"]).column("run_id").to_pylist()
-            dup = ids.intersection(col)
-            if dup:
-                raise RuntimeError(f"{part} repeats {len(dup)} runs already in the store "
-                                   f"(e.g. {sorted(dup)[0]}): the store is damaged")
-            ids.update(col)
-        return ids
+            col = self._table(part, ["run_id"]).column("run_id").to_pylist()
+            for rid in col:
+                if rid in ids:
+                    raise StoreError(f"{part} repeats run {rid} already in {ids[rid].name}: a "
+                                     f"copied part; move one of them out of {self.dir}")
+                if grid_ids is not None and rid not in grid_ids:
+                    raise StoreError(f"{part} holds run {rid}, which is not a run of this "
+                                     f"grid; move it out of {self.dir}")
+                ids[rid] = part
+        return set(ids)
 
     def append(self, rows: list[dict]) -> Path:
-        """Write one finished task's rows as a new part file, whole or not at all."""
+        """Write one finished task's rows as a new part file (of the grid ``open`` took),
+        whole or not at all."""
         import pyarrow as pa
         import pyarrow.parquet as pq
-        table = pa.Table.from_pylist(rows, schema=schema())
+        table = pa.Table.from_pylist(rows, schema=schema().with_metadata(
+            {"frictionga.grid": self.grid_digest}))
         name = f"part-{time.time_ns():020d}-{uuid.uuid4().hex[:8]}.parquet"
         tmp = self.dir / f".tmp-{name}"
         pq.write_table(table, tmp)
@@ -317,11 +382,11 @@ class Store:
         return self.dir / name
 
     def read(self) -> list[dict]:
-        """Every stored row, in no particular order."""
-        import pyarrow.parquet as pq
+        """Every stored row, in no particular order, after the checks of ``done_ids``."""
+        self.done_ids()
         rows: list[dict] = []
         for part in self.parts():
-            rows += pq.read_table(part).to_pylist()
+            rows += self._table(part).to_pylist()
         return rows
 
 
@@ -427,8 +492,10 @@ def _dask(tasks, client, retries: int = 3):
 
 
 def run_grid(grid: Grid, out: Path, workers: int = 0, scheduler: str | None = None,
-             task_size: int = TASK_SIZE, progress: bool = True, desc: str = "sweep") -> dict:
+             task_size: int = TASK_SIZE, progress: bool = True, desc: str = "sweep",
+             max_runs: int = MAX_RUNS) -> dict:
     """Run what the store in ``out`` lacks of ``grid``; the counts and the wall time."""
+    check_size(grid.size, max_runs, "the grid")
     if task_size < 1:
         raise P.ParameterError(f"--task-size {task_size}: must be at least 1")
     if workers < 0:
@@ -439,7 +506,7 @@ def run_grid(grid: Grid, out: Path, workers: int = 0, scheduler: str | None = No
     store = Store(out)
     try:
         store.open(grid)
-        done = store.done_ids()
+        done = store.done_ids(set(ids))
         todo = [d for d, i in zip(runs, ids) if i not in done]
         unique = len(set(ids))
         t0 = time.perf_counter()
@@ -484,7 +551,7 @@ def summary_line(res: dict, out: Path) -> str:
 
 def grid_from_args(args) -> Grid:
     dims = [parse_set(t) for t in args.set or []]
-    dims += [parse_range(t) for t in args.range or []]
+    dims += [parse_range(t, args.max_runs) for t in args.range or []]
     dims += [parse_zip(t) for t in args.zip or []]
     cases = args.case or ["case1"]
     for c in cases:
@@ -496,6 +563,6 @@ def main(args) -> int:
     grid = grid_from_args(args)
     out = Path(args.out)
     res = run_grid(grid, out, args.workers, args.scheduler, args.task_size,
-                   progress=not args.no_progress, desc="grid")
+                   progress=not args.no_progress, desc="grid", max_runs=args.max_runs)
     print(summary_line(res, out))
     return 0

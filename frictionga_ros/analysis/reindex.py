@@ -15,6 +15,7 @@ topics and namespace as the recorder names them.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 from pathlib import Path
 
@@ -51,11 +52,24 @@ def _messages(path: Path):
 
 def reindex(bag: str | Path, force: bool = False) -> dict:
     """Rebuild ``bag``; a dict of what was found. BagError when it is not a bag folder, has
-    no .mcap, or is closed already (unless ``force``)."""
+    no .mcap, is closed already (unless ``force``), or cannot be written (a full disk: the
+    partial rebuild is removed, the bag left as it was)."""
+    bag = Path(bag)
+    tmp = bag.parent / f".{bag.name}.reindex"
+    try:
+        return _reindex(bag, tmp, force)
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise BagError(f"cannot reindex {bag}: {exc.strerror or exc} "
+                       f"({type(exc).__name__}{f', errno {exc.errno}' if exc.errno else ''}) "
+                       f"while writing the rebuilt bag beside it; nothing was changed in {bag}"
+                       ) from None
+
+
+def _reindex(bag: Path, tmp: Path, force: bool) -> dict:
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.rosbag2.metadata import parse_qos
     from rosbags.typesys import Stores, get_typestore
-    bag = Path(bag)
     if not bag.is_dir():
         raise BagError(f"{bag} is not a bag folder")
     files = sorted(bag.glob("*.mcap"))
@@ -66,7 +80,6 @@ def reindex(bag: str | Path, force: bool = False) -> dict:
         raise BagError(f"{bag} has its metadata.yaml already (the recorder closed it); "
                        f"--force rebuilds it anyway")
     store = get_typestore(Stores.ROS2_JAZZY)
-    tmp = bag.parent / f".{bag.name}.reindex"
     if tmp.exists():
         shutil.rmtree(tmp)
     schemas, channels, stream, state = _messages(src)
@@ -107,10 +120,10 @@ def reindex(bag: str | Path, force: bool = False) -> dict:
         writer.set_custom_data("frictionga.topics", json.dumps(names))
         writer.set_custom_data("frictionga.namespace", namespace)
         writer.set_custom_data("frictionga.parameters_from", ",".join(sorted(node_params)))
-        recorder = next((v for k, v in node_params.items() if k.endswith("/recorder")), {})
+        recorder = node_params.get(namespace.rstrip("/") + "/recorder", {})
         try:
             run = P.run_from_nodes(node_params, {**P.validate({}).as_dict(), **{
-                k: v for k, v in recorder.items() if k in P.SPECS}})
+                k: v for k, v in recorder.items() if k in P.SPECS}}, namespace)
             writer.set_custom_data("frictionga.params", json.dumps(run))
             writer.set_custom_data("frictionga.samples", str(P.validate(run).samples))
         except P.ParameterError:
@@ -119,13 +132,15 @@ def reindex(bag: str | Path, force: bool = False) -> dict:
         writer.close()
     # the new bag's file in place of the old; the old kept beside it
     (new_mcap,) = tmp.glob("*.mcap")
+    # everything that needs space is written before the bag is touched: then only renames
     meta = (tmp / "metadata.yaml").read_text().replace(new_mcap.name, src.name)
+    (tmp / "metadata.final").write_text(meta)
     kept = src.with_name(src.name + ".unindexed")
     if kept.exists() and force:
         kept.unlink()
     src.rename(kept)
     new_mcap.rename(src)
-    (bag / "metadata.yaml").write_text(meta)
+    os.replace(tmp / "metadata.final", bag / "metadata.yaml")
     shutil.rmtree(tmp)
     return {"messages": sum(counts.values()), "topics": counts, "damaged": state["error"],
             "kept": kept.name, "parameters_from": sorted(node_params)}
@@ -143,7 +158,9 @@ def _parameters(data: bytes, out: dict) -> None:
 
 
 def _namespace(node_params: dict) -> str:
-    for name in node_params:
-        if name.endswith("/plant"):
-            return name[: -len("/plant")] or "/"
+    """The graph's namespace: the recorder's (whose messages these are), else the plant's."""
+    for node in ("/recorder", "/plant"):
+        for name in sorted(node_params):
+            if name.endswith(node):
+                return name[: -len(node)] or "/"
     return "/"

@@ -92,7 +92,8 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
         if "frictionga.params" not in custom:
             raise BagError(f"{path} carries no frictionga.params in its metadata custom_data")
         senders = custom.get("frictionga.parameters_from")
-        if senders is not None and "plant" not in [n.rsplit("/", 1)[-1] for n in senders.split(",")]:
+        plant = str(custom.get("frictionga.namespace", "/")).rstrip("/") + "/plant"
+        if senders is not None and plant not in senders.split(","):
             raise BagError(f"{path}: the plant's parameters are not in the bag (parameters "
                            f"from: {senders or 'no node'}), so its true friction is unknown")
         recorded = validate(json.loads(custom["frictionga.params"]))

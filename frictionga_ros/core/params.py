@@ -392,8 +392,7 @@ def validate(values: dict[str, Any], node: str | None = None) -> Params:
     for name, value in values.items():
         spec = SPECS.get(name)
         if spec is None:
-            raise ParameterError(f"unknown parameter '{name}'; known parameters: "
-                                 + ", ".join(sorted(SPECS)))
+            raise ParameterError(unknown_message(name))
         if name in mine:
             out[name] = spec.check(value)
     for lo, hi in (("mu_min", "mu_max"), ("sigma_min", "sigma_max")):
@@ -441,8 +440,7 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     name = name.strip()
     spec = SPECS.get(name)
     if spec is None:
-        raise ParameterError(f"unknown parameter '{name}'; known parameters: "
-                             + ", ".join(sorted(SPECS)))
+        raise ParameterError(unknown_message(name))
     return name, spec.check(raw.strip())
 
 
@@ -546,14 +544,26 @@ for _node in (None,) + NODES:  # every Params class exists at import, so pickles
     params_class(_node)
 
 
-def run_from_nodes(node_params: dict[str, dict], base: dict) -> dict:
+def unknown_message(*names: str) -> str:
+    """What a refusal of names that are not parameters of the graph says: each name, the
+    closest known names, where the list is."""
+    import difflib
+    hints = []
+    for name in names:
+        close = difflib.get_close_matches(name, sorted(SPECS), n=3, cutoff=0.75)
+        hints.append(f"'{name}'" + (f" (did you mean {', '.join(close)}?)" if close else ""))
+    return (f"unknown parameter {', '.join(hints)}: not a parameter of the graph "
+            f"('frictionga params' lists them)")
+
+
+def run_from_nodes(node_params: dict[str, dict], base: dict, namespace: str = "/") -> dict:
     """The run's parameters from the parameter sets the nodes published (fully qualified
-    node name -> its values): each row as the node that takes it declared it (the plant's mu
-    is the truth), ``base`` where no node sent it; validated."""
+    node name -> its values): each row as the graph's node of ``namespace`` that takes it
+    declared it (the plant's mu is the truth: only ``NAMESPACE/plant``'s set gives it, not
+    that of a node of another name), ``base`` where no node sent it; validated."""
     merged = dict(base)
+    ns = namespace.rstrip("/")
     for node in ("learner", "controller", "plant"):
-        for name, values in node_params.items():
-            if name.rsplit("/", 1)[-1] == node:
-                merged.update({k: v for k, v in values.items()
-                               if k in SPECS and node in SPECS[k].takes})
+        values = node_params.get(f"{ns}/{node}", {})
+        merged.update({k: v for k, v in values.items() if k in SPECS and node in SPECS[k].takes})
     return validate(merged).as_dict()

@@ -109,6 +109,7 @@ class GraphNode(Node):
             except ParameterException as exc:
                 raise self.fatal(2, f"parameter '{spec.name}' is not accepted: it takes "
                                     f"{spec.accepts()} ({type(exc).__name__}: {exc})") from None
+        self.refuse_unknown_parameters()
         try:
             self.p = P.validate(values, self.node_name)
         except P.ParameterError as exc:
@@ -122,6 +123,9 @@ class GraphNode(Node):
         # streams with one publisher each: accepted and departed endpoint GIDs, the wall time
         # of the last message, streams watched by the watchdog while an old endpoint lingers
         self.known_publishers: dict[str, set] = {}
+        self.confirmed: set[str] = set()
+        self.identified: dict[str, set] = {}  # stream -> GIDs once identified as the graph's
+        self.withheld: set[str] = set()  # a replacement publisher not identified yet
         self.departed: dict[str, set] = {}
         self.last_message: dict[str, float] = {}
         self.suspects: dict = {}
@@ -135,6 +139,31 @@ class GraphNode(Node):
             self._param_pub = self.publisher(T.PARAMETERS)
             self._param_pub.publish(String(data=json.dumps(
                 {"node": self.get_fully_qualified_name(), "params": self.p.as_dict()})))
+
+    def refuse_unknown_parameters(self) -> None:
+        """A value given for a name that is neither a row of the parameter table nor one of
+        rclpy's own (a misspelt ``-p durration:=2.0``, say) stops the node, naming it and the
+        closest known names, as a parameter file with that name is refused."""
+        known = set(P.SPECS) | set(self._parameters)
+        unknown = sorted(n for n in self._parameter_overrides
+                         if n not in known and not n.startswith("qos_overrides."))
+        if unknown:
+            raise self.fatal(2, P.unknown_message(*unknown))
+
+    def graph_nodes(self) -> set[str]:
+        """The fully qualified names of the graph's nodes in this node's namespace (and any
+        ``wait_for`` names), the player (a played bag) among them: the only nodes whose
+        messages the graph takes."""
+        names = {"plant", "controller", "learner", "recorder", "player"}
+        names |= {n.strip() for n in getattr(self.p, "wait_for", "").split(",") if n.strip()}
+        return {self.peer_name(n) for n in names} | {self.fqn}
+
+    def publishers_of(self, topic: T.Topic) -> dict[bytes, str]:
+        """Endpoint GID -> fully qualified node name of every publisher of the row now ('' for
+        one whose node discovery has not identified yet)."""
+        return {bytes(i.endpoint_gid): "" if "_UNKNOWN_" in i.node_name else
+                f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                for i in self.get_publishers_info_by_topic(self.topic_name(topic))}
 
     def fatal(self, status: int, why: str) -> "NodeExit":
         """A NodeExit whose reason is already logged through the node's logger (console and
@@ -210,15 +239,20 @@ class GraphNode(Node):
         holder = {}
         single = topic.count in ("S+1", "S", "windows")  # a lock-step stream: one publisher
 
-        def matched(_info=None):
+        def matched(info=None):
             if single:
                 self.guarded(self.check_single_publisher)(topic, holder["sub"])
+            elif info is not None:
+                self.guarded(self.on_publishers)(topic, info)
             self._on_matched()
 
         if single:
-            last, name, inner = self.last_message, topic.name, callback
+            last, name, inner, withheld = self.last_message, topic.name, callback, self.withheld
 
             def callback(m):
+                if name in withheld:
+                    return self.reject(topic, "from a new publisher whose node is not "
+                                              "identified yet")
                 last[name] = time.monotonic()
                 inner(m)
         sub = self.create_subscription(msg.type_of(topic), topic.name, self.guarded(callback),
@@ -233,44 +267,75 @@ class GraphNode(Node):
     REPLACE_AFTER = 0.5
 
     def check_single_publisher(self, topic: T.Topic, sub) -> None:
-        """A lock-step stream has exactly one live publisher in the graph. A second one (a
-        duplicate node, a second graph in this ROS domain and namespace, a foreign node)
-        stops the node before any of its messages is taken (its matched event comes first),
-        unless the stream had begun and then been silent for REPLACE_AFTER seconds: then the
-        old publisher is lost (a killed node's endpoint lingers until its lease ends) and the
-        new one replaces it. Publishers are told apart by their endpoint GIDs."""
-        if sub.get_publisher_count() <= 1 and topic.name in self.known_publishers:
+        """A lock-step stream has exactly one live publisher, the graph's node the topic table
+        names (``topic.publisher`` in this namespace). A publisher of any other node (a foreign
+        node there before the graph or after it, a second graph in this ROS domain and
+        namespace), or a second one, stops the node before any of its messages is taken (its
+        matched event comes first), unless the stream had begun and then been silent for
+        REPLACE_AFTER seconds and the new publisher is the graph's node of that name: then the
+        old one is lost (a killed node's endpoint lingers until its lease ends) and the new one
+        replaces it. Publishers are told apart by their endpoint GIDs; one whose node is not
+        identified yet is watched (``suspects``) until it is, and ``confirmed`` holds the
+        streams whose publisher is identified as the graph's."""
+        if topic.name in self.confirmed and sub.get_publisher_count() <= 1:
             return
         name = self.topic_name(topic)
-        infos = {bytes(i.endpoint_gid): "(a node not identified yet)"
-                 if "_UNKNOWN_" in i.node_name else f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                 for i in self.get_publishers_info_by_topic(name)}
+        owner = self.peer_name(topic.publisher)
+        owners = {owner, self.peer_name("player")}  # a played bag stands in for the graph
+        infos = self.publishers_of(topic)
         departed = self.departed.setdefault(topic.name, set())
         live = {g: n for g, n in infos.items() if g not in departed}
         known = self.known_publishers.setdefault(topic.name, set())
+        foreign = sorted(n for n in live.values() if n and n not in owners)
+        if foreign and len(live) == 1:
+            self.intruded = True
+            raise self.fatal(4, f"a publisher of {name} that is not the graph's {owner} "
+                                f"appeared (node {foreign[0]}): a foreign node; stopping, so "
+                                f"that nothing it sends is applied or recorded (give each graph "
+                                f"its own ROS_DOMAIN_ID or --namespace)")
+        identified = self.identified.setdefault(topic.name, set())
+        # kept once identified: the node of a publisher that is ending turns unknown again
+        identified |= {g for g, n in live.items() if n in owners}
         if len(live) <= 1:
             known |= set(live)
+            if live and set(live) <= identified:
+                self.confirmed.add(topic.name)
+            elif live:  # a publisher discovery has not identified yet: watched until it is
+                self.confirmed.discard(topic.name)
+                self.suspects[topic.name] = (topic, sub)
+            # (none left: the publisher ended; what it sent last is still the accepted one's)
             if len(infos) > 1:
                 self.suspects[topic.name] = (topic, sub)  # watched while the old one lingers
             return
         last = self.last_message.get(topic.name)
         new = set(live) - known
-        if known and new and len(new) == 1 and last is not None and \
+        if not foreign and known and len(new) == 1 and last is not None and \
                 time.monotonic() - last >= self.REPLACE_AFTER:
+            (gid,) = new
+            self.suspects[topic.name] = (topic, sub)
+            if gid not in identified:
+                self.withheld.add(topic.name)  # nothing taken until it is identified
+                return
+            self.withheld.discard(topic.name)
             departed |= known
             known.clear()
-            known |= new
+            known.add(gid)
+            self.confirmed.add(topic.name)
             self.get_logger().warning(
-                f"{name}: {live[next(iter(new))]} replaces its lost publisher (silent for "
+                f"{name}: {live[gid]} replaces its lost publisher (silent for "
                 f"{time.monotonic() - last:.1f} s)")
-            self.suspects[topic.name] = (topic, sub)
             return
         self.intruded = True
         raise self.fatal(4, f"a second publisher of {name} appeared (publishers: "
-                            f"{', '.join(sorted(live.values()))}): a duplicate node, a second "
-                            f"graph in this ROS domain and namespace, or a foreign node; "
-                            f"stopping, so that nothing it sends is applied or recorded (give "
-                            f"each graph its own ROS_DOMAIN_ID or --namespace)")
+                            f"{', '.join(sorted(n or '(a node not identified yet)' for n in live.values()))}"
+                            f"): a duplicate node, a second graph in this ROS domain and "
+                            f"namespace, or a foreign node; stopping, so that nothing it sends "
+                            f"is applied or recorded (give each graph its own ROS_DOMAIN_ID or "
+                            f"--namespace)")
+
+    def on_publishers(self, topic: T.Topic, info) -> None:
+        """A publisher of a row that is not a lock-step stream matched or left (``info``:
+        rclpy's matched status, with the cumulative ``total_count``)."""
 
     def guarded(self, callback):
         """``callback`` with a NodeExit turned into the node's finish, and any other exception
@@ -350,8 +415,10 @@ class GraphNode(Node):
             self.on_resumed(gap)
         for topic, sub in list(self.suspects.values()):
             self.check_single_publisher(topic, sub)
-            if sub.get_publisher_count() <= 1:
+            if sub.get_publisher_count() <= 1 and topic.name in self.confirmed:
                 self.suspects.pop(topic.name, None)
+        if not self.started:
+            self.check_peers()  # what discovery identified since the last event
         if not self.started:
             if self.peers is not None and self.waited() > self.p.startup_timeout:
                 raise NodeExit(1, f"gave up after {self.p.startup_timeout:.0f} s waiting for "

@@ -306,3 +306,28 @@ def read_wrench_stamped(data) -> tuple:
     sec, nsec = r.stamp()
     frame = r.string()
     return sec, nsec, frame, r.f64s(3), r.f64s(3)
+
+
+def check(type_name: str, data) -> None:
+    """Decode ``data`` whole as the ROS type ``type_name`` of a per-sample stream (JointState,
+    WrenchStamped, Vector3Stamped, Clock, Float64MultiArray); CdrError names what is wrong.
+    The recorder writes only messages this accepts."""
+    r = _Reader(data, type_name.rsplit("/", 1)[-1])
+    if type_name == "sensor_msgs/msg/JointState":
+        read_joint_state(data)
+    elif type_name == "geometry_msgs/msg/WrenchStamped":
+        read_wrench_stamped(data)
+    elif type_name == "geometry_msgs/msg/Vector3Stamped":
+        r.stamp(), r.string(), r.f64s(3)
+    elif type_name == "rosgraph_msgs/msg/Clock":
+        r.stamp()
+    elif type_name == "std_msgs/msg/Float64MultiArray":
+        n = r.u32()
+        if n > 64:
+            raise CdrError(f"a Float64MultiArray of {n} dimensions (at most 64 read)")
+        for _ in range(n):
+            r.string(), r.u32(), r.u32()
+        r.u32()
+        r.f64_sequence(limit=1 << 16)
+    else:
+        raise CdrError(f"no decoder for {type_name}")

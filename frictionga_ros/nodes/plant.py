@@ -76,11 +76,18 @@ class PlantNode(base.GraphNode):
         self.peers_ready.add(m.data)
         self.check_peers()
 
+    def ready_peers(self) -> set[str]:
+        """The announced peers whose own node publishes on the ready topic: an announcement
+        is taken only from the node it names (one from a foreign node is not)."""
+        if not self.peers_ready:
+            return set()
+        return self.peers_ready & set(self.publishers_of(T.READY).values())
+
     def start(self) -> None:
         peers = [self.peer_name(n.strip()) for n in self.p.wait_for.split(",") if n.strip()]
         n = len(peers)
         self.peers = ([
-            (f"{', '.join(peers)} to be ready", lambda: self.peers_ready >= set(peers)),
+            (f"{', '.join(peers)} to be ready", lambda: self.ready_peers() >= set(peers)),
             (f"{n} subscribers of {self.topic_name(T.JOINT_STATES)}",
              lambda: self.pub_js.get_subscription_count() >= n),
             (f"{n} subscribers of {self.topic_name(T.CONTACT_WRENCH)}",

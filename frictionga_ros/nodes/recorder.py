@@ -99,6 +99,13 @@ class RecorderNode(base.GraphNode):
         self.finished: set[str] = set()
         self.node_status: dict[str, dict] = {}  # each node's latest diagnostics values
         self._expected_now: dict[str, int] | None = None  # expected_now(), until diagnostics
+        # what is recorded comes from the graph's own nodes only: messages whose publisher is
+        # not identified yet wait in ``held``; those of other nodes are dropped and counted
+        self.held: list[tuple[T.Topic, bytes, float]] = []
+        self.dropped: dict[str, int] = {}  # row -> messages not recorded: not the graph's
+        self.undecodable = 0
+        self.sources = {t.name: {"gids": set(), "foreign": set(), "total": 0}
+                        for t in self.VETTED}
 
     def start(self) -> None:
         self.subs = {t.name: self.subscription(t, (lambda data, t=t: self.on_message(t, data)),
@@ -145,7 +152,13 @@ class RecorderNode(base.GraphNode):
                 name, topic.type, typestore=store, serialization_format="cdr",
                 offered_qos_profiles=offered)
 
-    def on_message(self, row: T.Topic, data: bytes) -> None:
+    #: rows of several publishers or of one that is not a lock-step stream, each message
+    #: taken only while every publisher of the row is one of the graph's nodes
+    VETTED = (T.PARAMETERS, T.DIAGNOSTICS, T.ROBOT_DESCRIPTION)
+    #: wall seconds a message waits in ``held`` for discovery to identify its publisher
+    HOLD = 5.0
+
+    def on_message(self, row: T.Topic, data: bytes, since: float | None = None) -> None:
         if self.intruded:
             return  # a second publisher appeared: nothing more is recorded as the run's
         if self.writer is None:
@@ -155,6 +168,24 @@ class RecorderNode(base.GraphNode):
         topic = row.name
         if row is T.ROSOUT and not self.ours(data):
             return
+        if row.count in ("S+1", "S", "windows"):
+            if topic not in self.confirmed:  # its publisher's node not identified yet
+                return self.hold(row, data, since)
+            if self.held and since is None:  # what waited goes first (stamps in order)
+                self.release_held()
+            try:
+                cdr.check(row.type, data)
+            except cdr.CdrError as exc:
+                self.undecodable += 1
+                return self.reject(row, f"not recorded, it does not decode: {exc}")
+        elif topic in self.sources:
+            verdict = self.source_of(row)
+            if verdict == "unidentified":
+                return self.hold(row, data, since)
+            if verdict:
+                return self.drop(row, verdict)
+            if row is T.PARAMETERS and not self.parameters_of(data):
+                return
         if not row.stamped:
             ns = self.now_ns
         else:
@@ -177,15 +208,63 @@ class RecorderNode(base.GraphNode):
         elif row is T.TRUE_WRENCH:
             self.task_pending.append((T.TASK_FORCE, ns, self.normal_force(data)))
         if row.count not in ("S+1", "S", "windows"):  # parameters, description, diagnostics, log
-            if row is T.PARAMETERS:
-                self.parameters_of(data)
-            elif row is T.DIAGNOSTICS:
+            if row is T.DIAGNOSTICS:
                 self.diagnostics_of(data)
         else:
             self.began = True
             self.progress()
             if self.complete() and self.completed_at is None:
                 self.completed_at = time.monotonic()  # now the nodes' last words (tick)
+
+    def hold(self, row: T.Topic, data: bytes, since: float | None) -> None:
+        """Keep a message until discovery identifies its publisher's node (``tick`` hands it
+        back), at most HOLD wall seconds; then it is dropped as not the graph's."""
+        since = time.monotonic() if since is None else since
+        if time.monotonic() - since > self.HOLD or len(self.held) >= 4 * msg.DEPTH:
+            return self.drop(row, "its publisher's node was never identified")
+        self.held.append((row, bytes(data), since))
+
+    def source_of(self, row: T.Topic) -> str:
+        """'' when every publisher of ``row`` is a node of the graph (the robot description:
+        the plant), 'unidentified' while one is not identified yet, else what is wrong."""
+        src = self.sources[row.name]
+        infos = self.publishers_of(row)
+        src["gids"] |= set(infos)
+        allowed = ({self.peer_name("plant"), self.peer_name("player")}
+                   if row is T.ROBOT_DESCRIPTION else self.graph_nodes())
+        foreign = {n for n in infos.values() if n and n not in allowed}
+        src["foreign"] |= foreign
+        if foreign:
+            if row is T.PARAMETERS:  # the run's truth could be forged: stop
+                self.intruded = True
+                raise self.fatal(4, f"a node that is not the graph's publishes on "
+                                    f"{self.names[row.name]} (node {', '.join(sorted(foreign))})"
+                                    f": the run's parameters cannot be told from forged ones; "
+                                    f"stopping (give each graph its own ROS_DOMAIN_ID)")
+            return f"published by {', '.join(sorted(foreign))}, not a node of the graph"
+        if "" in infos.values():
+            return "unidentified"
+        if src["total"] > len(src["gids"]):
+            return "a publisher came and went before its node was identified"
+        return ""
+
+    def on_publishers(self, topic: T.Topic, info) -> None:
+        """Every publisher that ever matched a vetted row is counted (rclpy's cumulative
+        ``total_count``): one that came and went before it was seen leaves the row suspect."""
+        if topic.name in self.sources:
+            src = self.sources[topic.name]
+            src["total"] = max(src["total"], int(info.total_count))
+            src["gids"] |= set(self.publishers_of(topic))
+
+    def drop(self, row: T.Topic, why: str) -> None:
+        """A message that is not the graph's: not recorded, counted (a deviation), said."""
+        self.dropped[row.name] = self.dropped.get(row.name, 0) + 1
+        self.reject(row, f"not recorded, {why}")
+
+    def release_held(self) -> None:
+        held, self.held = self.held, []
+        for row, data, since in held:
+            self.on_message(row, data, since)
 
     def ours(self, data: bytes) -> bool:
         """A /rosout line of a node in the recorder's namespace."""
@@ -225,7 +304,7 @@ class RecorderNode(base.GraphNode):
                 if st.name in self.graph and self.began and self.completed_at is None and \
                         self.complete():  # a learner's last count may complete the bag
                     self.completed_at = time.monotonic()
-                if st.name.endswith(self.peer_name("plant")):
+                if st.name == self.graph[0]:  # the plant
                     self.plant_sample = int(next(kv.value for kv in st.values
                                                  if kv.key == "sample"))
         except Exception:  # noqa: BLE001 - someone else's diagnostics
@@ -289,19 +368,37 @@ class RecorderNode(base.GraphNode):
             values["lag_samples"] = max(0, self.plant_sample - self.current_sample())
         return level, message, values
 
-    def parameters_of(self, data: bytes) -> None:
-        """Keep a node's parameter set (the JSON of a parameters message)."""
+    def parameters_of(self, data: bytes) -> bool:
+        """Keep a node's parameter set (the JSON of a parameters message) if it is one of the
+        graph's nodes' and the first that node sent (a node publishes its set once; the same
+        set again is a restarted node); whether it is recorded. Two different sets for one
+        node stop the run: one of them is not that node's."""
         from rclpy.serialization import deserialize_message
         try:
             m = json.loads(deserialize_message(data, msg.String).data)
-            self.node_params[str(m["node"])] = dict(m["params"])
+            node, values = str(m["node"]), dict(m["params"])
         except (ValueError, KeyError, TypeError) as exc:
-            self.get_logger().warning(f"a parameters message that is not one: {exc}")
+            self.drop(T.PARAMETERS, f"a parameters message that is not one: {exc}")
+            return False
+        if node not in self.graph_nodes():
+            self.drop(T.PARAMETERS, f"a parameter set for {node}, not a node of the graph")
+            return False
+        if node == self.fqn and values != self.p.as_dict():
+            return False  # the recorder's own set is its own (a played bag has its recorder's)
+        if node in self.node_params:
+            if self.node_params[node] != values:
+                self.intruded = True
+                raise self.fatal(4, f"two different parameter sets for {node} on "
+                                    f"{self.names[T.PARAMETERS.name]}: one of them is not that "
+                                    f"node's; stopping")
+            return False
+        self.node_params[node] = values
+        return True
 
     def run_parameters(self) -> dict:
         """The run's parameters: each row as the node that takes it declared it (the plant's
         mu is the truth, not the recorder's), the recorder's own where no node sent it."""
-        return P.run_from_nodes(self.node_params, self.p.as_dict())
+        return P.run_from_nodes(self.node_params, self.p.as_dict(), self.get_namespace())
 
     #: what, in a node's diagnostics, makes a run deviate from the lock-step (and so not
     #: comparable with an undisturbed run): samples commanded with the fallback u, samples a
@@ -319,6 +416,14 @@ class RecorderNode(base.GraphNode):
                    if k in values and values[k].lstrip("-").isdigit() and int(values[k])}
             if dev:
                 out[name.split(": ", 1)[-1]] = dev
+        dropped = {self.names[k]: n for k, n in self.dropped.items() if n}
+        for name, src in self.sources.items():  # a publisher gone before it was identified
+            if src["total"] > len(src["gids"]):
+                dropped.setdefault(self.names[name], 0)
+        if dropped:
+            out["not_recorded"] = dropped  # topic -> messages that were not the graph's
+        if self.undecodable:
+            out.setdefault("recorder", {})["undecodable_messages"] = self.undecodable
         if self.complete() and set(self.graph) - self.finished:
             missing = sorted(n.split(": ", 1)[-1] for n in set(self.graph) - self.finished)
             out["unconfirmed"] = {"final_diagnostics_missing": len(missing)}
@@ -379,9 +484,21 @@ class RecorderNode(base.GraphNode):
                             f"checkpoint is kept: 'frictionga reindex {self.path}' makes it "
                             f"readable")
 
+    #: a run whose plant has not sent sample 0 this many times ``startup_timeout`` wall
+    #: seconds after the recorder was ready is given up (a plant that never starts)
+    FIRST_SAMPLE = 2.0
+
     def tick(self) -> None:
         if self.broken:
             return
+        if self.held:
+            self.release_held()
+        if self.status is None and not self.began and self.writer is not None and \
+                self.waited() > self.FIRST_SAMPLE * self.p.startup_timeout:
+            return self.finish(1, f"no sample came within "
+                                  f"{self.FIRST_SAMPLE * self.p.startup_timeout:.0f} s of the "
+                                  f"recorder being ready: the plant never started (or ended "
+                                  f"before sample 0); bag {self.path} closed INCOMPLETE")
         try:
             if self.writer is not None and (self.tf_pending or self.task_pending):
                 self.write_derived()
@@ -430,6 +547,11 @@ class RecorderNode(base.GraphNode):
                 self.writer.set_custom_data("frictionga.stopped", self.reason)
             self.writer.set_custom_data("frictionga.deviations",
                                         json.dumps(self.deviations(), sort_keys=True))
+            foreign = {self.names[k]: sorted(v["foreign"]) for k, v in self.sources.items()
+                       if v["foreign"]}
+            if foreign:  # who sent what was not recorded
+                self.writer.set_custom_data("frictionga.foreign_publishers",
+                                            json.dumps(foreign, sort_keys=True))
             self.writer.close()
             self.writer = None
 
