@@ -37,6 +37,11 @@ class Topic:
     source: str = "topic"  # "topic": recorded from its publisher; "bag": written by the recorder
 
     @property
+    def per_sample(self) -> bool:
+        """A lock-step stream: counted by samples or windows, one publisher (the row's)."""
+        return self.count in ("S+1", "S", "windows")
+
+    @property
     def default(self) -> str:
         """The fully qualified name under the root namespace, no remaps."""
         return self.name if self.name.startswith("/") else "/" + self.name
@@ -100,7 +105,7 @@ RECORDED = tuple(t for t in TABLE if t.recorded and t.source == "topic")
 #: what the recorder writes into the bag itself
 WRITTEN = tuple(t for t in TABLE if t.source == "bag")
 #: what a complete bag must hold, counted
-COUNTED = tuple(t for t in RECORDED if t.count in ("S+1", "S", "windows"))
+COUNTED = tuple(t for t in RECORDED if t.per_sample)
 #: what the recorder waits for a publisher of before it opens the bag
 REQUIRED = COUNTED + (PARAMETERS,)
 

@@ -123,6 +123,13 @@ def ros():
     dom.release()
 
 
+#: runs ``argv`` with writes limited to LIMIT bytes a file: a write beyond fails (EFBIG, as a
+#: full disk fails with ENOSPC: an OSError from the same write calls), SIGXFSZ ignored
+FSIZE = ("import os, resource, signal, sys; signal.signal(signal.SIGXFSZ, signal.SIG_IGN); "
+         "n = int(sys.argv[1]); resource.setrlimit(resource.RLIMIT_FSIZE, (n, n)); "
+         "os.execv(sys.argv[2], sys.argv[2:])")
+
+
 def wait_for(pred, timeout, what):
     """Poll ``pred`` until it holds; AssertionError naming ``what`` after ``timeout`` s."""
     deadline = time.monotonic() + timeout

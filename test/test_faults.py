@@ -17,7 +17,7 @@ from frictionga_ros.analysis import runner
 from frictionga_ros.core.plant import SafetyStop
 from benchmarks.procs import Procs, node_argv, start_graph
 
-from conftest import ROOT, case, node_logs, run_case_env, statuses, wait_for
+from conftest import FSIZE, ROOT, case, node_logs, run_case_env, statuses, wait_for
 
 RUN_CASE = str(ROOT / "scripts" / "run_case.sh")
 
@@ -95,11 +95,6 @@ def test_a_node_killed_mid_run(tmp_path, victim):
             assert re.search(r"within [\d.]+ s", logs[n]), every
 
 
-#: runs ``argv`` with writes limited to LIMIT bytes a file: a write beyond fails (EFBIG, as a
-#: full disk fails with ENOSPC: an OSError from the same write calls), SIGXFSZ ignored
-_FSIZE = ("import os, resource, signal, sys; signal.signal(signal.SIGXFSZ, signal.SIG_IGN); "
-          "n = int(sys.argv[1]); resource.setrlimit(resource.RLIMIT_FSIZE, (n, n)); "
-          "os.execv(sys.argv[2], sys.argv[2:])")
 
 
 def test_a_bag_whose_writes_fail_mid_run_is_one_clear_error_and_reindexes(tmp_path):
@@ -111,7 +106,7 @@ def test_a_bag_whose_writes_fail_mid_run_is_one_clear_error_and_reindexes(tmp_pa
     bag = tmp_path / "bag"
     args = ("duration:=4.0", "wait_for:=learner,controller,recorder")
     with Procs(tmp_path) as procs:
-        procs.start("recorder", [sys.executable, "-c", _FSIZE, str(1_000_000)]
+        procs.start("recorder", [sys.executable, "-c", FSIZE, str(1_000_000)]
                     + node_argv("recorder", cfg, *args, f"path:={bag}"))
         for n in ("learner", "controller", "plant"):
             procs.start(n, node_argv(n, cfg, *args))

@@ -16,7 +16,8 @@ import pytest
 import yaml
 
 from benchmarks.procs import Domain, Procs, node_argv
-from conftest import ROOT, differing, node_logs, run_case, run_case_env, statuses
+from conftest import (FSIZE, ROOT, differing, node_logs, run_case, run_case_env, statuses,
+                      wait_for)
 
 RUN_CASE = str(ROOT / "scripts" / "run_case.sh")
 
@@ -218,19 +219,18 @@ def test_a_foreign_node_does_not_replace_a_paused_learner(tmp_path):
     from frictionga_ros.core import params as P
     cfg = P.config_dir() / "case1.yaml"
     args = ("duration:=30.0", "wait_for:=learner,controller,recorder")
-    u = {"raw": None}
     from frictionga_ros.nodes import messages as msg
+    u = {"raw": msg.encode_wrench(0, 0.002, 50.0, 0.0).hex()}
     with Procs(tmp_path) as procs:
         procs.start("recorder", node_argv("recorder", cfg, *args, f"path:={tmp_path / 'bag'}"))
         for n in ("learner", "controller", "plant"):
             procs.start(n, node_argv(n, cfg, *args))
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and "sample 0 " not in procs.log("plant"):
-            time.sleep(0.05)
-        time.sleep(1.0)
+        wait_for(lambda: "sample 0 " in procs.log("plant"), 120, "sample 0")
         procs.signal("learner", signal.SIGSTOP)
-        time.sleep(1.0)  # silent for longer than REPLACE_AFTER
-        u["raw"] = msg.encode_wrench(0, 0.002, 50.0, 0.0).hex()
+        # a second of silence, longer than REPLACE_AFTER, so that the forger is judged as a
+        # replacement; had the stream not begun or the forger come sooner, it is a second
+        # publisher: status 4 either way, whatever the machine's speed
+        time.sleep(1.0)
         procs.start("forger", forger("friction_compensation", u, period=0.002))
         status = procs.wait(60, ["controller"])
         procs.signal("learner", signal.SIGCONT)
@@ -365,18 +365,13 @@ def test_a_seed_that_is_not_a_number_is_named(tmp_path):
 
 # 8. clear errors, nothing left behind -----------------------------------------------------------
 
-_FSIZE = ("import os, resource, signal, sys; signal.signal(signal.SIGXFSZ, signal.SIG_IGN); "
-          "n = int(sys.argv[1]); resource.setrlimit(resource.RLIMIT_FSIZE, (n, n)); "
-          "os.execv(sys.argv[2], sys.argv[2:])")
-
-
 def test_reindex_on_a_full_disk_is_one_line_and_leaves_nothing_behind(tmp_path, case1_run):
     from benchmarks.procs import executable
     bag = tmp_path / "bag"
     shutil.copytree(case1_run / "bag", bag)
     (bag / "metadata.yaml").unlink()  # as a killed recorder leaves it
     before = {p.name: p.read_bytes() for p in bag.iterdir()}
-    proc = subprocess.run([sys.executable, "-c", _FSIZE, "200000", executable("frictionga"),
+    proc = subprocess.run([sys.executable, "-c", FSIZE, "200000", executable("frictionga"),
                            "reindex", str(bag)], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2, proc.stdout + proc.stderr
     lines = proc.stderr.strip().splitlines()

@@ -158,6 +158,14 @@ class GraphNode(Node):
         names |= {n.strip() for n in getattr(self.p, "wait_for", "").split(",") if n.strip()}
         return {self.peer_name(n) for n in names} | {self.fqn}
 
+    def owners(self, topic: T.Topic) -> set[str]:
+        """The nodes whose messages on ``topic`` the graph takes: the row's publisher in this
+        namespace and the player there (a played bag stands in for the graph); for a row
+        every node publishes, every node of the graph."""
+        if topic.publisher not in {"plant", "controller", "learner", "recorder"}:
+            return self.graph_nodes()
+        return {self.peer_name(topic.publisher), self.peer_name("player")}
+
     def publishers_of(self, topic: T.Topic) -> dict[bytes, str]:
         """Endpoint GID -> fully qualified node name of every publisher of the row now ('' for
         one whose node discovery has not identified yet)."""
@@ -237,7 +245,7 @@ class GraphNode(Node):
         """A subscription to a row of the topic table, with its type and QoS; each match with
         a publisher re-checks the node's peers."""
         holder = {}
-        single = topic.count in ("S+1", "S", "windows")  # a lock-step stream: one publisher
+        single = topic.per_sample  # a lock-step stream: one publisher
 
         def matched(info=None):
             if single:
@@ -281,7 +289,7 @@ class GraphNode(Node):
             return
         name = self.topic_name(topic)
         owner = self.peer_name(topic.publisher)
-        owners = {owner, self.peer_name("player")}  # a played bag stands in for the graph
+        owners = self.owners(topic)
         infos = self.publishers_of(topic)
         departed = self.departed.setdefault(topic.name, set())
         live = {g: n for g, n in infos.items() if g not in departed}

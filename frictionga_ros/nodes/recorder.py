@@ -168,7 +168,7 @@ class RecorderNode(base.GraphNode):
         topic = row.name
         if row is T.ROSOUT and not self.ours(data):
             return
-        if row.count in ("S+1", "S", "windows"):
+        if row.per_sample:
             if topic not in self.confirmed:  # its publisher's node not identified yet
                 return self.hold(row, data, since)
             if self.held and since is None:  # what waited goes first (stamps in order)
@@ -207,7 +207,7 @@ class RecorderNode(base.GraphNode):
             self.task_pending.append((T.TASK_POSITION, ns, self.joint_positions(data)))
         elif row is T.TRUE_WRENCH:
             self.task_pending.append((T.TASK_FORCE, ns, self.normal_force(data)))
-        if row.count not in ("S+1", "S", "windows"):  # parameters, description, diagnostics, log
+        if not row.per_sample:  # parameters, description, diagnostics, log
             if row is T.DIAGNOSTICS:
                 self.diagnostics_of(data)
         else:
@@ -230,8 +230,7 @@ class RecorderNode(base.GraphNode):
         src = self.sources[row.name]
         infos = self.publishers_of(row)
         src["gids"] |= set(infos)
-        allowed = ({self.peer_name("plant"), self.peer_name("player")}
-                   if row is T.ROBOT_DESCRIPTION else self.graph_nodes())
+        allowed = self.owners(row)
         foreign = {n for n in infos.values() if n and n not in allowed}
         src["foreign"] |= foreign
         if foreign:
