@@ -101,10 +101,10 @@ class RecorderNode(base.GraphNode):
         self._expected_now: dict[str, int] | None = None  # expected_now(), until diagnostics
         # what is recorded comes from the graph's own nodes only: messages whose publisher is
         # not identified yet wait in ``held``; those of other nodes are dropped and counted
-        self.held: list[tuple[T.Topic, bytes, float]] = []
+        self.held: dict[str, list[tuple[T.Topic, bytes, float]]] = {}  # row -> in order
         self.dropped: dict[str, int] = {}  # row -> messages not recorded: not the graph's
         self.undecodable = 0
-        self.sources = {t.name: {"gids": set(), "foreign": set(), "total": 0}
+        self.sources = {t.name: {"gids": set(), "graph": set(), "foreign": set(), "total": 0}
                         for t in self.VETTED}
 
     def start(self) -> None:
@@ -171,8 +171,8 @@ class RecorderNode(base.GraphNode):
         if row.per_sample:
             if topic not in self.confirmed:  # its publisher's node not identified yet
                 return self.hold(row, data, since)
-            if self.held and since is None:  # what waited goes first (stamps in order)
-                self.release_held()
+            if since is None and self.held.get(topic):  # what waited goes first (in order)
+                self.release_held(topic)
             try:
                 cdr.check(row.type, data)
             except cdr.CdrError as exc:
@@ -220,9 +220,10 @@ class RecorderNode(base.GraphNode):
         """Keep a message until discovery identifies its publisher's node (``tick`` hands it
         back), at most HOLD wall seconds; then it is dropped as not the graph's."""
         since = time.monotonic() if since is None else since
-        if time.monotonic() - since > self.HOLD or len(self.held) >= 4 * msg.DEPTH:
+        held = self.held.setdefault(row.name, [])
+        if time.monotonic() - since > self.HOLD or len(held) >= 4 * msg.DEPTH:
             return self.drop(row, "its publisher's node was never identified")
-        self.held.append((row, bytes(data), since))
+        held.append((row, bytes(data), since))
 
     def source_of(self, row: T.Topic) -> str:
         """'' when every publisher of ``row`` is a node of the graph (the robot description:
@@ -233,6 +234,8 @@ class RecorderNode(base.GraphNode):
         allowed = self.owners(row)
         foreign = {n for n in infos.values() if n and n not in allowed}
         src["foreign"] |= foreign
+        # kept once identified: the node of a publisher that is ending turns unknown again
+        src["graph"] |= {g for g, n in infos.items() if n in allowed}
         if foreign:
             if row is T.PARAMETERS:  # the run's truth could be forged: stop
                 self.intruded = True
@@ -241,7 +244,7 @@ class RecorderNode(base.GraphNode):
                                     f": the run's parameters cannot be told from forged ones; "
                                     f"stopping (give each graph its own ROS_DOMAIN_ID)")
             return f"published by {', '.join(sorted(foreign))}, not a node of the graph"
-        if "" in infos.values():
+        if any(not n and g not in src["graph"] for g, n in infos.items()):
             return "unidentified"
         if src["total"] > len(src["gids"]):
             return "a publisher came and went before its node was identified"
@@ -260,10 +263,11 @@ class RecorderNode(base.GraphNode):
         self.dropped[row.name] = self.dropped.get(row.name, 0) + 1
         self.reject(row, f"not recorded, {why}")
 
-    def release_held(self) -> None:
-        held, self.held = self.held, []
-        for row, data, since in held:
-            self.on_message(row, data, since)
+    def release_held(self, row: str | None = None) -> None:
+        """Hand back what waits in ``held``, of one row or of all, in order."""
+        for name in [row] if row is not None else list(self.held):
+            for row_, data, since in self.held.pop(name, []):
+                self.on_message(row_, data, since)
 
     def ours(self, data: bytes) -> bool:
         """A /rosout line of a node in the recorder's namespace."""
