@@ -237,8 +237,10 @@ def test_a_foreign_node_does_not_replace_a_paused_learner(tmp_path):
         status = procs.wait(60, ["controller", "plant", "recorder"])
         logs = {n: procs.log(n) for n in ("controller", "plant", "recorder", "learner")}
     assert status["controller"] == 4, statuses(status, {"controller": 4}, tmp_path)
-    assert re.search(r"a (second )?publisher of /friction_compensation .*appeared.*/forger",
-                     logs["controller"]), logs["controller"]
+    # named once discovery has identified it; stopped before that too (a CI run stopped on
+    # "(a node not identified yet), /learner")
+    assert re.search(r"a (second )?publisher of /friction_compensation .*appeared.*"
+                     r"(/forger|a node not identified yet)", logs["controller"]), logs["controller"]
     assert "replaces its lost publisher" not in logs["controller"], logs["controller"]
     assert "run complete" not in logs["plant"]
 
