@@ -10,7 +10,7 @@ import numpy as np
 from frictionga_ros.analysis import runner
 from frictionga_ros.core import params as P
 from frictionga_ros.core.controller import Controller
-from frictionga_ros.core.plant import make_plant
+from frictionga_ros.core.registry import make_plant
 
 VARIANTS = ((0.002, 0.002), (0.002, 0.2), (0.005, 0.5), (0.02, 1.0))
 
@@ -119,7 +119,7 @@ def _timed(p) -> float:
 
 def checks() -> None:
     """The figures of docs/mujoco.md's table "What was measured" (the tests bound them)."""
-    from frictionga_ros.core.learner import make_learner
+    from frictionga_ros.core.registry import make_learner
     for engine in ("native", "mujoco"):
         r = runner.run(P.load_case("case1", {"engine": engine, "friction_model": "none",
                                              "compensation": "none", "duration": 10.0}))

@@ -1,5 +1,5 @@
 """``python -m benchmarks recorder``: the recorder's per-sample work, its own CDR codings
-(frictionga_ros.nodes.cdr) beside rclpy's deserialization and rosbags' serialization of the
+(frictionga_ros.cdr) beside rclpy's deserialization and rosbags' serialization of the
 same messages, in microseconds per call."""
 from __future__ import annotations
 
@@ -18,7 +18,8 @@ def main(args) -> int:
     from rclpy.serialization import deserialize_message, serialize_message
     from rosbags.typesys import Stores, get_typestore
     from frictionga_ros.core import description, params as P
-    from frictionga_ros.nodes import cdr, messages as msg
+    from frictionga_ros import cdr
+    from frictionga_ros.nodes import messages as msg
     p = P.load_case("case1")
     js = serialize_message(msg.joint_state(5, p.dt, (0.1, -1.0), (0.3, 0.4), (1.0, 2.0)))
     wrench = serialize_message(msg.wrench(5, p.dt, 0.1, -10.0))

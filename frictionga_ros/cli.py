@@ -120,6 +120,13 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("params", help="list every parameter, its default and range").set_defaults(
         func=cmd_params)
 
+    run_help = ("run one case through the node graph (recorder, learner, controller, plant as "
+                "processes), then the report from its bag: frictionga run [--namespace NS] CASE "
+                "OUTDIR [SEED] [-- ros-args for every node]; 'frictionga run --help' says more")
+    rn = sub.add_parser("run", help=run_help, add_help=False)
+    rn.add_argument("args", nargs=argparse.REMAINDER, metavar="CASE OUTDIR [SEED]")
+    rn.set_defaults(func=None)  # main() hands `run` to the launcher before parsing
+
     rep = sub.add_parser("report", help="figures and summary of a recorded run, from its bag alone")
     rep.add_argument("bag", help="rosbag2 folder written by the recorder")
     rep.add_argument("--out", required=True, help="output folder for figures/ and summary files")
@@ -230,6 +237,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["run"]:  # its own parser (its options, its --help)
+        from . import launcher
+        return launcher.main(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)

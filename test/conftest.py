@@ -1,16 +1,61 @@
 import os
 import subprocess
 import sys
+import sysconfig
 import time
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))  # benchmarks/ (procs) lives in the source tree, not the package
 
 from frictionga_ros.core import params as P
-from benchmarks.procs import Domain
+from frictionga_ros.procs import Domain
+
+
+#: fixtures that start the graph or rclpy: a test that uses one is a graph test
+GRAPH_FIXTURES = {"case1_run", "ros"}
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if GRAPH_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.graph)
+
+
+def _started_by_the_project() -> bool:
+    """Whether the process being started is the project's (the nearest caller outside the
+    standard library is in this checkout), not a library's own helper (glfw, imported with
+    mujoco, asks a subprocess for its version)."""
+    stdlib = sysconfig.get_paths()["stdlib"]
+    frame = sys._getframe(2)
+    while frame is not None:
+        name = frame.f_code.co_filename
+        if not name.startswith(stdlib) and not name.startswith("<"):
+            return name.startswith(str(ROOT)) and "site-packages" not in name
+        frame = frame.f_back
+    return False
+
+
+@pytest.fixture(autouse=True)
+def _graph_marker_is_right(request, monkeypatch):
+    """A test not marked ``graph`` whose code starts a process fails at once, naming the
+    marker: ``-m "not graph"`` then runs only tests that start none."""
+    if request.node.get_closest_marker("graph"):
+        return
+    import multiprocessing.process
+    popen_init, process_start = subprocess.Popen.__init__, multiprocessing.process.BaseProcess.start
+
+    def refuse(real):
+        def call(*a, **k):
+            if _started_by_the_project():
+                raise AssertionError(f"{request.node.nodeid} starts a process: mark it "
+                                     f"@pytest.mark.graph")
+            return real(*a, **k)
+        return call
+
+    monkeypatch.setattr(subprocess.Popen, "__init__", refuse(popen_init))
+    monkeypatch.setattr(multiprocessing.process.BaseProcess, "start", refuse(process_start))
 
 
 def run_case_env() -> dict:

@@ -9,7 +9,7 @@ import yaml
 
 from frictionga_ros.core import params as P
 from frictionga_ros.cli import main
-from benchmarks.procs import Procs, node_argv, start_graph
+from frictionga_ros.procs import Procs, node_argv, start_graph
 from conftest import statuses, wait_for
 
 
@@ -59,6 +59,7 @@ def test_player_republishes_a_recorded_run(ros, case1_run, tmp_path):
         [list(m.data) for t, m in want if t == "/learner/best"]
 
 
+@pytest.mark.graph
 def test_sigint_to_the_recorder_leaves_a_readable_bag(tmp_path):
     from mcap.reader import make_reader
     cfg = P.config_dir() / "case1.yaml"
@@ -150,7 +151,7 @@ def test_a_plain_subscriber_gets_every_joint_state_at_the_recorded_pace_without_
     import json
     import os
     import sys
-    from benchmarks.procs import executable
+    from frictionga_ros.procs import executable
     env = {k: v for k, v in os.environ.items()
            if k not in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")}
     listener = Path(__file__).resolve().parent.parent / "benchmarks" / "listener.py"
@@ -175,7 +176,7 @@ def _play(case1_run, tmp_path, want, *params, stop_after=False, timeout=90):
     oldest: 3,790 and 3,941 of 4,001 in 2 of 4 runs here; see the player's docstring.)"""
     import json
     import sys
-    from benchmarks.procs import executable
+    from frictionga_ros.procs import executable
     listener = Path(__file__).resolve().parent.parent / "benchmarks" / "listener.py"
     with Procs(tmp_path) as procs:
         procs.start("listener", [sys.executable, str(listener), "/joint_states", str(want),
@@ -211,7 +212,7 @@ def test_a_bag_re_recorded_from_its_playback_reports_the_original_numbers(case1_
     it does with the graph) into a recorder of its own, then `frictionga
     report` on the new bag: every number of summary.json equal to the original run's."""
     import json
-    from benchmarks.procs import executable
+    from frictionga_ros.procs import executable
     from conftest import differing
     bag = tmp_path / "again"
     with Procs(tmp_path / "logs") as procs:

@@ -4,7 +4,7 @@ import math
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from frictionga_ros.nodes import cdr
+from frictionga_ros import cdr
 
 floats = st.floats(allow_nan=False, allow_infinity=False, width=64)
 names = st.text(alphabet="abcdefghij_/0123456789", max_size=9)

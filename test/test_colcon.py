@@ -6,12 +6,15 @@ import subprocess
 import sys
 from pathlib import Path
 
-from benchmarks.procs import Domain
+import pytest
+
+from frictionga_ros.procs import Domain
 
 ROOT = Path(__file__).resolve().parent.parent
 NODES = ("plant", "controller", "learner", "recorder", "player", "frictionga")
 
 
+@pytest.mark.graph
 def test_colcon_build_installs_the_ros2_run_layout(tmp_path):
     (tmp_path / "src").mkdir()
     (tmp_path / "src" / "frictionga_ros").symlink_to(ROOT)

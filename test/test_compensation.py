@@ -118,6 +118,7 @@ def test_the_papers_learner_under_the_papers_law_is_unchanged_by_the_law_paramet
     {"learner": "rls", "compensation_law": "smooth", "compensation_blend": 0.8,
      "compensation_cap": 8.0, "compensation_slew": 2000.0},
     {"learner": "adaptive", "compensation_law": "blend", "compensation_blend": 0.3}])
+@pytest.mark.graph
 def test_each_law_through_the_graph_equals_the_in_process_run(tmp_path, over):
     out = tmp_path / "run"
     sets = [a for k, v in over.items() for a in ("-p", f"{k}:={v}")]

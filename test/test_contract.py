@@ -16,6 +16,7 @@ CORE = sorted(p.stem for p in (ROOT / "frictionga_ros" / "core").glob("*.py")
 FORBIDDEN = ("rclpy", "rosbags", "mcap", "matplotlib", "subprocess")
 
 
+@pytest.mark.graph
 @pytest.mark.parametrize("module", CORE)
 def test_a_core_module_imports_no_ros_bags_plots_or_processes(module):
     code = (f"import sys; import frictionga_ros.core.{module}; "

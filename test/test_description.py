@@ -23,7 +23,7 @@ def rotate(q, v):
 def compose(chain, frames):
     """Position and rotation of ``frames[-1]`` in ``frames[0]`` along (parent, child, t, q)."""
     by_child = {c: (p, np.array(t), q) for p, c, t, q in chain}
-    pos, rot = np.zeros(3), None
+    pos = np.zeros(3)
     for child in reversed(frames[1:]):
         parent, t, q = by_child[child]
         pos = rotate(q, pos) + t

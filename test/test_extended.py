@@ -38,6 +38,7 @@ def test_bad_model_settings_are_refused_by_name(name, value):
         case(learner="rls_extended", **{name: value})
 
 
+@pytest.mark.graph
 def test_rls_extended_through_the_graph_equals_the_in_process_run(tmp_path):
     out = tmp_path / "ext"
     proc = run_case(["case5", out, "0", "--", "-p", "learner:=rls_extended", "-p",

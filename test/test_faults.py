@@ -15,7 +15,7 @@ import yaml
 from frictionga_ros.core import params as P
 from frictionga_ros.analysis import runner
 from frictionga_ros.core.plant import SafetyStop
-from benchmarks.procs import Procs, node_argv, start_graph
+from frictionga_ros.procs import Procs, node_argv, start_graph
 
 from conftest import FSIZE, ROOT, case, node_logs, run_case_env, statuses, wait_for
 
@@ -46,6 +46,7 @@ def plant_log(out):
     return f.read_text() if f.exists() else ""
 
 
+@pytest.mark.graph
 @pytest.mark.parametrize("victim", ["plant", "controller", "learner", "recorder"])
 def test_a_node_killed_mid_run(tmp_path, victim):
     out = tmp_path / "run"
@@ -97,6 +98,7 @@ def test_a_node_killed_mid_run(tmp_path, victim):
 
 
 
+@pytest.mark.graph
 def test_a_bag_whose_writes_fail_mid_run_is_one_clear_error_and_reindexes(tmp_path):
     """The recorder's disk full mid-run (simulated: a 1 MB file size limit on the recorder
     process): the recorder stops with one line naming the bag, the error and the way out
@@ -122,6 +124,7 @@ def test_a_bag_whose_writes_fail_mid_run_is_one_clear_error_and_reindexes(tmp_pa
     check_reindexed(bag, tmp_path / "rep", samples=2000)
 
 
+@pytest.mark.graph
 def test_a_restarted_learner_takes_over_again(tmp_path):
     cfg = P.config_dir() / "case1.yaml"
     args = ("duration:=15.0", "progress_period:=0.5", "real_time_factor:=1.0")
@@ -150,6 +153,7 @@ def test_torque_limit_saturates_and_counts():
     assert np.nanmax(np.abs(r.trace["tau1"])) <= 8.0 and np.nanmax(np.abs(r.trace["tau2"])) <= 8.0
 
 
+@pytest.mark.graph
 def test_the_graph_stops_on_the_normal_force_limit(tmp_path):
     out = tmp_path / "run"
     proc = start_run(out, "-p", "mu_max:=100.0", "-p", "sigma_max:=100.0")
@@ -167,6 +171,7 @@ def test_the_graph_stops_on_the_normal_force_limit(tmp_path):
     assert not any(alive(int(p)) for p in pids(out).values())
 
 
+@pytest.mark.graph
 def test_two_graphs_at_once_each_equal_their_library_run(tmp_path):
     runs = [("case2", "1"), ("case4", "2")]
     procs = [subprocess.Popen([RUN_CASE, name, str(tmp_path / name), seed, "--", "-p",
@@ -207,6 +212,7 @@ def check_reindexed(bag, rep, samples=4000):
     assert s["complete"] is False and s["mu"] == 0.5 and 0 < s["samples"] < samples
 
 
+@pytest.mark.graph
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_every_node_exits_cleanly_on_a_signal_mid_run(tmp_path, sig):
     cfg = P.config_dir() / "case1.yaml"
@@ -226,6 +232,7 @@ def test_every_node_exits_cleanly_on_a_signal_mid_run(tmp_path, sig):
     assert (tmp_path / "bag" / "metadata.yaml").is_file()
 
 
+@pytest.mark.graph
 @pytest.mark.parametrize("victim", ["controller", "plant", "learner", "recorder"])
 def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_path, victim):
     """SIGSTOP for 3 s mid-run, then SIGCONT. The controller and the plant: the lock-step waits
@@ -276,6 +283,7 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_
         assert dev["controller"]["degraded_samples"] > 0, dev
 
 
+@pytest.mark.graph
 def test_the_hang_guard_ends_a_process_whose_executor_stops_running():
     """base.arm_hang_guard: a process that does not re-arm it in time (a hung executor: the
     CI run whose nodes never ended) exits with status 1 and every thread's stack on stderr.
@@ -289,6 +297,7 @@ def test_the_hang_guard_ends_a_process_whose_executor_stops_running():
     assert "time.sleep(30)" in proc.stderr or 'File "<string>", line 1' in proc.stderr
 
 
+@pytest.mark.graph
 def test_the_way_out_ends_a_process_stuck_in_c_with_the_gil_held_with_the_run_status():
     """nodes._exit.ExitLater, the way out's bound (base.WayOut): a C thread that ends the
     process with the status set last, even while the main thread is stuck in C holding the
@@ -304,6 +313,7 @@ def test_the_way_out_ends_a_process_stuck_in_c_with_the_gil_held_with_the_run_st
     assert "python timer" not in proc.stdout  # the GIL was held throughout
 
 
+@pytest.mark.graph
 @pytest.mark.parametrize("closed", [False, True])
 def test_a_hung_way_out_ends_with_the_runs_status_once_the_files_are_closed(closed):
     """base.WayOut (EXIT_GRACE shortened to 2 s): a complete run (status 0) whose way out
@@ -322,6 +332,7 @@ def test_a_hung_way_out_ends_with_the_runs_status_once_the_files_are_closed(clos
     assert ("nothing of the run is lost" in last) == closed, last
 
 
+@pytest.mark.graph
 @pytest.mark.parametrize("sig", [signal.SIGHUP, signal.SIGINT])
 def test_a_signal_to_run_case_stops_every_node_and_closes_the_bag(tmp_path, sig):
     """SIGHUP (a lost terminal) or SIGINT to run_case.sh itself mid-run: it says so, exits
@@ -340,7 +351,7 @@ def test_a_signal_to_run_case_stops_every_node_and_closes_the_bag(tmp_path, sig)
             proc.kill()
             proc.communicate(timeout=30)
     assert proc.returncode == 128 + sig
-    assert f"run_case: stopped by {signal.Signals(sig).name}; stopping every node" in stderr
+    assert f"frictionga run: stopped by {signal.Signals(sig).name}; stopping every node" in stderr
     assert "Traceback" not in stderr
     assert not any(alive(int(p)) for p in pids(out).values())
     meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())

@@ -100,7 +100,6 @@ def test_the_bag_carries_the_robot_its_tf_diagnostics_and_log(case1_run):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
     from urdf_parser_py.urdf import URDF
-    from frictionga_ros.core.model import forward_kinematics, robot_record
     (mcap_file,) = (case1_run / "bag").glob("*.mcap")
     got = {t: [] for t in ("/robot_description", "/tf_static", "/tf", "/diagnostics",
                            "/rosout", "/joint_states", "/ground_truth/task_position",
@@ -117,7 +116,6 @@ def test_the_bag_carries_the_robot_its_tf_diagnostics_and_log(case1_run):
         ("world", "base_link"), ("world", "surface"), ("link2", "end_effector")}
     assert len(got["/tf"]) == 5001 == len(got["/joint_states"])
     p = P.load_case("case1", {"seed": 0})
-    rec = robot_record(p)
     for tf, js in list(zip(got["/tf"], got["/joint_states"]))[::997]:
         a, b = tf.transforms[0].header.stamp, js.header.stamp
         assert (a.sec, a.nanosec) == (b.sec, b.nanosec)
@@ -146,10 +144,11 @@ def test_the_bag_carries_the_robot_its_tf_diagnostics_and_log(case1_run):
     assert {m.name for m in got["/rosout"]} <= {"plant", "controller", "learner", "recorder"}
 
 
+@pytest.mark.graph
 def test_two_graphs_in_one_domain_under_two_namespaces_each_equal_to_the_library(tmp_path):
     """scripts/run_case.sh --namespace /a and --namespace /b at once in one ROS domain, with
     different seeds: each graph's result is its own in-process run's, bit for bit."""
-    from benchmarks.procs import Domain
+    from frictionga_ros.procs import Domain
     dom = Domain()
     env = dom.env(dict(os.environ))
     runs = {}
@@ -183,6 +182,7 @@ def test_two_graphs_in_one_domain_under_two_namespaces_each_equal_to_the_library
             "0 commands rejected", "")
 
 
+@pytest.mark.graph
 def test_a_remapped_graph_records_and_reports_the_remapped_names(tmp_path):
     """Every node with the same remap (-r joint_states:=arm/joint_states): the recorder
     resolves it as rclpy does, records /arm/joint_states, and the report reads the run."""

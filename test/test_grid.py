@@ -15,7 +15,7 @@ from frictionga_ros.analysis import batch, grid as G, runner
 from frictionga_ros.cli import main
 from frictionga_ros.core import params as P
 
-from benchmarks.procs import DaskCluster
+from frictionga_ros.procs import DaskCluster
 from conftest import case, wait_for
 
 FRICTIONGA = [sys.executable, "-m", "frictionga_ros.cli"]
@@ -32,6 +32,7 @@ def stored(out) -> list[str]:
     return [json.dumps(r, sort_keys=True) for r in sorted(rows, key=lambda r: r["run_id"])]
 
 
+@pytest.mark.graph
 def test_a_grid_is_the_product_and_each_row_equals_its_own_run(tmp_path, capsys):
     out = tmp_path / "g"
     assert main(["sweep", "grid", "--out", str(out), *SMALL, "--set", "learner=ga,rls",
@@ -75,6 +76,7 @@ def test_tasks_group_what_one_batch_can_take():
         assert len({(p.learner, p.population) for p in ps}) == 1
 
 
+@pytest.mark.graph
 def test_a_stopped_run_is_stored_and_the_sweep_goes_on(tmp_path):
     """With max_normal_force 20 N, the run with mu = 0.1 crosses it (measured: at sample 15);
     it is stored as stopped with NaN metrics, and the runs of its batch (mu = 1, 2) are the
@@ -101,6 +103,7 @@ def _sweep_cmd(out, *extra):
                          "--no-progress", *extra]
 
 
+@pytest.mark.graph
 def test_a_sweep_killed_mid_way_resumes_to_every_run_exactly_once(tmp_path):
     """SIGKILL to the sweep (driver and workers) once some tasks are stored, then the same
     command: the store holds each run once and equals an uninterrupted sweep's."""
@@ -129,6 +132,7 @@ def test_a_sweep_killed_mid_way_resumes_to_every_run_exactly_once(tmp_path):
     assert len(stored(out)) == 200
 
 
+@pytest.mark.graph
 def test_ctrl_c_stops_a_sweep_with_a_message_and_the_same_command_resumes_it(tmp_path):
     out = tmp_path / "interrupted"
     proc = subprocess.Popen(_sweep_cmd(out, "--workers", "2"), stdout=subprocess.PIPE,
@@ -185,6 +189,7 @@ def test_bad_input_is_one_error_naming_it_and_nothing_is_written(tmp_path, capsy
     assert not out.exists()
 
 
+@pytest.mark.graph
 def test_another_grid_in_the_same_folder_is_refused_and_nothing_changes(tmp_path, capsys):
     out = tmp_path / "g"
     assert main(["sweep", "grid", "--out", str(out), "--set", "population=10",
@@ -205,6 +210,7 @@ def cluster(tmp_path):
         yield c
 
 
+@pytest.mark.graph
 def test_a_sweep_on_a_dask_cluster_equals_the_local_one_even_when_a_worker_dies(
         tmp_path, cluster):
     address = cluster.address
@@ -232,6 +238,7 @@ def test_a_sweep_on_a_dask_cluster_equals_the_local_one_even_when_a_worker_dies(
     assert stored(killed) == stored(local) and len(stored(killed)) == 200
 
 
+@pytest.mark.graph
 def test_the_plants_study_aggregates_each_plant_against_its_static_fit(tmp_path):
     """frictionga sweep plants' grid and tables on a few short runs (0.4 s each): the native
     plant's fit is its truth, LuGre's and MuJoCo's are fitted, and the markdown has a row per

@@ -8,9 +8,10 @@ import subprocess
 import sys
 import time
 
+import pytest
 import yaml
 
-from benchmarks.procs import Domain
+from frictionga_ros.procs import Domain
 from conftest import ROOT, run_case_env
 
 RUN_CASE = str(ROOT / "scripts" / "run_case.sh")
@@ -82,6 +83,7 @@ def assert_no_complete_bag(tmp_path):
         assert custom.get("frictionga.stopped")
 
 
+@pytest.mark.graph
 def test_a_duplicate_learner_stops_the_run(tmp_path):
     learner = [str(ROOT / ".venv" / "bin" / "learner") if (ROOT / ".venv/bin/learner").exists()
                else "learner", "--ros-args", "--params-file", str(ROOT / "config/case1.yaml"),
@@ -97,6 +99,7 @@ def test_a_duplicate_learner_stops_the_run(tmp_path):
     assert_no_complete_bag(tmp_path)
 
 
+@pytest.mark.graph
 def test_a_foreign_node_commanding_the_plant_stops_the_run_before_a_command_is_applied(
         tmp_path):
     rc, err, outs = run_with(tmp_path, [[sys.executable, "-c", FOREIGN, "60"]])
@@ -114,6 +117,7 @@ def test_a_foreign_node_commanding_the_plant_stops_the_run_before_a_command_is_a
     assert "run complete" not in plant
 
 
+@pytest.mark.graph
 def test_two_graphs_in_one_domain_and_namespace_stop_with_a_clear_error(tmp_path):
     dom = Domain()
     env = dom.env(run_case_env())
@@ -166,6 +170,7 @@ def _udp_addresses(pid: int) -> set[str]:
     return out
 
 
+@pytest.mark.graph
 def test_run_case_binds_fast_dds_to_the_loopback_and_leaves_nothing_in_dev_shm(tmp_path):
     import time
     shm_before = set(os.listdir("/dev/shm"))

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from benchmarks.procs import Domain, Procs, node_argv
+from frictionga_ros.procs import Domain, Procs, node_argv
 from conftest import (FSIZE, ROOT, differing, node_logs, run_case, run_case_env, statuses,
                       wait_for)
 
@@ -124,6 +124,7 @@ def every_message_decodes(bag) -> dict[str, int]:
     {"node": "/zz/plant", "params": {"mu": 0.9, "sigma": 3.0}},  # another namespace's plant
     {"node": "/plant", "params": {"l1": 0.55}},  # the graph's plant itself
 ])
+@pytest.mark.graph
 def test_a_forged_parameter_set_there_before_the_graph_stops_the_run(tmp_path, forged):
     proc, _ = run_beside(tmp_path, [forger("frictionga/parameters", json.dumps(forged))],
                          "-p", "duration:=4.0")
@@ -136,6 +137,7 @@ def test_a_forged_parameter_set_there_before_the_graph_stops_the_run(tmp_path, f
     assert_no_complete_bag(out)
 
 
+@pytest.mark.graph
 def test_a_forged_parameter_set_sent_mid_run_stops_the_run(tmp_path):
     forged = {"node": "/plant", "params": {"mu": 0.9, "sigma": 3.0}}
     proc, _ = run_beside(tmp_path, [forger("frictionga/parameters", json.dumps(forged))],
@@ -160,6 +162,7 @@ def test_the_run_parameters_are_the_graph_plants_own():
 
 # 2. forged diagnostics ----------------------------------------------------------------------
 
+@pytest.mark.graph
 def test_forged_diagnostics_are_not_recorded_and_make_the_run_not_comparable(tmp_path):
     status = {"name": "frictionga_ros: /controller",
               "values": {"state": "finished", "degraded_samples": "0"}}
@@ -188,6 +191,7 @@ def test_forged_diagnostics_are_not_recorded_and_make_the_run_not_comparable(tmp
 
 # 3. foreign publishers of the per-sample streams ---------------------------------------------
 
+@pytest.mark.graph
 def test_a_foreign_joint_states_publisher_there_first_gets_nothing_into_the_bag(tmp_path):
     garbage = {"raw": (b"\x00\x01\x00\x00" + bytes(range(56))).hex()}  # 60 bytes, no JointState
     proc, _ = run_beside(tmp_path, [forger("joint_states", garbage, period=0.01)],
@@ -212,6 +216,7 @@ def test_a_foreign_joint_states_publisher_there_first_gets_nothing_into_the_bag(
         assert counts.get("/tf", 0) == len(stamps), counts
 
 
+@pytest.mark.graph
 def test_a_foreign_node_does_not_replace_a_paused_learner(tmp_path):
     """The learner SIGSTOPped mid-run (its endpoints linger), then a foreign node publishes
     u = 50 N on /friction_compensation: the controller stops on it rather than take it as
@@ -246,7 +251,7 @@ def test_a_foreign_node_does_not_replace_a_paused_learner(tmp_path):
 
 
 def test_the_recorder_writes_only_what_decodes():
-    from frictionga_ros.nodes import cdr
+    from frictionga_ros import cdr
     from frictionga_ros.nodes import messages as msg
     good = {"sensor_msgs/msg/JointState": msg.encode_joint_state(3, 0.002, (0.1, 0.2),
                                                                  (0.0, 0.0), (1.0, 2.0)),
@@ -318,6 +323,7 @@ def test_a_grid_beyond_its_size_limit_is_refused_before_it_takes_memory(tmp_path
 
 # 5. a plant that never starts -----------------------------------------------------------------
 
+@pytest.mark.graph
 def test_the_recorder_gives_up_when_the_plant_dies_before_sample_0(tmp_path):
     from frictionga_ros.core import params as P
     cfg = P.config_dir() / "case1.yaml"
@@ -343,15 +349,16 @@ def test_the_recorder_gives_up_when_the_plant_dies_before_sample_0(tmp_path):
 
 # 6. misspelt parameters --------------------------------------------------------------------
 
+@pytest.mark.graph
 def test_a_misspelt_parameter_on_the_command_line_is_refused(tmp_path):
     proc = run_case(["case1", tmp_path / "run", "0", "--", "-p", "durration:=2.0"])
     assert proc.returncode == 2, proc.stderr
-    assert proc.stderr.strip() == ("run_case: unknown parameter 'durration' (did you mean "
+    assert proc.stderr.strip() == ("frictionga run: unknown parameter 'durration' (did you mean "
                                    "duration?): not a parameter of the graph ('frictionga "
                                    "params' lists them)"), proc.stderr
     assert not (tmp_path / "run").exists()  # refused before any node started
     # a node started by hand (ros2 run) refuses it too
-    from benchmarks.procs import executable
+    from frictionga_ros.procs import executable
     node = subprocess.run([executable("plant"), "--ros-args", "-p", "durration:=2.0"],
                           capture_output=True, text=True, timeout=60, env=Domain().env())
     assert node.returncode == 2, node.stdout + node.stderr
@@ -359,16 +366,17 @@ def test_a_misspelt_parameter_on_the_command_line_is_refused(tmp_path):
     assert "Traceback" not in node.stderr
 
 
+@pytest.mark.graph
 def test_a_seed_that_is_not_a_number_is_named(tmp_path):
     proc = run_case(["case1", tmp_path / "run", "abc"])
     assert proc.returncode == 2
-    assert proc.stderr.strip() == "run_case: SEED 'abc' is not a whole number", proc.stderr
+    assert proc.stderr.strip() == "frictionga run: SEED 'abc' is not a whole number", proc.stderr
 
 
 # 8. clear errors, nothing left behind -----------------------------------------------------------
 
 def test_reindex_on_a_full_disk_is_one_line_and_leaves_nothing_behind(tmp_path, case1_run):
-    from benchmarks.procs import executable
+    from frictionga_ros.procs import executable
     bag = tmp_path / "bag"
     shutil.copytree(case1_run / "bag", bag)
     (bag / "metadata.yaml").unlink()  # as a killed recorder leaves it
@@ -383,6 +391,7 @@ def test_reindex_on_a_full_disk_is_one_line_and_leaves_nothing_behind(tmp_path, 
     assert {p.name: p.read_bytes() for p in bag.iterdir()} == before
 
 
+@pytest.mark.graph
 def test_run_case_removes_its_domain_lock(tmp_path):
     proc = run_case(["case1", tmp_path / "run", "0", "--", "-p", "duration:=0.5"])
     assert proc.returncode == 0, proc.stderr

@@ -9,7 +9,7 @@ import pytest
 from frictionga_ros.core import params as P
 from frictionga_ros.analysis import runner
 from frictionga_ros.cli import main
-from frictionga_ros.core.learner import make_learner
+from frictionga_ros.core.registry import make_learner
 from frictionga_ros.core.plant import Plant
 
 from conftest import case, node_logs, run_case
@@ -112,6 +112,7 @@ def _same(a, b):
                for x, y in zip(a, b)) and len(a) == len(b)
 
 
+@pytest.mark.graph
 @pytest.mark.parametrize("learner", ["ga_regression", "rls", "adaptive"])
 def test_graph_equals_in_process_bit_for_bit_for_each_learner(learner, tmp_path):
     """scripts/run_case.sh with the learner (a short run: 20 x 10 samples), against runner."""

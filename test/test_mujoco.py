@@ -42,7 +42,7 @@ def test_the_end_effector_stays_on_the_plane():
     p = case(engine="mujoco", population=20, generations=20)
     plant = MujocoPlant(p)
     from frictionga_ros.core.controller import Controller
-    from frictionga_ros.core.learner import make_learner
+    from frictionga_ros.core.registry import make_learner
     ctl, learner = Controller(p), make_learner(p)
     x2 = []
     for k in range(p.samples):
@@ -67,6 +67,7 @@ def test_the_mujoco_run_is_deterministic_and_the_papers_ga_finds_mu():
     assert np.median(found) < 0.1, found
 
 
+@pytest.mark.graph
 def test_the_graph_on_mujoco_equals_the_in_process_run_bit_for_bit(tmp_path):
     """scripts/run_case.sh with -p engine:=mujoco (the plant node's only change) against
     runner.run: every number of the summary from the bag equal (static_fit included), and
@@ -127,6 +128,7 @@ def test_the_compiled_sample_measures_the_contact_as_mujocos_own_functions_do():
     assert contacts > 1400
 
 
+@pytest.mark.graph
 @pytest.mark.parametrize("engine", ["native", "mujoco"])
 def test_the_kernels_run_as_python_with_numba_disabled_and_give_the_same_numbers(engine):
     """NUMBA_DISABLE_JIT=1 (for a debugger, _jit.py): every kernel, and the MuJoCo plant's C

@@ -6,7 +6,7 @@ import subprocess
 import pytest
 
 from frictionga_ros.nodes import messages as msg
-from benchmarks.procs import Domain, executable
+from frictionga_ros.procs import Domain, executable
 
 DT = 0.002
 NAN = float("nan")
@@ -112,6 +112,7 @@ def run_node(node, *args, timeout=60):
     ("recorder", ["-p", "dt:=0.0"], "parameter 'dt' = 0.0 is not accepted"),
     ("plant", ["--params-file", "/nonexistent/case9.yaml"], "case9.yaml"),
 ])
+@pytest.mark.graph
 def test_bad_parameters_stop_the_node_with_a_clear_error(node, args, words):
     proc = run_node(node, *args)
     assert proc.returncode == 2, proc.stderr
@@ -119,6 +120,7 @@ def test_bad_parameters_stop_the_node_with_a_clear_error(node, args, words):
     assert "Traceback" not in proc.stderr + proc.stdout
 
 
+@pytest.mark.graph
 @pytest.mark.parametrize("value", ["abc", "0", "99"])
 def test_a_bad_real_time_priority_stops_the_node_with_a_clear_error(value):
     """FRICTIONGA_SCHED_FIFO (base.real_time_scheduling) out of 1-98: exit 2, one line."""
@@ -130,6 +132,7 @@ def test_a_bad_real_time_priority_stops_the_node_with_a_clear_error(value):
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.graph
 def test_a_node_without_peers_gives_up_and_says_what_it_waited_for():
     proc = run_node("controller", "-p", "startup_timeout:=1.0")
     assert proc.returncode == 1
@@ -172,7 +175,7 @@ def test_learner_and_controller_never_receive_the_plants_friction_or_noise(ros, 
     does, although the case file (case 2) sets mu, sigma and every noise amplitude."""
     from rcl_interfaces.srv import GetParameters, ListParameters
     from rclpy.node import Node
-    from benchmarks.procs import Procs, node_argv
+    from frictionga_ros.procs import Procs, node_argv
     from frictionga_ros.core import params as P
     hidden = {"mu", "sigma", "friction_model", "stribeck_c1", "stribeck_c2", "stribeck_c3",
               "position_variation", "position_wavelength", "noise_x1", "noise_x1dot",

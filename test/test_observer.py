@@ -45,6 +45,7 @@ def test_a_bad_observer_cutoff_is_refused_by_name(value):
         case(learner="dob", observer_cutoff=value)
 
 
+@pytest.mark.graph
 @pytest.mark.parametrize("learner", ["dob", "rls_dob"])
 def test_the_observer_through_the_graph_equals_the_in_process_run(tmp_path, learner):
     out = tmp_path / learner

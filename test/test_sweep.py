@@ -32,6 +32,7 @@ def test_batch_engine_equals_the_object_loop_bit_for_bit(name, over):
         assert np.array_equal(traces[0][name], run.trace[name]), name
 
 
+@pytest.mark.graph
 def test_reduced_sweep_structure_and_entries_equal_separate_sim_runs(tmp_path, capsys):
     argv = ["sweep", "table-iv", "--out", str(tmp_path), "--runs", "1", "--mu", "0.2", "--mu",
             "0.7", "--workers", "2"]

@@ -19,8 +19,9 @@ import os
 import shutil
 from pathlib import Path
 
-from .report import BagError
 from .. import topics as T
+from ..bagfile import BagError
+from ..cdr import string_data
 from ..core import params as P
 
 
@@ -149,7 +150,6 @@ def _reindex(bag: Path, tmp: Path, force: bool) -> dict:
 def _parameters(data: bytes, out: dict) -> None:
     """A /frictionga/parameters message (CDR of std_msgs/String with the node's JSON); one
     that does not parse is left out (the report then says what is missing)."""
-    from ..nodes.cdr import string_data
     try:
         m = json.loads(string_data(data))
         out[str(m["node"])] = dict(m["params"])

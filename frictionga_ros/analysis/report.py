@@ -14,15 +14,12 @@ from pathlib import Path
 import numpy as np
 
 from . import summary as S
+from ..bagfile import BagError, metadata
 from .. import topics as T
 from ..core import params as P
 from ..core.model import robot_record
 from ..core.params import ParameterError, validate
 from ..core.truth import desired_path, sample_index, task_path
-
-
-class BagError(ParameterError):
-    """A path that is not a complete bag of this graph; the message says what is missing."""
 
 
 @dataclass
@@ -50,15 +47,6 @@ def _sample(msg, dt: float) -> int:
         return sample_index(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, dt)
     except ValueError as exc:
         raise BagError(f"a ground-truth message's stamp names no sample: {exc}") from None
-
-
-def metadata(path: Path) -> dict:
-    """The rosbag2_bagfile_information of a bag folder's metadata.yaml."""
-    import yaml
-    try:
-        return yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
-        raise BagError(f"{path}/metadata.yaml is not rosbag2 metadata ({exc})") from None
 
 
 def read(path: str | Path, incomplete: bool = False) -> Recording:

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core import params as P
-from .sweep import PAPER_TABLE_IV
+from .paper import PAPER_TABLE_IV
 
 CASES = [
     ("no_compensation", "Fig. 5: without compensation, considerable deviation from the position "

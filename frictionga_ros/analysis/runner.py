@@ -16,9 +16,9 @@ import numpy as np
 
 from . import summary
 from ..core.controller import Controller
-from ..core.learner import Fixed, make_learner
+from ..core.learner import Fixed
 from ..core.model import robot_record
-from ..core.plant import make_plant
+from ..core.registry import make_learner, make_plant
 from ..core.truth import desired_path, sample_times, task_path
 
 TRACE_FIELDS = ("t", "x1", "x1d", "x1d_dot", "v", "f_n", "f_t", "f_n_measured", "u", "mu_e", "sigma_e",

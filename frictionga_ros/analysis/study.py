@@ -20,7 +20,7 @@ import numpy as np
 
 from ..core import params as P
 from . import grid as G
-from .sweep import MUS, PAPER_TABLE_IV
+from .paper import MUS, PAPER_TABLE_IV
 
 POPULATIONS = (10, 20, 50, 100)
 MUTATIONS = (0.001, 0.002, 0.005, 0.01, 0.02)
@@ -137,7 +137,7 @@ def markdown(study: dict, figure: str) -> str:
         f"Δσ {paper_ds:.3f}"
         + (f", {best['ds_median'] / paper_ds:.0f} times less: no setting of the paper's own "
            f"GA in this grid comes near it." if best["ds_median"] > 2 * paper_ds else
-           f", within a factor of 2 of this setting's."), "",
+           ", within a factor of 2 of this setting's."), "",
         "## The learners over Table IV's pairs", "",
         f"`frictionga sweep ga-study` part 2: every learner on Table IV's 10 friction pairs x "
         f"seeds 1-5 ({ln['runs']} runs in {ln['wall_s']:.0f} s). Δ over the last 10 "

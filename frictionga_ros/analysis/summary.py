@@ -7,7 +7,7 @@ best-fit individual of each generation), delta_mu, delta_sigma (Table IV: mean o
 1..S, the forces that follow a controller command), wall_s, params, static_fit ({mu, sigma,
 rms, samples}: the best fit of eq 12 to the plant's true friction over the run),
 delta_mu_fit, delta_sigma_fit (Table IV's deviation from that fit instead of the truth),
-versions ({package: version} of what computed the run: :data:`VERSIONED`) and the tracking
+versions ({package: version} of what computed the run: :data:`frictionga_ros.bagfile.VERSIONED`) and the tracking
 measures of :func:`tracking` (``tracking``: {name: value}).
 """
 from __future__ import annotations
@@ -19,28 +19,9 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from ..bagfile import VERSIONED, versions  # noqa: F401 - part of the schema's API
+
 TABLE_IV_GENERATIONS = 10
-
-#: the packages whose versions a summary records: what its numbers depend on
-VERSIONED = ("frictionga_ros", "numpy", "numba", "llvmlite", "mujoco", "rclpy")
-
-
-def versions() -> dict[str, str]:
-    """{package: installed version} of :data:`VERSIONED` in this environment ("" if absent;
-    rclpy from its PyPI wheel ros-jazzy-rclpy or a ROS install's rclpy)."""
-    from importlib import metadata
-    out = {}
-    for name in VERSIONED:
-        found = ""
-        for dist in ((name, "ros-jazzy-rclpy") if name == "rclpy" else (name,)):
-            try:
-                found = metadata.version(dist)
-                break
-            except metadata.PackageNotFoundError:
-                continue
-        out[name] = found
-    return out
-
 
 def deviation(history: Iterable[dict], true_mu: float, true_sigma: float) -> tuple[float, float]:
     """(Delta mu, Delta sigma) of Table IV over the last ten generations (41-50 of 50)."""

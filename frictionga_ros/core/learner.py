@@ -6,7 +6,7 @@ current (mu_e, sigma_e) under the compensation law (core/compensation.py; the pa
 u = mu_e |f_n(k)| sgn(x1dot(k)) + sigma_e x1dot(k)); once per
 window of N samples (a GA generation, 0.2 s) it reports an estimate, the paper's "best-fit
 value"; after the learning period of N * N_gen samples (eq 20) it holds its last estimate.
-The parameter ``learner`` picks one (:func:`make_learner`):
+The parameter ``learner`` picks one (:func:`frictionga_ros.core.registry.make_learner`):
 
 - ``ga`` (:class:`PaperGA`): the paper's, as printed: one candidate per sample, judged on the
   next sample by eqs 16-19;
@@ -264,25 +264,3 @@ class Fixed(EstimatingLearner):
 
     def close_window(self, gen: int) -> Best:
         return None
-
-
-def make_learner(p, rng: np.random.Generator | None = None) -> FrictionLearner:
-    """The learner the parameter ``learner`` names."""
-    if p.learner == "ga":
-        return PaperGA(p, rng)
-    if p.learner == "rls":
-        from .regression import RLS
-        return RLS(p)
-    if p.learner == "ga_regression":
-        from .regression import RegressionGA
-        return RegressionGA(p, rng)
-    if p.learner == "adaptive":
-        from .adaptive import Adaptive
-        return Adaptive(p)
-    if p.learner == "rls_extended":
-        from .regression import ExtendedRLS
-        return ExtendedRLS(p)
-    if p.learner in ("dob", "rls_dob"):
-        from .observer import ResidualObserver
-        return ResidualObserver(p, static=p.learner == "rls_dob")
-    raise ValueError(f"unknown learner {p.learner!r}")

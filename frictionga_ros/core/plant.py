@@ -327,11 +327,3 @@ class Plant:
         self.x1, self.v, self.f_t, self.f_n, self.z = x1, v, f_t, f_n, z
         self._seen = tuple(state[4:])
         self.k += 1
-
-
-def make_plant(p):
-    """The plant of ``p.engine``: this module's Plant (native) or mujoco_plant.MujocoPlant."""
-    if getattr(p, "engine", "native") == "mujoco":
-        from .mujoco_plant import MujocoPlant
-        return MujocoPlant(p)
-    return Plant(p)

@@ -1,4 +1,4 @@
-"""learner: the on-line friction learner (core: frictionga_ros.core.learner.make_learner; the
+"""learner: the on-line friction learner (core: frictionga_ros.core.registry.make_learner; the
 parameter ``learner`` picks the paper's GA or one of the others).
 
 For each sample k it takes the measured joint state and normal force stamped k, hands them to
@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 
-from ..core import learner as core
+from ..core.registry import make_learner
 from . import base
 from . import messages as msg
 from .. import topics as T
@@ -31,7 +31,7 @@ class LearnerNode(base.LockStepNode):
 
     def __init__(self):
         super().__init__()
-        self.learner = core.make_learner(self.p)
+        self.learner = make_learner(self.p)
         self.pub_u = self.publisher(T.COMPENSATION)
         self.pub_cand = self.publisher(T.CANDIDATE)
         self.pub_best = self.publisher(T.BEST)

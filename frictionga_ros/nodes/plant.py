@@ -12,6 +12,7 @@ from std_msgs.msg import String
 
 from ..core import description
 from ..core import plant as core
+from ..core.registry import make_plant
 from . import base
 from . import messages as msg
 from .. import topics as T
@@ -49,7 +50,7 @@ class PlantNode(base.GraphNode):
 
     def __init__(self):
         super().__init__()
-        self.plant = core.make_plant(self.p)
+        self.plant = make_plant(self.p)
         self.pub_js = self.publisher(T.JOINT_STATES)
         self.pub_wrench = self.publisher(T.CONTACT_WRENCH)
         self.pub_clock = self.publisher(T.CLOCK)

@@ -30,6 +30,7 @@ from rclpy.duration import Duration
 from . import base
 from . import messages as msg
 from .. import topics as T
+from ..bagfile import BagError, custom_data, metadata
 
 
 class PlayerNode(base.GraphNode):
@@ -40,7 +41,6 @@ class PlayerNode(base.GraphNode):
     def __init__(self):
         super().__init__()
         from rosbags.highlevel import AnyReader
-        from ..analysis.report import BagError, metadata
         path = Path(self.p.bag)
         if not self.p.bag:
             raise base.NodeExit(2, "parameter 'bag' is empty: name the bag folder to play")
@@ -92,9 +92,7 @@ class PlayerNode(base.GraphNode):
 
     @staticmethod
     def custom_data(path: Path) -> dict:
-        from ..analysis.report import metadata
-        custom = metadata(path).get("custom_data") or {}
-        return custom if isinstance(custom, dict) else {}
+        return custom_data(path)
 
     def start(self) -> None:
         # wait_for_all_topics: every played topic matched before the first message (a

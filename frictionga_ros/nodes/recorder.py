@@ -36,7 +36,8 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from . import base
-from . import cdr
+from .. import cdr
+from ..bagfile import versions
 from . import messages as msg
 from .. import topics as T
 from ..core import description
@@ -138,7 +139,6 @@ class RecorderNode(base.GraphNode):
         self.writer.set_custom_data("frictionga.topics", json.dumps(
             {t.name: self.names[t.name] for t in T.RECORDED + T.WRITTEN}))
         self.writer.set_custom_data("frictionga.namespace", self.get_namespace())
-        from ..analysis.summary import versions
         self.writer.set_custom_data("frictionga.versions", json.dumps(versions()))
         self.writer.open()
         self.store = store

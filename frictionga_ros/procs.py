@@ -1,18 +1,37 @@
-"""Starting node processes without launch: a private ROS domain, logs, timeouts, cleanup.
-
-Used by the benchmarks and the tests (scripts/run_case.sh does the same in bash, with the
-same domain locks, so runs of either kind never share a domain). :func:`start_graph` is the
-graph's start-up sequence, written once for both.
+"""Node processes without ROS 2 launch: a private ROS domain (a lock file per domain id, so
+that runs on one machine never share one), the transport profile, the graph's start order,
+logs, cleanup (no process left behind), and a local Dask cluster for the sweeps' tests. Used
+by ``frictionga run`` (:mod:`frictionga_ros.launcher`), the tests and the benchmarks. No ROS
+import: the nodes are processes.
 """
 from __future__ import annotations
 
 import fcntl
 import os
 import random
+import shutil
 import signal
+import socket
 import subprocess
+import sys
 import time
 from pathlib import Path
+
+from .core import params as P
+
+#: ROS domain ids the lock files hand out (1..200; 0 is ROS's default, left to the user)
+DOMAINS = range(1, 201)
+LOCK = "/tmp/frictionga-domain-{}.lock"
+#: the lock-step graph's nodes in start order (the plant last: it waits for the others)
+GRAPH = ("recorder", "learner", "controller", "plant")
+
+
+class LaunchError(Exception):
+    """The run cannot start or did not finish; ``status`` is the launcher's exit status."""
+
+    def __init__(self, status: int, why: str):
+        super().__init__(why)
+        self.status = status
 
 
 class Domain:
@@ -20,8 +39,8 @@ class Domain:
 
     def __init__(self):
         self.fd = None
-        for d in random.sample(range(1, 201), 200):
-            path = f"/tmp/frictionga-domain-{d}.lock"
+        for d in random.sample(DOMAINS, len(DOMAINS)):
+            path = LOCK.format(d)
             fd = os.open(path, os.O_CREAT | os.O_RDWR, 0o666)
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -33,7 +52,7 @@ class Domain:
                 continue
             self.fd, self.id, self.path = fd, d, path
             return
-        raise RuntimeError("no free ROS domain id")
+        raise LaunchError(1, "no free ROS domain id")
 
     def env(self, base: dict | None = None) -> dict:
         env = dict(os.environ if base is None else base)
@@ -52,14 +71,36 @@ class Domain:
             self.fd = None
 
 
-class Procs:
-    """Processes started in one domain; all of them are ended on exit of the with-block."""
+def loopback_env(env: dict) -> dict:
+    """Fast DDS on the loopback interface only, without shared memory
+    (config/fastdds_loopback.xml: nothing bound on other interfaces, nothing left in /dev/shm
+    by a killed node), with discovery range SUBNET so that rmw_fastrtps keeps the profile's
+    transports (LOCALHOST adds sockets on 0.0.0.0, measured). A profile file of the user's
+    own (FASTRTPS_DEFAULT_PROFILES_FILE) is honoured, with range LOCALHOST."""
+    env = dict(env)
+    if env.get("FASTRTPS_DEFAULT_PROFILES_FILE"):
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    else:
+        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(P.config_dir() / "fastdds_loopback.xml")
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SUBNET"
+    return env
 
-    def __init__(self, logdir: str | Path, env: dict | None = None):
+
+def exit_status(returncode: int) -> int:
+    """A process's exit status as a shell reports it (128 + N when signal N ended it)."""
+    return 128 - returncode if returncode < 0 else returncode
+
+
+class Procs:
+    """Processes started in one ROS domain, each logging to ``logdir/NAME.log``; all of
+    them are ended on exit of the with-block. ``env`` with ROS_DOMAIN_ID set and
+    ``own_domain=False`` runs them in that domain; else in a free one of this machine."""
+
+    def __init__(self, logdir: str | Path, env: dict | None = None, own_domain: bool = True):
         self.logdir = Path(logdir)
         self.logdir.mkdir(parents=True, exist_ok=True)
-        self.domain = Domain()
-        self.env = self.domain.env(env)
+        self.domain = Domain() if own_domain else None
+        self.env = self.domain.env(env) if self.domain else dict(env or os.environ)
         self.procs: dict[str, subprocess.Popen] = {}
 
     def __enter__(self) -> "Procs":
@@ -67,18 +108,25 @@ class Procs:
 
     def __exit__(self, *exc) -> None:
         self.stop_all()
-        self.domain.release()
+        if self.domain:
+            self.domain.release()
 
     def start(self, name: str, argv: list[str]) -> subprocess.Popen:
-        log = open(self.logdir / f"{name}.log", "wb")
-        p = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, env=self.env,
-                             stdin=subprocess.DEVNULL, start_new_session=True)
-        log.close()
+        """``argv`` as a process of its own session (``signal`` reaches its children too),
+        stdout and stderr to its log; its pid appended to ``logdir/pids``."""
+        with open(self.logdir / f"{name}.log", "wb") as log:
+            p = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, env=self.env,
+                                 stdin=subprocess.DEVNULL, start_new_session=True)
+        with open(self.logdir / "pids", "a") as pids:
+            pids.write(f"{name} {p.pid}\n")
         self.procs[name] = p
         return p
 
     def log(self, name: str) -> str:
         return (self.logdir / f"{name}.log").read_text(errors="replace")
+
+    def running(self) -> list[str]:
+        return [n for n, p in self.procs.items() if p.poll() is None]
 
     def wait(self, timeout: float, names: list[str] | None = None) -> dict[str, int | None]:
         """Exit statuses once all (or ``names``) ended, or None for those still running at
@@ -94,9 +142,14 @@ class Procs:
     def signal(self, name: str, sig: int) -> None:
         p = self.procs[name]
         if p.poll() is None:
-            os.killpg(p.pid, sig)
+            try:
+                os.killpg(p.pid, sig)
+            except ProcessLookupError:
+                pass
 
     def stop_all(self, grace: float = 3.0) -> None:
+        """SIGTERM to every process (each node closes what it wrote), SIGKILL to those still
+        running ``grace`` s later."""
         for name in self.procs:
             self.signal(name, signal.SIGTERM)
         deadline = time.monotonic() + grace
@@ -105,16 +158,14 @@ class Procs:
                 p.wait(max(0.01, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 pass
-        for p in self.procs.values():
+        for name, p in self.procs.items():
             if p.poll() is None:
-                os.killpg(p.pid, signal.SIGKILL)
+                self.signal(name, signal.SIGKILL)
                 p.wait(5)
 
 
 def executable(name: str) -> str:
     """A console script of this package: beside the running interpreter, else on PATH."""
-    import shutil
-    import sys
     here = Path(sys.executable).parent / name
     found = str(here) if here.exists() else shutil.which(name)
     if found is None:
@@ -122,25 +173,34 @@ def executable(name: str) -> str:
     return found
 
 
-def node_argv(node: str, params_file: str | Path, *args: str) -> list[str]:
-    """argv of a node executable with a params file and ``-p name:=value`` items."""
+def node_argv(node: str, params_file: str | Path, *args: str,
+              ros_args: tuple[str, ...] | list[str] = ()) -> list[str]:
+    """argv of a node executable with a params file, ``-p name:=value`` for each of
+    ``args`` and then ``ros_args`` as they are (``-r __ns:=/a``, ``-p x:=1``)."""
     argv = [executable(node), "--ros-args", "--params-file", str(params_file)]
     for a in args:
         argv += ["-p", a]
-    return argv
+    return argv + list(ros_args)
+
+
+def yaml_string(text: str) -> str:
+    """``text`` as a single-quoted YAML scalar (a '#' or ':' in a path read as text)."""
+    return "'" + text.replace("'", "''") + "'"
 
 
 def start_graph(procs: Procs, params_file: str | Path, *args: str, bag: str | Path | None = None,
-                learner: str = "learner") -> None:
-    """Start the graph as scripts/run_case.sh does: the recorder first (with ``bag``), then
-    learner, controller and the plant, which waits for all of them. ``args`` are
-    ``name:=value`` items for every node; ``learner`` names the learner's process."""
+                learner: str = "learner", ros_args: tuple[str, ...] | list[str] = ()) -> None:
+    """Start the graph: the recorder first (when ``bag`` is given), then learner,
+    controller and the plant, which waits for all of them. ``args`` are ``name:=value``
+    items for every node and ``ros_args`` further --ros-args items; ``learner`` names the
+    learner's process."""
     args += (f"wait_for:=learner,controller{',recorder' if bag is not None else ''}",)
     if bag is not None:
-        procs.start("recorder", node_argv("recorder", params_file, *args, f"path:={bag}"))
-    procs.start(learner, node_argv("learner", params_file, *args))
-    procs.start("controller", node_argv("controller", params_file, *args))
-    procs.start("plant", node_argv("plant", params_file, *args))
+        procs.start("recorder", node_argv("recorder", params_file, *args,
+                                          f"path:={yaml_string(str(bag))}", ros_args=ros_args))
+    for node in GRAPH[1:]:
+        procs.start(learner if node == "learner" else node,
+                    node_argv(node, params_file, *args, ros_args=ros_args))
 
 
 class DaskCluster:
@@ -149,8 +209,6 @@ class DaskCluster:
     free port; logs in ``logdir``. A context manager: every process killed on exit."""
 
     def __init__(self, workers: int, logdir: str | Path):
-        import socket
-        import sys
         with socket.socket() as s:
             s.bind(("127.0.0.1", 0))
             port = s.getsockname()[1]
@@ -175,7 +233,9 @@ class DaskCluster:
 
     def wait(self, timeout: float = 120.0) -> "DaskCluster":
         """Until every worker has registered with the scheduler."""
-        from frictionga_ros.analysis.grid import connect
+        from .analysis.grid import (
+            connect,  # dask is imported only where a cluster is used
+        )
         client = connect(self.address, timeout=timeout)
         try:
             client.wait_for_workers(self.workers, timeout=timeout)

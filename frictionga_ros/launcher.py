@@ -1,0 +1,240 @@
+"""``frictionga run CASE OUTDIR``: the node graph started without ROS 2 launch, as
+``scripts/run_case.sh`` runs it: the case checked before any node starts, a private ROS
+domain and the loopback transport profile (:mod:`frictionga_ros.procs`), the nodes in the
+graph's start order, waiting with a time limit, the node that failed named with its log's
+first error, every process ended, then the report from the bag. No ROS import.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import signal
+import sys
+import time
+from pathlib import Path
+
+from .core import params as P
+from .procs import (
+    GRAPH,
+    Domain,
+    LaunchError,
+    Procs,
+    exit_status,
+    loopback_env,
+    start_graph,
+)
+
+#: exit statuses after which the other nodes are stopped at once: a safety stop (3) and a
+#: publisher that is not the graph's (4)
+ENDS_RUN = (3, 4)
+NAMESPACE = re.compile(r"^/?[A-Za-z][A-Za-z0-9_]*(/[A-Za-z][A-Za-z0-9_]*)*$")
+
+
+def check_run(case: str, seed: str | None, extra: list[str]) -> tuple[Path, int]:
+    """The case file, the seed and every ``-p NAME:=VALUE`` of ``extra`` checked before any
+    node starts (the run as a whole, then each node as it reads it); the case file and the
+    run's samples."""
+    path = P.case_path(case)
+    if seed and not seed.isdigit():
+        raise P.ParameterError(f"SEED {seed!r} is not a whole number")
+    over = {"seed": int(seed)} if seed else {}
+    for flag, item in zip(extra, extra[1:]):
+        if flag in ("-p", "--param") and ":=" in item:
+            key = item.split(":=", 1)[0]
+            if key not in P.SPECS and key != "use_sim_time":
+                raise P.ParameterError(P.unknown_message(key))
+    run = P.load_case(str(path), over)
+    for node in GRAPH:
+        P.load_case(str(path), over, node=node)
+    return path, run.samples
+
+
+def run_env() -> tuple[dict, Domain | None]:
+    """The environment of the run's nodes and the domain lock it holds (None when the
+    user's ROS_DOMAIN_ID is taken as it is)."""
+    given = os.environ.get("ROS_DOMAIN_ID")
+    if given:
+        if not given.isdigit() or int(given) > 232:
+            raise LaunchError(2, f"ROS_DOMAIN_ID '{given}' is not a domain id (0 to 232)")
+        env, domain = dict(os.environ), None
+    else:
+        domain = Domain()
+        env = domain.env()
+    env = loopback_env(env)
+    # every node gets SIGTERM when the launcher dies, however it dies (no orphaned nodes)
+    env["FRICTIONGA_DIE_WITH_PARENT"] = "1"
+    return env, domain
+
+
+def first_error(log: Path) -> str:
+    """The first error line of a node's log, without its level and time stamp."""
+    try:
+        for line in log.read_text(errors="replace").splitlines():
+            if re.search(r"error|ERROR|^Timeout \(", line):
+                return re.sub(r"^\[[A-Z]*\] \[[0-9.]*\] ", "", line)
+    except OSError:
+        pass
+    return ""
+
+
+class Run:
+    """One run of the graph: start, wait, name what failed, clean up."""
+
+    def __init__(self, prog: str, out: Path, limit: float, procs: Procs):
+        self.prog, self.out, self.limit, self.procs = prog, out, limit, procs
+        self.failed, self.failed_rc = "", 0
+
+    def say(self, text: str) -> None:
+        print(f"{self.prog}: {text}", file=sys.stderr, flush=True)
+
+    def wait(self, t0: float) -> None:
+        """Until every node has ended or the time limit: each node has its own watchdog, so
+        when one fails the others end by themselves within their timeouts (a lost learner
+        even lets the run go on, degraded)."""
+        ended: set[str] = set()
+        while len(ended) < len(self.procs.procs):
+            for name, p in self.procs.procs.items():
+                if name in ended or p.poll() is None:
+                    continue
+                ended.add(name)
+                rc = exit_status(p.returncode)
+                if rc and not self.failed:
+                    self.failed, self.failed_rc = name, rc
+                if rc in ENDS_RUN:
+                    for other in self.procs.running():
+                        self.procs.signal(other, signal.SIGTERM)
+            if time.monotonic() - t0 > self.limit:
+                self.timed_out()
+                return
+            time.sleep(0.05)
+
+    def timed_out(self) -> None:
+        """Every node still running writes its Python stacks to its log (SIGUSR1), is named
+        with its last log lines, and is stopped."""
+        self.failed = self.failed or "timeout"
+        still = self.procs.running()
+        for name in still:
+            self.procs.signal(name, signal.SIGUSR1)
+        self.say(f"the run exceeded {self.limit:g} s (FRICTIONGA_RUN_TIMEOUT); still running: "
+                 f"{' '.join(still)}; their Python stacks are in their logs; stopping every node")
+        time.sleep(1.0)
+        skip = re.compile(r"^(  File|    |Thread|Current thread|$)")
+        for name in still:
+            lines = [ln for ln in self.procs.log(name).splitlines() if not skip.match(ln)]
+            print(f"    {name}, last lines of its log:", file=sys.stderr)
+            for ln in lines[-3:]:
+                print(f"      {ln}", file=sys.stderr)
+
+    def report_failure(self) -> None:
+        logs = self.out / "logs"
+        if self.failed != "timeout":
+            why = first_error(logs / f"{self.failed}.log")
+            if self.failed_rc >= 128:
+                why = f"killed by signal {self.failed_rc - 128}" + (f"; {why}" if why else "")
+            if why.startswith("Timeout ("):
+                why = (f"hung: its executor did not run for {why[len('Timeout ('):]} (its hang "
+                       f"guard; every thread's Python stack is in {logs / self.failed}.log)")
+            self.say(f"FAILED: node '{self.failed}' failed first (exit status {self.failed_rc}): "
+                     f"{why or f'see {logs / self.failed}.log'}")
+        for name in GRAPH:
+            if name != self.failed:
+                line = first_error(logs / f"{name}.log")
+                if line:
+                    print(f"    then {name}: {line}", file=sys.stderr)
+        self.say(f"logs in {logs}; the bag, if any, in {self.out / 'bag'}")
+
+
+def parse_run(prog: str, argv: list[str]) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(
+        prog=prog, usage=f"{prog} [-h] [--namespace NS] CASE OUTDIR [SEED] [-- ROS_ARGS...]",
+        description="Run one case through the node graph without ROS 2 launch: "
+        "recorder, learner, controller and plant as separate processes, then the report "
+        "from the bag alone. ROS_ARGS (after --) go to every node's --ros-args (-p NAME:=VALUE, -r ...). Writes OUTDIR/bag (rosbag2, MCAP), OUTDIR/logs/NODE.log, "
+        "OUTDIR/summary.json, OUTDIR/summary.md and OUTDIR/figures/*.png; exits non-zero, "
+        "naming the node, if any node fails; leaves no process behind.",
+        epilog="The ROS domain is ROS_DOMAIN_ID when it is set, else a free one of this "
+        "machine. FRICTIONGA_RUN_TIMEOUT (s; default 120 s plus 20 ms a sample) bounds the run.")
+    ap.add_argument("--namespace", default="", metavar="NS",
+                    help="run every node under NS (-r __ns:=NS): topics /NS/joint_states, ..., "
+                         "nodes /NS/plant, ...; graphs in different namespaces share a domain")
+    ap.add_argument("case", metavar="CASE",
+                    help="a case of config/ (case1 ... case5, no_compensation) or a parameter file")
+    ap.add_argument("out", metavar="OUTDIR", help="the run's folder (its bag must not exist)")
+    ap.add_argument("seed", metavar="SEED", nargs="?", default="", help="the GA's seed")
+    extra = []
+    if "--" in argv:
+        i = argv.index("--")
+        argv, extra = argv[:i], argv[i + 1:]
+    args = ap.parse_args(argv)
+    args.ros_args = extra
+    ns = args.namespace
+    if ns and not NAMESPACE.match(ns):
+        ap.exit(2, f"{prog}: --namespace '{ns}' is not a ROS namespace (names of letters, digits "
+                   f"and _, each starting with a letter, separated by /)\n")
+    args.namespace = ns if not ns or ns.startswith("/") else "/" + ns
+    return args
+
+
+def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
+    """``frictionga run [--namespace NS] CASE OUTDIR [SEED] [-- ros-args for every node]``:
+    the run's exit status (0; 1 a node failed or the run timed out; 2 bad arguments;
+    128 + N stopped by signal N)."""
+    args = parse_run(prog, sys.argv[1:] if argv is None else argv)
+    out = Path(args.out)
+    try:
+        if (out / "bag").exists():
+            raise LaunchError(2, f"{out / 'bag'} exists already; choose a new OUTDIR (nothing is "
+                                 f"overwritten)")
+        try:
+            params, samples = check_run(args.case, args.seed, args.ros_args)
+        except P.ParameterError as exc:
+            raise LaunchError(2, str(exc)) from None
+        (out / "logs").mkdir(parents=True, exist_ok=True)
+        env, domain = run_env()
+    except LaunchError as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return exc.status
+    limit = float(os.environ.get("FRICTIONGA_RUN_TIMEOUT") or 120 + samples // 50)
+    procs = Procs(out / "logs", env, own_domain=False)
+    run = Run(prog, out, limit, procs)
+    ros_args = ["-r", f"__ns:={args.namespace}"] if args.namespace else []
+    ros_args += args.ros_args
+
+    def on_signal(signum, _frame):
+        name = signal.Signals(signum).name
+        run.say(f"stopped by {name}; stopping every node (the bag, if any, in {out / 'bag'})")
+        procs.stop_all()
+        if domain:
+            domain.release()
+        os._exit(128 + signum)
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    run.say(f"{args.case}{f' seed {args.seed}' if args.seed else ''} in ROS domain "
+            f"{env['ROS_DOMAIN_ID']}{f', namespace {args.namespace}' if args.namespace else ''} "
+            f"-> {out}")
+    t0 = time.monotonic()
+    try:
+        start_graph(procs, params, *([f"seed:={args.seed}"] if args.seed else []),
+                    bag=out.resolve() / "bag", ros_args=ros_args)
+        run.wait(t0)
+    finally:
+        procs.stop_all()
+        if domain:
+            domain.release()
+        for s, handler in old.items():
+            signal.signal(s, handler)
+    wall = time.monotonic() - t0
+    if run.failed:
+        run.report_failure()
+        return 1
+    run.say(f"graph finished in {wall:.3f} s; reporting from the bag")
+    # imported here, after the run: matplotlib and the bag reader take 0.8 s to import
+    # (measured), which would delay every node's start
+    from .analysis import report
+    try:
+        return report.main(argparse.Namespace(bag=str(out / "bag"), out=str(out),
+                                              wall=round(wall, 3)))
+    except P.ParameterError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
