@@ -76,7 +76,7 @@ def _profile_env(env: dict) -> dict:
 
 def _run_case(samples: int, env: dict, out: Path) -> float:
     """Wall s of a whole ``scripts/run_case.sh case1`` (set-up check, the recorded graph with
-    the transport profile run_case.sh gives it, the report from the bag): issue 13's
+    the transport profile run_case.sh gives it, the report from the bag): the
     "whole recorded run"."""
     import subprocess
     script = Path(__file__).resolve().parents[1] / "scripts" / "run_case.sh"
@@ -110,7 +110,7 @@ def main(args) -> int:
             _, ring_whole_rc = _ring(samples, _profile_env(env), Path(tmp) / executor,
                                      tag="_profile")
             print(f"{executor} executor, {samples} samples (real time is 500 samples/s):\n"
-                  f"  bare ring, message objects (issue 13's reference) {ring:.0f} round trips/s"
+                  f"  bare ring, message objects (the reference) {ring:.0f} round trips/s"
                   f"; as CDR bytes {ring_raw:.0f}\n"
                   f"  skeleton (the graph's messages as bytes, no work) {skel:.0f} samples/s, "
                   f"with a recording subscriber {skel_rec:.0f}\n"

@@ -194,7 +194,7 @@ def _f(x, nd=3, scale=1.0):
 
 
 def goal_rows(rows: list[dict]) -> list[dict]:
-    """For each learner, how it stands against issue 10's goals."""
+    """For each learner, how it stands against the goals set for the learners."""
     out = []
     ideal = {(r["group"], r["case"], json.dumps(r["overrides"], sort_keys=True)): r
              for r in rows if r["method"] == "ideal"}
@@ -287,7 +287,7 @@ def markdown(rows: list[dict], wall: float | None = None) -> str:
         lines.append("")
     goals = goal_rows(rows) if any(r["group"] == "table_iv" for r in rows) else []
     if goals:
-        lines += ["### Against the goals of issue 10", "",
+        lines += ["### Against the goals", "",
                   "Goal: Δμ ≤ 0.005 and Δσ ≤ 0.1 in 50 of 50 Table IV runs and in cases 1, 2 "
                   "and 4; position rms while holding within 10 % of the ideal compensation's; "
                   "within 1 % of μ in under 1 s.", "",

@@ -5,7 +5,7 @@ The paper builds u from the measured sliding velocity, u = mu_e |f_n| sgn(v) + s
 (section 3.1, friction.compensation). At a velocity reversal v = 0, so u = 0 while static
 friction holds the arm, and the arm sticks until the tracking error builds the breakaway
 force. The field compensates on the reference velocity instead (Armstrong-Helouvry, Dupont &
-Canudas de Wit 1994; ../shared/notes/compensation.md). With the compensation velocity v_c:
+Canudas de Wit 1994; docs/compensation.md). With the compensation velocity v_c:
 
 - ``measured``: v_c = v, the paper's law (bit for bit friction.compensation);
 - ``desired``: v_c = x1d_dot (eq 23), model-based feedforward on the reference;

@@ -1,7 +1,7 @@
 """The fitness of one candidate (mu_e, sigma_e): eqs 16-19.
 
 The candidate applied over sample k is judged from the measurements at the start of sample
-k+1. Two readings of eq 17's time indexes (../shared/notes/paper.md):
+k+1. Two readings of eq 17's time indexes (docs/paper.md):
 
 - ``paper``: E_t(k) = |M_t(k) ((v(k+1) - v(k))/dt - x1d_ddot(k+1) + g_v edot(k+1) + g_e e(k+1))|
   as printed (with its typos mended: g_e on e, x1d_ddot for x_ddot);

@@ -2,7 +2,7 @@
 
 This is the only robot model of the project: the plant, the controller and the learner all
 call these functions. Point masses m1, m2 sit at the distal ends of links of lengths l1, l2
-(../shared/notes/paper.md); angles are measured from the x2 axis (eqs 21-22); gravity acts
+(docs/paper.md); angles are measured from the x2 axis (eqs 21-22); gravity acts
 along -x2. Units: m, kg, rad, s, N, N m.
 
 The functions are compiled with numba (``NUMBA_DISABLE_JIT=1`` runs them as plain Python) and

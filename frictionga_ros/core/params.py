@@ -3,7 +3,7 @@
 Every parameter a node declares, every ``frictionga sim --set NAME=VALUE`` and every key of a
 case file in ``config/`` is a row of :data:`SPECS`. The case files are ROS 2 parameter files
 (``/**: ros__parameters: ...``) so that the same file serves ``--ros-args --params-file`` and
-the ROS-free core. Defaults follow Tables I-III of the paper and ../shared/notes/paper.md.
+the ROS-free core. Defaults follow Tables I-III of the paper and docs/paper.md.
 """
 from __future__ import annotations
 

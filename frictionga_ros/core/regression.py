@@ -15,7 +15,7 @@ y(k) = mu |f_n| sgn(v) + sigma v = phi(k) . (mu, sigma), a linear regression on
 
 Which normal force and velocity, and why: the torque is held over sample k, so the normal
 force during it is the one measured at its end, f_n(k+1), not f_n(k), which was produced by
-the torque of sample k-1 (with f_n(k) the sigma estimate of the review behind issue 10 was off
+the torque of sample k-1 (with f_n(k) the sigma estimate was measured off
 by 0.5 to 100); the viscous force acts with the mean velocity over the sample. Samples whose
 velocity is below ``regression_v_min`` at either end or changes sign are left out: there the
 end effector sticks or breaks away, and static friction (eq 10) is not phi . (mu, sigma)

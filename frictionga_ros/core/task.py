@@ -17,6 +17,6 @@ def desired_reaction(f_n_desired: float) -> float:
     """f_n^d of eq 7 as the x2 component of the reaction on the end effector, in N.
 
     Pressing |f_n^d| onto the surface x2 = l, which lies along +x2, the surface pushes back
-    along -x2 (../shared/notes/paper.md: f is the reaction on the end effector).
+    along -x2 (docs/paper.md: f is the reaction on the end effector).
     """
     return -f_n_desired
