@@ -27,7 +27,7 @@ import rclpy
 from rclpy.node import Node
 
 from frictionga_ros import topics as T
-from frictionga_ros.nodes import base
+from frictionga_ros.nodes import runtime
 from frictionga_ros.nodes import messages as msg
 
 DT = 0.002
@@ -120,7 +120,7 @@ def main() -> int:
     sink, raw = "sink" in sys.argv[3:], "raw" in sys.argv[3:]
     rclpy.init()
     node = Skeleton(role, samples, raw)
-    ex = base.make_executor()
+    ex = runtime.make_executor()
     ex.add_node(node)
     if role == "plant":
         want = {JS: 2 + sink, WRENCH: 2 + sink}

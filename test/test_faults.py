@@ -285,10 +285,10 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_
 
 @pytest.mark.graph
 def test_the_hang_guard_ends_a_process_whose_executor_stops_running():
-    """base.arm_hang_guard: a process that does not re-arm it in time (a hung executor: the
+    """runtime.arm_hang_guard: a process that does not re-arm it in time (a hung executor: the
     CI run whose nodes never ended) exits with status 1 and every thread's stack on stderr.
     The guard is a C thread, so it fires while the main thread is stuck outside Python too."""
-    code = ("import time; from frictionga_ros.nodes.base import arm_hang_guard; "
+    code = ("import time; from frictionga_ros.nodes.runtime import arm_hang_guard; "
             "arm_hang_guard(0.5); time.sleep(30)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60)
@@ -299,7 +299,7 @@ def test_the_hang_guard_ends_a_process_whose_executor_stops_running():
 
 @pytest.mark.graph
 def test_the_way_out_ends_a_process_stuck_in_c_with_the_gil_held_with_the_run_status():
-    """nodes._exit.ExitLater, the way out's bound (base.WayOut): a C thread that ends the
+    """nodes._exit.ExitLater, the way out's bound (runtime.WayOut): a C thread that ends the
     process with the status set last, even while the main thread is stuck in C holding the
     GIL (as a node was caught in rclpy's destroy_node): a Python timer never fires there."""
     code = ("import ctypes, threading; from frictionga_ros.nodes._exit import ExitLater; "
@@ -316,11 +316,11 @@ def test_the_way_out_ends_a_process_stuck_in_c_with_the_gil_held_with_the_run_st
 @pytest.mark.graph
 @pytest.mark.parametrize("closed", [False, True])
 def test_a_hung_way_out_ends_with_the_runs_status_once_the_files_are_closed(closed):
-    """base.WayOut (EXIT_GRACE shortened to 2 s): a complete run (status 0) whose way out
+    """runtime.WayOut (EXIT_GRACE shortened to 2 s): a complete run (status 0) whose way out
     hangs in C after on_exit ends with status 0 (nothing is lost), before on_exit with 1;
     the stacks and one line saying which come first."""
-    code = ("import ctypes; from frictionga_ros.nodes import base; base.EXIT_GRACE = 2.0; "
-            "w = base.WayOut('plant', 0); "
+    code = ("import ctypes; from frictionga_ros.nodes import runtime; runtime.EXIT_GRACE = 2.0; "
+            "w = runtime.WayOut('plant', 0); "
             + ("w.closed(0); " if closed else "") + "ctypes.PyDLL(None).sleep(30)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60)

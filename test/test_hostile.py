@@ -114,12 +114,19 @@ def test_learner_survives_hostile_input(ros, items):
 
 
 def test_rejections_are_logged_at_a_bounded_rate(ros, capfd):
-    """A line a second of the throttle's clock (a fake one here), whatever the rate."""
-    from frictionga_ros.nodes.base import Throttle
+    """A line a second of the throttle's clock (rclpy's throttled logging, on a fake clock
+    here), whatever the rate."""
+    from rclpy.clock import Clock
+    from rclpy.time import Time
     from frictionga_ros.nodes.controller import ControllerNode
     now = [100.0]
+
+    class FakeClock(Clock):
+        def now(self):
+            return Time(nanoseconds=int(now[0] * 1e9))
+
     node = ControllerNode()
-    node.reject_log = Throttle(1.0, now=lambda: now[0])
+    node.log_clock = FakeClock()
     try:
         bad = msg.joint_state(0, DT, (math.nan, 0.0), (0.0, 0.0), (0.0, 0.0))
         for i in range(500):  # 500 in 2.5 s of the fake clock: lines at 0, 1.0 and 2.0 s

@@ -118,6 +118,6 @@ def test_the_checks_see_the_package():
     """The graph these tests read holds the layers and the edges they are about."""
     g = graph()
     assert {layer(m) for m in g} >= {"core", "shared", "nodes", "analysis", "procs", "launcher", "cli"}
-    assert "frictionga_ros.core.params" in g["frictionga_ros.nodes.base"]
+    assert "frictionga_ros.core.params" in g["frictionga_ros.nodes.status"]
     assert "rclpy" in g["frictionga_ros.nodes.base"]
     assert "frictionga_ros.cdr" in g["frictionga_ros.analysis.reindex"]

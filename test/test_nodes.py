@@ -123,7 +123,7 @@ def test_bad_parameters_stop_the_node_with_a_clear_error(node, args, words):
 @pytest.mark.graph
 @pytest.mark.parametrize("value", ["abc", "0", "99"])
 def test_a_bad_real_time_priority_stops_the_node_with_a_clear_error(value):
-    """FRICTIONGA_SCHED_FIFO (base.real_time_scheduling) out of 1-98: exit 2, one line."""
+    """FRICTIONGA_SCHED_FIFO (runtime.real_time_scheduling) out of 1-98: exit 2, one line."""
     import os
     proc = subprocess.run([executable("plant")], capture_output=True, text=True, timeout=60,
                           env=dict(os.environ, FRICTIONGA_SCHED_FIFO=value))
@@ -140,7 +140,7 @@ def test_a_node_without_peers_gives_up_and_says_what_it_waited_for():
 
 
 def test_a_fresh_inbox_starts_at_the_latest_complete_sample():
-    from frictionga_ros.nodes.base import Inbox
+    from frictionga_ros.nodes.lockstep import Inbox
     box = Inbox(("js", "fn"), next_k=None)
     box.put("js", 6, "a")
     box.put("js", 7, "b")  # its wrench was lost

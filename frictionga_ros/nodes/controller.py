@@ -21,11 +21,13 @@ from ..core import controller as core
 from ..core.compensation import CompensationLaw
 from ..core.model import task_state
 from . import base
+from .lockstep import Inbox, LockStepNode
+from .runtime import run, sleep_until
 from . import messages as msg
 from .. import topics as T
 
 
-class ControllerNode(base.LockStepNode):
+class ControllerNode(LockStepNode):
     node_name = "controller"
     RESUME_GRACE = 3.0  # s beyond compensation_timeout after the controller itself was paused
 
@@ -34,10 +36,9 @@ class ControllerNode(base.LockStepNode):
         self.controller = core.Controller(self.p)
         self.pub = self.publisher(T.JOINT_COMMAND)
         self.answer_pub = self.pub
-        self.inbox = base.Inbox(("js", "u", "fn"))
+        self.inbox = Inbox(("js", "u", "fn"))
         self.degraded = False
         self.degraded_samples = 0  # samples commanded with the fallback u
-        self.saturation_log = base.Throttle(1.0)
         self.best = (0.0, 0.0)  # the learner's latest best-fit (mu_e, sigma_e)
         self.law = CompensationLaw(self.p)  # the learner's law, for the degraded mode
         self.law.warm_up()
@@ -125,10 +126,10 @@ class ControllerNode(base.LockStepNode):
                 return  # wait for the learner (tick() decides when to stop waiting)
             self.since = None
             cmd = self.controller.command(k, k * self.dt, q1, q2, qd1, qd2, u)
-            if cmd.saturated and self.saturation_log():
+            if cmd.saturated:
                 self.get_logger().warning(
                     f"torque saturated at {self.controller.limit} N m (sample {k}, "
-                    f"{self.controller.saturations} so far)")
+                    f"{self.controller.saturations} so far)", **self.once_a_second)
             self.answer = msg.encode_joint_command(k, self.dt, cmd.tau1, cmd.tau2)
             self.pub.publish(self.answer)
             if self.first_command is None:
@@ -139,7 +140,7 @@ class ControllerNode(base.LockStepNode):
     def pace_degraded(self, k: int) -> None:
         """Degraded: command k no earlier than the graph's own rate with the learner allows."""
         t, k0, period = self.degraded_pace
-        base.sleep_until(t + (k - k0) * period)
+        sleep_until(t + (k - k0) * period)
 
     def graph_period(self) -> float:
         """Wall seconds a sample took, on average, from the first command until the learner
@@ -199,4 +200,4 @@ class ControllerNode(base.LockStepNode):
 
 
 def main(argv=None) -> None:
-    raise SystemExit(base.run(ControllerNode, argv))
+    raise SystemExit(run(ControllerNode, argv))

@@ -22,11 +22,13 @@ import math
 
 from ..core.registry import make_learner
 from . import base
+from .lockstep import Inbox, LockStepNode
+from .runtime import run
 from . import messages as msg
 from .. import topics as T
 
 
-class LearnerNode(base.LockStepNode):
+class LearnerNode(LockStepNode):
     node_name = "learner"
 
     def __init__(self):
@@ -37,11 +39,10 @@ class LearnerNode(base.LockStepNode):
         self.pub_best = self.publisher(T.BEST)
         self.answer_pub = self.pub_u
         self.learner.warm_up()  # compile (or load) its kernels before the lock-step starts
-        self.inbox = base.Inbox(("js", "fn"), next_k=None)
+        self.inbox = Inbox(("js", "fn"), next_k=None)
         self.skipped_samples = 0  # samples the loop went on without this learner's answer
         self.resyncs = 0
         self._resync_from = None  # the sample it was answering when it resynced
-        self.resync_log = base.Throttle(1.0)
         self.subs = [self.subscription(T.JOINT_STATES, self.on_joint_state, raw=True),
                      self.subscription(T.CONTACT_WRENCH, self.on_wrench, raw=True)]
 
@@ -81,11 +82,11 @@ class LearnerNode(base.LockStepNode):
         if self._resync_from is None:
             self._resync_from = box.next_k
         self.resyncs += 1
-        if self.resync_log():
-            self.get_logger().warning(
-                f"measurement of sample {k} while sample {box.next_k} is unanswered: the loop "
-                f"went on without this learner (paused or starved); resuming at the latest "
-                f"sample, the candidate in flight not judged ({self.resyncs} resyncs)")
+        self.get_logger().warning(
+            f"measurement of sample {k} while sample {box.next_k} is unanswered: the loop "
+            f"went on without this learner (paused or starved); resuming at the latest "
+            f"sample, the candidate in flight not judged ({self.resyncs} resyncs)",
+            **self.once_a_second)
         self.learner.resync()
         box.next_k = None  # start again at the latest sample for which both inputs are in
 
@@ -153,4 +154,4 @@ class LearnerNode(base.LockStepNode):
 
 
 def main(argv=None) -> None:
-    raise SystemExit(base.run(LearnerNode, argv))
+    raise SystemExit(run(LearnerNode, argv))

@@ -14,6 +14,7 @@ from ..core import description
 from ..core import plant as core
 from ..core.registry import make_plant
 from . import base
+from .runtime import process_age, run, sleep_until
 from . import messages as msg
 from .. import topics as T
 
@@ -98,7 +99,7 @@ class PlantNode(base.GraphNode):
         ])
 
     def on_peers(self) -> None:
-        self.get_logger().info(f"sample 0 {base.process_age():.2f} s after process start "
+        self.get_logger().info(f"sample 0 {process_age():.2f} s after process start "
                                f"(imports, kernels, discovery, the peers' handshake)")
         self.t0 = time.monotonic()
         self.publish_sample()
@@ -106,7 +107,7 @@ class PlantNode(base.GraphNode):
     def publish_sample(self) -> None:
         plant, k, dt = self.plant, self.plant.k, self.dt
         if self.pace > 0.0:
-            delay = base.sleep_until(self.t0 + k * dt / self.pace)
+            delay = sleep_until(self.t0 + k * dt / self.pace)
             self.lateness.record(k, -delay)
         every = max(1, int(round(self.p.progress_period / dt)))
         if k and k % every == 0:
@@ -175,7 +176,7 @@ class PlantNode(base.GraphNode):
 
 
 def main(argv=None) -> None:
-    raise SystemExit(base.run(PlantNode, argv))
+    raise SystemExit(run(PlantNode, argv))
 
 
 

@@ -28,6 +28,7 @@ from pathlib import Path
 from rclpy.duration import Duration
 
 from . import base
+from .runtime import flush, run
 from . import messages as msg
 from .. import topics as T
 from ..bagfile import BagError, custom_data, metadata
@@ -125,10 +126,10 @@ class PlayerNode(base.GraphNode):
                     pub.wait_for_all_acked(Duration(seconds=10))
             self.pending = next(self.stream, None)
             if self.pending is None and self.p.loop:
-                self.flush(self.pubs.values(), timeout=10.0)
+                flush(self.pubs.values(), timeout=10.0)
                 self.rewind()
         if self.pending is None and self.status is None:
-            self.flush(self.pubs.values(), timeout=10.0)
+            flush(self.pubs.values(), timeout=10.0)
             self.finish(0, f"played {self.sent} messages of "
                            f"{', '.join(self.topic_name(T.BY_NAME[t]) for t in self.topics)}")
 
@@ -137,4 +138,4 @@ class PlayerNode(base.GraphNode):
 
 
 def main(argv=None) -> None:
-    raise SystemExit(base.run(PlayerNode, argv))
+    raise SystemExit(run(PlayerNode, argv))

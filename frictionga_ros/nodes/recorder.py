@@ -36,6 +36,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from . import base
+from .runtime import run
 from .. import cdr
 from ..bagfile import versions
 from . import messages as msg
@@ -560,7 +561,7 @@ class RecorderNode(base.GraphNode):
 
 
 def main(argv=None) -> None:
-    raise SystemExit(base.run(RecorderNode, argv))
+    raise SystemExit(run(RecorderNode, argv))
 
 
 def _count(value) -> int:

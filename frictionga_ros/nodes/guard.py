@@ -1,0 +1,142 @@
+"""One publisher per lock-step stream, and it is the graph's: the node the topic table names
+(``topic.publisher`` in this node's namespace), or the player there, which stands in for the
+nodes whose bag it plays. A publisher of any other node (a foreign node there before the
+graph or after it, a second graph in this ROS domain and namespace), or a second one, stops
+the node before any of its messages is taken (its matched event comes first), unless the
+stream had begun and then been silent for REPLACE_AFTER seconds and the new publisher is the
+graph's node of that name: then the old one is lost (a killed node's endpoint lingers until
+its lease ends) and the new one replaces it.
+
+Publishers are told apart by their endpoint GIDs and named by discovery (rclpy's messages do
+not say which publisher sent them); one whose node is not identified yet is watched
+(``suspects``, re-checked at every watchdog tick) until it is."""
+from __future__ import annotations
+
+import time
+
+from .. import topics as T
+
+#: the graph's nodes, and the player (a played bag), by their names in a namespace
+GRAPH_NODES = ("plant", "controller", "learner", "recorder", "player")
+#: the advice every refusal ends with
+ADVICE = "give each graph its own ROS_DOMAIN_ID or --namespace"
+
+
+class SinglePublisherGuard:
+    """The single-publisher guard (a mixin of GraphNode)."""
+
+    #: wall seconds a stream must have been silent (once begun) for a new publisher of it to
+    #: count as the replacement of a lost one (a restarted learner), not as a second one
+    REPLACE_AFTER = 0.5
+
+    def init_guard(self) -> None:
+        self.intruded = False  # a second or foreign publisher of a stream appeared
+        # per stream: accepted and departed endpoint GIDs, GIDs once identified as the
+        # graph's, the wall time of the last message; streams whose publisher is identified
+        # (confirmed), a replacement not identified yet (withheld), streams watched (suspects)
+        self.known_publishers: dict[str, set] = {}
+        self.departed: dict[str, set] = {}
+        self.identified: dict[str, set] = {}
+        self.last_message: dict[str, float] = {}
+        self.confirmed: set[str] = set()
+        self.withheld: set[str] = set()
+        self.suspects: dict = {}
+
+    def graph_nodes(self) -> set[str]:
+        """The fully qualified names of the graph's nodes in this node's namespace (and any
+        ``wait_for`` names), the player among them: the only nodes whose messages the graph
+        takes."""
+        names = set(GRAPH_NODES)
+        names |= {n.strip() for n in getattr(self.p, "wait_for", "").split(",") if n.strip()}
+        return {self.peer_name(n) for n in names} | {self.fqn}
+
+    def owners(self, topic: T.Topic) -> set[str]:
+        """The nodes whose messages on ``topic`` the graph takes: the row's publisher in this
+        namespace and the player there; for a row every node publishes, every graph node."""
+        if topic.publisher not in GRAPH_NODES[:4]:
+            return self.graph_nodes()
+        return {self.peer_name(topic.publisher), self.peer_name("player")}
+
+    def publishers_of(self, topic: T.Topic) -> dict[bytes, str]:
+        """Endpoint GID -> fully qualified node name of every publisher of the row now ('' for
+        one whose node discovery has not identified yet)."""
+        return {bytes(i.endpoint_gid): "" if "_UNKNOWN_" in i.node_name else
+                f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                for i in self.get_publishers_info_by_topic(self.topic_name(topic))}
+
+    def check_single_publisher(self, topic: T.Topic, sub) -> None:
+        """The stream's publishers now, against what the guard knows (see the module)."""
+        if topic.name in self.confirmed and sub.get_publisher_count() <= 1:
+            return
+        infos = self.publishers_of(topic)
+        departed = self.departed.setdefault(topic.name, set())
+        live = {g: n for g, n in infos.items() if g not in departed}
+        owners = self.owners(topic)
+        foreign = sorted(n for n in live.values() if n and n not in owners)
+        if foreign and len(live) == 1:
+            self.intruded = True
+            raise self.fatal(4, f"a publisher of {self.topic_name(topic)} that is not the "
+                                f"graph's {self.peer_name(topic.publisher)} appeared (node "
+                                f"{foreign[0]}): a foreign node; stopping, so that nothing it "
+                                f"sends is applied or recorded ({ADVICE})")
+        identified = self.identified.setdefault(topic.name, set())
+        # kept once identified: the node of a publisher that is ending turns unknown again
+        identified |= {g for g, n in live.items() if n in owners}
+        if len(live) <= 1:
+            return self._one_publisher(topic, sub, live, identified, len(infos))
+        if not foreign and self._replaces_a_lost_one(topic, sub, live, identified):
+            return
+        self.intruded = True
+        names = ", ".join(sorted(n or "(a node not identified yet)" for n in live.values()))
+        raise self.fatal(4, f"a second publisher of {self.topic_name(topic)} appeared "
+                            f"(publishers: {names}): a duplicate node, a second graph in this "
+                            f"ROS domain and namespace, or a foreign node; stopping, so that "
+                            f"nothing it sends is applied or recorded ({ADVICE})")
+
+    def _one_publisher(self, topic, sub, live: dict, identified: set, listed: int) -> None:
+        """One live publisher (or none: it ended, and what it sent last is still the accepted
+        one's): confirmed once identified as the graph's, watched until then and while an
+        old endpoint lingers."""
+        self.known_publishers.setdefault(topic.name, set()).update(live)
+        if live and set(live) <= identified:
+            self.confirmed.add(topic.name)
+        elif live:
+            self.confirmed.discard(topic.name)
+            self.suspects[topic.name] = (topic, sub)
+        if listed > 1:
+            self.suspects[topic.name] = (topic, sub)
+
+    def _replaces_a_lost_one(self, topic, sub, live: dict, identified: set) -> bool:
+        """Whether a new publisher, after REPLACE_AFTER s of silence, is taken (or withheld
+        until identified) as the replacement of the lost one."""
+        known = self.known_publishers.setdefault(topic.name, set())
+        last = self.last_message.get(topic.name)
+        new = set(live) - known
+        if not (known and len(new) == 1 and last is not None
+                and time.monotonic() - last >= self.REPLACE_AFTER):
+            return False
+        (gid,) = new
+        self.suspects[topic.name] = (topic, sub)
+        if gid not in identified:
+            self.withheld.add(topic.name)  # nothing taken until it is identified
+            return True
+        self.withheld.discard(topic.name)
+        self.departed[topic.name] |= known
+        known.clear()
+        known.add(gid)
+        self.confirmed.add(topic.name)
+        self.get_logger().warning(f"{self.topic_name(topic)}: {live[gid]} replaces its lost "
+                                  f"publisher (silent for {time.monotonic() - last:.1f} s)")
+        return True
+
+    def watch_suspects(self) -> None:
+        """Every watchdog tick: the streams whose publisher is not identified yet, or whose
+        old endpoint lingers, checked again."""
+        for topic, sub in list(self.suspects.values()):
+            self.check_single_publisher(topic, sub)
+            if sub.get_publisher_count() <= 1 and topic.name in self.confirmed:
+                self.suspects.pop(topic.name, None)
+
+    def on_publishers(self, topic: T.Topic, info) -> None:
+        """A publisher of a row that is not a lock-step stream matched or left (``info``:
+        rclpy's matched status, with the cumulative ``total_count``)."""

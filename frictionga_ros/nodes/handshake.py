@@ -1,0 +1,56 @@
+"""Start-up, the one liveness mechanism: a node names what it needs of its peers (``peers``:
+matched publishers and subscribers, for the plant also the peers' ready announcements);
+every matched event (and every announcement) re-checks the list, and once all holds the node
+starts (``on_peers``). The consumers announce on the latched ready topic when they start: a
+match is seen by each side on its own, and a sample the plant sends before a subscriber has
+matched the plant's publisher would be lost."""
+from __future__ import annotations
+
+from typing import Callable
+
+from std_msgs.msg import String
+
+from .. import topics as T
+from .runtime import process_age
+
+
+class Handshake:
+    """The start-up handshake (a mixin of GraphNode)."""
+
+    peers: list[tuple[str, Callable[[], bool]]] | None = None
+    started = False
+
+    def _on_matched(self, _info=None) -> None:
+        self.guarded(self.check_peers)()
+
+    def check_peers(self) -> None:
+        if self.started or self.peers is None or self.status is not None:
+            return
+        if all(ok() for _, ok in self.peers):
+            self.started = True
+            self.progress()
+            self.on_peers()
+
+    def missing_peers(self) -> str:
+        return "; ".join(what for what, ok in self.peers or [] if not ok())
+
+    def on_peers(self) -> None:
+        """Everything in ``peers`` holds: start the lock-step."""
+
+    def recorded(self) -> int:
+        """1 when a recorder is part of the run (``wait_for``), so that it must subscribe each
+        of this node's topics before the node starts; else 0."""
+        return int("recorder" in [n.strip() for n in self.p.wait_for.split(",")])
+
+    def peer_name(self, name: str) -> str:
+        """A node name of ``wait_for`` fully qualified: '/ns/learner' as given, 'learner' in
+        this node's namespace."""
+        if name.startswith("/"):
+            return name
+        return f"{self.get_namespace().rstrip('/')}/{name}"
+
+    def ready(self) -> None:
+        """Tell the plant (latched, on the ready topic) that this node hears its peers."""
+        self.ready_publisher = self.publisher(T.READY)
+        self.ready_publisher.publish(String(data=self.fqn))
+        self.get_logger().info(f"ready {process_age():.2f} s after process start")

@@ -1,0 +1,93 @@
+"""The lock-step of the learner and the controller: inputs kept by sample until everything
+for the current sample is in, and an answer per sample (a sample the plant sends again is
+answered again, never computed twice)."""
+from __future__ import annotations
+
+from .. import topics as T
+from . import messages as msg
+from .base import GraphNode
+
+
+class Inbox:
+    """The inputs of a lock-step node, by sample: what arrives for sample next_k and later
+    waits here until everything for next_k is in. ``next_k = None`` starts at the latest
+    sample for which all inputs are in (a node restarted mid-run)."""
+
+    def __init__(self, names: tuple[str, ...], next_k: int | None = 0):
+        self.items: dict[str, dict[int, object]] = {n: {} for n in names}
+        self.next_k = next_k
+
+    def put(self, name: str, k: int, value) -> str | None:
+        """Keep ``value`` for sample k; the reason if it is refused."""
+        if self.next_k is None:  # not started: keep the latest DEPTH samples of each input
+            box = self.items[name]
+            box[k] = value
+            while len(box) > msg.DEPTH:
+                box.pop(min(box))
+            return None
+        if k < self.next_k:
+            return f"sample {k} is behind the current sample {self.next_k}"
+        if k > self.next_k + msg.DEPTH:
+            return f"sample {k} is more than {msg.DEPTH} samples ahead of {self.next_k}"
+        self.items[name][k] = value
+        return None
+
+    def has(self, *names: str) -> bool:
+        if self.next_k is None:
+            # start at the latest sample for which every input is in: a node restarted
+            # mid-run answers the current sample instead of a backlog its queues may drop
+            common = set.intersection(*(set(self.items[n]) for n in self.items))
+            if not common:
+                return False
+            self.next_k = max(common)
+            for box in self.items.values():
+                for k in [k for k in box if k < self.next_k]:
+                    del box[k]
+        return all(self.next_k in self.items[n] for n in names)
+
+    def take(self, name: str):
+        return self.items[name].pop(self.next_k)
+
+    def advance(self) -> None:
+        """Done with next_k: drop whatever else is left for it, move on."""
+        for box in self.items.values():
+            box.pop(self.next_k, None)
+        self.next_k += 1
+
+
+class LockStepNode(GraphNode):
+    """A node that answers every sample once all its inputs for it are in (learner,
+    controller). Subclasses set ``inbox``, ``answer_pub`` and implement ``advance()``; the
+    last answer is kept in ``answer`` so that a sample the plant sends again is answered
+    again, never computed twice."""
+
+    inbox: Inbox
+    answer = None
+    answer_pub = None
+
+    def current_sample(self) -> int:
+        return self.inbox.next_k or 0
+
+    def on_peers(self) -> None:
+        """Say so to the plant, handle what already came."""
+        self.ready()
+        self.advance()
+
+    def advance(self) -> None:
+        raise NotImplementedError
+
+    def on_joint_state(self, m) -> None:
+        try:
+            k, *state = msg.read_joint_state(m, self.dt)
+        except msg.MessageError as exc:
+            return self.reject(T.JOINT_STATES, str(exc))
+        nk = self.inbox.next_k
+        if nk is not None and k == nk - 1 and self.answer is not None:
+            self.answer_pub.publish(self.answer)  # the plant sent k again: answer it again
+            return
+        if nk is not None and k > nk:
+            self.on_ahead(k)
+        why = self.inbox.put("js", k, tuple(state))
+        if why:
+            return self.reject(T.JOINT_STATES, why)
+        self.advance()

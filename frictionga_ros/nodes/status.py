@@ -1,0 +1,97 @@
+"""What a node says about itself: the rows of the parameter table it takes, declared as
+read-only ROS parameters, validated by the core's rules and published latched on
+/frictionga/parameters (a recording says how the run was made), and its /diagnostics status
+about once a second of wall time and at exit."""
+from __future__ import annotations
+
+import json
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.exceptions import ParameterException
+from std_msgs.msg import String
+
+from .. import topics as T
+from ..core import params as P
+from . import messages as msg
+
+
+def descriptor(spec: P.Spec) -> ParameterDescriptor:
+    """Read-only, with the accepted values in words: the values themselves are checked once,
+    by the core's table (dynamic typing lets an int reach it where a float is meant, which
+    it accepts, and a wrong type reach it, which it names)."""
+    return ParameterDescriptor(description=spec.description, read_only=True,
+                               dynamic_typing=True, additional_constraints=spec.accepts())
+
+
+class Parameters:
+    """A node's parameters (a mixin of GraphNode): ``self.p``, frozen and validated."""
+
+    #: publish the parameters (every node of the run; not the player)
+    publishes_parameters = True
+
+    def declare_rows(self) -> P.Params:
+        """Declare every row this node takes (``node_name``, see params.Spec.takes), refuse
+        names the table does not have, validate; the node's parameters."""
+        values = {}
+        for spec in P.rows(self.node_name):
+            try:
+                values[spec.name] = self.declare_parameter(spec.name, spec.default,
+                                                           descriptor(spec)).value
+            except ParameterException as exc:
+                raise self.fatal(2, f"parameter '{spec.name}' is not accepted: it takes "
+                                    f"{spec.accepts()} ({type(exc).__name__}: {exc})") from None
+        self.refuse_unknown_parameters()
+        try:
+            return P.validate(values, self.node_name)
+        except P.ParameterError as exc:
+            raise self.fatal(2, str(exc)) from None
+
+    def refuse_unknown_parameters(self) -> None:
+        """A value given for a name that is neither a row of the parameter table nor one of
+        rclpy's own (a misspelt ``-p durration:=2.0``, say) stops the node, naming it and the
+        closest known names, as a parameter file with that name is refused."""
+        known = set(P.SPECS) | set(self._parameters)
+        unknown = sorted(n for n in self._parameter_overrides
+                         if n not in known and not n.startswith("qos_overrides."))
+        if unknown:
+            raise self.fatal(2, P.unknown_message(*unknown))
+
+    def publish_parameters(self) -> None:
+        """The node's name and its whole parameter set, latched."""
+        if self.publishes_parameters:
+            self.parameters_publisher = self.publisher(T.PARAMETERS)
+            self.parameters_publisher.publish(String(data=json.dumps(
+                {"node": self.fqn, "params": self.p.as_dict()})))
+
+
+class Diagnostics:
+    """A node's /diagnostics status (a mixin of GraphNode), published by the 1 Hz heartbeat
+    and once more at exit."""
+
+    #: /diagnostics, about once a second of wall time (a steady timer started by run())
+    diagnostics_period = 1.0
+
+    def current_sample(self) -> int:
+        """The sample the node is at (stamps its diagnostics)."""
+        return 0
+
+    def diagnostic_status(self) -> tuple[str, str, dict]:
+        """(level 'ok'|'warn'|'error', message, key values) of the node now; subclasses add
+        to the dictionary of the base."""
+        state = ("finished" if self.status is not None else
+                 "running" if self.started else "waiting for its peers")
+        values = {"state": state, "sample": self.current_sample(),
+                  "rejected_messages": self.rejected, "pauses": self.pauses,
+                  "replaced_publishers": sum(len(d) for d in self.departed.values())}
+        if not self.started and self.peers is not None and self.status is None:
+            values["waiting_for"] = self.missing_peers()
+        level = "warn" if self.rejected else "ok"
+        if self.status:
+            level = "error"
+        return level, (self.why or state), values
+
+    def publish_diagnostics(self) -> None:
+        level, message, values = self.diagnostic_status()
+        self.diagnostics_publisher.publish(msg.diagnostics(
+            self.current_sample(), self.dt or 0.0, f"frictionga_ros: {self.fqn}",
+            "frictionga_arm", level, message, values))
