@@ -5,17 +5,17 @@ import argparse
 import sys
 from pathlib import Path
 
-from .core import params as P
+from .core import params
 
 
 def _parse_sets(items: list[str]) -> dict:
-    return dict(P.parse_assignment(s) for s in items or [])
+    return dict(params.parse_assignment(s) for s in items or [])
 
 
 def _prepare_out(out: str) -> Path:
     path = Path(out)
     if path.exists() and not path.is_dir():
-        raise P.ParameterError(f"--out {out} exists and is not a folder")
+        raise params.ParameterError(f"--out {out} exists and is not a folder")
     path.mkdir(parents=True, exist_ok=True)
     return path
 
@@ -26,7 +26,7 @@ def cmd_sim(args) -> int:
     overrides = _parse_sets(args.set)
     if args.seed is not None:
         overrides["seed"] = args.seed
-    p = P.load_case(args.case, overrides)  # every check before anything is written
+    p = params.load_case(args.case, overrides)  # every check before anything is written
     out = _prepare_out(args.out)
     run = runner.run(p)
     s = run.summary()
@@ -38,14 +38,14 @@ def cmd_sim(args) -> int:
 
 
 def cmd_cases(args) -> int:
-    for name in P.case_names():
+    for name in params.case_names():
         print(name)
     return 0
 
 
 def cmd_params(args) -> int:
     """The parameter table: name, default, accepted values, the nodes that take it."""
-    for spec in P.SPECS.values():
+    for spec in params.SPECS.values():
         takes = ",".join(spec.takes) + (" (node only)" if spec.node_only else "")
         print(f"{spec.name:24s} {spec.default!r:>20}  {spec.accepts():30s} {takes:38s} "
               f"{spec.description}")
@@ -55,7 +55,7 @@ def cmd_params(args) -> int:
 def cmd_urdf(args) -> int:
     """The URDF of the arm for a case (and --set overrides) on stdout."""
     from .core import description
-    p = P.load_case(args.case, _parse_sets(args.set))
+    p = params.load_case(args.case, _parse_sets(args.set))
     sys.stdout.write(description.urdf(p))
     return 0
 
@@ -64,7 +64,7 @@ def cmd_bench(args) -> int:
     """The benchmarks live in the source tree (benchmarks/), not in the installed package."""
     root = Path(__file__).resolve().parent.parent
     if not (root / "benchmarks" / "__main__.py").is_file():
-        raise P.ParameterError("the benchmarks are in the source tree (benchmarks/): run "
+        raise params.ParameterError("the benchmarks are in the source tree (benchmarks/): run "
                                "'python -m benchmarks ...' from a checkout of frictionga_ros")
     sys.path.insert(0, str(root))
     from benchmarks.__main__ import main as bench_main, parser as bench_parser
@@ -205,7 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--workers", type=int, default=0, help="processes (0: one per core)")
     cmp_.add_argument("--law", action="append", metavar="LAW[,LAW...]",
                       help="compare learners x these compensation laws ("
-                      + ", ".join(P.LAWS) + ") beside the frictionless plant, the ideal "
+                      + ", ".join(params.LAWS) + ") beside the frictionless plant, the ideal "
                       "compensation and none")
     cmp_.add_argument("--set", action="append", metavar="NAME=VALUE",
                       help="a parameter of every run (e.g. engine=mujoco)")
@@ -244,7 +244,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except P.ParameterError as exc:
+    except params.ParameterError as exc:
         print(f"frictionga: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from .core import params as P
+from .core import params
 from .procs import (
     GRAPH,
     Domain,
@@ -35,18 +35,18 @@ def check_run(case: str, seed: str | None, extra: list[str]) -> tuple[Path, int]
     """The case file, the seed and every ``-p NAME:=VALUE`` of ``extra`` checked before any
     node starts (the run as a whole, then each node as it reads it); the case file and the
     run's samples."""
-    path = P.case_path(case)
+    path = params.case_path(case)
     if seed and not seed.isdigit():
-        raise P.ParameterError(f"SEED {seed!r} is not a whole number")
+        raise params.ParameterError(f"SEED {seed!r} is not a whole number")
     over = {"seed": int(seed)} if seed else {}
     for flag, item in zip(extra, extra[1:]):
         if flag in ("-p", "--param") and ":=" in item:
             key = item.split(":=", 1)[0]
-            if key not in P.SPECS and key != "use_sim_time":
-                raise P.ParameterError(P.unknown_message(key))
-    run = P.load_case(str(path), over)
+            if key not in params.SPECS and key != "use_sim_time":
+                raise params.ParameterError(params.unknown_message(key))
+    run = params.load_case(str(path), over)
     for node in GRAPH:
-        P.load_case(str(path), over, node=node)
+        params.load_case(str(path), over, node=node)
     return path, run.samples
 
 
@@ -187,8 +187,8 @@ def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
             raise LaunchError(2, f"{out / 'bag'} exists already; choose a new OUTDIR (nothing is "
                                  f"overwritten)")
         try:
-            params, samples = check_run(args.case, args.seed, args.ros_args)
-        except P.ParameterError as exc:
+            case_file, samples = check_run(args.case, args.seed, args.ros_args)
+        except params.ParameterError as exc:
             raise LaunchError(2, str(exc)) from None
         (out / "logs").mkdir(parents=True, exist_ok=True)
         env, domain = run_env()
@@ -215,7 +215,7 @@ def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
             f"-> {out}")
     t0 = time.monotonic()
     try:
-        start_graph(procs, params, *([f"seed:={args.seed}"] if args.seed else []),
+        start_graph(procs, case_file, *([f"seed:={args.seed}"] if args.seed else []),
                     bag=out.resolve() / "bag", ros_args=ros_args)
         run.wait(t0)
     finally:
@@ -235,6 +235,6 @@ def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
     try:
         return report.main(argparse.Namespace(bag=str(out / "bag"), out=str(out),
                                               wall=round(wall, 3)))
-    except P.ParameterError as exc:
+    except params.ParameterError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2

@@ -17,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-from .core import params as P
+from .core import params
 
 #: ROS domain ids the lock files hand out (1..200; 0 is ROS's default, left to the user)
 DOMAINS = range(1, 201)
@@ -81,7 +81,7 @@ def loopback_env(env: dict) -> dict:
     if env.get("FASTRTPS_DEFAULT_PROFILES_FILE"):
         env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     else:
-        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(P.config_dir() / "fastdds_loopback.xml")
+        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(params.config_dir() / "fastdds_loopback.xml")
         env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SUBNET"
     return env
 

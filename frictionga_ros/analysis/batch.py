@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from . import summary as S
+from . import summary
 from ..core._jit import jit
 from ..core.compensation import CompensationLaw
 from ..core.controller import computed_torque, control_record, saturate
@@ -171,7 +171,7 @@ def run_batch(plist: list, stops: str = "raise", traces: list | None = None) -> 
                    f"reach)")
             if stops == "raise":
                 raise SafetyStop(why)
-            out.append(S.stopped(p.as_dict(), int(st[b]["stopped"]), why, wall))
+            out.append(summary.stopped(p.as_dict(), int(st[b]["stopped"]), why, wall))
             if traces is not None:
                 traces.append(None)
             continue
@@ -179,7 +179,7 @@ def run_batch(plist: list, stops: str = "raise", traces: list | None = None) -> 
         if traces is not None:
             traces.append({"t": t, "x1": x1, "v": v, "x1d": x1d, "f_n": fn_true[b],
                            "f_t": ft_true[b]})
-        out.append(S.summarize(p.as_dict(), [h.as_dict() for h in gas[b].history], x1,
+        out.append(summary.summarize(p.as_dict(), [h.as_dict() for h in gas[b].history], x1,
                                x1d, fn_true[b], wall, samples, v=v, f_t=ft_true[b],
                                x1d_dot=x1d_dot, u=u_applied[b]))
     return out

@@ -35,12 +35,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core import params as P
+from ..core import params
 
 HOLD_DURATION = 20.0  # s: 10 s learning, 10 s holding
-METHODS = P.LEARNERS + ("ideal", "none")
+METHODS = params.LEARNERS + ("ideal", "none")
 REFERENCES = ("frictionless", "ideal", "none")
-UNDER_LAWS = P.LEARNERS + ("true",)  # what runs under each law of --law
+UNDER_LAWS = params.LEARNERS + ("true",)  # what runs under each law of --law
 #: the goals of the compensation issue (22): hold rms within this factor of the frictionless
 #: plant's, the largest error while learning, the spare sign changes of v per reversal
 HOLD_GOAL, LEARN_MAX_GOAL, SPARE_SIGN_CHANGES = 1.2, 0.001, 2
@@ -119,7 +119,7 @@ def _one(task: tuple) -> dict:
     from . import runner
     group, case, over, method, variant, extra = task
     m_over, oracle = method_overrides(method)
-    p = P.load_case(case, {**over, **extra, **m_over, "duration": HOLD_DURATION})
+    p = params.load_case(case, {**over, **extra, **m_over, "duration": HOLD_DURATION})
     run = runner.run(p, oracle=oracle, fixed=(p.mu, p.sigma) if method == "true" else None)
     law = p.compensation_law if method in UNDER_LAWS else "-"
     row = {"group": group, "case": case, "method": method, "variant": variant, "law": law,
@@ -198,7 +198,7 @@ def goal_rows(rows: list[dict]) -> list[dict]:
     out = []
     ideal = {(r["group"], r["case"], json.dumps(r["overrides"], sort_keys=True)): r
              for r in rows if r["method"] == "ideal"}
-    for method in P.LEARNERS:
+    for method in params.LEARNERS:
         mine = [r for r in rows if r["method"] == method and not r["variant"]]
         tab = [r for r in mine if r["group"] == "table_iv"]
         ok = (lambda r: r["delta_mu"] <= GOAL["delta_mu"] and r["delta_sigma"] <= GOAL["delta_sigma"])
@@ -241,7 +241,7 @@ def markdown(rows: list[dict], wall: float | None = None) -> str:
             m = [r for r in g if r["method"] == method]
             if not m:
                 continue
-            learned = method in P.LEARNERS
+            learned = method in params.LEARNERS
             dm = [r["delta_mu"] for r in m]
             ds = [r["delta_sigma"] for r in m]
             ok = sum(r["delta_mu"] <= GOAL["delta_mu"] and r["delta_sigma"] <= GOAL["delta_sigma"]
@@ -260,11 +260,11 @@ def markdown(rows: list[dict], wall: float | None = None) -> str:
                   f"{cell('force_rms_learn')} | {cell('force_rms_hold')} |")
         lines.append("")
         if group == "cases":
-            lines += ["Per case, Δμ / Δσ:", "", "| case | " + " | ".join(P.LEARNERS) + " |",
-                      "|---|" + "---|" * len(P.LEARNERS)]
+            lines += ["Per case, Δμ / Δσ:", "", "| case | " + " | ".join(params.LEARNERS) + " |",
+                      "|---|" + "---|" * len(params.LEARNERS)]
             for c in ("case1", "case2", "case3", "case4", "case5"):
                 cells = []
-                for method in P.LEARNERS:
+                for method in params.LEARNERS:
                     r = next((r for r in g if r["case"] == c and r["method"] == method), None)
                     cells.append(f"{_f(r['delta_mu'], 4)} / {_f(r['delta_sigma'], 3)}" if r else "-")
                 lines.append(f"| {c} | " + " | ".join(cells) + " |")
@@ -426,7 +426,7 @@ def reversal_figure(path: Path, laws: tuple[str, ...], learner: str = "rls",
     fig, ax = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
     t_r = 4 * math.pi / 0.5 / 2  # x1d_dot = A omega sin(omega t) changes sign at t = k pi / omega
     for name, over, oracle in runs:
-        p = P.load_case("case1", {"seed": 0, "duration": HOLD_DURATION, **over})
+        p = params.load_case("case1", {"seed": 0, "duration": HOLD_DURATION, **over})
         tr = runner.run(p, oracle=oracle).trace
         w = (tr["t"] > t_r - 0.2) & (tr["t"] < t_r + 0.8)
         ax[0].plot(tr["t"][w], (tr["x1"] - tr["x1d"])[w] * 1e3, label=name)
@@ -457,7 +457,7 @@ def figures(rows: list[dict], out: Path) -> list[Path]:
     tab = [r for r in rows if r["group"] == "table_iv" and not r["variant"]]
     if tab:
         fig, ax = plt.subplots(1, 2, figsize=(11, 3.8))
-        for i, method in enumerate(P.LEARNERS):
+        for i, method in enumerate(params.LEARNERS):
             m = [r for r in tab if r["method"] == method]
             for j, key in enumerate(("delta_mu", "delta_sigma")):
                 ax[j].scatter([r["mu"] + 0.015 * (i - 1.5) for r in m],
@@ -474,7 +474,7 @@ def figures(rows: list[dict], out: Path) -> list[Path]:
         fig.savefig(paths[-1], dpi=110)
         plt.close(fig)
     c1 = [r for r in rows if r["group"] == "cases" and r["case"] == "case1" and "windows" in r
-          and r["method"] in P.LEARNERS]
+          and r["method"] in params.LEARNERS]
     if c1:
         fig, ax = plt.subplots(1, 2, figsize=(11, 3.8))
         for r in c1:
@@ -502,19 +502,19 @@ def main(args) -> int:
     known = ("table_iv", "cases", "noise_f_n", "ratio", "ablation")
     for g in groups or ():
         if g not in known:
-            raise P.ParameterError(f"--group {g!r}: known groups are {', '.join(known)}")
+            raise params.ParameterError(f"--group {g!r}: known groups are {', '.join(known)}")
     laws = tuple(l for arg in (getattr(args, "law", None) or ()) for l in arg.split(","))
     for law in laws:
-        if law not in P.LAWS:
-            raise P.ParameterError(f"--law {law!r}: the laws are {', '.join(P.LAWS)}")
+        if law not in params.LAWS:
+            raise params.ParameterError(f"--law {law!r}: the laws are {', '.join(params.LAWS)}")
     extra = {}
     for item in getattr(args, "set", None) or ():
-        name, value = P.parse_assignment(item)
+        name, value = params.parse_assignment(item)
         extra[name] = value
-    P.load_case("case1", extra)  # every --set checked before anything runs
+    params.load_case("case1", extra)  # every --set checked before anything runs
     out = Path(args.out)
     if out.exists() and any(out.iterdir()):
-        raise P.ParameterError(f"--out {out} exists and is not empty; nothing is overwritten")
+        raise params.ParameterError(f"--out {out} exists and is not empty; nothing is overwritten")
     todo = law_tasks(groups, laws, extra) if laws else [
         (g, c, o, m, v, {**e, **extra}) for g, c, o, m, v, e in tasks(groups)]
     t0 = time.perf_counter()

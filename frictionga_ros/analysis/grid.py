@@ -34,7 +34,7 @@ import uuid
 from pathlib import Path
 from typing import Any, Iterable
 
-from ..core import params as P
+from ..core import params
 
 #: the store's format; a folder written by another version is refused
 FORMAT = 3
@@ -51,13 +51,13 @@ MAX_RUNS = 200_000
 RUN_BYTES = 2_000
 
 
-class StoreError(P.ParameterError):
+class StoreError(params.ParameterError):
     """A store that is not this grid's whole and only: one line, naming the file."""
 
 
 def check_size(n: int, limit: int, what: str) -> None:
     if n > limit:
-        raise P.ParameterError(f"{what} has {n:,} runs, more than --max-runs {limit:,} (about "
+        raise params.ParameterError(f"{what} has {n:,} runs, more than --max-runs {limit:,} (about "
                                f"{n * RUN_BYTES / 1e9:.1f} GB of parameter sets in memory); "
                                f"raise --max-runs or split the sweep")
 
@@ -73,12 +73,12 @@ class Dim:
 
 
 def _check(name: str, raw: str, flag: str) -> Any:
-    spec = P.SPECS.get(name)
+    spec = params.SPECS.get(name)
     if spec is None:
-        raise P.ParameterError(f"{flag}: unknown parameter '{name}'; known parameters: "
-                               + ", ".join(sorted(P.SPECS)))
+        raise params.ParameterError(f"{flag}: unknown parameter '{name}'; known parameters: "
+                               + ", ".join(sorted(params.SPECS)))
     if spec.node_only or name in ("case", "seed"):
-        raise P.ParameterError(f"{flag}: '{name}' is not a parameter of a run that a grid "
+        raise params.ParameterError(f"{flag}: '{name}' is not a parameter of a run that a grid "
                                f"sweeps (use --case and --seeds)" if name in ("case", "seed")
                                else f"{flag}: '{name}' is a node's own setting, not a "
                                f"parameter of a run")
@@ -88,11 +88,11 @@ def _check(name: str, raw: str, flag: str) -> Any:
 def parse_set(text: str) -> Dim:
     """``NAME=V1,V2,...``."""
     if "=" not in text:
-        raise P.ParameterError(f"--set takes NAME=V1,V2,..., got {text!r}")
+        raise params.ParameterError(f"--set takes NAME=V1,V2,..., got {text!r}")
     name, raw = (t.strip() for t in text.split("=", 1))
     items = [v for v in raw.split(",")]
     if not raw or any(not v.strip() for v in items):
-        raise P.ParameterError(f"--set {name}: an empty value in {raw!r}")
+        raise params.ParameterError(f"--set {name}: an empty value in {raw!r}")
     return Dim((name,), [(_check(name, v, f"--set {name}"),) for v in items])
 
 
@@ -100,26 +100,26 @@ def parse_range(text: str, limit: int = MAX_RUNS) -> Dim:
     """``NAME=LO:HI:N``: N values from LO to HI, both included (N = 1: LO alone); N at most
     ``limit`` (a grid's size limit)."""
     if "=" not in text or text.count(":") != 2:
-        raise P.ParameterError(f"--range takes NAME=LO:HI:N, got {text!r}")
+        raise params.ParameterError(f"--range takes NAME=LO:HI:N, got {text!r}")
     name, raw = (t.strip() for t in text.split("=", 1))
     lo_s, hi_s, n_s = raw.split(":")
     try:
         lo, hi, n = float(lo_s), float(hi_s), int(n_s)
     except ValueError:
-        raise P.ParameterError(f"--range {name}={raw}: LO and HI must be numbers and N an "
+        raise params.ParameterError(f"--range {name}={raw}: LO and HI must be numbers and N an "
                                f"integer") from None
     if n < 1:
-        raise P.ParameterError(f"--range {name}={raw}: N = {n} gives an empty range")
+        raise params.ParameterError(f"--range {name}={raw}: N = {n} gives an empty range")
     check_size(n, limit, f"--range {name}={raw}")
     if hi < lo:
-        raise P.ParameterError(f"--range {name}={raw}: reversed (HI {hi} < LO {lo})")
+        raise params.ParameterError(f"--range {name}={raw}: reversed (HI {hi} < LO {lo})")
     if n > 1 and hi == lo:
-        raise P.ParameterError(f"--range {name}={raw}: LO = HI gives one value, not {n}")
-    spec = P.SPECS.get(name)
+        raise params.ParameterError(f"--range {name}={raw}: LO = HI gives one value, not {n}")
+    spec = params.SPECS.get(name)
     vals = [lo + (hi - lo) * i / (n - 1) if n > 1 else lo for i in range(n)]
     if spec is not None and spec.kind is int:
         if any(not float(v).is_integer() for v in vals):
-            raise P.ParameterError(f"--range {name}={raw}: '{name}' takes integers and the "
+            raise params.ParameterError(f"--range {name}={raw}: '{name}' takes integers and the "
                                    f"range's steps are not whole")
         vals = [int(v) for v in vals]
     else:
@@ -130,16 +130,16 @@ def parse_range(text: str, limit: int = MAX_RUNS) -> Dim:
 def parse_zip(text: str) -> Dim:
     """``N1,N2=A1/B1,A2/B2,...``: the names take each tuple together."""
     if "=" not in text:
-        raise P.ParameterError(f"--zip takes NAME1,NAME2=A1/B1,A2/B2,..., got {text!r}")
+        raise params.ParameterError(f"--zip takes NAME1,NAME2=A1/B1,A2/B2,..., got {text!r}")
     names_s, raw = (t.strip() for t in text.split("=", 1))
     names = tuple(n.strip() for n in names_s.split(","))
     if not raw:
-        raise P.ParameterError(f"--zip {names_s}: no values")
+        raise params.ParameterError(f"--zip {names_s}: no values")
     values = []
     for item in raw.split(","):
         parts = item.split("/")
         if len(parts) != len(names):
-            raise P.ParameterError(f"--zip {names_s}: {item!r} has {len(parts)} values for "
+            raise params.ParameterError(f"--zip {names_s}: {item!r} has {len(parts)} values for "
                                    f"{len(names)} names")
         values.append(tuple(_check(n, v, f"--zip {names_s}") for n, v in zip(names, parts)))
     return Dim(names, values)
@@ -151,10 +151,10 @@ def parse_seeds(text: str) -> list[int]:
         a, _, b = text.partition("-")
         lo, hi = int(a), int(b or a)
     except ValueError:
-        raise P.ParameterError(f"--seeds takes A-B or A, got {text!r}") from None
+        raise params.ParameterError(f"--seeds takes A-B or A, got {text!r}") from None
     if hi < lo:
-        raise P.ParameterError(f"--seeds {text}: reversed ({hi} < {lo})")
-    spec = P.SPECS["seed"]
+        raise params.ParameterError(f"--seeds {text}: reversed ({hi} < {lo})")
+    spec = params.SPECS["seed"]
     spec.check(lo), spec.check(hi)
     return list(range(lo, hi + 1))
 
@@ -168,12 +168,12 @@ class Grid:
         for d in dims:
             for n in d.names:
                 if n in seen:
-                    raise P.ParameterError(f"parameter '{n}' is given twice ({seen[n]} and "
+                    raise params.ParameterError(f"parameter '{n}' is given twice ({seen[n]} and "
                                            f"{'/'.join(d.names)})")
                 seen[n] = "/".join(d.names)
         self.cases, self.dims, self.seeds = list(cases), dims, list(seeds)
         self.fixed = dict(fixed or {})
-        self._base = {c: P.run_values(P.read_params_file(P.case_path(c))) for c in self.cases}
+        self._base = {c: params.run_values(params.read_params_file(params.case_path(c))) for c in self.cases}
 
     @property
     def size(self) -> int:
@@ -195,15 +195,15 @@ class Grid:
                 for seed in self.seeds:
                     values = {**self._base[case], **over, "seed": seed}
                     try:
-                        yield P.validate(values).as_dict()
-                    except P.ParameterError as exc:
-                        raise P.ParameterError(f"case {case}, {over}, seed {seed}: {exc}") \
+                        yield params.validate(values).as_dict()
+                    except params.ParameterError as exc:
+                        raise params.ParameterError(f"case {case}, {over}, seed {seed}: {exc}") \
                             from None
 
 
-def run_id(params: dict) -> str:
+def run_id(values: dict) -> str:
     """The id of a run: a hash of its whole parameter set (equal sets, equal ids)."""
-    text = json.dumps(params, sort_keys=True, allow_nan=True)
+    text = json.dumps(values, sort_keys=True, allow_nan=True)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
@@ -216,7 +216,7 @@ def run_task(plist: list[dict]) -> list[dict]:
     from .batch import batchable, run_batch
     from . import runner, summary as S
     from ..core.plant import SafetyStop
-    ps = [P.validate(d) for d in plist]
+    ps = [params.validate(d) for d in plist]
     if all(batchable(p) for p in ps):
         sums = run_batch(ps, stops="record")
     else:
@@ -232,8 +232,8 @@ def run_task(plist: list[dict]) -> list[dict]:
     return [row(d, s) for d, s in zip(plist, sums)]
 
 
-def row(params: dict, s: dict) -> dict:
-    out = {"run_id": run_id(params), **params}
+def row(values: dict, s: dict) -> dict:
+    out = {"run_id": run_id(values), **values}
     out.update({k: float(s[k]) for k in METRICS})
     out.update({f"fit_{k}": float(s["static_fit"][k]) for k in FIT})
     gens = s["generations"]
@@ -248,7 +248,7 @@ def row(params: dict, s: dict) -> dict:
 
 def _warm() -> None:
     """Compile (or load from numba's cache) the batch kernels once, before workers fork."""
-    run_task([P.load_case("case1", {"population": 2, "generations": 1}).as_dict()])
+    run_task([params.load_case("case1", {"population": 2, "generations": 1}).as_dict()])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -258,7 +258,7 @@ def schema():
     import pyarrow as pa
     kinds = {bool: pa.bool_(), int: pa.int64(), float: pa.float64(), str: pa.string()}
     fields = [pa.field("run_id", pa.string())]
-    fields += [pa.field(s.name, kinds[s.kind]) for s in P.rows()]
+    fields += [pa.field(s.name, kinds[s.kind]) for s in params.rows()]
     fields += [pa.field(k, pa.float64()) for k in METRICS]
     fields += [pa.field(f"fit_{k}", pa.float64()) for k in FIT]
     fields += [pa.field(k, pa.list_(pa.float64())) for k in HISTORY]
@@ -291,19 +291,19 @@ class Store:
         spec = json.loads(json.dumps(grid.as_json()))
         meta = self.out / "sweep.json"
         if self.out.exists() and not self.out.is_dir():
-            raise P.ParameterError(f"--out {self.out} exists and is not a folder")
+            raise params.ParameterError(f"--out {self.out} exists and is not a folder")
         if meta.exists():
             old = self.description()
             if old.get("format") != FORMAT:
-                raise P.ParameterError(f"{self.out} holds a sweep of store format "
+                raise params.ParameterError(f"{self.out} holds a sweep of store format "
                                        f"{old.get('format')!r}, this version writes {FORMAT}; "
                                        f"nothing changed there; choose a new --out")
             if old != spec:
-                raise P.ParameterError(f"{self.out} holds another sweep (its sweep.json differs "
+                raise params.ParameterError(f"{self.out} holds another sweep (its sweep.json differs "
                                        f"from this command's grid); nothing changed there; "
                                        f"choose a new --out or repeat that sweep's command")
         elif self.out.exists() and any(self.out.iterdir()):
-            raise P.ParameterError(f"--out {self.out} is a folder with other files and no "
+            raise params.ParameterError(f"--out {self.out} is a folder with other files and no "
                                    f"sweep.json; choose a new or empty --out")
         self.dir.mkdir(parents=True, exist_ok=True)
         if not meta.exists():
@@ -398,7 +398,7 @@ def plan(runs: list[dict], task_size: int, min_tasks: int = 1) -> list[list[dict
     task_size = max(1, min(task_size, math.ceil(len(runs) / max(min_tasks, 1))))
     groups: dict[tuple, list[dict]] = {}
     for d in runs:
-        p = P.validate(d)
+        p = params.validate(d)
         key = ("batch",) + batch_key(p) if batchable(p) else ("single", p.learner,
                                                               p.population, p.generations)
         groups.setdefault(key, []).append(d)
@@ -470,12 +470,12 @@ def connect(address: str, timeout: float = 10.0):
     try:
         from distributed import Client
     except ImportError:
-        raise P.ParameterError("--scheduler needs dask[distributed] (pip install "
+        raise params.ParameterError("--scheduler needs dask[distributed] (pip install "
                                "'dask[distributed]')") from None
     try:
         return Client(address, timeout=timeout, set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
-        raise P.ParameterError(f"--scheduler {address}: cannot reach a Dask scheduler there "
+        raise params.ParameterError(f"--scheduler {address}: cannot reach a Dask scheduler there "
                                f"within {timeout:.0f} s ({type(exc).__name__}: {exc})") from None
 
 
@@ -497,9 +497,9 @@ def run_grid(grid: Grid, out: Path, workers: int = 0, scheduler: str | None = No
     """Run what the store in ``out`` lacks of ``grid``; the counts and the wall time."""
     check_size(grid.size, max_runs, "the grid")
     if task_size < 1:
-        raise P.ParameterError(f"--task-size {task_size}: must be at least 1")
+        raise params.ParameterError(f"--task-size {task_size}: must be at least 1")
     if workers < 0:
-        raise P.ParameterError(f"--workers {workers}: must be 0 (every core) or more")
+        raise params.ParameterError(f"--workers {workers}: must be 0 (every core) or more")
     runs = list(grid.runs())  # every run validated before anything is written
     ids = [run_id(d) for d in runs]
     client = connect(scheduler) if scheduler else None
@@ -555,7 +555,7 @@ def grid_from_args(args) -> Grid:
     dims += [parse_zip(t) for t in args.zip or []]
     cases = args.case or ["case1"]
     for c in cases:
-        P.case_path(c)
+        params.case_path(c)
     return Grid(cases, dims, parse_seeds(args.seeds))
 
 

@@ -19,10 +19,10 @@ import os
 import shutil
 from pathlib import Path
 
-from .. import topics as T
+from .. import topics
 from ..bagfile import BagError
 from ..cdr import string_data
-from ..core import params as P
+from ..core import params
 
 
 def _messages(path: Path):
@@ -107,13 +107,13 @@ def _reindex(bag: Path, tmp: Path, force: bool) -> dict:
                     conns[m.channel_id] = writer.add_connection(
                         ch.topic, msgtype, msgdef=schema.data.decode(),
                         rihs01="", serialization_format="cdr", offered_qos_profiles=qos)
-                rows = [t for t in T.TABLE if ch.topic == t.default or
+                rows = [t for t in topics.TABLE if ch.topic == t.default or
                         ch.topic.endswith("/" + t.name.lstrip("/"))]
                 if rows:  # the longest: /a/ground_truth/joint_states is not joint_states
                     names[max(rows, key=lambda t: len(t.name)).name] = ch.topic
             writer.write(conns[m.channel_id], m.log_time, m.data)
             counts[ch.topic] = counts.get(ch.topic, 0) + 1
-            if ch.topic == names.get(T.PARAMETERS.name):
+            if ch.topic == names.get(topics.PARAMETERS.name):
                 _parameters(m.data, node_params)
         namespace = _namespace(node_params)
         writer.set_custom_data("frictionga.complete", "false")
@@ -123,11 +123,11 @@ def _reindex(bag: Path, tmp: Path, force: bool) -> dict:
         writer.set_custom_data("frictionga.parameters_from", ",".join(sorted(node_params)))
         recorder = node_params.get(namespace.rstrip("/") + "/recorder", {})
         try:
-            run = P.run_from_nodes(node_params, {**P.validate({}).as_dict(), **{
-                k: v for k, v in recorder.items() if k in P.SPECS}}, namespace)
+            run = params.run_from_nodes(node_params, {**params.validate({}).as_dict(), **{
+                k: v for k, v in recorder.items() if k in params.SPECS}}, namespace)
             writer.set_custom_data("frictionga.params", json.dumps(run))
-            writer.set_custom_data("frictionga.samples", str(P.validate(run).samples))
-        except P.ParameterError:
+            writer.set_custom_data("frictionga.samples", str(params.validate(run).samples))
+        except params.ParameterError:
             pass  # the report says the parameters are missing
     finally:
         writer.close()

@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import summary as S
+from . import summary
 from ..bagfile import BagError, metadata
-from .. import topics as T
-from ..core import params as P
+from .. import topics
+from ..core import params
 from ..core.model import robot_record
 from ..core.params import ParameterError, validate
 from ..core.truth import desired_path, sample_index, task_path
@@ -68,12 +68,12 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
         raise BagError(f"{path} cannot be read as a rosbag2 bag: its storage file is damaged or "
                        f"truncated ({exc})") from None
     try:
-        topics = {c.topic for c in reader.connections}
+        recorded_topics = {c.topic for c in reader.connections}
         custom = metadata(path).get("custom_data") or {}
         if not isinstance(custom, dict):
             raise BagError(f"{path}: custom_data in metadata.yaml is not a mapping")
-        names = T.recorded_names(custom)  # row -> the name the bag holds it under
-        missing = [names[t.name] for t in T.COUNTED if names[t.name] not in topics]
+        names = topics.recorded_names(custom)  # row -> the name the bag holds it under
+        missing = [names[t.name] for t in topics.COUNTED if names[t.name] not in recorded_topics]
         if missing:
             raise BagError(f"{path} is not a recording of the frictionga graph: missing topics "
                            + ", ".join(missing))
@@ -85,7 +85,7 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
             raise BagError(f"{path}: the plant's parameters are not in the bag (parameters "
                            f"from: {senders or 'no node'}), so its true friction is unknown")
         recorded = validate(json.loads(custom["frictionga.params"]))
-        params = recorded.as_dict()
+        run_params = recorded.as_dict()
         complete = custom.get("frictionga.complete") == "true"
         try:
             deviations = json.loads(custom.get("frictionga.deviations", "{}"))
@@ -104,8 +104,8 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
             raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: {why}); "
                            f"refusing to analyse it (--incomplete reads what it holds)")
         # what the analysis reads: the true trajectory and the learner's windows
-        rows = {names[t.name]: t.name for t in (T.TRUE_JOINT_STATES, T.TRUE_WRENCH, T.BEST,
-                                                T.COMPENSATION)}
+        rows = {names[t.name]: t.name for t in (topics.TRUE_JOINT_STATES, topics.TRUE_WRENCH, topics.BEST,
+                                                topics.COMPENSATION)}
         data: dict[str, list] = {name: [] for name in rows.values()}
         conns = [c for c in reader.connections if c.topic in rows]
         try:
@@ -116,12 +116,12 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
                 from None
     finally:
         reader.close()
-    if not data[T.TRUE_JOINT_STATES.name]:
+    if not data[topics.TRUE_JOINT_STATES.name]:
         raise BagError(f"{path} holds no samples")
     robot = robot_record(recorded)
-    n = min(len(data[T.TRUE_JOINT_STATES.name]), len(data[T.TRUE_WRENCH.name]))
-    gt = data[T.TRUE_JOINT_STATES.name][:n]  # an incomplete bag may end between the two
-    gw = data[T.TRUE_WRENCH.name][:n]
+    n = min(len(data[topics.TRUE_JOINT_STATES.name]), len(data[topics.TRUE_WRENCH.name]))
+    gt = data[topics.TRUE_JOINT_STATES.name][:n]  # an incomplete bag may end between the two
+    gw = data[topics.TRUE_WRENCH.name][:n]
     dt = float(recorded.dt)
     t = np.array([_sample(m, dt) for m in gt], dtype=np.int64) * dt
     x1, v = task_path([(m.position[0], m.position[1], m.velocity[0], m.velocity[1]) for m in gt],
@@ -129,13 +129,13 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
     # fitness -1: the learner has none (every learner but the GAs)
     gens = [{"gen": int(m.data[0]), "mu": float(m.data[1]), "sigma": float(m.data[2]),
              "fitness": float(m.data[3]) if m.data[3] >= 0.0 else float("nan")}
-            for m in data[T.BEST.name]]
+            for m in data[topics.BEST.name]]
     return Recording(
-        params=params, complete=complete, t=t, x1=x1,
+        params=run_params, complete=complete, t=t, x1=x1,
         f_n=np.array([m.wrench.force.y for m in gw]), generations=gens,
         deviations={k: n for k, n in deviations.items() if k != "unconfirmed"},
         v=v, f_t=np.array([m.wrench.force.x for m in gw]), versions=made_by,
-        u=_per_sample(data[T.COMPENSATION.name], n, dt))
+        u=_per_sample(data[topics.COMPENSATION.name], n, dt))
 
 
 def _per_sample(msgs, n: int, dt: float) -> np.ndarray:
@@ -152,7 +152,7 @@ def _per_sample(msgs, n: int, dt: float) -> np.ndarray:
 def summarize(rec: Recording, wall_s: float = float("nan")) -> dict:
     p = rec.params
     x1d, x1d_dot = desired_path(rec.t, p["x1d_amplitude"], p["x1d_omega"])[:2]
-    return S.summarize(p, rec.generations, rec.x1, x1d, rec.f_n, wall_s, rec.samples,
+    return summary.summarize(p, rec.generations, rec.x1, x1d, rec.f_n, wall_s, rec.samples,
                        v=rec.v, f_t=rec.f_t, made_by=rec.versions, x1d_dot=x1d_dot, u=rec.u)
 
 
@@ -202,8 +202,8 @@ def figures(rec: Recording, out: Path) -> list[Path]:
 
 
 def markdown(s: dict, figs: list[Path], rel: Path) -> str:
-    case = P.safe_name(str(s["case"]))  # the bag's text goes into markdown as a plain name
-    lines = [f"# Run summary: {case} (seed {s['seed']})", "", "```", S.describe(s), "```", ""]
+    case = params.safe_name(str(s["case"]))  # the bag's text goes into markdown as a plain name
+    lines = [f"# Run summary: {case} (seed {s['seed']})", "", "```", summary.describe(s), "```", ""]
     lines += [f"![{f.stem}]({f.relative_to(rel)})" for f in figs]
     return "\n".join(lines) + "\n"
 
@@ -223,9 +223,9 @@ def main(args) -> int:
         s["deviations"] = rec.deviations  # e.g. samples run degraded
         s["comparable"] = False
     figs = figures(rec, out / "figures")
-    S.write(out / "summary.json", s)
+    summary.write(out / "summary.json", s)
     (out / "summary.md").write_text(markdown(s, figs, out))
-    print(S.describe(s))
+    print(summary.describe(s))
     if rec.deviations:
         print(f"NOT COMPARABLE with an undisturbed run: the run deviated from the lock-step "
               f"({json.dumps(rec.deviations, sort_keys=True)})")

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core import params as P
+from ..core import params
 from .paper import PAPER_TABLE_IV
 
 CASES = [
@@ -69,7 +69,7 @@ def evidence_figures(out: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from . import runner
-    p = P.load_case("case1")
+    p = params.load_case("case1")
     mu_e, sigma_e = np.meshgrid(np.linspace(0, 3, 301), np.linspace(0, 3, 301))
     f_n = p.f_n_desired
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.8), sharey=True)
@@ -235,7 +235,7 @@ def write(rundir: Path, out: Path) -> None:
                   "[docs/compensation.md](compensation.md) has the discussion.", "",
                   compare.law_markdown(rows["rows"], rows["wall_s"])]
         fig = compare.reversal_figure(figs / "compensation_reversal.png",
-                                      tuple(rows.get("laws") or P.LAWS))
+                                      tuple(rows.get("laws") or params.LAWS))
         lines.append(f"![a reversal](figures/{fig.name})")
     study_md = rundir / "study" / "study.md"
     if study_md.is_file():  # frictionga sweep ga-study: its own section, its figure
@@ -276,7 +276,7 @@ def write(rundir: Path, out: Path) -> None:
 def main(args) -> int:
     rundir = Path(args.rundir)
     if not rundir.is_dir():
-        raise P.ParameterError(f"{rundir} is not a folder of reproduce.sh outputs")
+        raise params.ParameterError(f"{rundir} is not a folder of reproduce.sh outputs")
     out = Path(args.out)
     write(rundir, out)
     print(f"wrote {out}")

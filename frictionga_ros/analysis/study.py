@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core import params as P
-from . import grid as G
+from ..core import params
+from . import grid
 from .paper import MUS, PAPER_TABLE_IV
 
 POPULATIONS = (10, 20, 50, 100)
@@ -27,17 +27,17 @@ MUTATIONS = (0.001, 0.002, 0.005, 0.01, 0.02)
 BITS = (8, 10, 12, 14, 16)
 
 
-def ga_grid(seeds: list[int]) -> G.Grid:
-    return G.Grid(["case1"], [
-        G.Dim(("population",), [(n,) for n in POPULATIONS]),
-        G.Dim(("mutation_probability",), [(m,) for m in MUTATIONS]),
-        G.Dim(("bits_mu", "bits_sigma"), [(b, b) for b in BITS])], seeds)
+def ga_grid(seeds: list[int]) -> grid.Grid:
+    return grid.Grid(["case1"], [
+        grid.Dim(("population",), [(n,) for n in POPULATIONS]),
+        grid.Dim(("mutation_probability",), [(m,) for m in MUTATIONS]),
+        grid.Dim(("bits_mu", "bits_sigma"), [(b, b) for b in BITS])], seeds)
 
 
-def learners_grid() -> G.Grid:
-    return G.Grid(["case1"], [
-        G.Dim(("learner",), [(name,) for name in P.LEARNERS]),
-        G.Dim(("mu", "sigma"), [(mu, round(2 * mu, 10)) for mu in MUS])], list(range(1, 6)))
+def learners_grid() -> grid.Grid:
+    return grid.Grid(["case1"], [
+        grid.Dim(("learner",), [(name,) for name in params.LEARNERS]),
+        grid.Dim(("mu", "sigma"), [(mu, round(2 * mu, 10)) for mu in MUS])], list(range(1, 6)))
 
 
 def _ok(rows):
@@ -63,7 +63,7 @@ def aggregate_ga(rows: list[dict]) -> dict:
 
 def aggregate_learners(rows: list[dict]) -> dict:
     out = {}
-    for name in P.LEARNERS:
+    for name in params.LEARNERS:
         ok = _ok([r for r in rows if r["learner"] == name])
         dm = np.array([r["delta_mu"] for r in ok])
         ds = np.array([r["delta_sigma"] for r in ok])
@@ -151,13 +151,13 @@ def markdown(study: dict, figure: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _run(grid: G.Grid, out: Path, args, desc: str) -> tuple[list[dict], dict]:
-    """Run what the store in ``out`` lacks of ``grid`` (the sweep's engine arguments), print
+def _run(runs: grid.Grid, out: Path, args, desc: str) -> tuple[list[dict], dict]:
+    """Run what the store in ``out`` lacks of ``runs`` (the sweep's engine arguments), print
     its summary line; every stored row, and the counts and times of this invocation."""
-    res = G.run_grid(grid, out, args.workers, args.scheduler, args.task_size,
+    res = grid.run_grid(runs, out, args.workers, args.scheduler, args.task_size,
                      progress=not args.no_progress, desc=desc)
-    print(G.summary_line(res, out))
-    rows = G.Store(out).read()
+    print(grid.summary_line(res, out))
+    rows = grid.Store(out).read()
     return rows, {"runs": len(rows), "wall_s": res["wall_s"], "new": res["new"],
                   "runs_per_s": res["new"] / res["wall_s"] if res["new"] else float("nan"),
                   "stopped": sum(1 for r in rows if r["stopped"])}
@@ -165,11 +165,11 @@ def _run(grid: G.Grid, out: Path, args, desc: str) -> tuple[list[dict], dict]:
 
 def main(args) -> int:
     out = Path(args.out)
-    seeds = G.parse_seeds(args.seeds)
+    seeds = grid.parse_seeds(args.seeds)
     where = args.scheduler or "this machine's cores"
     study = {}
-    for part, grid in (("ga", ga_grid(seeds)), ("learners", learners_grid())):
-        rows, info = _run(grid, out / part, args, f"study: {part}")
+    for part, runs in (("ga", ga_grid(seeds)), ("learners", learners_grid())):
+        rows, info = _run(runs, out / part, args, f"study: {part}")
         info["where"] = where
         if part == "ga":
             info.update(cells=aggregate_ga(rows), seeds=f"{seeds[0]}-{seeds[-1]}",
@@ -193,22 +193,22 @@ def main(args) -> int:
 PLANTS = (("native", "coulomb_viscous"), ("native", "lugre"), ("mujoco", "coulomb_viscous"))
 
 
-def plants_grid(seeds: list[int]) -> G.Grid:
+def plants_grid(seeds: list[int]) -> grid.Grid:
     """Table IV's pairs x cases 1-2 x the three plants x every learner x seeds. For LuGre the
     pair sets Fc = mu x 10 N (mu |f_n^d|), Fs = 1.5 Fc and sigma2 = sigma, so that its
     static equivalent beyond a few vs is the pair itself."""
     pairs = [(mu, round(2 * mu, 10), round(10 * mu, 10), round(15 * mu, 10), round(2 * mu, 10))
              for mu in MUS]
-    return G.Grid(["case1", "case2"], [
-        G.Dim(("engine", "friction_model"), list(PLANTS)),
-        G.Dim(("learner",), [(name,) for name in P.LEARNERS]),
-        G.Dim(("mu", "sigma", "lugre_fc", "lugre_fs", "lugre_sigma2"), pairs)], seeds)
+    return grid.Grid(["case1", "case2"], [
+        grid.Dim(("engine", "friction_model"), list(PLANTS)),
+        grid.Dim(("learner",), [(name,) for name in params.LEARNERS]),
+        grid.Dim(("mu", "sigma", "lugre_fc", "lugre_fs", "lugre_sigma2"), pairs)], seeds)
 
 
 def aggregate_plants(rows: list[dict]) -> dict:
     out = {}
     for engine, model in PLANTS:
-        for name in P.LEARNERS:
+        for name in params.LEARNERS:
             rs = [r for r in rows if (r["engine"], r["friction_model"], r["learner"])
                   == (engine, model, name)]
             ok = _ok(rs)
@@ -257,7 +257,7 @@ def plants_markdown(agg: dict, info: dict) -> str:
 
 def plants_main(args) -> int:
     out = Path(args.out)
-    seeds = G.parse_seeds(args.seeds)
+    seeds = grid.parse_seeds(args.seeds)
     rows, info = _run(plants_grid(seeds), out, args, "plants")
     info["seeds"] = f"{seeds[0]}-{seeds[-1]}"
     agg = aggregate_plants(rows)

@@ -7,15 +7,15 @@ import json
 import sys
 from pathlib import Path
 
-from ..core import params as P
+from ..core import params
 from .paper import MUS, PAPER_TABLE_IV
 
 def table_iv_grid(mus, runs: int, overrides: dict, sigma_per_mu: float = 2.0):
     """Table IV as a grid: the pairs (mu, sigma_per_mu * mu) x seeds 1..runs, case 1."""
     from .grid import Dim, Grid
     if runs < 1:
-        raise P.ParameterError("--runs must be at least 1")
-    pairs = [(P.SPECS["mu"].check(mu), P.SPECS["sigma"].check(round(sigma_per_mu * mu, 10)))
+        raise params.ParameterError("--runs must be at least 1")
+    pairs = [(params.SPECS["mu"].check(mu), params.SPECS["sigma"].check(round(sigma_per_mu * mu, 10)))
              for mu in mus]
     return Grid(["case1"], [Dim(("mu", "sigma"), pairs)], list(range(1, runs + 1)),
                 fixed=overrides)
@@ -24,12 +24,12 @@ def table_iv_grid(mus, runs: int, overrides: dict, sigma_per_mu: float = 2.0):
 def summary_of(row: dict) -> dict:
     """The summary.json schema of a stored run (its generations rebuilt from the store)."""
     from .grid import METRICS
-    params = {k: row[k] for k in P.defaults() if k in row}
+    values = {k: row[k] for k in params.defaults() if k in row}
     gens = [{"gen": i + 1, "mu": m, "sigma": s, "fitness": f} for i, (m, s, f) in
             enumerate(zip(row["gen_mu"], row["gen_sigma"], row["gen_fitness"]))]
     out = {"case": row["case"], "seed": row["seed"], "mu": row["mu"], "sigma": row["sigma"],
-           "samples": P.validate(params).samples, "generations": gens,
-           **{k: row[k] for k in METRICS}, "wall_s": row["wall_s"], "params": params,
+           "samples": params.validate(values).samples, "generations": gens,
+           **{k: row[k] for k in METRICS}, "wall_s": row["wall_s"], "params": values,
            "static_fit": {"mu": row["fit_mu"], "sigma": row["fit_sigma"],
                           "rms": row["fit_rms"]}}
     if row["stopped"]:
@@ -69,17 +69,17 @@ def table_markdown(rows: list[dict], runs: int) -> str:
 
 
 def table_iv(args) -> int:
-    from . import grid as G
-    overrides = dict(P.parse_assignment(s) for s in (args.set or []))
+    from . import grid
+    overrides = dict(params.parse_assignment(s) for s in (args.set or []))
     mus = tuple(args.mu) if args.mu else MUS
     g = table_iv_grid(mus, args.runs, overrides, args.sigma_per_mu)
     out = Path(args.out)
-    res = G.run_grid(g, out, args.workers, args.scheduler, args.task_size,
+    res = grid.run_grid(g, out, args.workers, args.scheduler, args.task_size,
                      progress=not args.no_progress, desc="Table IV")
-    stored = {r["run_id"]: r for r in G.Store(out).read()}
+    stored = {r["run_id"]: r for r in grid.Store(out).read()}
     rows = []
     for mu, sigma in g.dims[0].values:
-        runs = [stored[G.run_id(d)] for d in g.runs() if d["mu"] == mu and d["sigma"] == sigma]
+        runs = [stored[grid.run_id(d)] for d in g.runs() if d["mu"] == mu and d["sigma"] == sigma]
         rows.append({"mu": mu, "sigma": sigma, "runs": [
             {"seed": r["seed"], "delta_mu": r["delta_mu"], "delta_sigma": r["delta_sigma"],
              "summary": summary_of(r)} for r in runs]})
@@ -89,7 +89,7 @@ def table_iv(args) -> int:
     (out / "table_iv.md").write_text(md)
     print(md.split("| headline")[0].splitlines()[0])
     print("| headline" + md.split("| headline")[1])
-    print(G.summary_line(res, out))
+    print(grid.summary_line(res, out))
     print(f"wrote {out / 'table_iv.json'} and {out / 'table_iv.md'}")
     return 0
 
@@ -97,7 +97,7 @@ def table_iv(args) -> int:
 def main(args) -> int:
     from . import grid
     if getattr(args, "scheduler", None) and args.workers:
-        raise P.ParameterError("--workers is for this machine's cores; with --scheduler the "
+        raise params.ParameterError("--workers is for this machine's cores; with --scheduler the "
                                "cluster's workers run the tasks")
     try:
         if args.which == "grid":

@@ -20,7 +20,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 
-from .. import topics as T
+from .. import topics
 from . import messages as msg
 from .guard import SinglePublisherGuard
 from .handshake import Handshake
@@ -60,7 +60,7 @@ class GraphNode(Parameters, Diagnostics, Handshake, SinglePublisherGuard, Node):
         self._last_progress = time.monotonic()
         self._last_tick: float | None = None  # the watchdog's last tick
         self.init_guard()
-        self.diagnostics_publisher = self.publisher(T.DIAGNOSTICS)
+        self.diagnostics_publisher = self.publisher(topics.DIAGNOSTICS)
         self.publish_parameters()
 
     def fatal(self, status: int, why: str) -> NodeExit:
@@ -78,18 +78,18 @@ class GraphNode(Parameters, Diagnostics, Handshake, SinglePublisherGuard, Node):
         lines that could come at the sample rate."""
         return {"throttle_duration_sec": 1.0, "throttle_time_source_type": self.log_clock}
 
-    def topic_name(self, topic: T.Topic) -> str:
+    def topic_name(self, topic: topics.Topic) -> str:
         """The row's name as this node resolves it (namespace, remaps)."""
         return self.resolve_topic_name(topic.name)
 
-    def publisher(self, topic: T.Topic):
+    def publisher(self, topic: topics.Topic):
         """A publisher of a row of the topic table, with its type and QoS; each match with a
         subscriber re-checks the node's peers."""
         return self.create_publisher(msg.type_of(topic), topic.name, msg.qos(topic),
                                      event_callbacks=PublisherEventCallbacks(
                                          matched=self._on_matched))
 
-    def subscription(self, topic: T.Topic, callback, raw: bool = False):
+    def subscription(self, topic: topics.Topic, callback, raw: bool = False):
         """A subscription to a row of the topic table, with its type and QoS; each match with
         a publisher re-checks the node's peers, and for a lock-step stream its publisher
         (the guard), whose messages are taken only while it is not withheld."""
@@ -136,7 +136,7 @@ class GraphNode(Parameters, Diagnostics, Handshake, SinglePublisherGuard, Node):
                     self.status, self.why = 1, f"internal error: {type(exc).__name__}: {exc}"
         return call
 
-    def reject(self, topic: T.Topic, reason: str) -> None:
+    def reject(self, topic: topics.Topic, reason: str) -> None:
         self.rejected += 1
         self.get_logger().warning(f"rejected a message on {self.topic_name(topic)}: {reason} "
                                   f"({self.rejected} rejected so far)", **self.once_a_second)

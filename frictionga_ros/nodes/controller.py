@@ -24,7 +24,7 @@ from . import base
 from .lockstep import Inbox, LockStepNode
 from .runtime import run, sleep_until
 from . import messages as msg
-from .. import topics as T
+from .. import topics
 
 
 class ControllerNode(LockStepNode):
@@ -34,7 +34,7 @@ class ControllerNode(LockStepNode):
     def __init__(self):
         super().__init__()
         self.controller = core.Controller(self.p)
-        self.pub = self.publisher(T.JOINT_COMMAND)
+        self.pub = self.publisher(topics.JOINT_COMMAND)
         self.answer_pub = self.pub
         self.inbox = Inbox(("js", "u", "fn"))
         self.degraded = False
@@ -48,27 +48,27 @@ class ControllerNode(LockStepNode):
         self.heard_learner = False  # degraded mode only for a learner once heard and then lost
         self.first_command = None  # (wall time, k) of the first command
         self.degraded_pace = None  # (wall time, k, period s) from which degraded mode is paced
-        self.sub_js = self.subscription(T.JOINT_STATES, self.on_joint_state, raw=True)
-        self.sub_u = self.subscription(T.COMPENSATION, self.on_u, raw=True)
-        self.subscription(T.CONTACT_WRENCH, self.on_wrench, raw=True)
-        self.subscription(T.BEST, self.on_best)
+        self.sub_js = self.subscription(topics.JOINT_STATES, self.on_joint_state, raw=True)
+        self.sub_u = self.subscription(topics.COMPENSATION, self.on_u, raw=True)
+        self.subscription(topics.CONTACT_WRENCH, self.on_wrench, raw=True)
+        self.subscription(topics.BEST, self.on_best)
         core.warm_up(self.p)  # compile (or load) every kernel now, not in the lock-step
 
     def start(self) -> None:
         rec = self.recorded()
-        self.peers = ([(f"{1 + rec} subscribers of {self.topic_name(T.JOINT_COMMAND)} (the plant"
+        self.peers = ([(f"{1 + rec} subscribers of {self.topic_name(topics.JOINT_COMMAND)} (the plant"
                       f"{', the recorder' if rec else ''})",
                      lambda: self.pub.get_subscription_count() >= 1 + rec),
-                    (f"the publisher of {self.topic_name(T.JOINT_STATES)} (the plant)",
+                    (f"the publisher of {self.topic_name(topics.JOINT_STATES)} (the plant)",
                      lambda: self.sub_js.get_publisher_count() >= 1),
-                    (f"the publisher of {self.topic_name(T.COMPENSATION)} (the learner)",
+                    (f"the publisher of {self.topic_name(topics.COMPENSATION)} (the learner)",
                      lambda: self.sub_u.get_publisher_count() >= 1)])
 
     def on_u(self, m) -> None:
         try:
             k, u = msg.read_wrench(m, self.dt, "x")
         except msg.MessageError as exc:
-            return self.reject(T.COMPENSATION, str(exc))
+            return self.reject(topics.COMPENSATION, str(exc))
         self.heard_learner = True
         if self.degraded:  # the learner is alive again (it may lag a few samples: wait for it)
             self.degraded = False
@@ -78,14 +78,14 @@ class ControllerNode(LockStepNode):
             return  # late: already commanded without it
         why = self.inbox.put("u", k, u)
         if why:
-            return self.reject(T.COMPENSATION, why)
+            return self.reject(topics.COMPENSATION, why)
         self.advance()
 
     def on_wrench(self, m) -> None:
         try:
             k, f_n = msg.read_wrench(m, self.dt)
         except msg.MessageError as exc:
-            return self.reject(T.CONTACT_WRENCH, str(exc))
+            return self.reject(topics.CONTACT_WRENCH, str(exc))
         self.inbox.put("fn", k, f_n)
         if self.since is None:
             self.advance()  # the learner's timeout may start now
@@ -185,7 +185,7 @@ class ControllerNode(LockStepNode):
             est = (f"the last best-fit estimate mu_e = {self.best[0]:.4f}, sigma_e = "
                    f"{self.best[1]:.4f}" if self.best != (0.0, 0.0) else "no compensation (u = 0)")
             self.get_logger().error(
-                f"no {self.topic_name(T.COMPENSATION)} for sample {self.inbox.next_k} within "
+                f"no {self.topic_name(topics.COMPENSATION)} for sample {self.inbox.next_k} within "
                 f"{self.p.compensation_timeout} s: the learner is lost; running degraded "
                 f"with {est}, at most at the graph's rate until then "
                 f"({1.0 / period if period else float('inf'):.0f} samples/s)")
@@ -193,7 +193,7 @@ class ControllerNode(LockStepNode):
         first = self.answer is None  # before the first command the plant may wait for others
         limit = getattr(self.p, "startup_timeout" if first else "command_timeout")
         if self.waited() > limit:
-            missing = self.topic_name(T.COMPENSATION if self.inbox.has("js") else T.JOINT_STATES)
+            missing = self.topic_name(topics.COMPENSATION if self.inbox.has("js") else topics.JOINT_STATES)
             raise base.NodeExit(1, f"no {missing} for sample {self.inbox.next_k} within "
                                    f"{limit} s: is the {'learner' if self.inbox.has('js') else 'plant'}"
                                    f" running?")

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import time
 
-from .. import topics as T
+from .. import topics
 
 #: the graph's nodes, and the player (a played bag), by their names in a namespace
 GRAPH_NODES = ("plant", "controller", "learner", "recorder", "player")
@@ -50,21 +50,21 @@ class SinglePublisherGuard:
         names |= {n.strip() for n in getattr(self.p, "wait_for", "").split(",") if n.strip()}
         return {self.peer_name(n) for n in names} | {self.fqn}
 
-    def owners(self, topic: T.Topic) -> set[str]:
+    def owners(self, topic: topics.Topic) -> set[str]:
         """The nodes whose messages on ``topic`` the graph takes: the row's publisher in this
         namespace and the player there; for a row every node publishes, every graph node."""
         if topic.publisher not in GRAPH_NODES[:4]:
             return self.graph_nodes()
         return {self.peer_name(topic.publisher), self.peer_name("player")}
 
-    def publishers_of(self, topic: T.Topic) -> dict[bytes, str]:
+    def publishers_of(self, topic: topics.Topic) -> dict[bytes, str]:
         """Endpoint GID -> fully qualified node name of every publisher of the row now ('' for
         one whose node discovery has not identified yet)."""
         return {bytes(i.endpoint_gid): "" if "_UNKNOWN_" in i.node_name else
                 f"{i.node_namespace.rstrip('/')}/{i.node_name}"
                 for i in self.get_publishers_info_by_topic(self.topic_name(topic))}
 
-    def check_single_publisher(self, topic: T.Topic, sub) -> None:
+    def check_single_publisher(self, topic: topics.Topic, sub) -> None:
         """The stream's publishers now, against what the guard knows (see the module)."""
         if topic.name in self.confirmed and sub.get_publisher_count() <= 1:
             return
@@ -137,6 +137,6 @@ class SinglePublisherGuard:
             if sub.get_publisher_count() <= 1 and topic.name in self.confirmed:
                 self.suspects.pop(topic.name, None)
 
-    def on_publishers(self, topic: T.Topic, info) -> None:
+    def on_publishers(self, topic: topics.Topic, info) -> None:
         """A publisher of a row that is not a lock-step stream matched or left (``info``:
         rclpy's matched status, with the cumulative ``total_count``)."""

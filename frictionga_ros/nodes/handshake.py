@@ -10,7 +10,7 @@ from typing import Callable
 
 from std_msgs.msg import String
 
-from .. import topics as T
+from .. import topics
 from .runtime import process_age
 
 
@@ -51,6 +51,6 @@ class Handshake:
 
     def ready(self) -> None:
         """Tell the plant (latched, on the ready topic) that this node hears its peers."""
-        self.ready_publisher = self.publisher(T.READY)
+        self.ready_publisher = self.publisher(topics.READY)
         self.ready_publisher.publish(String(data=self.fqn))
         self.get_logger().info(f"ready {process_age():.2f} s after process start")

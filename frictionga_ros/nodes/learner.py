@@ -25,7 +25,7 @@ from . import base
 from .lockstep import Inbox, LockStepNode
 from .runtime import run
 from . import messages as msg
-from .. import topics as T
+from .. import topics
 
 
 class LearnerNode(LockStepNode):
@@ -34,42 +34,42 @@ class LearnerNode(LockStepNode):
     def __init__(self):
         super().__init__()
         self.learner = make_learner(self.p)
-        self.pub_u = self.publisher(T.COMPENSATION)
-        self.pub_cand = self.publisher(T.CANDIDATE)
-        self.pub_best = self.publisher(T.BEST)
+        self.pub_u = self.publisher(topics.COMPENSATION)
+        self.pub_cand = self.publisher(topics.CANDIDATE)
+        self.pub_best = self.publisher(topics.BEST)
         self.answer_pub = self.pub_u
         self.learner.warm_up()  # compile (or load) its kernels before the lock-step starts
         self.inbox = Inbox(("js", "fn"), next_k=None)
         self.skipped_samples = 0  # samples the loop went on without this learner's answer
         self.resyncs = 0
         self._resync_from = None  # the sample it was answering when it resynced
-        self.subs = [self.subscription(T.JOINT_STATES, self.on_joint_state, raw=True),
-                     self.subscription(T.CONTACT_WRENCH, self.on_wrench, raw=True)]
+        self.subs = [self.subscription(topics.JOINT_STATES, self.on_joint_state, raw=True),
+                     self.subscription(topics.CONTACT_WRENCH, self.on_wrench, raw=True)]
 
     def start(self) -> None:
         js, fn = self.subs
         rec = self.recorded()
-        self.peers = ([(f"{1 + rec} subscribers of {self.topic_name(T.COMPENSATION)} (the controller"
+        self.peers = ([(f"{1 + rec} subscribers of {self.topic_name(topics.COMPENSATION)} (the controller"
                       f"{', the recorder' if rec else ''})",
                      lambda: self.pub_u.get_subscription_count() >= 1 + rec),
-                    (f"{rec} subscribers of {self.topic_name(T.CANDIDATE)} and {1 + rec} of {self.topic_name(T.BEST)}",
+                    (f"{rec} subscribers of {self.topic_name(topics.CANDIDATE)} and {1 + rec} of {self.topic_name(topics.BEST)}",
                      lambda: self.pub_cand.get_subscription_count() >= rec
                      and self.pub_best.get_subscription_count() >= 1 + rec),
-                    (f"the publisher of {self.topic_name(T.JOINT_STATES)} (the plant)",
+                    (f"the publisher of {self.topic_name(topics.JOINT_STATES)} (the plant)",
                      lambda: js.get_publisher_count() >= 1),
-                    (f"the publisher of {self.topic_name(T.CONTACT_WRENCH)} (the plant)",
+                    (f"the publisher of {self.topic_name(topics.CONTACT_WRENCH)} (the plant)",
                      lambda: fn.get_publisher_count() >= 1)])
 
     def on_wrench(self, m) -> None:
         try:
             k, f_n = msg.read_wrench(m, self.dt)
         except msg.MessageError as exc:
-            return self.reject(T.CONTACT_WRENCH, str(exc))
+            return self.reject(topics.CONTACT_WRENCH, str(exc))
         if self.inbox.next_k is not None and k > self.inbox.next_k:
             self.on_ahead(k)
         why = self.inbox.put("fn", k, f_n)
         if why and not (self.inbox.next_k is not None and k == self.inbox.next_k - 1):
-            return self.reject(T.CONTACT_WRENCH, why)
+            return self.reject(topics.CONTACT_WRENCH, why)
         self.advance()
 
     def on_ahead(self, k: int) -> None:
@@ -103,7 +103,7 @@ class LearnerNode(LockStepNode):
                 out = self.learner.step(k, k * self.dt, q1, q2, qd1, qd2, f_n)
             except ValueError as exc:  # a measurement the learner cannot use
                 box.advance()
-                self.reject(T.JOINT_STATES, str(exc))
+                self.reject(topics.JOINT_STATES, str(exc))
                 continue
             box.advance()
             self.progress()
@@ -143,10 +143,10 @@ class LearnerNode(LockStepNode):
         limit = getattr(self.p, "startup_timeout" if first else "command_timeout")
         if self.waited() > limit:
             box = self.inbox
-            have = [self.topic_name(t) for t, n in ((T.JOINT_STATES, "js"), (T.CONTACT_WRENCH, "fn"))
+            have = [self.topic_name(t) for t, n in ((topics.JOINT_STATES, "js"), (topics.CONTACT_WRENCH, "fn"))
                     if box.next_k is not None and box.next_k in box.items[n]]
-            raise base.NodeExit(1, f"no measurement ({self.topic_name(T.JOINT_STATES)} and "
-                                   f"{self.topic_name(T.CONTACT_WRENCH)}) for "
+            raise base.NodeExit(1, f"no measurement ({self.topic_name(topics.JOINT_STATES)} and "
+                                   f"{self.topic_name(topics.CONTACT_WRENCH)}) for "
                                    f"sample {box.next_k or 0} within {limit} s (have: "
                                    f"{', '.join(have) or 'neither'}; matched publishers: "
                                    f"{[s.get_publisher_count() for s in self.subs]}): is the "

@@ -3,7 +3,7 @@ for the current sample is in, and an answer per sample (a sample the plant sends
 answered again, never computed twice)."""
 from __future__ import annotations
 
-from .. import topics as T
+from .. import topics
 from . import messages as msg
 from .base import GraphNode
 
@@ -80,7 +80,7 @@ class LockStepNode(GraphNode):
         try:
             k, *state = msg.read_joint_state(m, self.dt)
         except msg.MessageError as exc:
-            return self.reject(T.JOINT_STATES, str(exc))
+            return self.reject(topics.JOINT_STATES, str(exc))
         nk = self.inbox.next_k
         if nk is not None and k == nk - 1 and self.answer is not None:
             self.answer_pub.publish(self.answer)  # the plant sent k again: answer it again
@@ -89,5 +89,5 @@ class LockStepNode(GraphNode):
             self.on_ahead(k)
         why = self.inbox.put("js", k, tuple(state))
         if why:
-            return self.reject(T.JOINT_STATES, why)
+            return self.reject(topics.JOINT_STATES, why)
         self.advance()

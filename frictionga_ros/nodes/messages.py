@@ -18,7 +18,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
 from .. import cdr
-from .. import topics as T
+from .. import topics
 from ..core import description
 
 JOINTS = list(description.JOINTS)
@@ -52,12 +52,12 @@ _TYPES = {"diagnostic_msgs/msg/DiagnosticArray": DiagnosticArray, "rcl_interface
           "std_msgs/msg/Float64MultiArray": Float64MultiArray, "std_msgs/msg/String": String}
 
 
-def qos(topic: T.Topic) -> QoSProfile:
+def qos(topic: topics.Topic) -> QoSProfile:
     """The QoS profile of a row of the topic table."""
     return _QOS[topic.qos]
 
 
-def type_of(topic: T.Topic):
+def type_of(topic: topics.Topic):
     """The message class of a row of the topic table (tf2_msgs: only where it is installed)."""
     if topic.type == "tf2_msgs/msg/TFMessage":
         if TFMessage is None:

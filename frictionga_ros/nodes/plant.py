@@ -16,7 +16,7 @@ from ..core.registry import make_plant
 from . import base
 from .runtime import process_age, run, sleep_until
 from . import messages as msg
-from .. import topics as T
+from .. import topics
 
 
 class Lateness:
@@ -52,21 +52,21 @@ class PlantNode(base.GraphNode):
     def __init__(self):
         super().__init__()
         self.plant = make_plant(self.p)
-        self.pub_js = self.publisher(T.JOINT_STATES)
-        self.pub_wrench = self.publisher(T.CONTACT_WRENCH)
-        self.pub_clock = self.publisher(T.CLOCK)
-        self.pub_true_js = self.publisher(T.TRUE_JOINT_STATES)
-        self.pub_true_wrench = self.publisher(T.TRUE_WRENCH)
-        self.sub = self.subscription(T.JOINT_COMMAND, self.on_command, raw=True)
+        self.pub_js = self.publisher(topics.JOINT_STATES)
+        self.pub_wrench = self.publisher(topics.CONTACT_WRENCH)
+        self.pub_clock = self.publisher(topics.CLOCK)
+        self.pub_true_js = self.publisher(topics.TRUE_JOINT_STATES)
+        self.pub_true_wrench = self.publisher(topics.TRUE_WRENCH)
+        self.sub = self.subscription(topics.JOINT_COMMAND, self.on_command, raw=True)
         self.peers_ready: set[str] = set()
-        self.subscription(T.READY, self.on_ready)
+        self.subscription(topics.READY, self.on_ready)
         # the arm for 3D tools: its URDF latched, as robot_state_publisher would
-        self.pub_description = self.publisher(T.ROBOT_DESCRIPTION)
+        self.pub_description = self.publisher(topics.ROBOT_DESCRIPTION)
         self.pub_description.publish(String(data=description.urdf(self.p)))
         self.tf = msg.TFMessage is not None  # live TF where tf2_msgs is installed
         if self.tf:
-            self.pub_tf = self.publisher(T.TF)
-            self.pub_tf_static = self.publisher(T.TF_STATIC)
+            self.pub_tf = self.publisher(topics.TF)
+            self.pub_tf_static = self.publisher(topics.TF_STATIC)
             self.pub_tf_static.publish(msg.tf_message(0, self.dt,
                                                       description.static_transforms(self.p)))
         core.warm_up(self.p)  # compile (or load) the kernels, so that no sample waits for them
@@ -83,18 +83,18 @@ class PlantNode(base.GraphNode):
         is taken only from the node it names (one from a foreign node is not)."""
         if not self.peers_ready:
             return set()
-        return self.peers_ready & set(self.publishers_of(T.READY).values())
+        return self.peers_ready & set(self.publishers_of(topics.READY).values())
 
     def start(self) -> None:
         peers = [self.peer_name(n.strip()) for n in self.p.wait_for.split(",") if n.strip()]
         n = len(peers)
         self.peers = ([
             (f"{', '.join(peers)} to be ready", lambda: self.ready_peers() >= set(peers)),
-            (f"{n} subscribers of {self.topic_name(T.JOINT_STATES)}",
+            (f"{n} subscribers of {self.topic_name(topics.JOINT_STATES)}",
              lambda: self.pub_js.get_subscription_count() >= n),
-            (f"{n} subscribers of {self.topic_name(T.CONTACT_WRENCH)}",
+            (f"{n} subscribers of {self.topic_name(topics.CONTACT_WRENCH)}",
              lambda: self.pub_wrench.get_subscription_count() >= n),
-            (f"the publisher of {self.topic_name(T.JOINT_COMMAND)} (the controller)",
+            (f"the publisher of {self.topic_name(topics.JOINT_COMMAND)} (the controller)",
              lambda: self.sub.get_publisher_count() >= 1),
         ])
 
@@ -137,12 +137,12 @@ class PlantNode(base.GraphNode):
         try:
             k, tau1, tau2 = msg.read_joint_command(m, self.dt)
         except msg.MessageError as exc:
-            return self.reject(T.JOINT_COMMAND, str(exc))
+            return self.reject(topics.JOINT_COMMAND, str(exc))
         if k < self.plant.k:
             self.duplicates += 1
             return
         if k > self.plant.k:
-            return self.reject(T.JOINT_COMMAND, f"command for sample {k} while at {self.plant.k}")
+            return self.reject(topics.JOINT_COMMAND, f"command for sample {k} while at {self.plant.k}")
         if self.status is not None:
             return
         try:
@@ -171,7 +171,7 @@ class PlantNode(base.GraphNode):
     def tick(self) -> None:
         limit = self.p.command_timeout
         if self.waited() > limit:
-            raise base.NodeExit(1, f"no {self.topic_name(T.JOINT_COMMAND)} for sample {self.plant.k} within "
+            raise base.NodeExit(1, f"no {self.topic_name(topics.JOINT_COMMAND)} for sample {self.plant.k} within "
                                    f"{limit} s: is the controller running?")
 
 

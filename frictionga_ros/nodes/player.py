@@ -30,7 +30,7 @@ from rclpy.duration import Duration
 from . import base
 from .runtime import flush, run
 from . import messages as msg
-from .. import topics as T
+from .. import topics
 from ..bagfile import BagError, custom_data, metadata
 
 
@@ -56,14 +56,14 @@ class PlayerNode(base.GraphNode):
                 from None
         # the bag's names (a namespaced run's /a/joint_states) -> the table's rows, which this
         # player publishes under its own namespace and remaps
-        names = T.recorded_names(self.custom_data(path))
-        by_row = {t.name: names[t.name] for t in T.RECORDED}
+        names = topics.recorded_names(self.custom_data(path))
+        by_row = {t.name: names[t.name] for t in topics.RECORDED}
         conns = {c.topic: c for c in self.reader.connections}
         recorded = {row: conns[name] for row, name in by_row.items() if name in conns}
         asked = [t.strip() for t in self.p.topics.split(",") if t.strip()]
-        unknown = [t for t in asked if T.row(t) is None]
-        wanted = [T.row(t).name for t in asked if T.row(t) is not None] or \
-            [t.name for t in T.RECORDED if t.name in recorded and t is not T.ROSOUT]
+        unknown = [t for t in asked if topics.row(t) is None]
+        wanted = [topics.row(t).name for t in asked if topics.row(t) is not None] or \
+            [t.name for t in topics.RECORDED if t.name in recorded and t is not topics.ROSOUT]
         absent = [by_row.get(t, t) for t in wanted if t not in recorded]
         if unknown or absent:
             raise base.NodeExit(2, "parameter 'topics': " + "; ".join(
@@ -71,10 +71,10 @@ class PlayerNode(base.GraphNode):
                 + ([f"not in {path}: {', '.join(absent)}"] if absent else [])))
         self.topics = wanted
         self.row_of = {recorded[t].topic: t for t in wanted}
-        self.pubs = {t: self.publisher(T.BY_NAME[t]) for t in wanted}
-        self.make_clock = T.CLOCK.name not in recorded
+        self.pubs = {t: self.publisher(topics.BY_NAME[t]) for t in wanted}
+        self.make_clock = topics.CLOCK.name not in recorded
         if self.make_clock:
-            self.pubs[T.CLOCK.name] = self.publisher(T.CLOCK)
+            self.pubs[topics.CLOCK.name] = self.publisher(topics.CLOCK)
         self.connections = [recorded[t] for t in wanted]
         self.sent = 0
         self.rewind()
@@ -101,7 +101,7 @@ class PlayerNode(base.GraphNode):
         # VOLATILE, and the recorder close incomplete); else the first topic only
         n = self.p.wait_for_subscribers
         waited = self.topics if self.p.wait_for_all_topics else self.topics[:1]
-        self.peers = [(f"{n} subscribers of {self.topic_name(T.BY_NAME[t])}",
+        self.peers = [(f"{n} subscribers of {self.topic_name(topics.BY_NAME[t])}",
                        lambda pub=self.pubs[t]: pub.get_subscription_count() >= n)
                       for t in waited]
 
@@ -116,7 +116,7 @@ class PlayerNode(base.GraphNode):
             if rate > 0.0 and (ts - self.t_bag0) * 1e-9 / rate > time.monotonic() - self.t_wall0:
                 return
             if self.make_clock:
-                self.pubs[T.CLOCK.name].publish(msg.Clock(clock=msg.Time(sec=ts // 10**9,
+                self.pubs[topics.CLOCK.name].publish(msg.Clock(clock=msg.Time(sec=ts // 10**9,
                                                                      nanosec=ts % 10**9)))
             self.pubs[self.row_of[conn.topic]].publish(bytes(raw))
             self.sent += 1
@@ -131,7 +131,7 @@ class PlayerNode(base.GraphNode):
         if self.pending is None and self.status is None:
             flush(self.pubs.values(), timeout=10.0)
             self.finish(0, f"played {self.sent} messages of "
-                           f"{', '.join(self.topic_name(T.BY_NAME[t]) for t in self.topics)}")
+                           f"{', '.join(self.topic_name(topics.BY_NAME[t]) for t in self.topics)}")
 
     def on_exit(self) -> None:
         self.reader.close()

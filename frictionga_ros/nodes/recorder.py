@@ -40,9 +40,9 @@ from .runtime import run
 from .. import cdr
 from ..bagfile import versions
 from . import messages as msg
-from .. import topics as T
+from .. import topics
 from ..core import description
-from ..core import params as P
+from ..core import params
 
 
 def _time(d) -> QosTime:
@@ -68,28 +68,28 @@ class RecorderNode(base.GraphNode):
     def __init__(self):
         super().__init__()
         # the case name becomes a path component only through safe_name ('../..' stays here)
-        path = self.p.path or f"bags/{P.safe_name(self.p.case)}_{datetime.now():%Y%m%d_%H%M%S}"
+        path = self.p.path or f"bags/{params.safe_name(self.p.case)}_{datetime.now():%Y%m%d_%H%M%S}"
         self.path = Path(path)
         if self.path.exists():
             raise base.NodeExit(2, f"parameter 'path': {self.path} exists already; the recorder "
                                    f"never overwrites a bag")
-        self.expected = T.expected_counts(self.p)
-        self.counts = {t.name: 0 for t in T.RECORDED + T.WRITTEN}
-        self.last_stamp = {t.name: -1 for t in T.RECORDED}
+        self.expected = topics.expected_counts(self.p)
+        self.counts = {t.name: 0 for t in topics.RECORDED + topics.WRITTEN}
+        self.last_stamp = {t.name: -1 for t in topics.RECORDED}
         self.duplicates = 0
         self.now_ns = 0
         self.writer = None
         self.began = False
         self.node_params: dict[str, dict] = {}  # fully qualified node name -> its parameters
-        self.names = {t.name: self.topic_name(t) for t in T.TABLE}  # row -> resolved name
+        self.names = {t.name: self.topic_name(t) for t in topics.TABLE}  # row -> resolved name
         from ..core.model import robot_record
         from ..core.truth import desired_path, task_path
-        task_path([(0.1, -1.0, 0.0, 0.0)], robot_record(P.validate({})))  # load the kernels now
+        task_path([(0.1, -1.0, 0.0, 0.0)], robot_record(params.validate({})))  # load the kernels now
         desired_path([0.0], 0.3, 0.5)
         ns = self.get_namespace().strip("/")
         self.log_prefix = ns.replace("/", ".") + "." if ns else ""  # loggers of this namespace
         self.tf_pending: list[tuple[int, float, float]] = []  # (ns, q1, q2) to write as tf
-        self.task_pending: list[tuple[T.Topic, int, float]] = []  # ground truth x1 or f_n
+        self.task_pending: list[tuple[topics.Topic, int, float]] = []  # ground truth x1 or f_n
         self.plant_sample = None  # the plant's sample in its latest diagnostics
         # once complete, the recorder waits up to LINGER wall seconds for the final
         # diagnostics (and /rosout lines) of the graph's nodes
@@ -103,7 +103,7 @@ class RecorderNode(base.GraphNode):
         self._expected_now: dict[str, int] | None = None  # expected_now(), until diagnostics
         # what is recorded comes from the graph's own nodes only: messages whose publisher is
         # not identified yet wait in ``held``; those of other nodes are dropped and counted
-        self.held: dict[str, list[tuple[T.Topic, bytes, float]]] = {}  # row -> in order
+        self.held: dict[str, list[tuple[topics.Topic, bytes, float]]] = {}  # row -> in order
         self.dropped: dict[str, int] = {}  # row -> messages not recorded: not the graph's
         self.undecodable = 0
         self.sources = {t.name: {"gids": set(), "graph": set(), "foreign": set(), "total": 0}
@@ -111,11 +111,11 @@ class RecorderNode(base.GraphNode):
 
     def start(self) -> None:
         self.subs = {t.name: self.subscription(t, (lambda data, t=t: self.on_message(t, data)),
-                                               raw=True) for t in T.RECORDED}
-        self.early: list[tuple[T.Topic, bytes]] = []  # latched messages before the writer opened
+                                               raw=True) for t in topics.RECORDED}
+        self.early: list[tuple[topics.Topic, bytes]] = []  # latched messages before the writer opened
         self.peers = [(f"its subscription to {self.names[t.name]} to match a publisher",
                        (lambda s=self.subs[t.name]: s.get_publisher_count() >= 1))
-                      for t in T.REQUIRED]
+                      for t in topics.REQUIRED]
 
     def on_peers(self) -> None:
         """Every topic has its publisher: open the bag with their offered QoS, then say so."""
@@ -138,13 +138,13 @@ class RecorderNode(base.GraphNode):
         self.writer.set_custom_data("frictionga.samples", str(self.p.samples))
         self.writer.set_custom_data("frictionga.complete", "false")
         self.writer.set_custom_data("frictionga.topics", json.dumps(
-            {t.name: self.names[t.name] for t in T.RECORDED + T.WRITTEN}))
+            {t.name: self.names[t.name] for t in topics.RECORDED + topics.WRITTEN}))
         self.writer.set_custom_data("frictionga.namespace", self.get_namespace())
         self.writer.set_custom_data("frictionga.versions", json.dumps(versions()))
         self.writer.open()
         self.store = store
         self.conn = {}
-        for topic in T.RECORDED + T.WRITTEN:
+        for topic in topics.RECORDED + topics.WRITTEN:
             name = self.names[topic.name]
             offered = ([to_rosbags_qos(i.qos_profile)
                         for i in self.get_publishers_info_by_topic(name)]
@@ -155,11 +155,11 @@ class RecorderNode(base.GraphNode):
 
     #: rows of several publishers or of one that is not a lock-step stream, each message
     #: taken only while every publisher of the row is one of the graph's nodes
-    VETTED = (T.PARAMETERS, T.DIAGNOSTICS, T.ROBOT_DESCRIPTION)
+    VETTED = (topics.PARAMETERS, topics.DIAGNOSTICS, topics.ROBOT_DESCRIPTION)
     #: wall seconds a message waits in ``held`` for discovery to identify its publisher
     HOLD = 5.0
 
-    def on_message(self, row: T.Topic, data: bytes, since: float | None = None) -> None:
+    def on_message(self, row: topics.Topic, data: bytes, since: float | None = None) -> None:
         if self.intruded:
             return  # a second publisher appeared: nothing more is recorded as the run's
         if self.writer is None:
@@ -167,7 +167,7 @@ class RecorderNode(base.GraphNode):
                 self.early.append((row, bytes(data)))
             return
         topic = row.name
-        if row is T.ROSOUT and not self.ours(data):
+        if row is topics.ROSOUT and not self.ours(data):
             return
         if row.per_sample:
             if topic not in self.confirmed:  # its publisher's node not identified yet
@@ -185,7 +185,7 @@ class RecorderNode(base.GraphNode):
                 return self.hold(row, data, since)
             if verdict:
                 return self.drop(row, verdict)
-            if row is T.PARAMETERS and not self.parameters_of(data):
+            if row is topics.PARAMETERS and not self.parameters_of(data):
                 return
         if not row.stamped:
             ns = self.now_ns
@@ -202,14 +202,14 @@ class RecorderNode(base.GraphNode):
         except OSError as exc:
             self.write_failed(exc)
         self.counts[topic] += 1
-        if row is T.JOINT_STATES:
+        if row is topics.JOINT_STATES:
             self.tf_pending.append((ns, *self.joint_positions(data)))
-        elif row is T.TRUE_JOINT_STATES:
-            self.task_pending.append((T.TASK_POSITION, ns, self.joint_positions(data)))
-        elif row is T.TRUE_WRENCH:
-            self.task_pending.append((T.TASK_FORCE, ns, self.normal_force(data)))
+        elif row is topics.TRUE_JOINT_STATES:
+            self.task_pending.append((topics.TASK_POSITION, ns, self.joint_positions(data)))
+        elif row is topics.TRUE_WRENCH:
+            self.task_pending.append((topics.TASK_FORCE, ns, self.normal_force(data)))
         if not row.per_sample:  # parameters, description, diagnostics, log
-            if row is T.DIAGNOSTICS:
+            if row is topics.DIAGNOSTICS:
                 self.diagnostics_of(data)
         else:
             self.began = True
@@ -217,7 +217,7 @@ class RecorderNode(base.GraphNode):
             if self.complete() and self.completed_at is None:
                 self.completed_at = time.monotonic()  # now the nodes' last words (tick)
 
-    def hold(self, row: T.Topic, data: bytes, since: float | None) -> None:
+    def hold(self, row: topics.Topic, data: bytes, since: float | None) -> None:
         """Keep a message until discovery identifies its publisher's node (``tick`` hands it
         back), at most HOLD wall seconds; then it is dropped as not the graph's."""
         since = time.monotonic() if since is None else since
@@ -226,7 +226,7 @@ class RecorderNode(base.GraphNode):
             return self.drop(row, "its publisher's node was never identified")
         held.append((row, bytes(data), since))
 
-    def source_of(self, row: T.Topic) -> str:
+    def source_of(self, row: topics.Topic) -> str:
         """'' when every publisher of ``row`` is a node of the graph (the robot description:
         the plant), 'unidentified' while one is not identified yet, else what is wrong."""
         src = self.sources[row.name]
@@ -238,7 +238,7 @@ class RecorderNode(base.GraphNode):
         # kept once identified: the node of a publisher that is ending turns unknown again
         src["graph"] |= {g for g, n in infos.items() if n in allowed}
         if foreign:
-            if row is T.PARAMETERS:  # the run's truth could be forged: stop
+            if row is topics.PARAMETERS:  # the run's truth could be forged: stop
                 self.intruded = True
                 raise self.fatal(4, f"a node that is not the graph's publishes on "
                                     f"{self.names[row.name]} (node {', '.join(sorted(foreign))})"
@@ -251,7 +251,7 @@ class RecorderNode(base.GraphNode):
             return "a publisher came and went before its node was identified"
         return ""
 
-    def on_publishers(self, topic: T.Topic, info) -> None:
+    def on_publishers(self, topic: topics.Topic, info) -> None:
         """Every publisher that ever matched a vetted row is counted (rclpy's cumulative
         ``total_count``): one that came and went before it was seen leaves the row suspect."""
         if topic.name in self.sources:
@@ -259,7 +259,7 @@ class RecorderNode(base.GraphNode):
             src["total"] = max(src["total"], int(info.total_count))
             src["gids"] |= set(self.publishers_of(topic))
 
-    def drop(self, row: T.Topic, why: str) -> None:
+    def drop(self, row: topics.Topic, why: str) -> None:
         """A message that is not the graph's: not recorded, counted (a deviation), said."""
         self.dropped[row.name] = self.dropped.get(row.name, 0) + 1
         self.reject(row, f"not recorded, {why}")
@@ -335,25 +335,25 @@ class RecorderNode(base.GraphNode):
             return
         from ..core.model import robot_record
         from ..core.truth import desired_path, sample_index, task_path
-        if not self.counts[T.TF_STATIC.name]:
-            self.writer.write(self.conn[T.TF_STATIC.name], 0,
+        if not self.counts[topics.TF_STATIC.name]:
+            self.writer.write(self.conn[topics.TF_STATIC.name], 0,
                               cdr.tf_message(0, description.static_transforms(robot)))
-            self.counts[T.TF_STATIC.name] = 1
+            self.counts[topics.TF_STATIC.name] = 1
             self.kinematics = robot_record(robot)
         pending, self.tf_pending = self.tf_pending, []
         for ns, q1, q2 in pending:
-            self.writer.write(self.conn[T.TF.name], ns,
+            self.writer.write(self.conn[topics.TF.name], ns,
                               cdr.tf_message(ns, description.link_transforms(q1, q2, robot)))
-        self.counts[T.TF.name] += len(pending)
+        self.counts[topics.TF.name] += len(pending)
         pending, self.task_pending = self.task_pending, []
         # x1 and x1d as the report computes them (core.truth), in one call for what is pending
-        at = [i for i, (row, _, _) in enumerate(pending) if row is T.TASK_POSITION]
+        at = [i for i, (row, _, _) in enumerate(pending) if row is topics.TASK_POSITION]
         x1 = task_path([(*pending[i][2], 0.0, 0.0) for i in at], self.kinematics)[0]
         x1d = desired_path([sample_index(pending[i][1], self.dt) * self.dt for i in at],
                            robot.x1d_amplitude, robot.x1d_omega)[0]
         position = {i: (float(a), float(b), float(a - b)) for i, a, b in zip(at, x1, x1d)}
         for i, (row, ns, value) in enumerate(pending):
-            if row is T.TASK_POSITION:
+            if row is topics.TASK_POSITION:
                 vec = position[i]
             else:
                 vec = (abs(value), robot.f_n_desired, abs(value) - robot.f_n_desired)
@@ -361,7 +361,7 @@ class RecorderNode(base.GraphNode):
             self.counts[row.name] += 1
 
     def current_sample(self) -> int:
-        return max(0, self.last_stamp[T.JOINT_STATES.name]) // msg.dt_ns(self.dt)
+        return max(0, self.last_stamp[topics.JOINT_STATES.name]) // msg.dt_ns(self.dt)
 
     def diagnostic_status(self):
         level, message, values = super().diagnostic_status()
@@ -382,10 +382,10 @@ class RecorderNode(base.GraphNode):
             m = json.loads(deserialize_message(data, msg.String).data)
             node, values = str(m["node"]), dict(m["params"])
         except (ValueError, KeyError, TypeError) as exc:
-            self.drop(T.PARAMETERS, f"a parameters message that is not one: {exc}")
+            self.drop(topics.PARAMETERS, f"a parameters message that is not one: {exc}")
             return False
         if node not in self.graph_nodes():
-            self.drop(T.PARAMETERS, f"a parameter set for {node}, not a node of the graph")
+            self.drop(topics.PARAMETERS, f"a parameter set for {node}, not a node of the graph")
             return False
         if node == self.fqn and values != self.p.as_dict():
             return False  # the recorder's own set is its own (a played bag has its recorder's)
@@ -393,7 +393,7 @@ class RecorderNode(base.GraphNode):
             if self.node_params[node] != values:
                 self.intruded = True
                 raise self.fatal(4, f"two different parameter sets for {node} on "
-                                    f"{self.names[T.PARAMETERS.name]}: one of them is not that "
+                                    f"{self.names[topics.PARAMETERS.name]}: one of them is not that "
                                     f"node's; stopping")
             return False
         self.node_params[node] = values
@@ -402,7 +402,7 @@ class RecorderNode(base.GraphNode):
     def run_parameters(self) -> dict:
         """The run's parameters: each row as the node that takes it declared it (the plant's
         mu is the truth, not the recorder's), the recorder's own where no node sent it."""
-        return P.run_from_nodes(self.node_params, self.p.as_dict(), self.get_namespace())
+        return params.run_from_nodes(self.node_params, self.p.as_dict(), self.get_namespace())
 
     #: what, in a node's diagnostics, makes a run deviate from the lock-step (and so not
     #: comparable with an undisturbed run): samples commanded with the fallback u, samples a
@@ -449,7 +449,7 @@ class RecorderNode(base.GraphNode):
             if not (skipped or resyncs):
                 continue
             node = name.rsplit("/", 1)[-1]
-            for row in T.COUNTED:
+            for row in topics.COUNTED:
                 if row.publisher == node and row.name in out:
                     out[row.name] = (windows if row.count == "windows" else
                                      max(0, out[row.name] - skipped))
@@ -539,9 +539,9 @@ class RecorderNode(base.GraphNode):
             self.write_derived()
             try:
                 run = self.run_parameters()
-            except P.ParameterError as exc:  # a node sent values the table refuses
+            except params.ParameterError as exc:  # a node sent values the table refuses
                 self.get_logger().error(f"the nodes' parameters do not make a run: {exc}")
-                run = P.validate(self.p.as_dict()).as_dict()
+                run = params.validate(self.p.as_dict()).as_dict()
             self.writer.set_custom_data("frictionga.params", json.dumps(run))
             self.writer.set_custom_data("frictionga.parameters_from",
                                         ",".join(sorted(self.node_params)))

@@ -24,7 +24,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 
-from ..core import params as P
+from ..core import params
 
 #: wall seconds the executor may go without running the node's 1 Hz heartbeat before the
 #: process is taken as hung: every thread's Python stack goes to the log, and the process
@@ -129,8 +129,8 @@ def transport_profile() -> str:
             env.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") != "rmw_fastrtps_cpp":
         return ""
     try:
-        path = P.config_dir() / WRITER_PROFILE
-    except P.ParameterError:
+        path = params.config_dir() / WRITER_PROFILE
+    except params.ParameterError:
         return ""
     if not path.is_file():
         return ""

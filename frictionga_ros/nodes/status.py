@@ -10,12 +10,12 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterException
 from std_msgs.msg import String
 
-from .. import topics as T
-from ..core import params as P
+from .. import topics
+from ..core import params
 from . import messages as msg
 
 
-def descriptor(spec: P.Spec) -> ParameterDescriptor:
+def descriptor(spec: params.Spec) -> ParameterDescriptor:
     """Read-only, with the accepted values in words: the values themselves are checked once,
     by the core's table (dynamic typing lets an int reach it where a float is meant, which
     it accepts, and a wrong type reach it, which it names)."""
@@ -29,11 +29,11 @@ class Parameters:
     #: publish the parameters (every node of the run; not the player)
     publishes_parameters = True
 
-    def declare_rows(self) -> P.Params:
+    def declare_rows(self) -> params.Params:
         """Declare every row this node takes (``node_name``, see params.Spec.takes), refuse
         names the table does not have, validate; the node's parameters."""
         values = {}
-        for spec in P.rows(self.node_name):
+        for spec in params.rows(self.node_name):
             try:
                 values[spec.name] = self.declare_parameter(spec.name, spec.default,
                                                            descriptor(spec)).value
@@ -42,24 +42,24 @@ class Parameters:
                                     f"{spec.accepts()} ({type(exc).__name__}: {exc})") from None
         self.refuse_unknown_parameters()
         try:
-            return P.validate(values, self.node_name)
-        except P.ParameterError as exc:
+            return params.validate(values, self.node_name)
+        except params.ParameterError as exc:
             raise self.fatal(2, str(exc)) from None
 
     def refuse_unknown_parameters(self) -> None:
         """A value given for a name that is neither a row of the parameter table nor one of
         rclpy's own (a misspelt ``-p durration:=2.0``, say) stops the node, naming it and the
         closest known names, as a parameter file with that name is refused."""
-        known = set(P.SPECS) | set(self._parameters)
+        known = set(params.SPECS) | set(self._parameters)
         unknown = sorted(n for n in self._parameter_overrides
                          if n not in known and not n.startswith("qos_overrides."))
         if unknown:
-            raise self.fatal(2, P.unknown_message(*unknown))
+            raise self.fatal(2, params.unknown_message(*unknown))
 
     def publish_parameters(self) -> None:
         """The node's name and its whole parameter set, latched."""
         if self.publishes_parameters:
-            self.parameters_publisher = self.publisher(T.PARAMETERS)
+            self.parameters_publisher = self.publisher(topics.PARAMETERS)
             self.parameters_publisher.publish(String(data=json.dumps(
                 {"node": self.fqn, "params": self.p.as_dict()})))
 

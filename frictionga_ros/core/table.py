@@ -1,0 +1,247 @@
+"""The parameter table as data: one :class:`Spec` a row (name, default, description, range,
+the nodes that take it). :mod:`.params` validates values against it and reads case files;
+``frictionga params`` prints it. Defaults follow Tables I-III of the paper and docs/paper.md.
+"""
+from __future__ import annotations
+
+import math
+
+from .spec import Spec
+
+FRICTION_MODELS = ("none", "coulomb_viscous", "stribeck", "position_dependent", "lugre")
+COMPENSATIONS = ("learner", "none")
+LEARNERS = ("ga", "ga_regression", "rls", "adaptive", "rls_extended", "dob", "rls_dob")
+LAWS = ("measured", "desired", "blend", "smooth")  # core/compensation.py
+SELECTIONS = ("tournament", "roulette")
+INDEXINGS = ("paper", "held")
+ENGINES = ("native", "mujoco")
+MUJOCO_FRICTION = ("coulomb_viscous", "none")  # what the MuJoCo plant can apply
+
+NODES = ("plant", "controller", "learner", "recorder", "player")
+MAX_SAMPLES = 10_000_000  # samples of one run (5.6 h at 2 ms; its trace about 1 GB)
+# who takes a row (Spec.takes)
+PLANT, CONTROLLER, LEARNER = ("plant",), ("controller",), ("learner",)
+CONTROLLER_LEARNER = ("controller", "learner")
+LOCK_STEP = ("plant", "controller", "learner")  # the nodes of the lock-step
+RUN = LOCK_STEP + ("recorder",)  # every node of a run
+SPECS: dict[str, Spec] = {s.name: s for s in [
+    # the run
+    Spec("case", "case1", "name of the case this parameter set describes", takes=RUN),
+    Spec("seed", 0, "seed of every random generator of the run (GA, measurement noise)", 0, 2**31 - 1,
+       takes=("plant", "learner", "recorder")),
+    Spec("dt", 0.002, "sample time Delta t in s (Table II); stamps name samples in whole "
+       "nanoseconds, so at least 1 us", 1e-6, 0.1, takes=RUN),
+    Spec("duration", 0.0, "simulated run length in s; 0 = the learning period N*N_gen*dt (eq 20)",
+       0.0, 3600.0, takes=RUN),
+    # the manipulator, Table I, III (group robot)
+    Spec("l1", 0.5, "length of link 1 in m (Table I)", 0.0, 10.0, lo_open=True, takes=LOCK_STEP),
+    Spec("l2", 0.4, "length of link 2 in m (Table I)", 0.0, 10.0, lo_open=True, takes=LOCK_STEP),
+    Spec("m1", 3.0, "point mass at the distal end of link 1 in kg (Table I)", 0.0, 1000.0,
+       lo_open=True, takes=LOCK_STEP),
+    Spec("m2", 2.0, "point mass at the distal end of link 2 in kg (Table I)", 0.0, 1000.0,
+       lo_open=True, takes=LOCK_STEP),
+    Spec("gravity", 9.81, "gravity in m/s^2 along -x2; 0 for a horizontal plane", 0.0, 100.0,
+       takes=LOCK_STEP),
+    Spec("surface_x2", 0.7, "position l of the rigid surface x2 = l in m (Table III)", 0.0, 20.0,
+       lo_open=True, takes=LOCK_STEP),
+    Spec("q2_initial", -math.pi / 3, "initial elbow angle q2 in rad (Table III); q1 follows from "
+       "the contact", -math.pi, 0.0, lo_open=True, takes=PLANT),
+    # the task, eqs 23-24
+    Spec("x1d_amplitude", 0.346, "amplitude A of x1d = -A cos(omega t) in m (eq 23)", 0.0, 10.0,
+       takes=CONTROLLER_LEARNER),
+    Spec("x1d_omega", 0.5, "angular frequency omega of x1d in rad/s (eq 23)", 0.0, 100.0, takes=CONTROLLER_LEARNER),
+    Spec("f_n_desired", 10.0, "desired normal force |f_n^d| in N pressed onto the surface (eq 24)",
+       0.0, 1000.0, takes=CONTROLLER_LEARNER),
+    # the true friction of the plant, section 3.1
+    Spec("friction_model", "coulomb_viscous", "friction of the plant's surface (section 3.1; "
+       "lugre: the dynamic LuGre model, with its own parameters lugre_*, load-independent)",
+       choices=FRICTION_MODELS, takes=PLANT),
+    Spec("mu", 0.5, "true Coulomb coefficient mu (eq 12), dimensionless", 0.0, 10.0, takes=PLANT),
+    Spec("sigma", 2.0, "true viscous coefficient sigma (eq 12) in N s/m", 0.0, 100.0, takes=PLANT),
+    Spec("stribeck_c1", 1.0, "Stribeck amplitude c1 in N (eq 13)", 0.0, 100.0, takes=PLANT),
+    Spec("stribeck_c2", 0.01, "Stribeck velocity c2 in m/s (eq 13)", 0.0, 10.0, lo_open=True,
+       takes=PLANT),
+    Spec("stribeck_c3", 1.0, "Stribeck exponent c3 (eq 13)", 0.0, 10.0, lo_open=True, takes=PLANT),
+    Spec("position_variation", 0.05, "relative amplitude of the sinusoidal variation of mu and sigma "
+       "with x1 (case 5)", 0.0, 1.0, takes=PLANT),
+    Spec("position_wavelength", 0.1, "wavelength in m along x1 of that variation (case 5)", 0.0, 100.0,
+       lo_open=True, takes=PLANT),
+    # LuGre (Canudas de Wit, Olsson, Astrom & Lischinsky 1995, IEEE TAC 40(3) 419-425): the
+    # bristle state z, dz/dt = v - sigma0 |v| z / g(v), g(v) = Fc + (Fs - Fc) exp(-(v/vs)^2),
+    # f = sigma0 z + sigma1 dz/dt + sigma2 v. sigma0, sigma1, vs and Fs/Fc = 1.5 are that
+    # paper's values; Fc = 5 N and sigma2 = 2 N s/m are case 1's mu |f_n^d| and sigma
+    Spec("lugre_sigma0", 1e5, "LuGre: bristle stiffness sigma0 in N/m (Canudas de Wit et al. 1995)",
+       0.0, 1e9, lo_open=True, takes=PLANT),
+    Spec("lugre_sigma1", 316.2, "LuGre: bristle damping sigma1 in N s/m (sqrt(sigma0), ibid.)",
+       0.0, 1e6, takes=PLANT),
+    Spec("lugre_sigma2", 2.0, "LuGre: viscous coefficient sigma2 in N s/m (case 1's sigma)", 0.0,
+       1000.0, takes=PLANT),
+    Spec("lugre_fc", 5.0, "LuGre: Coulomb level Fc in N (case 1's mu |f_n^d| = 0.5 x 10 N)", 0.0,
+       1e4, lo_open=True, takes=PLANT),
+    Spec("lugre_fs", 7.5, "LuGre: static (stiction) level Fs in N (1.5 Fc, ibid.)", 0.0, 1e4,
+       lo_open=True, takes=PLANT),
+    Spec("lugre_vs", 0.001, "LuGre: Stribeck velocity vs in m/s (ibid.)", 0.0, 10.0, lo_open=True,
+       takes=PLANT),
+    Spec("f_max_ratio", 1.0, "static friction limit f_max = f_max_ratio * mu * |f_n| (eq 10)", 0.0,
+       10.0, takes=PLANT),
+    Spec("stick_velocity", 1e-4, "half width in m/s of the Karnopp stick band around v = 0", 0.0, 1.0,
+       lo_open=True, takes=PLANT),
+    # the plant's integrator and sensors
+    Spec("engine", "native", "the plant's simulator: native (the constrained dynamics, RK4) or "
+       "mujoco (MuJoCo's arm pressing on a plane through its contact model: "
+       "core/mujoco_plant.py)", choices=ENGINES, takes=PLANT),
+    Spec("substeps", 4, "engine native: RK4 steps per sample in the plant; the torque is held "
+       "over the sample", 1, 1000, takes=PLANT),
+    Spec("mujoco_cone", "elliptic", "engine mujoco: the friction cone (elliptic: Coulomb's; "
+       "pyramidal: its facets)", choices=("elliptic", "pyramidal"), takes=PLANT),
+    Spec("mujoco_impratio", 10.0, "engine mujoco: impratio, the friction constraint's stiffness "
+       "relative to the normal one (higher: less creep while sticking)", 1.0, 1000.0,
+       takes=PLANT),
+    Spec("mujoco_timeconst", 0.02, "engine mujoco: the contact's solref time constant in s "
+       "(critically damped; MuJoCo's default; at least 2 MuJoCo steps)", 0.0, 1.0,
+       lo_open=True, takes=PLANT),
+    Spec("mujoco_timeconst_friction", 1.0, "engine mujoco: solreffriction's time constant in s, "
+       "the friction dimensions' own (elliptic cone): stiffer friction references make the "
+       "sliding contact hop (docs/mujoco.md)", 0.0, 10.0, lo_open=True, takes=PLANT),
+    Spec("mujoco_substeps", 1, "engine mujoco: MuJoCo steps of dt / mujoco_substeps per sample, "
+       "the torque held (1: one 2 ms step, the contact measured as with 4: docs/mujoco.md)",
+       1, 1000, takes=PLANT),
+    Spec("noise_x1", 0.0, "measurement noise amplitude on x1 (uniform, zero mean; case 2: 0.001)",
+       0.0, 1.0, takes=PLANT),
+    Spec("noise_x1dot", 0.0, "measurement noise amplitude on x1dot (case 2: 0.005)", 0.0, 1.0,
+       takes=PLANT),
+    Spec("noise_f_n", 0.0, "measurement noise amplitude on f_n (case 2: 0.001)", 0.0, 1.0, takes=PLANT),
+    Spec("noise_relative", True, "noise amplitudes are relative to the measured value (else in m, "
+       "m/s, N)", takes=PLANT),
+    Spec("max_normal_force", 200.0, "the plant stops the run when |f_n| exceeds this, in N", 0.0,
+       1e6, lo_open=True, takes=PLANT),
+    Spec("max_torque", 1000.0, "the plant's own joint torque limit in N m: a command beyond it "
+       "stops the run (safety stop), whatever the controller's torque_limit", 0.0, 1e6,
+       lo_open=True, takes=PLANT),
+    Spec("max_speed", 10.0, "the plant stops the run when the end effector slides faster than this, "
+       "in m/s, or leaves the arm's reach", 0.0, 1e3, lo_open=True, takes=PLANT),
+    # the inner loop, eqs 6-7, Table II
+    Spec("g_v", 50.0, "velocity gain g_v in 1/s (eqs 6-7, Table II)", 0.0, 1e4, lo_open=True,
+       takes=CONTROLLER_LEARNER),
+    Spec("g_e", 50.0, "position gain g_e in 1/s^2 (eqs 6-7, Table II)", 0.0, 1e4, lo_open=True,
+       takes=CONTROLLER_LEARNER),
+    Spec("h_error", 0.0, "relative error on H in the controller's model (case 4: 0.01)", -1.0, 1.0,
+       takes=CONTROLLER),
+    Spec("torque_limit", 500.0, "joint torque saturation of the controller in N m", 0.0, 1e6,
+       lo_open=True, takes=CONTROLLER),
+    # the outer loop, section 3.2, Table II
+    Spec("compensation", "learner", "source of u: the learner chosen by 'learner', or none "
+       "(u = 0); 'ga' is read as 'learner' (bags and files of version 0.1)",
+       choices=COMPENSATIONS, takes=("learner", "recorder")),
+    Spec("learner", "ga", "the friction learner: ga (the paper's, section 3.2), ga_regression (a "
+       "GA judged by the friction residual over all recorded samples), rls (recursive least "
+       "squares), adaptive (Lyapunov adaptive law), rls_extended (rls over eq 12 plus a "
+       "Stribeck term and position harmonics), dob (a disturbance observer on the "
+       "friction residual of eq 14, model-free), rls_dob (rls's static model with that "
+       "observer on what it lacks)", choices=LEARNERS, takes=LEARNER),
+    # the law that turns an estimate into u (core/compensation.py); the learner applies it,
+    # the controller too when it runs degraded on the last estimate
+    Spec("compensation_law", "measured", "how u is built from (mu_e, sigma_e): measured (the "
+       "paper's, sgn and viscous term of the measured x1dot), desired (of x1d_dot, eq 23), "
+       "blend (of (1 - beta) x1dot + beta x1d_dot, beta = compensation_blend), smooth (the "
+       "blend's velocity with tanh(v / compensation_smoothing) for sgn)", choices=LAWS,
+       takes=CONTROLLER_LEARNER),
+    Spec("compensation_blend", 0.5, "blend, smooth: beta of the compensation velocity "
+       "(1 - beta) x1dot + beta x1d_dot; 0 measured, 1 desired", 0.0, 1.0, takes=CONTROLLER_LEARNER),
+    Spec("compensation_smoothing", 0.005, "smooth: v_eps in m/s of tanh(v / v_eps) in place of "
+       "sgn(v)", 0.0, 10.0, lo_open=True, takes=CONTROLLER_LEARNER),
+    Spec("compensation_cap", 0.0, "the largest |u| applied, in N (0: no cap)", 0.0, 1e4,
+       takes=CONTROLLER_LEARNER),
+    Spec("compensation_slew", 0.0, "the largest change of u per second, in N/s (0: no limit)",
+       0.0, 1e9, takes=CONTROLLER_LEARNER),
+    Spec("population", 100, "population size N (Table II)", 2, 100000, takes=RUN),
+    Spec("generations", 50, "number of generations N_gen (Table II)", 1, 100000, takes=RUN),
+    Spec("crossover_probability", 0.98, "single-point crossover probability (Table II)", 0.0, 1.0,
+       takes=LEARNER),
+    Spec("mutation_probability", 0.002, "bitwise mutation probability (Table II)", 0.0, 1.0,
+       takes=LEARNER),
+    Spec("bits_mu", 12, "N_mu, bits coding mu_e", 1, 30, takes=LEARNER),
+    Spec("bits_sigma", 12, "N_sigma, bits coding sigma_e", 1, 30, takes=LEARNER),
+    Spec("mu_min", 0.0, "lower bound of mu_e in the search box Omega", 0.0, 100.0, takes=LEARNER),
+    Spec("mu_max", 3.0, "upper bound of mu_e in Omega", 0.0, 100.0, takes=LEARNER),
+    Spec("sigma_min", 0.0, "lower bound of sigma_e in Omega, N s/m", 0.0, 1000.0, takes=LEARNER),
+    Spec("sigma_max", 3.0, "upper bound of sigma_e in Omega, N s/m", 0.0, 1000.0, takes=LEARNER),
+    Spec("elitism", False, "copy the best individual of each generation into the next",
+       takes=LEARNER),
+    Spec("delta1", 1.0, "fitness scale delta_1 of E_t in N (eq 19)", 0.0, 1e6, lo_open=True,
+       takes=LEARNER),
+    Spec("delta2", 0.01, "fitness scale delta_2 of E_n in N (eq 19)", 0.0, 1e6, lo_open=True,
+       takes=LEARNER),
+    Spec("fitness_indexing", "paper", "time index of the errors in E_t (eq 17): paper (k+1) or held "
+       "(k, consistent with the held torque)", choices=INDEXINGS, takes=LEARNER),
+    # the learners beside the paper's GA (docs/learners.md)
+    Spec("regression_v_min", 0.01, "rls, ga_regression: samples whose measured |x1dot| at either "
+       "end is below this (m/s), or whose velocity changes sign, are left out of the friction "
+       "regression (stick, breakaway)", 0.0, 10.0, takes=LEARNER),
+    Spec("rls_forgetting", 1.0, "rls: forgetting factor lambda per regression sample (1: none)",
+       0.5, 1.0, takes=LEARNER),
+    Spec("rls_p0", 100.0, "rls: initial covariance P(0) = p0 I of the estimate (mu_e, sigma_e)",
+       0.0, 1e12, lo_open=True, takes=LEARNER),
+    Spec("rga_selection", "tournament", "ga_regression: selection of parents, tournament (of two) "
+       "or roulette (fitness-proportional, as the paper's GA)", choices=SELECTIONS,
+       takes=LEARNER),
+    Spec("rga_mutation_probability", 0.05, "ga_regression: bitwise mutation probability (the "
+       "paper's 0.002 lets the population collapse early on the valley of the residual)",
+       0.0, 1.0, takes=LEARNER),
+    Spec("rga_elitism", True, "ga_regression: copy the best individual into the next generation",
+       takes=LEARNER),
+    Spec("extended_stribeck_velocity", 0.01, "rls_extended: v_s in m/s of its Stribeck term "
+       "s exp(-(v/v_s)^2)", 0.0, 10.0, lo_open=True, takes=LEARNER),
+    Spec("extended_wavelength", 0.1, "rls_extended: wavelength in m along x1 of its position "
+       "harmonics", 0.0, 100.0, lo_open=True, takes=LEARNER),
+    Spec("observer_cutoff", 50.0, "dob, rls_dob: bandwidth f_c in Hz of the observer's Q filter "
+       "(first order, alpha = 1 - exp(-2 pi f_c dt))", 0.0, 250.0, lo_open=True, takes=LEARNER),
+    Spec("adaptive_lambda", 5.0, "adaptive: lambda in 1/s of the tracking error s = edot + lambda e "
+       "(below g_v, so the error dynamics stay strictly positive real)", 0.0, 1e4,
+       lo_open=True, takes=LEARNER),
+    Spec("adaptive_gamma_mu", 5.0, "adaptive: adaptation gain Gamma of mu_e, in 1/(N m)",
+       0.0, 1e9, takes=LEARNER),
+    Spec("adaptive_gamma_sigma", 5e4, "adaptive: adaptation gain Gamma of sigma_e, in s/(m^2 kg)",
+       0.0, 1e9, takes=LEARNER),
+    # a node's own: wall-clock timeouts, paths, pacing (not parameters of the run)
+    Spec("startup_timeout", 30.0, "wall seconds a node waits for its peers at start (the plant: "
+       "also for the nodes of wait_for) before it gives up", 0.1, 3600.0, takes=RUN + ("player",),
+       node_only=True),
+    Spec("command_timeout", 5.0, "wall seconds a lock-step node waits for the next message of its "
+       "peers before it gives up (not 2: when a reliable subscriber dies, a killed recorder say, "
+       "Fast DDS was seen here to hold the publisher for about 2.5 s)", 0.01, 3600.0, takes=LOCK_STEP,
+       node_only=True),
+    Spec("real_time_factor", 0.0, "plant: 0 as fast as the graph can; 1.0 samples paced to the wall "
+       "clock at 1/dt", 0.0, 100.0, takes=PLANT, node_only=True),
+    Spec("wait_for", "learner,controller", "the nodes of the graph the run waits for: the plant for "
+       "their ready announcements before sample 0; with 'recorder' in it, the learner and the "
+       "controller also wait until the recorder subscribes each of their topics (a writer that "
+       "has not matched its reader yet would lose the first samples)", takes=LOCK_STEP,
+       node_only=True),
+    Spec("progress_period", 60.0, "plant: simulated seconds between progress lines in the log",
+       0.01, 1e6, takes=PLANT, node_only=True),
+    Spec("compensation_timeout", 0.5, "controller: wall seconds to wait for u(k) from the learner, "
+       "from when the learner's inputs for k are in, before running degraded on its last "
+       "best-fit estimate", 0.001, 3600.0, takes=CONTROLLER,
+       node_only=True),
+    Spec("path", "", "recorder: bag folder to create; empty: bags/<case>_<date-time>",
+       takes=("recorder",), node_only=True),
+    Spec("idle_timeout", 5.0, "recorder: wall seconds without any message, once the run has begun, "
+       "after which the recording is closed as incomplete", 0.01, 3600.0, takes=("recorder",),
+       node_only=True),
+    Spec("bag", "", "player: the rosbag2 folder to play", takes=("player",), node_only=True),
+    Spec("rate", 1.0, "player: playback speed relative to the recorded simulated time; 0: as fast "
+       "as possible", 0.0, 1000.0, takes=("player",), node_only=True),
+    Spec("topics", "", "player: comma-separated topics to play; empty: every topic of the graph",
+       takes=("player",), node_only=True),
+    Spec("start_offset", 0.0, "player: recorded seconds to skip from the bag's start (ros2 bag "
+       "play --start-offset)", 0.0, 1e6, takes=("player",), node_only=True),
+    Spec("loop", False, "player: play the bag again from start_offset when it ends, until "
+       "stopped (ros2 bag play --loop); the played clock restarts with it", takes=("player",),
+       node_only=True),
+    Spec("wait_for_subscribers", 0, "player: subscribers of the first played topic to wait for "
+       "before playing", 0, 100, takes=("player",), node_only=True),
+    Spec("wait_for_all_topics", False, "player: wait for wait_for_subscribers subscribers of "
+       "every played topic, not only the first (to re-record a playback)",
+       takes=("player",), node_only=True),
+]}
