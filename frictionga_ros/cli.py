@@ -21,8 +21,7 @@ def _prepare_out(out: str) -> Path:
 
 
 def cmd_sim(args) -> int:
-    from .analysis import runner
-    from .analysis import summary
+    from .analysis import runner, summary
     overrides = _parse_sets(args.set)
     if args.seed is not None:
         overrides["seed"] = args.seed
@@ -67,7 +66,8 @@ def cmd_bench(args) -> int:
         raise params.ParameterError("the benchmarks are in the source tree (benchmarks/): run "
                                "'python -m benchmarks ...' from a checkout of frictionga_ros")
     sys.path.insert(0, str(root))
-    from benchmarks.__main__ import main as bench_main, parser as bench_parser
+    from benchmarks.__main__ import main as bench_main
+    from benchmarks.__main__ import parser as bench_parser
     return bench_main(bench_parser().parse_args(args.args))
 
 

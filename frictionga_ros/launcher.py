@@ -176,43 +176,40 @@ def parse_run(prog: str, argv: list[str]) -> argparse.Namespace:
     return args
 
 
-def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
-    """``frictionga run [--namespace NS] CASE OUTDIR [SEED] [-- ros-args for every node]``:
-    the run's exit status (0; 1 a node failed or the run timed out; 2 bad arguments;
-    128 + N stopped by signal N)."""
-    args = parse_run(prog, sys.argv[1:] if argv is None else argv)
+def prepare(prog: str, args) -> tuple[Path, int, dict, Domain | None]:
+    """Everything checked before any node starts: the case file, its samples, the run's
+    environment and the domain it holds; LaunchError names what is wrong."""
     out = Path(args.out)
+    if (out / "bag").exists():
+        raise LaunchError(2, f"{out / 'bag'} exists already; choose a new OUTDIR (nothing is "
+                             f"overwritten)")
     try:
-        if (out / "bag").exists():
-            raise LaunchError(2, f"{out / 'bag'} exists already; choose a new OUTDIR (nothing is "
-                                 f"overwritten)")
-        try:
-            case_file, samples = check_run(args.case, args.seed, args.ros_args)
-        except params.ParameterError as exc:
-            raise LaunchError(2, str(exc)) from None
-        (out / "logs").mkdir(parents=True, exist_ok=True)
-        env, domain = run_env()
-    except LaunchError as exc:
-        print(f"{prog}: {exc}", file=sys.stderr)
-        return exc.status
-    limit = float(os.environ.get("FRICTIONGA_RUN_TIMEOUT") or 120 + samples // 50)
-    procs = Procs(out / "logs", env, own_domain=False)
-    run = Run(prog, out, limit, procs)
-    ros_args = ["-r", f"__ns:={args.namespace}"] if args.namespace else []
-    ros_args += args.ros_args
+        case_file, samples = check_run(args.case, args.seed, args.ros_args)
+    except params.ParameterError as exc:
+        raise LaunchError(2, str(exc)) from None
+    (out / "logs").mkdir(parents=True, exist_ok=True)
+    env, domain = run_env()
+    return case_file, samples, env, domain
+
+
+def run_graph(run: Run, args, case_file: Path, domain: Domain | None) -> float:
+    """Start the graph, wait for it, stop whatever is left; the wall seconds it took. A
+    SIGINT, SIGTERM or SIGHUP meanwhile stops every node and ends the launcher (128 + N)."""
+    procs, out = run.procs, run.out
 
     def on_signal(signum, _frame):
-        name = signal.Signals(signum).name
-        run.say(f"stopped by {name}; stopping every node (the bag, if any, in {out / 'bag'})")
+        run.say(f"stopped by {signal.Signals(signum).name}; stopping every node (the bag, if "
+                f"any, in {out / 'bag'})")
         procs.stop_all()
         if domain:
             domain.release()
         os._exit(128 + signum)
 
+    ros_args = (["-r", f"__ns:={args.namespace}"] if args.namespace else []) + args.ros_args
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
     run.say(f"{args.case}{f' seed {args.seed}' if args.seed else ''} in ROS domain "
-            f"{env['ROS_DOMAIN_ID']}{f', namespace {args.namespace}' if args.namespace else ''} "
-            f"-> {out}")
+            f"{procs.env['ROS_DOMAIN_ID']}"
+            f"{f', namespace {args.namespace}' if args.namespace else ''} -> {out}")
     t0 = time.monotonic()
     try:
         start_graph(procs, case_file, *([f"seed:={args.seed}"] if args.seed else []),
@@ -224,7 +221,22 @@ def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
             domain.release()
         for s, handler in old.items():
             signal.signal(s, handler)
-    wall = time.monotonic() - t0
+    return time.monotonic() - t0
+
+
+def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
+    """``frictionga run [--namespace NS] CASE OUTDIR [SEED] [-- ros-args for every node]``:
+    the run's exit status (0; 1 a node failed or the run timed out; 2 bad arguments;
+    128 + N stopped by signal N)."""
+    args = parse_run(prog, sys.argv[1:] if argv is None else argv)
+    try:
+        case_file, samples, env, domain = prepare(prog, args)
+    except LaunchError as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return exc.status
+    limit = float(os.environ.get("FRICTIONGA_RUN_TIMEOUT") or 120 + samples // 50)
+    run = Run(prog, Path(args.out), limit, Procs(Path(args.out) / "logs", env, own_domain=False))
+    wall = run_graph(run, args, case_file, domain)
     if run.failed:
         run.report_failure()
         return 1
@@ -233,7 +245,7 @@ def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
     # (measured), which would delay every node's start
     from .analysis import report
     try:
-        return report.main(argparse.Namespace(bag=str(out / "bag"), out=str(out),
+        return report.main(argparse.Namespace(bag=str(run.out / "bag"), out=str(run.out),
                                               wall=round(wall, 3)))
     except params.ParameterError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)

@@ -20,6 +20,7 @@ paper's figures, for plots of a bag).
 """
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 
@@ -119,7 +120,6 @@ def row(name: str) -> Topic | None:
 def recorded_names(custom_data: dict) -> dict[str, str]:
     """Row name -> the topic name a bag recorded it under (its custom_data
     ``frictionga.topics``; bags before it hold the root-namespace names)."""
-    import json
     names = {t.name: t.default for t in TABLE}
     try:
         given = json.loads(custom_data.get("frictionga.topics", "{}"))

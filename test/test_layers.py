@@ -121,3 +121,58 @@ def test_the_checks_see_the_package():
     assert "frictionga_ros.core.params" in g["frictionga_ros.nodes.status"]
     assert "rclpy" in g["frictionga_ros.nodes.base"]
     assert "frictionga_ros.cdr" in g["frictionga_ros.analysis.reindex"]
+
+
+#: what a function may import where it is needed rather than at the top of its module, and
+#: why (import times measured with python -X importtime / perf_counter on the 2-core machine)
+LAZY = {
+    "matplotlib": "1.6 s; only the commands that draw figures",
+    "distributed": "1.2 s; only a sweep on a Dask cluster",
+    "pyarrow": "0.7 s; only the sweep store",
+    "tqdm": "0.2 s; only a progress bar",
+    "mujoco": "0.6 s; only the MuJoCo plant",
+    "rosbags.highlevel": "0.14 s; only a bag reader (report, player)",
+    "rosbags.rosbag2": "0.15 s; only reindex",
+    "rosbags.typesys": "only reindex",
+    "mcap": "0.08 s; only reindex",
+    "geometry_msgs.msg": "only where tf2_msgs is installed (a ROS install)",
+    "frictionga_ros.analysis.runner": "0.75 s (the numba kernels); only the commands that run",
+    "frictionga_ros.analysis.batch": "0.6 s (the numba kernels); only a sweep's workers",
+    "frictionga_ros.core.plant": "the numba kernels; only a sweep's workers",
+    "frictionga_ros.nodes._exit": "0.15-0.56 s (its compiled thread); paid at the way out",
+    "frictionga_ros.analysis": "the cli and the launcher load a command's module when it runs "
+                               "(the report: 1.0 s with matplotlib)",
+    "frictionga_ros.core": "the cli's urdf command",
+    "frictionga_ros.launcher": "the cli's run command",
+    "benchmarks": "the source tree's benchmarks, only for `frictionga bench`",
+}
+
+
+def function_imports() -> list[tuple[str, str]]:
+    """(module, imported) for every import statement inside a function of the package."""
+    known, out = modules(), []
+    for module, path in known.items():
+        for fn in ast.walk(ast.parse(path.read_text())):
+            if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                for node in ast.walk(fn):
+                    if isinstance(node, (ast.Import, ast.ImportFrom)):
+                        out += [(module, t) for t in imports_of(module, path, node, known)]
+    return out
+
+
+def imports_of(module: str, path: Path, node, known: dict) -> list[str]:
+    package = module if path.name == "__init__.py" else module.rsplit(".", 1)[0]
+    if isinstance(node, ast.Import):
+        return [a.name for a in node.names]
+    if not node.level:
+        return [node.module]
+    base = package.split(".")[: len(package.split(".")) - node.level + 1]
+    mod = ".".join(base + ([node.module] if node.module else []))
+    return [f"{mod}.{a.name}" if f"{mod}.{a.name}" in known else mod for a in node.names]
+
+
+def test_imports_sit_at_the_top_unless_a_measured_cost_says_otherwise():
+    wrong = [f"{m} imports {t} inside a function" for m, t in function_imports()
+             if not any(t == k or t.startswith(k + ".") for k in LAZY)]
+    assert not wrong, "\n".join(sorted(wrong))
+    assert function_imports()  # the check reads the lazy imports there are

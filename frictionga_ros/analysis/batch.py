@@ -13,17 +13,24 @@ import time
 
 import numpy as np
 
-from . import summary
 from ..core._jit import jit
 from ..core.compensation import CompensationLaw
 from ..core.controller import computed_torque, control_record, saturate
 from ..core.friction import compensation
 from ..core.ga import SimpleGA
 from ..core.learner import judge, observe
-from ..core.plant import (PLANT, SafetyStop, initial_x1, integrate_sample, measurement,
-                          plant_record, surface_acceleration)
 from ..core.model import robot_record, surface_joint_state
+from ..core.plant import (
+    PLANT,
+    SafetyStop,
+    initial_x1,
+    integrate_sample,
+    measurement,
+    plant_record,
+    surface_acceleration,
+)
 from ..core.truth import desired_path, sample_times, task_path
+from . import summary
 
 # the state of each run between samples: the plant's, the last measurement and its observation
 STATE = np.dtype([(f, np.float64) for f in (

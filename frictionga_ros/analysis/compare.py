@@ -415,6 +415,7 @@ def reversal_figure(path: Path, laws: tuple[str, ...], learner: str = "rls",
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     from . import runner
     extra = extra or {}
     runs = [(f"{learner}, {law}", {**extra, "learner": learner, "compensation_law": law}, False)

@@ -20,9 +20,8 @@ NaN metrics; the sweep goes on.
 """
 from __future__ import annotations
 
-import hashlib
+import ctypes
 import itertools
-import json
 import math
 import os
 import re
@@ -30,29 +29,20 @@ import signal
 import sys
 import threading
 import time
-import uuid
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from multiprocessing import get_context
 from pathlib import Path
 from typing import Any, Iterable
 
 from ..core import params
+from . import summary
+from .store import FIT, FORMAT, HISTORY, METRICS, Store, StoreError, row, run_id  # noqa: F401
 
-#: the store's format; a folder written by another version is refused
-FORMAT = 3
-#: summary metrics stored per run (summary.json's keys), then the per-generation estimates
-METRICS = ("delta_mu", "delta_sigma", "position_error_max", "position_error_rms",
-           "force_error_max", "force_error_rms", "delta_mu_fit", "delta_sigma_fit")
-#: the static fit of the plant's friction over the run (summary's static_fit), as fit_*
-FIT = ("mu", "sigma", "rms")
-HISTORY = ("gen_mu", "gen_sigma", "gen_fitness")  # best-fit individual of each generation
 TASK_SIZE = 200
 #: the most runs a grid may have unless --max-runs says otherwise: every run's parameter set
 #: is held in memory while the sweep runs, about RUN_BYTES each (measured: 1.7 kB)
 MAX_RUNS = 200_000
 RUN_BYTES = 2_000
-
-
-class StoreError(params.ParameterError):
-    """A store that is not this grid's whole and only: one line, naming the file."""
 
 
 def check_size(n: int, limit: int, what: str) -> None:
@@ -201,21 +191,15 @@ class Grid:
                             from None
 
 
-def run_id(values: dict) -> str:
-    """The id of a run: a hash of its whole parameter set (equal sets, equal ids)."""
-    text = json.dumps(values, sort_keys=True, allow_nan=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:20]
-
-
 # ---------------------------------------------------------------------------------------------
 # the work of one task (runs in a worker: a process of this machine or a Dask worker)
 
 def run_task(plist: list[dict]) -> list[dict]:
     """Store rows of the runs ``plist`` (full parameter dicts): one batch when the batch
     engine takes them all (the planner groups them so), else one run after another."""
-    from .batch import batchable, run_batch
-    from . import runner, summary as S
     from ..core.plant import SafetyStop
+    from . import runner
+    from .batch import batchable, run_batch
     ps = [params.validate(d) for d in plist]
     if all(batchable(p) for p in ps):
         sums = run_batch(ps, stops="record")
@@ -227,167 +211,14 @@ def run_task(plist: list[dict]) -> list[dict]:
                 sums.append(runner.run(p).summary())
             except SafetyStop as exc:  # its message names the sample ("at sample K")
                 at = re.search(r"at sample (\d+)", str(exc))
-                sums.append(S.stopped(p.as_dict(), int(at.group(1)) if at else -1, str(exc),
+                sums.append(summary.stopped(p.as_dict(), int(at.group(1)) if at else -1, str(exc),
                                       time.perf_counter() - t0))
     return [row(d, s) for d, s in zip(plist, sums)]
-
-
-def row(values: dict, s: dict) -> dict:
-    out = {"run_id": run_id(values), **values}
-    out.update({k: float(s[k]) for k in METRICS})
-    out.update({f"fit_{k}": float(s["static_fit"][k]) for k in FIT})
-    gens = s["generations"]
-    out["gen_mu"] = [float(g["mu"]) for g in gens]
-    out["gen_sigma"] = [float(g["sigma"]) for g in gens]
-    out["gen_fitness"] = [float(g["fitness"]) for g in gens]
-    out["stopped"] = int(s.get("stopped", 0))
-    out["stop_reason"] = s.get("stop_reason", "")
-    out["wall_s"] = float(s["wall_s"])
-    return out
 
 
 def _warm() -> None:
     """Compile (or load from numba's cache) the batch kernels once, before workers fork."""
     run_task([params.load_case("case1", {"population": 2, "generations": 1}).as_dict()])
-
-
-# ---------------------------------------------------------------------------------------------
-# the store
-
-def schema():
-    import pyarrow as pa
-    kinds = {bool: pa.bool_(), int: pa.int64(), float: pa.float64(), str: pa.string()}
-    fields = [pa.field("run_id", pa.string())]
-    fields += [pa.field(s.name, kinds[s.kind]) for s in params.rows()]
-    fields += [pa.field(k, pa.float64()) for k in METRICS]
-    fields += [pa.field(f"fit_{k}", pa.float64()) for k in FIT]
-    fields += [pa.field(k, pa.list_(pa.float64())) for k in HISTORY]
-    fields += [pa.field("stopped", pa.int64()), pa.field("stop_reason", pa.string()),
-               pa.field("wall_s", pa.float64())]
-    return pa.schema(fields)
-
-
-class Store:
-    """DIR/sweep.json and the Parquet dataset DIR/runs/part-*.parquet.
-
-    sweep.json holds the grid and its ``digest`` (a hash of the grid's description): one
-    edited by hand no longer matches it and is refused. Every part file carries the grid's
-    digest in its Parquet metadata (``frictionga.grid``) beside its ``run_id`` column; a part of
-    another grid, one holding a run that is not of this grid or already in another part, or
-    one that cannot be read is refused with one error naming the file: nothing of it is read
-    into the results."""
-
-    def __init__(self, out: Path):
-        self.out = Path(out)
-        self.dir = self.out / "runs"
-        self.grid_digest: str | None = None
-
-    @staticmethod
-    def digest(spec: dict) -> str:
-        return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:20]
-
-    def open(self, grid: Grid) -> None:
-        """Create the store for ``grid``, or check that the one in DIR is the same grid."""
-        spec = json.loads(json.dumps(grid.as_json()))
-        meta = self.out / "sweep.json"
-        if self.out.exists() and not self.out.is_dir():
-            raise params.ParameterError(f"--out {self.out} exists and is not a folder")
-        if meta.exists():
-            old = self.description()
-            if old.get("format") != FORMAT:
-                raise params.ParameterError(f"{self.out} holds a sweep of store format "
-                                       f"{old.get('format')!r}, this version writes {FORMAT}; "
-                                       f"nothing changed there; choose a new --out")
-            if old != spec:
-                raise params.ParameterError(f"{self.out} holds another sweep (its sweep.json differs "
-                                       f"from this command's grid); nothing changed there; "
-                                       f"choose a new --out or repeat that sweep's command")
-        elif self.out.exists() and any(self.out.iterdir()):
-            raise params.ParameterError(f"--out {self.out} is a folder with other files and no "
-                                   f"sweep.json; choose a new or empty --out")
-        self.dir.mkdir(parents=True, exist_ok=True)
-        if not meta.exists():
-            tmp = meta.with_name(".sweep.json.tmp")
-            tmp.write_text(json.dumps({**spec, "digest": self.digest(spec)}, indent=1) + "\n")
-            os.replace(tmp, meta)
-        self.grid_digest = self.digest(spec)
-        for stale in self.dir.glob(".tmp-*"):  # a write a kill interrupted: never renamed
-            stale.unlink()
-
-    def description(self) -> dict:
-        """sweep.json without its digest, checked against it."""
-        meta = self.out / "sweep.json"
-        try:
-            old = json.loads(meta.read_text())
-            digest = old.pop("digest")
-        except (OSError, ValueError, KeyError, AttributeError, TypeError) as exc:
-            raise StoreError(f"{meta} is not a sweep's description ({type(exc).__name__}: "
-                             f"{exc}); choose a new --out") from None
-        if digest != self.digest(old):
-            raise StoreError(f"{meta} was edited after the sweep wrote it (its digest does not "
-                             f"match its content); nothing changed there; choose a new --out")
-        return old
-
-    def parts(self) -> list[Path]:
-        return sorted(self.dir.glob("part-*.parquet"))
-
-    def _table(self, part: Path, columns=None):
-        """A part file's table, its grid checked; StoreError naming the file."""
-        import pyarrow.parquet as pq
-        try:
-            meta = pq.read_metadata(part).metadata or {}
-            table = pq.read_table(part, columns=columns)
-        except Exception as exc:  # noqa: BLE001 - pyarrow's errors for a damaged file
-            raise StoreError(f"{part} cannot be read as a part of the store ({type(exc).__name__}"
-                             f": {str(exc).splitlines()[0] if str(exc) else ''}): truncated or "
-                             f"not a Parquet file; move it out of {self.dir} and run the "
-                             f"same command again (its runs are run again)") from None
-        mine = self.grid_digest or self.digest(self.description())
-        theirs = meta.get(b"frictionga.grid", b"").decode(errors="replace")
-        if theirs != mine:
-            raise StoreError(f"{part} is a part of another grid (frictionga.grid "
-                             f"{theirs or 'missing'}, this store's is {mine}); move it out of "
-                             f"{self.dir}")
-        return table
-
-    def done_ids(self, grid_ids: set[str] | None = None) -> set[str]:
-        """The run ids stored: each part of this grid, each run in one part only, and (with
-        ``grid_ids``) every run one of the grid's."""
-        ids: dict[str, Path] = {}
-        for part in self.parts():
-            col = self._table(part, ["run_id"]).column("run_id").to_pylist()
-            for rid in col:
-                if rid in ids:
-                    raise StoreError(f"{part} repeats run {rid} already in {ids[rid].name}: a "
-                                     f"copied part; move one of them out of {self.dir}")
-                if grid_ids is not None and rid not in grid_ids:
-                    raise StoreError(f"{part} holds run {rid}, which is not a run of this "
-                                     f"grid; move it out of {self.dir}")
-                ids[rid] = part
-        return set(ids)
-
-    def append(self, rows: list[dict]) -> Path:
-        """Write one finished task's rows as a new part file (of the grid ``open`` took),
-        whole or not at all."""
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-        table = pa.Table.from_pylist(rows, schema=schema().with_metadata(
-            {"frictionga.grid": self.grid_digest}))
-        name = f"part-{time.time_ns():020d}-{uuid.uuid4().hex[:8]}.parquet"
-        tmp = self.dir / f".tmp-{name}"
-        pq.write_table(table, tmp)
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, self.dir / name)
-        return self.dir / name
-
-    def read(self) -> list[dict]:
-        """Every stored row, in no particular order, after the checks of ``done_ids``."""
-        self.done_ids()
-        rows: list[dict] = []
-        for part in self.parts():
-            rows += self._table(part).to_pylist()
-        return rows
 
 
 def plan(runs: list[dict], task_size: int, min_tasks: int = 1) -> list[list[dict]]:
@@ -416,7 +247,6 @@ def _worker_init() -> None:
     (a SIGKILL of the driver leaves no worker computing for nobody; Linux)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if sys.platform.startswith("linux"):
-        import ctypes
         try:
             ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0)
         except (OSError, AttributeError):
@@ -425,8 +255,6 @@ def _worker_init() -> None:
 
 def _local(tasks, workers: int):
     """Yield each task's rows as it finishes, on ``workers`` forked processes."""
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    from multiprocessing import get_context
     if workers == 1:
         for t in tasks:
             yield run_task(t)
@@ -482,10 +310,10 @@ def connect(address: str, timeout: float = 10.0):
 def _dask(tasks, client, retries: int = 3):
     """Yield each task's rows as it finishes on the cluster; a task whose worker died is run
     again elsewhere (the scheduler's own rescheduling, and ``retries`` for errors)."""
-    from distributed import as_completed
+    from distributed import as_completed as dask_completed
     futures = [client.submit(run_task, t, pure=False, retries=retries) for t in tasks]
     try:
-        for f in as_completed(futures, loop=client.loop):
+        for f in dask_completed(futures, loop=client.loop):
             yield f.result()
     finally:
         client.cancel([f for f in futures if not f.done()])

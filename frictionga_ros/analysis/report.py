@@ -13,13 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from . import summary
-from ..bagfile import BagError, metadata
 from .. import topics
+from ..bagfile import BagError, metadata
 from ..core import params
 from ..core.model import robot_record
 from ..core.params import ParameterError, validate
 from ..core.truth import desired_path, sample_index, task_path
+from . import summary
 
 
 @dataclass

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core import params
+from . import compare
 from .paper import PAPER_TABLE_IV
 
 CASES = [
@@ -68,6 +69,7 @@ def evidence_figures(out: Path) -> list[Path]:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     from . import runner
     p = params.load_case("case1")
     mu_e, sigma_e = np.meshgrid(np.linspace(0, 3, 301), np.linspace(0, 3, 301))
@@ -207,7 +209,6 @@ def write(rundir: Path, out: Path) -> None:
                          + " |")
     cmp_file = rundir / "compare" / "compare.json"
     if cmp_file.is_file():
-        from . import compare
         rows = json.loads(cmp_file.read_text())
         lines += ["", "## Learners compared", "",
                   "The paper's GA (`ga`) beside the learners of this project (`learner` "
@@ -225,7 +226,6 @@ def write(rundir: Path, out: Path) -> None:
             lines.append(f"![{fig.stem}](figures/{fig.name})")
     laws_file = rundir / "compensation" / "compare.json"
     if laws_file.is_file():  # frictionga compare --law ...: learners x laws
-        from . import compare
         rows = json.loads(laws_file.read_text())
         lines += ["", "## Compensation laws: learners x laws against the frictionless plant",
                   "", "Every learner under every compensation law (`compensation_law`, "

@@ -14,12 +14,12 @@ from typing import Callable
 
 import numpy as np
 
-from . import summary
 from ..core.controller import Controller
 from ..core.learner import Fixed
 from ..core.model import robot_record
 from ..core.registry import make_learner, make_plant
 from ..core.truth import desired_path, sample_times, task_path
+from . import summary
 
 TRACE_FIELDS = ("t", "x1", "x1d", "x1d_dot", "v", "f_n", "f_t", "f_n_measured", "u", "mu_e", "sigma_e",
                 "tau1", "tau2", "fitness", "q1", "q2", "qd1", "qd2")

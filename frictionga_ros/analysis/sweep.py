@@ -8,11 +8,13 @@ import sys
 from pathlib import Path
 
 from ..core import params
+from . import grid, study
+from .grid import METRICS, Dim, Grid
 from .paper import MUS, PAPER_TABLE_IV
+
 
 def table_iv_grid(mus, runs: int, overrides: dict, sigma_per_mu: float = 2.0):
     """Table IV as a grid: the pairs (mu, sigma_per_mu * mu) x seeds 1..runs, case 1."""
-    from .grid import Dim, Grid
     if runs < 1:
         raise params.ParameterError("--runs must be at least 1")
     pairs = [(params.SPECS["mu"].check(mu), params.SPECS["sigma"].check(round(sigma_per_mu * mu, 10)))
@@ -23,7 +25,6 @@ def table_iv_grid(mus, runs: int, overrides: dict, sigma_per_mu: float = 2.0):
 
 def summary_of(row: dict) -> dict:
     """The summary.json schema of a stored run (its generations rebuilt from the store)."""
-    from .grid import METRICS
     values = {k: row[k] for k in params.defaults() if k in row}
     gens = [{"gen": i + 1, "mu": m, "sigma": s, "fitness": f} for i, (m, s, f) in
             enumerate(zip(row["gen_mu"], row["gen_sigma"], row["gen_fitness"]))]
@@ -69,7 +70,6 @@ def table_markdown(rows: list[dict], runs: int) -> str:
 
 
 def table_iv(args) -> int:
-    from . import grid
     overrides = dict(params.parse_assignment(s) for s in (args.set or []))
     mus = tuple(args.mu) if args.mu else MUS
     g = table_iv_grid(mus, args.runs, overrides, args.sigma_per_mu)
@@ -95,7 +95,6 @@ def table_iv(args) -> int:
 
 
 def main(args) -> int:
-    from . import grid
     if getattr(args, "scheduler", None) and args.workers:
         raise params.ParameterError("--workers is for this machine's cores; with --scheduler the "
                                "cluster's workers run the tasks")
@@ -104,7 +103,6 @@ def main(args) -> int:
             return grid.main(args)
         if args.which == "table-iv":
             return table_iv(args)
-        from . import study
         if args.which == "plants":
             return study.plants_main(args)
         return study.main(args)

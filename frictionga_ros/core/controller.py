@@ -7,6 +7,7 @@ from math import isfinite
 import numpy as np
 
 from ._jit import held, jit, record
+from .friction import compensation
 from .model import ROBOT, constrained_terms, joint_torque, robot_record, task_state
 from .task import desired_motion, desired_reaction
 
@@ -70,7 +71,6 @@ def control_record(p, h_error: float | None = None):
 def warm_up(p) -> None:
     """Compile (or load from numba's cache) the controller's kernels and those of its degraded
     mode, changing no state (no command is counted)."""
-    from .friction import compensation
     ctrl = control_record(p)
     v = task_state(0.0, -1.0, 0.0, 0.0, ctrl)[2]
     torque_command(0.0, -1.0, 0.0, 0.0, 0.0, compensation(0.0, 0.0, -1.0, v), ctrl,

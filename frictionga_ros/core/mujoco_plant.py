@@ -34,6 +34,7 @@ Stribeck and position-dependent terms would have to be explicit forces near v = 
 """
 from __future__ import annotations
 
+import warnings
 from math import isfinite
 
 import numpy as np
@@ -155,7 +156,6 @@ class MujocoPlant:
         compiled, why = _mjc.compiled_calls(mj)
         self.calls = "compiled" if compiled else "bindings"
         if not compiled:
-            import warnings
             warnings.warn(why, RuntimeWarning, stacklevel=2)
         a = _mjc.address
         self._table = np.array(

@@ -7,6 +7,7 @@ the ROS-free core. Defaults follow Tables I-III of the paper and docs/paper.md.
 """
 from __future__ import annotations
 
+import difflib
 import os
 import sys
 from dataclasses import fields, make_dataclass
@@ -20,8 +21,18 @@ PACKAGE = "frictionga_ros"
 
 from .spec import ParameterError, Spec  # noqa: F401 - the table's API, here as before
 from .table import (  # noqa: F401 - the table's API, here as before
-    COMPENSATIONS, ENGINES, FRICTION_MODELS, INDEXINGS, LAWS, LEARNERS, MAX_SAMPLES,
-    MUJOCO_FRICTION, NODES, SELECTIONS, SPECS)
+    COMPENSATIONS,
+    ENGINES,
+    FRICTION_MODELS,
+    INDEXINGS,
+    LAWS,
+    LEARNERS,
+    MAX_SAMPLES,
+    MUJOCO_FRICTION,
+    NODES,
+    SELECTIONS,
+    SPECS,
+)
 
 
 class Params:
@@ -244,7 +255,6 @@ for _node in (None,) + NODES:  # every Params class exists at import, so pickles
 def unknown_message(*names: str) -> str:
     """What a refusal of names that are not parameters of the graph says: each name, the
     closest known names, where the list is."""
-    import difflib
     hints = []
     for name in names:
         close = difflib.get_close_matches(name, sorted(SPECS), n=3, cutoff=0.75)

@@ -19,7 +19,13 @@ import numpy as np
 
 from ._jit import held, jit, record
 from .friction import FRICTION, friction_record, lugre_force, lugre_zdot, sliding_parts
-from .model import ROBOT, constrained_terms, cartesian_force, robot_record, surface_joint_state
+from .model import (
+    ROBOT,
+    cartesian_force,
+    constrained_terms,
+    robot_record,
+    surface_joint_state,
+)
 from .params import ParameterError
 
 

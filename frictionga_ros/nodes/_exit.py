@@ -16,7 +16,10 @@ import math
 import numpy as np
 from numba import carray, cfunc, config, types
 
-from ..core._mjc import _pointer_to, ccall  # calls of C addresses from numba (one intrinsic)
+from ..core._mjc import (  # calls of C addresses from numba (one intrinsic)
+    _pointer_to,
+    ccall,
+)
 
 _int64s = _pointer_to(types.int64, ctypes.c_int64)
 #: slots of the buffer the thread reads: the addresses of libc's sleep, write and _exit, the

@@ -17,14 +17,14 @@ from __future__ import annotations
 
 import time
 
+from .. import topics
 from ..core import controller as core
 from ..core.compensation import CompensationLaw
 from ..core.model import task_state
 from . import base
+from . import messages as msg
 from .lockstep import Inbox, LockStepNode
 from .runtime import run, sleep_until
-from . import messages as msg
-from .. import topics
 
 
 class ControllerNode(LockStepNode):

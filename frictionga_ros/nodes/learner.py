@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import math
 
+from .. import topics
 from ..core.registry import make_learner
 from . import base
+from . import messages as msg
 from .lockstep import Inbox, LockStepNode
 from .runtime import run
-from . import messages as msg
-from .. import topics
 
 
 class LearnerNode(LockStepNode):

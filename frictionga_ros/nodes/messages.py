@@ -17,8 +17,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
-from .. import cdr
-from .. import topics
+from .. import cdr, topics
 from ..core import description
 
 JOINTS = list(description.JOINTS)

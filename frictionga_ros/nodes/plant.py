@@ -10,13 +10,13 @@ import time
 
 from std_msgs.msg import String
 
+from .. import topics
 from ..core import description
 from ..core import plant as core
 from ..core.registry import make_plant
 from . import base
-from .runtime import process_age, run, sleep_until
 from . import messages as msg
-from .. import topics
+from .runtime import process_age, run, sleep_until
 
 
 class Lateness:

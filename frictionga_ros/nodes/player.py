@@ -27,11 +27,11 @@ from pathlib import Path
 
 from rclpy.duration import Duration
 
-from . import base
-from .runtime import flush, run
-from . import messages as msg
 from .. import topics
 from ..bagfile import BagError, custom_data, metadata
+from . import base
+from . import messages as msg
+from .runtime import flush, run
 
 
 class PlayerNode(base.GraphNode):

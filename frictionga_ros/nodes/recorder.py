@@ -29,20 +29,27 @@ import struct
 import time
 from datetime import datetime
 from pathlib import Path
+from types import SimpleNamespace
 
-from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
-                                QosTime)
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from . import base
-from .runtime import run
-from .. import cdr
+from .. import cdr, topics
 from ..bagfile import versions
-from . import messages as msg
-from .. import topics
-from ..core import description
 from ..core import params
+from . import base, derived
+from . import messages as msg
+from .completeness import Completeness
+from .runtime import run
+from .vetting import Vetting
 
 
 def _time(d) -> QosTime:
@@ -61,7 +68,7 @@ def to_rosbags_qos(q) -> Qos:
         avoid_ros_namespace_conventions=bool(q.avoid_ros_namespace_conventions))
 
 
-class RecorderNode(base.GraphNode):
+class RecorderNode(Vetting, Completeness, base.GraphNode):
     node_name = "recorder"
     LINGER = 1.0  # s
 
@@ -82,14 +89,10 @@ class RecorderNode(base.GraphNode):
         self.began = False
         self.node_params: dict[str, dict] = {}  # fully qualified node name -> its parameters
         self.names = {t.name: self.topic_name(t) for t in topics.TABLE}  # row -> resolved name
-        from ..core.model import robot_record
-        from ..core.truth import desired_path, task_path
-        task_path([(0.1, -1.0, 0.0, 0.0)], robot_record(params.validate({})))  # load the kernels now
-        desired_path([0.0], 0.3, 0.5)
+        derived.warm_up()
         ns = self.get_namespace().strip("/")
         self.log_prefix = ns.replace("/", ".") + "." if ns else ""  # loggers of this namespace
-        self.tf_pending: list[tuple[int, float, float]] = []  # (ns, q1, q2) to write as tf
-        self.task_pending: list[tuple[topics.Topic, int, float]] = []  # ground truth x1 or f_n
+        self.derived = derived.Derived(self.dt)  # tf and task topics pending to be written
         self.plant_sample = None  # the plant's sample in its latest diagnostics
         # once complete, the recorder waits up to LINGER wall seconds for the final
         # diagnostics (and /rosout lines) of the graph's nodes
@@ -153,12 +156,6 @@ class RecorderNode(base.GraphNode):
                 name, topic.type, typestore=store, serialization_format="cdr",
                 offered_qos_profiles=offered)
 
-    #: rows of several publishers or of one that is not a lock-step stream, each message
-    #: taken only while every publisher of the row is one of the graph's nodes
-    VETTED = (topics.PARAMETERS, topics.DIAGNOSTICS, topics.ROBOT_DESCRIPTION)
-    #: wall seconds a message waits in ``held`` for discovery to identify its publisher
-    HOLD = 5.0
-
     def on_message(self, row: topics.Topic, data: bytes, since: float | None = None) -> None:
         if self.intruded:
             return  # a second publisher appeared: nothing more is recorded as the run's
@@ -202,12 +199,7 @@ class RecorderNode(base.GraphNode):
         except OSError as exc:
             self.write_failed(exc)
         self.counts[topic] += 1
-        if row is topics.JOINT_STATES:
-            self.tf_pending.append((ns, *self.joint_positions(data)))
-        elif row is topics.TRUE_JOINT_STATES:
-            self.task_pending.append((topics.TASK_POSITION, ns, self.joint_positions(data)))
-        elif row is topics.TRUE_WRENCH:
-            self.task_pending.append((topics.TASK_FORCE, ns, self.normal_force(data)))
+        self.derived.recorded(row, ns, data)
         if not row.per_sample:  # parameters, description, diagnostics, log
             if row is topics.DIAGNOSTICS:
                 self.diagnostics_of(data)
@@ -217,147 +209,20 @@ class RecorderNode(base.GraphNode):
             if self.complete() and self.completed_at is None:
                 self.completed_at = time.monotonic()  # now the nodes' last words (tick)
 
-    def hold(self, row: topics.Topic, data: bytes, since: float | None) -> None:
-        """Keep a message until discovery identifies its publisher's node (``tick`` hands it
-        back), at most HOLD wall seconds; then it is dropped as not the graph's."""
-        since = time.monotonic() if since is None else since
-        held = self.held.setdefault(row.name, [])
-        if time.monotonic() - since > self.HOLD or len(held) >= 4 * msg.DEPTH:
-            return self.drop(row, "its publisher's node was never identified")
-        held.append((row, bytes(data), since))
-
-    def source_of(self, row: topics.Topic) -> str:
-        """'' when every publisher of ``row`` is a node of the graph (the robot description:
-        the plant), 'unidentified' while one is not identified yet, else what is wrong."""
-        src = self.sources[row.name]
-        infos = self.publishers_of(row)
-        src["gids"] |= set(infos)
-        allowed = self.owners(row)
-        foreign = {n for n in infos.values() if n and n not in allowed}
-        src["foreign"] |= foreign
-        # kept once identified: the node of a publisher that is ending turns unknown again
-        src["graph"] |= {g for g, n in infos.items() if n in allowed}
-        if foreign:
-            if row is topics.PARAMETERS:  # the run's truth could be forged: stop
-                self.intruded = True
-                raise self.fatal(4, f"a node that is not the graph's publishes on "
-                                    f"{self.names[row.name]} (node {', '.join(sorted(foreign))})"
-                                    f": the run's parameters cannot be told from forged ones; "
-                                    f"stopping (give each graph its own ROS_DOMAIN_ID)")
-            return f"published by {', '.join(sorted(foreign))}, not a node of the graph"
-        if any(not n and g not in src["graph"] for g, n in infos.items()):
-            return "unidentified"
-        if src["total"] > len(src["gids"]):
-            return "a publisher came and went before its node was identified"
-        return ""
-
-    def on_publishers(self, topic: topics.Topic, info) -> None:
-        """Every publisher that ever matched a vetted row is counted (rclpy's cumulative
-        ``total_count``): one that came and went before it was seen leaves the row suspect."""
-        if topic.name in self.sources:
-            src = self.sources[topic.name]
-            src["total"] = max(src["total"], int(info.total_count))
-            src["gids"] |= set(self.publishers_of(topic))
-
-    def drop(self, row: topics.Topic, why: str) -> None:
-        """A message that is not the graph's: not recorded, counted (a deviation), said."""
-        self.dropped[row.name] = self.dropped.get(row.name, 0) + 1
-        self.reject(row, f"not recorded, {why}")
-
-    def release_held(self, row: str | None = None) -> None:
-        """Hand back what waits in ``held``, of one row or of all, in order."""
-        for name in [row] if row is not None else list(self.held):
-            for row_, data, since in self.held.pop(name, []):
-                self.on_message(row_, data, since)
-
-    def ours(self, data: bytes) -> bool:
-        """A /rosout line of a node in the recorder's namespace."""
-        from rclpy.serialization import deserialize_message
-        try:
-            name = deserialize_message(data, msg.Log).name
-        except Exception:  # noqa: BLE001 - a line that cannot be read is not recorded
-            return False
-        return name.startswith(self.log_prefix) and "." not in name[len(self.log_prefix):]
-
-    @staticmethod
-    def joint_positions(data: bytes) -> tuple[float, float]:
-        try:
-            pos = cdr.joint_positions(data)
-        except cdr.CdrError:
-            pos = ()
-        return (pos[0], pos[1]) if len(pos) == 2 else (float("nan"), float("nan"))
-
-    @staticmethod
-    def normal_force(data: bytes) -> float:
-        try:
-            return cdr.wrench_force(data)[1]
-        except cdr.CdrError:
-            return float("nan")
-
-    def diagnostics_of(self, data: bytes) -> None:
-        """Keep the plant's sample from its diagnostics (the recorder's lag is measured
-        against it)."""
-        from rclpy.serialization import deserialize_message
-        try:
-            for st in deserialize_message(data, msg.DiagnosticArray).status:
-                if st.name in self.graph and st.values and st.values[0].value == "finished":
-                    self.finished.add(st.name)
-                if st.name in self.graph:
-                    self.node_status[st.name] = {kv.key: kv.value for kv in st.values}
-                    self._expected_now = None
-                if st.name in self.graph and self.began and self.completed_at is None and \
-                        self.complete():  # a learner's last count may complete the bag
-                    self.completed_at = time.monotonic()
-                if st.name == self.graph[0]:  # the plant
-                    self.plant_sample = int(next(kv.value for kv in st.values
-                                                 if kv.key == "sample"))
-        except Exception:  # noqa: BLE001 - someone else's diagnostics
-            pass
-
     def robot(self):
         """The run's geometry and task (the plant's l1, l2, surface_x2, the controller's
         x1d_amplitude, x1d_omega, f_n_desired: the truth), or None before their parameters
         came."""
-        from types import SimpleNamespace
         values = {}
         for node in ("controller", "plant"):
             values.update(self.node_params.get(self.peer_name(node), {}))
-        need = ("l1", "l2", "m1", "m2", "gravity", "surface_x2", "x1d_amplitude", "x1d_omega",
-                "f_n_desired")
-        return SimpleNamespace(**values) if all(k in values for k in need) else None
+        return SimpleNamespace(**values) if all(k in values for k in derived.ROBOT) else None
 
     def write_derived(self) -> None:
-        """What the recorder writes into the bag itself, from what it recorded since the last
-        call, once the run's geometry is known: tf_static once, the links' TF of each
-        /joint_states, the task-space position and force of each ground-truth sample."""
-        robot = self.robot()
-        if robot is None:
-            return
-        from ..core.model import robot_record
-        from ..core.truth import desired_path, sample_index, task_path
-        if not self.counts[topics.TF_STATIC.name]:
-            self.writer.write(self.conn[topics.TF_STATIC.name], 0,
-                              cdr.tf_message(0, description.static_transforms(robot)))
-            self.counts[topics.TF_STATIC.name] = 1
-            self.kinematics = robot_record(robot)
-        pending, self.tf_pending = self.tf_pending, []
-        for ns, q1, q2 in pending:
-            self.writer.write(self.conn[topics.TF.name], ns,
-                              cdr.tf_message(ns, description.link_transforms(q1, q2, robot)))
-        self.counts[topics.TF.name] += len(pending)
-        pending, self.task_pending = self.task_pending, []
-        # x1 and x1d as the report computes them (core.truth), in one call for what is pending
-        at = [i for i, (row, _, _) in enumerate(pending) if row is topics.TASK_POSITION]
-        x1 = task_path([(*pending[i][2], 0.0, 0.0) for i in at], self.kinematics)[0]
-        x1d = desired_path([sample_index(pending[i][1], self.dt) * self.dt for i in at],
-                           robot.x1d_amplitude, robot.x1d_omega)[0]
-        position = {i: (float(a), float(b), float(a - b)) for i, a, b in zip(at, x1, x1d)}
-        for i, (row, ns, value) in enumerate(pending):
-            if row is topics.TASK_POSITION:
-                vec = position[i]
-            else:
-                vec = (abs(value), robot.f_n_desired, abs(value) - robot.f_n_desired)
-            self.writer.write(self.conn[row.name], ns, cdr.vector3_stamped(ns, vec))
+        """The derived topics of what was recorded since the last call (nodes/derived.py),
+        once the run's geometry is known."""
+        for row, ns, data in self.derived.take(self.robot()):
+            self.writer.write(self.conn[row.name], ns, data)
             self.counts[row.name] += 1
 
     def current_sample(self) -> int:
@@ -372,96 +237,10 @@ class RecorderNode(base.GraphNode):
             values["lag_samples"] = max(0, self.plant_sample - self.current_sample())
         return level, message, values
 
-    def parameters_of(self, data: bytes) -> bool:
-        """Keep a node's parameter set (the JSON of a parameters message) if it is one of the
-        graph's nodes' and the first that node sent (a node publishes its set once; the same
-        set again is a restarted node); whether it is recorded. Two different sets for one
-        node stop the run: one of them is not that node's."""
-        from rclpy.serialization import deserialize_message
-        try:
-            m = json.loads(deserialize_message(data, msg.String).data)
-            node, values = str(m["node"]), dict(m["params"])
-        except (ValueError, KeyError, TypeError) as exc:
-            self.drop(topics.PARAMETERS, f"a parameters message that is not one: {exc}")
-            return False
-        if node not in self.graph_nodes():
-            self.drop(topics.PARAMETERS, f"a parameter set for {node}, not a node of the graph")
-            return False
-        if node == self.fqn and values != self.p.as_dict():
-            return False  # the recorder's own set is its own (a played bag has its recorder's)
-        if node in self.node_params:
-            if self.node_params[node] != values:
-                self.intruded = True
-                raise self.fatal(4, f"two different parameter sets for {node} on "
-                                    f"{self.names[topics.PARAMETERS.name]}: one of them is not that "
-                                    f"node's; stopping")
-            return False
-        self.node_params[node] = values
-        return True
-
     def run_parameters(self) -> dict:
         """The run's parameters: each row as the node that takes it declared it (the plant's
         mu is the truth, not the recorder's), the recorder's own where no node sent it."""
         return params.run_from_nodes(self.node_params, self.p.as_dict(), self.get_namespace())
-
-    #: what, in a node's diagnostics, makes a run deviate from the lock-step (and so not
-    #: comparable with an undisturbed run): samples commanded with the fallback u, samples a
-    #: learner never answered (it resumed after the loop went on without it), a publisher
-    #: that replaced a lost one. Pauses and rejected messages alone do not change the numbers
-    #: (the lock-step waits; a repeated sample is answered again).
-    DEVIATIONS = ("degraded_samples", "skipped_samples", "replaced_publishers")
-
-    def deviations(self) -> dict:
-        """{node: {key: count}} of what made the run deviate, from the nodes' last
-        diagnostics; also the nodes whose final diagnostics never came."""
-        out = {}
-        for name, values in self.node_status.items():
-            dev = {k: int(values[k]) for k in self.DEVIATIONS
-                   if k in values and values[k].lstrip("-").isdigit() and int(values[k])}
-            if dev:
-                out[name.split(": ", 1)[-1]] = dev
-        dropped = {self.names[k]: n for k, n in self.dropped.items() if n}
-        for name, src in self.sources.items():  # a publisher gone before it was identified
-            if src["total"] > len(src["gids"]):
-                dropped.setdefault(self.names[name], 0)
-        if dropped:
-            out["not_recorded"] = dropped  # topic -> messages that were not the graph's
-        if self.undecodable:
-            out.setdefault("recorder", {})["undecodable_messages"] = self.undecodable
-        if self.complete() and set(self.graph) - self.finished:
-            missing = sorted(n.split(": ", 1)[-1] for n in set(self.graph) - self.finished)
-            out["unconfirmed"] = {"final_diagnostics_missing": len(missing)}
-        return out
-
-    def expected_now(self) -> dict[str, int]:
-        """The messages a complete bag holds: those of a whole run, less what a learner that
-        resynced never published (learner.py: its diagnostics count its ``resyncs``, the
-        samples the loop went on without it, ``skipped_samples``, and the windows it closed,
-        ``windows``). A resync changes the windows even when it skipped no sample (it resumed
-        at the sample it was on, the candidate in flight not judged: a fresh-clone CI run
-        waited for a 30th window that a learner with 0 skipped samples never closed)."""
-        if self._expected_now is not None:
-            return self._expected_now
-        out = dict(self.expected)
-        for name, values in self.node_status.items():
-            skipped, windows, resyncs = (_count(values.get(k)) for k in (
-                "skipped_samples", "windows", "resyncs"))
-            if not (skipped or resyncs):
-                continue
-            node = name.rsplit("/", 1)[-1]
-            for row in topics.COUNTED:
-                if row.publisher == node and row.name in out:
-                    out[row.name] = (windows if row.count == "windows" else
-                                     max(0, out[row.name] - skipped))
-        self._expected_now = out  # until the next diagnostics
-        return out
-
-    def complete(self) -> bool:
-        return all(self.counts[t] >= n for t, n in self.expected_now().items())
-
-    def missing(self) -> str:
-        return ", ".join(f"{t} {self.counts[t]}/{n}" for t, n in self.expected_now().items()
-                         if self.counts[t] < n)
 
     #: wall seconds between checkpoints: the pending MCAP chunk written out and the file
     #: flushed, so that a recorder killed (SIGKILL, a full disk) loses at most this much;
@@ -504,7 +283,7 @@ class RecorderNode(base.GraphNode):
                                   f"recorder being ready: the plant never started (or ended "
                                   f"before sample 0); bag {self.path} closed INCOMPLETE")
         try:
-            if self.writer is not None and (self.tf_pending or self.task_pending):
+            if self.writer is not None and self.derived:
                 self.write_derived()
             if self.writer is not None and \
                     time.monotonic() - self.last_checkpoint >= self.CHECKPOINT:
@@ -562,9 +341,3 @@ class RecorderNode(base.GraphNode):
 
 def main(argv=None) -> None:
     raise SystemExit(run(RecorderNode, argv))
-
-
-def _count(value) -> int:
-    """A diagnostics value that is a whole count, else 0."""
-    return int(value) if isinstance(value, str) and value.isdigit() else 0
-

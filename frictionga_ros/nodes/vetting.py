@@ -1,0 +1,111 @@
+"""What the recorder believes: a message is recorded as the run's only when it is the graph's
+own. A lock-step stream's messages wait (``held``) until discovery identifies their
+publisher's node; the rows several nodes publish (parameters, diagnostics, the robot
+description) are taken only while every publisher of the row is a node of the graph (rclpy's
+messages do not say which publisher sent them); what is not the graph's is dropped and
+counted. A mixin of the recorder: the state it reads is the recorder's."""
+from __future__ import annotations
+
+import json
+import time
+
+from rclpy.serialization import deserialize_message
+
+from .. import topics
+from . import messages as msg
+
+
+class Vetting:
+    #: rows of several publishers or of one that is not a lock-step stream, each message
+    #: taken only while every publisher of the row is one of the graph's nodes
+    VETTED = (topics.PARAMETERS, topics.DIAGNOSTICS, topics.ROBOT_DESCRIPTION)
+
+    #: wall seconds a message waits in ``held`` for discovery to identify its publisher
+    HOLD = 5.0
+
+    def hold(self, row: topics.Topic, data: bytes, since: float | None) -> None:
+        """Keep a message until discovery identifies its publisher's node (``tick`` hands it
+        back), at most HOLD wall seconds; then it is dropped as not the graph's."""
+        since = time.monotonic() if since is None else since
+        held = self.held.setdefault(row.name, [])
+        if time.monotonic() - since > self.HOLD or len(held) >= 4 * msg.DEPTH:
+            return self.drop(row, "its publisher's node was never identified")
+        held.append((row, bytes(data), since))
+
+    def source_of(self, row: topics.Topic) -> str:
+        """'' when every publisher of ``row`` is a node of the graph (the robot description:
+        the plant), 'unidentified' while one is not identified yet, else what is wrong."""
+        src = self.sources[row.name]
+        infos = self.publishers_of(row)
+        src["gids"] |= set(infos)
+        allowed = self.owners(row)
+        foreign = {n for n in infos.values() if n and n not in allowed}
+        src["foreign"] |= foreign
+        # kept once identified: the node of a publisher that is ending turns unknown again
+        src["graph"] |= {g for g, n in infos.items() if n in allowed}
+        if foreign:
+            if row is topics.PARAMETERS:  # the run's truth could be forged: stop
+                self.intruded = True
+                raise self.fatal(4, f"a node that is not the graph's publishes on "
+                                    f"{self.names[row.name]} (node {', '.join(sorted(foreign))})"
+                                    f": the run's parameters cannot be told from forged ones; "
+                                    f"stopping (give each graph its own ROS_DOMAIN_ID)")
+            return f"published by {', '.join(sorted(foreign))}, not a node of the graph"
+        if any(not n and g not in src["graph"] for g, n in infos.items()):
+            return "unidentified"
+        if src["total"] > len(src["gids"]):
+            return "a publisher came and went before its node was identified"
+        return ""
+
+    def on_publishers(self, topic: topics.Topic, info) -> None:
+        """Every publisher that ever matched a vetted row is counted (rclpy's cumulative
+        ``total_count``): one that came and went before it was seen leaves the row suspect."""
+        if topic.name in self.sources:
+            src = self.sources[topic.name]
+            src["total"] = max(src["total"], int(info.total_count))
+            src["gids"] |= set(self.publishers_of(topic))
+
+    def drop(self, row: topics.Topic, why: str) -> None:
+        """A message that is not the graph's: not recorded, counted (a deviation), said."""
+        self.dropped[row.name] = self.dropped.get(row.name, 0) + 1
+        self.reject(row, f"not recorded, {why}")
+
+    def release_held(self, row: str | None = None) -> None:
+        """Hand back what waits in ``held``, of one row or of all, in order."""
+        for name in [row] if row is not None else list(self.held):
+            for row_, data, since in self.held.pop(name, []):
+                self.on_message(row_, data, since)
+
+    def ours(self, data: bytes) -> bool:
+        """A /rosout line of a node in the recorder's namespace."""
+        try:
+            name = deserialize_message(data, msg.Log).name
+        except Exception:  # noqa: BLE001 - a line that cannot be read is not recorded
+            return False
+        return name.startswith(self.log_prefix) and "." not in name[len(self.log_prefix):]
+
+    def parameters_of(self, data: bytes) -> bool:
+        """Keep a node's parameter set (the JSON of a parameters message) if it is one of the
+        graph's nodes' and the first that node sent (a node publishes its set once; the same
+        set again is a restarted node); whether it is recorded. Two different sets for one
+        node stop the run: one of them is not that node's."""
+        try:
+            m = json.loads(deserialize_message(data, msg.String).data)
+            node, values = str(m["node"]), dict(m["params"])
+        except (ValueError, KeyError, TypeError) as exc:
+            self.drop(topics.PARAMETERS, f"a parameters message that is not one: {exc}")
+            return False
+        if node not in self.graph_nodes():
+            self.drop(topics.PARAMETERS, f"a parameter set for {node}, not a node of the graph")
+            return False
+        if node == self.fqn and values != self.p.as_dict():
+            return False  # the recorder's own set is its own (a played bag has its recorder's)
+        if node in self.node_params:
+            if self.node_params[node] != values:
+                self.intruded = True
+                raise self.fatal(4, f"two different parameter sets for {node} on "
+                                    f"{self.names[topics.PARAMETERS.name]}: one of them is not that "
+                                    f"node's; stopping")
+            return False
+        self.node_params[node] = values
+        return True
