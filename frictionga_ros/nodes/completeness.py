@@ -13,22 +13,25 @@ from . import messages as msg
 
 
 class Completeness:
+    """The recorder's completeness and deviations (a mixin of RecorderNode)."""
+
     def diagnostics_of(self, data: bytes) -> None:
-        """Keep the plant's sample from its diagnostics (the recorder's lag is measured
-        against it)."""
+        """A /diagnostics message: each graph node's latest values by key (its ``state``,
+        its counts), the plant's sample (the recorder's lag is measured against it)."""
         try:
             for st in deserialize_message(data, msg.DiagnosticArray).status:
-                if st.name in self.graph and st.values and st.values[0].value == "finished":
+                if st.name not in self.graph:
+                    continue
+                values = {kv.key: kv.value for kv in st.values}
+                if values.get("state") == "finished":
                     self.finished.add(st.name)
-                if st.name in self.graph:
-                    self.node_status[st.name] = {kv.key: kv.value for kv in st.values}
-                    self._expected_now = None
-                if st.name in self.graph and self.began and self.completed_at is None and \
+                self.node_status[st.name] = values
+                self._expected_now = None
+                if self.began and self.completed_at is None and \
                         self.complete():  # a learner's last count may complete the bag
                     self.completed_at = time.monotonic()
                 if st.name == self.graph[0]:  # the plant
-                    self.plant_sample = int(next(kv.value for kv in st.values
-                                                 if kv.key == "sample"))
+                    self.plant_sample = int(values["sample"])
         except Exception:  # noqa: BLE001 - someone else's diagnostics
             pass
 

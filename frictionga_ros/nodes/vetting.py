@@ -16,6 +16,8 @@ from . import messages as msg
 
 
 class Vetting:
+    """What the recorder takes as the run's (a mixin of RecorderNode)."""
+
     #: rows of several publishers or of one that is not a lock-step stream, each message
     #: taken only while every publisher of the row is one of the graph's nodes
     VETTED = (topics.PARAMETERS, topics.DIAGNOSTICS, topics.ROBOT_DESCRIPTION)
