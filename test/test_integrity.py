@@ -327,7 +327,10 @@ def test_a_grid_beyond_its_size_limit_is_refused_before_it_takes_memory(tmp_path
 def test_the_recorder_gives_up_when_the_plant_dies_before_sample_0(tmp_path):
     from frictionga_ros.core import params as P
     cfg = P.config_dir() / "case1.yaml"
-    args = ("duration:=4.0", "startup_timeout:=3.0")
+    # startup_timeout also bounds the nodes' own start-up (the recorder gives up when the
+    # learner's publishers have not matched by then): 8 s, not less, for a loaded machine (a
+    # fresh-clone CI run saw the learner not up within 3 s)
+    args = ("duration:=4.0", "startup_timeout:=8.0")
     with Procs(tmp_path) as procs:
         procs.start("recorder", node_argv("recorder", cfg, *args, f"path:={tmp_path / 'bag'}",
                                           "wait_for:=learner,controller,recorder"))
@@ -343,7 +346,7 @@ def test_the_recorder_gives_up_when_the_plant_dies_before_sample_0(tmp_path):
         status = procs.wait(60, ["recorder"])
         log = procs.log("recorder")
     assert status == {"recorder": 1}, statuses(status, {"recorder": 1}, tmp_path)
-    assert "no sample came within 6 s of the recorder being ready" in log, log
+    assert "no sample came within 16 s of the recorder being ready" in log, log
     assert custom_data(tmp_path / "bag")["frictionga.complete"] == "false"
 
 
