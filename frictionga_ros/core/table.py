@@ -208,8 +208,8 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        "also for the nodes of wait_for) before it gives up", 0.1, 3600.0, takes=RUN + ("player",),
        node_only=True),
     Spec("command_timeout", 5.0, "wall seconds a lock-step node waits for the next message of its "
-       "peers before it gives up (not 2: when a reliable subscriber dies, a killed recorder say, "
-       "Fast DDS was seen here to hold the publisher for about 2.5 s)", 0.01, 3600.0, takes=LOCK_STEP,
+       "peers before it gives up (above the 2.5 s for which Fast DDS holds a publisher whose "
+       "reliable subscriber died, measured: docs/faults.md)", 0.01, 3600.0, takes=LOCK_STEP,
        node_only=True),
     Spec("real_time_factor", 0.0, "plant: 0 as fast as the graph can; 1.0 samples paced to the wall "
        "clock at 1/dt", 0.0, 100.0, takes=PLANT, node_only=True),
