@@ -28,6 +28,8 @@ from .procs import (
 #: exit statuses after which the other nodes are stopped at once: a safety stop (3) and a
 #: publisher that is not the graph's (4)
 ENDS_RUN = (3, 4)
+#: wall seconds the launcher waits for timed-out nodes to write their stacks to their logs
+STACKS_WAIT = 5.0
 NAMESPACE = re.compile(r"^/?[A-Za-z][A-Za-z0-9_]*(/[A-Za-z][A-Za-z0-9_]*)*$")
 
 
@@ -118,7 +120,13 @@ class Run:
             self.procs.signal(name, signal.SIGUSR1)
         self.say(f"the run exceeded {self.limit:g} s (FRICTIONGA_RUN_TIMEOUT); still running: "
                  f"{' '.join(still)}; their Python stacks are in their logs; stopping every node")
-        time.sleep(1.0)
+        # the stacks are written by each node's own faulthandler thread: wait until every
+        # log holds them (a node stuck hard may never write them: at most STACKS_WAIT s)
+        deadline = time.monotonic() + STACKS_WAIT
+        while time.monotonic() < deadline and not all(
+                "Thread 0x" in self.procs.log(n) or self.procs.procs[n].poll() is not None
+                for n in still):
+            time.sleep(0.05)
         skip = re.compile(r"^(  File|    |Thread|Current thread|$)")
         for name in still:
             lines = [ln for ln in self.procs.log(name).splitlines() if not skip.match(ln)]
@@ -176,7 +184,7 @@ def parse_run(prog: str, argv: list[str]) -> argparse.Namespace:
     return args
 
 
-def prepare(prog: str, args) -> tuple[Path, int, dict, Domain | None]:
+def prepare(args) -> tuple[Path, int, dict, Domain | None]:
     """Everything checked before any node starts: the case file, its samples, the run's
     environment and the domain it holds; LaunchError names what is wrong."""
     out = Path(args.out)
@@ -230,7 +238,7 @@ def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
     128 + N stopped by signal N)."""
     args = parse_run(prog, sys.argv[1:] if argv is None else argv)
     try:
-        case_file, samples, env, domain = prepare(prog, args)
+        case_file, samples, env, domain = prepare(args)
     except LaunchError as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return exc.status

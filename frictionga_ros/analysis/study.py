@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core import params
-from . import grid
+from . import grid, store
 from .paper import MUS, PAPER_TABLE_IV
 
 POPULATIONS = (10, 20, 50, 100)
@@ -157,7 +157,7 @@ def _run(runs: grid.Grid, out: Path, args, desc: str) -> tuple[list[dict], dict]
     res = grid.run_grid(runs, out, args.workers, args.scheduler, args.task_size,
                      progress=not args.no_progress, desc=desc)
     print(grid.summary_line(res, out))
-    rows = grid.Store(out).read()
+    rows = store.Store(out).read()
     return rows, {"runs": len(rows), "wall_s": res["wall_s"], "new": res["new"],
                   "runs_per_s": res["new"] / res["wall_s"] if res["new"] else float("nan"),
                   "stopped": sum(1 for r in rows if r["stopped"])}

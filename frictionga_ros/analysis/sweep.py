@@ -8,9 +8,10 @@ import sys
 from pathlib import Path
 
 from ..core import params
-from . import grid, study
-from .grid import METRICS, Dim, Grid
+from . import grid, store, study
+from .grid import Dim, Grid
 from .paper import MUS, PAPER_TABLE_IV
+from .store import METRICS
 
 
 def table_iv_grid(mus, runs: int, overrides: dict, sigma_per_mu: float = 2.0):
@@ -76,10 +77,10 @@ def table_iv(args) -> int:
     out = Path(args.out)
     res = grid.run_grid(g, out, args.workers, args.scheduler, args.task_size,
                      progress=not args.no_progress, desc="Table IV")
-    stored = {r["run_id"]: r for r in grid.Store(out).read()}
+    stored = {r["run_id"]: r for r in store.Store(out).read()}
     rows = []
     for mu, sigma in g.dims[0].values:
-        runs = [stored[grid.run_id(d)] for d in g.runs() if d["mu"] == mu and d["sigma"] == sigma]
+        runs = [stored[store.run_id(d)] for d in g.runs() if d["mu"] == mu and d["sigma"] == sigma]
         rows.append({"mu": mu, "sigma": sigma, "runs": [
             {"seed": r["seed"], "delta_mu": r["delta_mu"], "delta_sigma": r["delta_sigma"],
              "summary": summary_of(r)} for r in runs]})
