@@ -120,11 +120,11 @@ class Run:
             self.procs.signal(name, signal.SIGUSR1)
         self.say(f"the run exceeded {self.limit:g} s (FRICTIONGA_RUN_TIMEOUT); still running: "
                  f"{' '.join(still)}; their Python stacks are in their logs; stopping every node")
-        # the stacks are written by each node's own faulthandler thread: wait until every
-        # log holds them (a node stuck hard may never write them: at most STACKS_WAIT s)
+        # the stacks are written by each node's own faulthandler thread ("Current thread 0x..."
+        # and "Thread 0x..." headers): wait until every log holds them (a node stuck hard may never write them: at most STACKS_WAIT s)
         deadline = time.monotonic() + STACKS_WAIT
         while time.monotonic() < deadline and not all(
-                "Thread 0x" in self.procs.log(n) or self.procs.procs[n].poll() is not None
+                "hread 0x" in self.procs.log(n) or self.procs.procs[n].poll() is not None
                 for n in still):
             time.sleep(0.05)
         skip = re.compile(r"^(  File|    |Thread|Current thread|$)")
