@@ -5,7 +5,7 @@ from setuptools import find_packages, setup
 
 package_name = "frictionga_ros"
 
-NODES = ["plant", "controller", "learner", "recorder", "player"]
+NODES = ["plant", "controller", "learner", "recorder", "player", "viewer"]
 
 setup(
     name=package_name,
@@ -34,6 +34,8 @@ setup(
         "pyarrow>=14",  # the sweep store (Parquet)
         "dask[distributed]>=2024.1",  # sweeps on a cluster (and the `dask` command)
         "mujoco>=3.1",  # the second plant (engine: mujoco)
+        "foxglove-sdk>=0.30",  # the viewer's Foxglove WebSocket server
+        "websockets>=12",  # foxglove_client.py: a Foxglove protocol client (tests, benchmark)
     ],
     extras_require={
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-std-msgs", "ros-jazzy-sensor-msgs",

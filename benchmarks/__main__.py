@@ -23,12 +23,16 @@ def parser() -> argparse.ArgumentParser:
                          "that only sleeps until each sample's due time (no ROS, no work)")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--samples", type=int, default=0, help="graph: samples per run")
+    ap.add_argument("--live", action="store_true",
+                    help="graph: the recorded graph with and without the live view (viewer)")
     return ap
 
 
 def main(args) -> int:
     if args.which == "core":
         from .core import main as run
+    elif args.which == "graph" and args.live:
+        from .live import main as run
     elif args.which == "graph":
         from .graph import main as run
     elif args.which == "recorder":

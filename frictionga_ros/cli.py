@@ -122,10 +122,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     run_help = ("run one case through the node graph (recorder, learner, controller, plant as "
                 "processes), then the report from its bag: frictionga run [--namespace NS] CASE "
-                "OUTDIR [SEED] [-- ros-args for every node]; 'frictionga run --help' says more")
+                "OUTDIR [SEED] [-- ros-args for every node]; --live serves it to Foxglove; 'frictionga run "
+                "--help' says more")
     rn = sub.add_parser("run", help=run_help, add_help=False)
     rn.add_argument("args", nargs=argparse.REMAINDER, metavar="CASE OUTDIR [SEED]")
     rn.set_defaults(func=None)  # main() hands `run` to the launcher before parsing
+    play_help = ("play a recorded bag into the live view (Foxglove WebSocket): frictionga play "
+                 "[--rate R] [--live-port N] BAG; 'frictionga play --help' says more")
+    pl = sub.add_parser("play", help=play_help, add_help=False)
+    pl.add_argument("args", nargs=argparse.REMAINDER, metavar="BAG")
+    pl.set_defaults(func=None)  # main() hands `play` to play.py before parsing
 
     rep = sub.add_parser("report", help="figures and summary of a recorded run, from its bag alone")
     rep.add_argument("bag", help="rosbag2 folder written by the recorder")
@@ -241,6 +247,9 @@ def main(argv: list[str] | None = None) -> int:
     if argv[:1] == ["run"]:  # its own parser (its options, its --help)
         from . import launcher
         return launcher.main(argv[1:])
+    if argv[:1] == ["play"]:
+        from . import play
+        return play.main(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)

@@ -22,6 +22,7 @@ from .procs import (
     Procs,
     exit_status,
     loopback_env,
+    node_argv,
     start_graph,
 )
 
@@ -91,12 +92,13 @@ class Run:
         print(f"{self.prog}: {text}", file=sys.stderr, flush=True)
 
     def wait(self, t0: float) -> None:
-        """Until every node has ended or the time limit: each node has its own watchdog, so
-        when one fails the others end by themselves within their timeouts (a lost learner
-        even lets the run go on, degraded)."""
+        """Until every node of the graph has ended or the time limit: each node has its own
+        watchdog, so when one fails the others end by themselves within their timeouts (a
+        lost learner even lets the run go on, degraded). The viewer is not waited for."""
         ended: set[str] = set()
-        while len(ended) < len(self.procs.procs):
-            for name, p in self.procs.procs.items():
+        graph = {n: p for n, p in self.procs.procs.items() if n in GRAPH}
+        while len(ended) < len(graph):
+            for name, p in graph.items():
                 if name in ended or p.poll() is None:
                     continue
                 ended.add(name)
@@ -115,7 +117,7 @@ class Run:
         """Every node still running writes its Python stacks to its log (SIGUSR1), is named
         with its last log lines, and is stopped."""
         self.failed = self.failed or "timeout"
-        still = self.procs.running()
+        still = [n for n in self.procs.running() if n in GRAPH]
         for name in still:
             self.procs.signal(name, signal.SIGUSR1)
         self.say(f"the run exceeded {self.limit:g} s (FRICTIONGA_RUN_TIMEOUT); still running: "
@@ -155,7 +157,8 @@ class Run:
 
 def parse_run(prog: str, argv: list[str]) -> argparse.Namespace:
     ap = argparse.ArgumentParser(
-        prog=prog, usage=f"{prog} [-h] [--namespace NS] CASE OUTDIR [SEED] [-- ROS_ARGS...]",
+        prog=prog, usage=f"{prog} [-h] [--namespace NS] [--live [--live-port N] [--live-wait S]] "
+                         f"CASE OUTDIR [SEED] [-- ROS_ARGS...]",
         description="Run one case through the node graph without ROS 2 launch: "
         "recorder, learner, controller and plant as separate processes, then the report "
         "from the bag alone. ROS_ARGS (after --) go to every node's --ros-args (-p NAME:=VALUE, -r ...). Writes OUTDIR/bag (rosbag2, MCAP), OUTDIR/logs/NODE.log, "
@@ -166,6 +169,7 @@ def parse_run(prog: str, argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--namespace", default="", metavar="NS",
                     help="run every node under NS (-r __ns:=NS): topics /NS/joint_states, ..., "
                          "nodes /NS/plant, ...; graphs in different namespaces share a domain")
+    add_live(ap)
     ap.add_argument("case", metavar="CASE",
                     help="a case of config/ (case1 ... case5, no_compensation) or a parameter file")
     ap.add_argument("out", metavar="OUTDIR", help="the run's folder (its bag must not exist)")
@@ -182,6 +186,46 @@ def parse_run(prog: str, argv: list[str]) -> argparse.Namespace:
                    f"and _, each starting with a letter, separated by /)\n")
     args.namespace = ns if not ns or ns.startswith("/") else "/" + ns
     return args
+
+
+def add_live(ap: argparse.ArgumentParser) -> None:
+    """The live view's options (the viewer node: nodes/viewer.py)."""
+    ap.add_argument("--live", action="store_true",
+                    help="serve the run live to Foxglove (the viewer node, started first): "
+                         "Open connection -> Foxglove WebSocket -> ws://127.0.0.1:PORT")
+    ap.add_argument("--live-port", type=int, default=8765, metavar="N",
+                    help="the viewer's port (default 8765; 0: a free one, printed)")
+    ap.add_argument("--live-wait", type=float, default=0.0, metavar="S",
+                    help="wait up to S s for a Foxglove client before the graph starts "
+                         "(default 0: start at once)")
+
+
+#: wall seconds the viewer has to start serving
+VIEWER_START = 30.0
+
+
+def start_viewer(say, procs: Procs, params_file: Path, args, ros_args: list[str]) -> str:
+    """Start the viewer and wait until it serves (and, with --live-wait S, until a client
+    subscribed, at most S s); its ws:// address. LaunchError when it does not start."""
+    procs.start("viewer", node_argv("viewer", params_file, f"port:={args.live_port}",
+                                    ros_args=ros_args))
+    deadline = time.monotonic() + VIEWER_START
+    while not (m := re.search(r"serving (ws://\S+)", procs.log("viewer"))):
+        if procs.procs["viewer"].poll() is not None or time.monotonic() > deadline:
+            why = first_error(procs.logdir / "viewer.log") or "see its log"
+            raise LaunchError(2 if procs.procs["viewer"].poll() == 2 else 1,
+                              f"the viewer did not start: {why}")
+        time.sleep(0.05)
+    say(f"live view at {m.group(1)} (Foxglove: Open connection -> Foxglove WebSocket)")
+    if args.live_wait > 0:
+        say(f"waiting up to {args.live_wait:g} s for a Foxglove client")
+        deadline = time.monotonic() + args.live_wait
+        while " connected (subscribed to " not in procs.log("viewer"):
+            if time.monotonic() > deadline:
+                say("no client connected; starting anyway")
+                break
+            time.sleep(0.05)
+    return m.group(1)
 
 
 def prepare(args) -> tuple[Path, int, dict, Domain | None]:
@@ -220,7 +264,11 @@ def run_graph(run: Run, args, case_file: Path, domain: Domain | None) -> float:
             f"{f', namespace {args.namespace}' if args.namespace else ''} -> {out}")
     t0 = time.monotonic()
     try:
+        if args.live:
+            start_viewer(run.say, procs, case_file, args, ros_args)
+            t0 = time.monotonic()
         start_graph(procs, case_file, *([f"seed:={args.seed}"] if args.seed else []),
+                    *(["wait_for_viewer:=true"] if args.live else []),
                     bag=out.resolve() / "bag", ros_args=ros_args)
         run.wait(t0)
     finally:
@@ -244,7 +292,11 @@ def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
         return exc.status
     limit = float(os.environ.get("FRICTIONGA_RUN_TIMEOUT") or 120 + samples // 50)
     run = Run(prog, Path(args.out), limit, Procs(Path(args.out) / "logs", env, own_domain=False))
-    wall = run_graph(run, args, case_file, domain)
+    try:
+        wall = run_graph(run, args, case_file, domain)
+    except LaunchError as exc:  # the viewer did not start: no node of the graph did
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return exc.status
     if run.failed:
         run.report_failure()
         return 1

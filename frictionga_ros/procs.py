@@ -173,11 +173,13 @@ def executable(name: str) -> str:
     return found
 
 
-def node_argv(node: str, params_file: str | Path, *args: str,
+def node_argv(node: str, params_file: str | Path | None, *args: str,
               ros_args: tuple[str, ...] | list[str] = ()) -> list[str]:
-    """argv of a node executable with a params file, ``-p name:=value`` for each of
-    ``args`` and then ``ros_args`` as they are (``-r __ns:=/a``, ``-p x:=1``)."""
-    argv = [executable(node), "--ros-args", "--params-file", str(params_file)]
+    """argv of a node executable with a params file (None: none), ``-p name:=value`` for
+    each of ``args`` and then ``ros_args`` as they are (``-r __ns:=/a``, ``-p x:=1``)."""
+    argv = [executable(node), "--ros-args"]
+    if params_file is not None:
+        argv += ["--params-file", str(params_file)]
     for a in args:
         argv += ["-p", a]
     return argv + list(ros_args)

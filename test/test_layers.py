@@ -3,17 +3,21 @@ at the top of a module or inside a function):
 
 - ``core`` (robot model, friction, plants, controller, learners, parameters) imports nothing
   of the project outside ``core``;
-- the shared modules ``topics``, ``cdr`` and ``bagfile`` (the topic table, the CDR coders,
-  bag metadata: what nodes and analysis both need) import only ``core`` and each other;
+- the shared modules ``topics``, ``cdr``, ``bagfile`` and ``foxglove_client`` (the topic
+  table, the CDR coders, bag metadata, a Foxglove protocol client: what nodes, analysis, the
+  tests and the benchmarks share) import only ``core`` and each other;
 - ``nodes`` (rclpy) and ``analysis`` (the bag reader, reports, sweeps) never import each
-  other; ``procs`` and ``launcher`` start nodes as processes and import no node module;
+  other; ``procs``, ``launcher`` and ``play`` (a launcher too) start nodes as processes and
+  import no node module;
 - only ``nodes`` imports ROS; no module imports itself through others (no cycle).
 """
 import ast
 from pathlib import Path
 
 PKG = Path(__file__).resolve().parent.parent / "frictionga_ros"
-SHARED = {"topics", "cdr", "bagfile"}
+SHARED = {"topics", "cdr", "bagfile", "foxglove_client"}
+#: modules of another's layer: ``frictionga play`` is a launcher
+AS_LAYER = {"play": "launcher"}
 #: layer -> the layers it may import
 ALLOWED = {
     "core": {"core"},
@@ -40,7 +44,7 @@ def layer(module: str) -> str:
     parts = module.split(".")
     if len(parts) == 1:
         return "package"
-    top = parts[1]
+    top = AS_LAYER.get(parts[1], parts[1])
     return "shared" if top in SHARED else top
 
 
@@ -144,6 +148,7 @@ LAZY = {
                                "(the report: 1.0 s with matplotlib)",
     "frictionga_ros.core": "the cli's urdf command",
     "frictionga_ros.launcher": "the cli's run command",
+    "frictionga_ros.play": "the cli's play command",
     "benchmarks": "the source tree's benchmarks, only for `frictionga bench`",
 }
 

@@ -26,6 +26,8 @@ KEYS = {
     "pyarrow": ("python3-pyarrow-pip", "pyarrow"),
     "distributed": ("python3-dask-distributed-pip", "dask"),
     "mujoco": ("python3-mujoco-pip", "mujoco"),
+    "foxglove": ("python3-foxglove-sdk-pip", "foxglove-sdk"),
+    "websockets": ("python3-websockets", "websockets"),
 }
 
 

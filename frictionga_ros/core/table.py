@@ -17,7 +17,7 @@ INDEXINGS = ("paper", "held")
 ENGINES = ("native", "mujoco")
 MUJOCO_FRICTION = ("coulomb_viscous", "none")  # what the MuJoCo plant can apply
 
-NODES = ("plant", "controller", "learner", "recorder", "player")
+NODES = ("plant", "controller", "learner", "recorder", "player", "viewer")
 MAX_SAMPLES = 10_000_000  # samples of one run (5.6 h at 2 ms; its trace about 1 GB)
 # who takes a row (Spec.takes)
 PLANT, CONTROLLER, LEARNER = ("plant",), ("controller",), ("learner",)
@@ -218,6 +218,10 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        "controller also wait until the recorder subscribes each of their topics (a writer that "
        "has not matched its reader yet would lose the first samples)", takes=LOCK_STEP,
        node_only=True),
+    Spec("wait_for_viewer", False, "plant, controller, learner: before sample 0, also wait until "
+       "the viewer (nodes/viewer.py) subscribes each lock-step stream the node publishes "
+       "(frictionga run --live sets it: the live view then shows the run from sample 0); a "
+       "start-up wait only, the samples are the same", takes=LOCK_STEP, node_only=True),
     Spec("progress_period", 60.0, "plant: simulated seconds between progress lines in the log",
        0.01, 1e6, takes=PLANT, node_only=True),
     Spec("compensation_timeout", 0.5, "controller: wall seconds to wait for u(k) from the learner, "
@@ -244,4 +248,11 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     Spec("wait_for_all_topics", False, "player: wait for wait_for_subscribers subscribers of "
        "every played topic, not only the first (to re-record a playback)",
        takes=("player",), node_only=True),
+    Spec("port", 8765, "viewer: TCP port of its Foxglove WebSocket server (ws://host:port); 0: a "
+       "free port, logged", 0, 65535, takes=("viewer",), node_only=True),
+    Spec("host", "127.0.0.1", "viewer: address its server binds to (127.0.0.1: this machine only; "
+       "0.0.0.0: every interface)", takes=("viewer",), node_only=True),
+    Spec("client_backlog", 1024, "viewer: messages queued for each client; a client that reads "
+       "slower loses its oldest (the run never waits for a client)", 1, 1_000_000,
+       takes=("viewer",), node_only=True),
 ]}

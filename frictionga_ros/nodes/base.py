@@ -46,7 +46,7 @@ class GraphNode(Parameters, Diagnostics, Handshake, SinglePublisherGuard, Node):
     def __init__(self):
         # use_sim_time is the user's (rclpy's own parameter): no node reads its clock (stamps
         # are sample indexes, timeouts are wall-clock), so by default none subscribes /clock
-        super().__init__(self.node_name)
+        super().__init__(self.node_name, enable_rosout=self.publishes_diagnostics)
         self.fqn = self.get_fully_qualified_name()
         self.p = self.declare_rows()
         self.dt = getattr(self.p, "dt", None)
@@ -60,7 +60,8 @@ class GraphNode(Parameters, Diagnostics, Handshake, SinglePublisherGuard, Node):
         self._last_progress = time.monotonic()
         self._last_tick: float | None = None  # the watchdog's last tick
         self.init_guard()
-        self.diagnostics_publisher = self.publisher(topics.DIAGNOSTICS)
+        self.diagnostics_publisher = self.publisher(topics.DIAGNOSTICS) \
+            if self.publishes_diagnostics else None
         self.publish_parameters()
 
     def fatal(self, status: int, why: str) -> NodeExit:

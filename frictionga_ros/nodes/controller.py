@@ -63,6 +63,7 @@ class ControllerNode(LockStepNode):
                      lambda: self.sub_js.get_publisher_count() >= 1),
                     (f"the publisher of {self.topic_name(topics.COMPENSATION)} (the learner)",
                      lambda: self.sub_u.get_publisher_count() >= 1)])
+        self.peers += self.viewer_peers()
 
     def on_u(self, m) -> None:
         try:

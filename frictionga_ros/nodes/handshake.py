@@ -42,6 +42,23 @@ class Handshake:
         of this node's topics before the node starts; else 0."""
         return int("recorder" in [n.strip() for n in self.p.wait_for.split(",")])
 
+    def viewer_peers(self) -> list[tuple[str, Callable[[], bool]]]:
+        """With ``wait_for_viewer``: the viewer's subscription of every lock-step stream this
+        node publishes, as one peer (discovery matched the viewer late otherwise: 1.2 s after
+        sample 0 was measured, and the view missed the run's first 400-800 samples); else
+        none."""
+        if not self.p.wait_for_viewer:
+            return []
+        viewer = self.peer_name("viewer")
+        names = [self.topic_name(t) for t in topics.TABLE
+                 if t.per_sample and t.publisher == self.node_name and t.source == "topic"]
+
+        def subscribed(name: str) -> bool:
+            return any(f"{i.node_namespace.rstrip('/')}/{i.node_name}" == viewer
+                       for i in self.get_subscriptions_info_by_topic(name))
+        return [(f"the viewer {viewer} to subscribe {', '.join(names)}",
+                 lambda: all(subscribed(n) for n in names))]
+
     def peer_name(self, name: str) -> str:
         """A node name of ``wait_for`` fully qualified: '/ns/learner' as given, 'learner' in
         this node's namespace."""

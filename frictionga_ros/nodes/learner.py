@@ -59,6 +59,7 @@ class LearnerNode(LockStepNode):
                      lambda: js.get_publisher_count() >= 1),
                     (f"the publisher of {self.topic_name(topics.CONTACT_WRENCH)} (the plant)",
                      lambda: fn.get_publisher_count() >= 1)])
+        self.peers += self.viewer_peers()
 
     def on_wrench(self, m) -> None:
         try:

@@ -97,6 +97,7 @@ class PlantNode(base.GraphNode):
             (f"the publisher of {self.topic_name(topics.JOINT_COMMAND)} (the controller)",
              lambda: self.sub.get_publisher_count() >= 1),
         ])
+        self.peers += self.viewer_peers()
 
     def on_peers(self) -> None:
         self.get_logger().info(f"sample 0 {process_age():.2f} s after process start "

@@ -22,6 +22,7 @@ are read from its custom_data, and the player publishes under its own namespace 
 """
 from __future__ import annotations
 
+import itertools
 import time
 from pathlib import Path
 
@@ -78,17 +79,25 @@ class PlayerNode(base.GraphNode):
         self.connections = [recorded[t] for t in wanted]
         self.sent = 0
         self.rewind()
-        if self.pending is None:
+        if self.reader.start_time + round(self.p.start_offset * 1e9) > self.reader.end_time:
             raise base.NodeExit(2, f"parameter 'start_offset' = {self.p.start_offset} s: "
                                    f"nothing of {path} is left to play after it")
 
     def rewind(self) -> None:
         """Start (again) at start_offset: the first message at or after the bag's first log
-        time plus start_offset seconds."""
+        time plus start_offset seconds, after the latched rows' messages recorded before it
+        (the nodes' parameters, the robot description: the state a subscriber of a run going
+        has, as a late joiner gets them)."""
         start = self.reader.start_time + round(self.p.start_offset * 1e9)
-        self.stream = self.reader.messages(connections=self.connections, start=start)
+        latched = [c for c in self.connections if topics.BY_NAME[self.row_of[c.topic]].qos
+                   == "latched"]
+        before = self.reader.messages(connections=latched, stop=start) \
+            if latched and start > self.reader.start_time else iter(())
+        self.stream = itertools.chain(before, self.reader.messages(
+            connections=self.connections, start=start))
         self.pending = next(self.stream, None)
-        self.t_bag0 = self.pending[1] if self.pending else 0
+        # paced from start_offset on (what was recorded before it goes at once)
+        self.t_bag0 = max(start, self.pending[1]) if self.pending else 0
         self.t_wall0 = time.monotonic()
 
     @staticmethod

@@ -225,7 +225,7 @@ def _flush_at_exit(node) -> None:
     node.publish_diagnostics()
     wait = float(getattr(node.p, "command_timeout", 5.0)) + 5.0 if node.status == 0 else 1.0
     arm_hang_guard(wait + EXIT_GRACE)
-    if not flush(node.outputs() + [node.diagnostics_publisher], timeout=wait) \
+    if not flush(node.outputs() + [p for p in [node.diagnostics_publisher] if p], timeout=wait) \
             and node.outputs() and node.status == 0:
         node.get_logger().warning(f"exiting with messages not acknowledged by every "
                                   f"subscriber after {wait:.0f} s")

@@ -70,6 +70,9 @@ class Diagnostics:
 
     #: /diagnostics, about once a second of wall time (a steady timer started by run())
     diagnostics_period = 1.0
+    #: publish /diagnostics and log to /rosout (every node of the graph; not the viewer,
+    #: which a run must not see)
+    publishes_diagnostics = True
 
     def current_sample(self) -> int:
         """The sample the node is at (stamps its diagnostics)."""
@@ -91,6 +94,8 @@ class Diagnostics:
         return level, (self.why or state), values
 
     def publish_diagnostics(self) -> None:
+        if not self.publishes_diagnostics:
+            return
         level, message, values = self.diagnostic_status()
         self.diagnostics_publisher.publish(msg.diagnostics(
             self.current_sample(), self.dt or 0.0, f"frictionga_ros: {self.fqn}",

@@ -1,0 +1,164 @@
+"""viewer: the graph live in Foxglove, over the Foxglove WebSocket protocol (foxglove-sdk).
+
+Every row of the topic table is a channel of its server, named as this node resolves it
+(namespace, remaps), with the row's ros2msg schema (rosbags' Jazzy type store, as the bag
+has it) and the CDR bytes the nodes send, logged at the message's stamp (the sample's time,
+as the recorder writes it: a layout opens on a live run as on its bag). /tf, /tf_static and
+the task-space topics are derived from /joint_states and the ground truth as the recorder
+derives them (nodes/derived.py), once the plant's and the controller's parameter sets came.
+The server's time (the protocol's "time" capability) follows the newest stamp.
+
+A subscriber nobody waits for: its subscriptions are BEST_EFFORT (a reliable publisher never
+waits for a best-effort subscriber's acknowledgement; the latched rows are RELIABLE
+TRANSIENT_LOCAL, so that the URDF and parameters of a run already going still come), it
+announces no readiness, and it publishes nothing (no parameters, no /diagnostics, no
+/rosout): a run with the viewer is the run without it. A client that reads slower than the
+run loses its own oldest messages (``client_backlog`` per client, foxglove-sdk's
+message_backlog_size); the bag keeps everything.
+
+    viewer --ros-args -p port:=8765
+
+then, in Foxglove: Open connection -> Foxglove WebSocket -> ws://127.0.0.1:8765. The viewer
+runs until stopped (SIGINT, SIGTERM); ``frictionga run --live`` and ``frictionga play``
+start and stop it with the graph or the player.
+"""
+from __future__ import annotations
+
+import json
+import struct
+from types import SimpleNamespace
+
+import foxglove
+from foxglove.websocket import Capability
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from rosbags.typesys import Stores, get_typestore
+
+from .. import topics
+from . import base
+from . import messages as msg
+from .derived import ROBOT, Derived
+from .runtime import run
+
+#: what the viewer subscribes with: best effort (nobody waits for it), the graph's depth
+VIEW_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST,
+                      depth=msg.DEPTH, durability=DurabilityPolicy.VOLATILE)
+
+
+def schema(row: topics.Topic) -> foxglove.Schema:
+    """The row's ros2msg schema: its definition with those it uses (as MCAP's ros2msg)."""
+    store = getattr(schema, "store", None) or get_typestore(Stores.ROS2_JAZZY)
+    schema.store = store
+    text, _ = store.generate_msgdef(row.type, ros_version=2)
+    return foxglove.Schema(name=row.type, encoding="ros2msg", data=text.encode())
+
+
+def stamp_ns(data: bytes) -> int:
+    """The stamp of a stamped row's CDR (its header's, or /clock's time), in ns."""
+    sec, nsec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
+    return sec * 1_000_000_000 + nsec
+
+
+class Listener:
+    """foxglove-sdk's server listener: a client's first subscription is logged (the launcher
+    waits for that line with --live-wait)."""
+
+    def __init__(self, node: "ViewerNode"):
+        self.node, self.clients = node, set()
+
+    def on_subscribe(self, client, channel) -> None:
+        if client.id not in self.clients:
+            self.clients.add(client.id)
+            self.node.get_logger().info(f"client {client.id} connected (subscribed to "
+                                        f"{channel.topic})")
+
+    def on_unsubscribe(self, client, channel) -> None:
+        return None
+
+
+class ViewerNode(base.GraphNode):
+    node_name = "viewer"
+    publishes_parameters = False
+    publishes_diagnostics = False
+    #: the viewer has no timeouts: a pause of its own (a core the graph starves it of) is
+    #: not worth a warning
+    PAUSE = float("inf")
+
+    def __init__(self):
+        super().__init__()
+        self.now_ns = 0  # the newest stamp: the log time of unstamped rows, the server's time
+        self.sent_time = -1
+        self.node_params: dict[str, dict] = {}  # "plant", "controller" -> its parameter set
+        self.derived: Derived | None = None
+        self.channels = {row.name: foxglove.Channel(self.topic_name(row), schema=schema(row),
+                                                    message_encoding="cdr")
+                         for row in topics.TABLE}
+        try:
+            self.server = foxglove.start_server(
+                name=f"frictionga_ros {self.fqn}", host=self.p.host, port=self.p.port,
+                capabilities=[Capability.Time], message_backlog_size=self.p.client_backlog,
+                server_listener=Listener(self))
+        except RuntimeError as exc:  # foxglove-sdk's FoxgloveError
+            why = str(exc).removeprefix("FoxgloveError: ")
+            raise self.fatal(2, f"parameter 'port' = {self.p.port}: cannot serve on "
+                                f"{self.p.host}:{self.p.port}: {why} (another port: -p port:=N; "
+                                f"0 for a free one)") from None
+        self.subs = [self.create_subscription(
+            msg.type_of(row), row.name, self.guarded(lambda data, row=row: self.on_message(row, data)),
+            msg.LATCHED_QOS if row.qos == "latched" else VIEW_QOS, raw=True)
+            for row in topics.TABLE if row.source == "topic"]
+        self.get_logger().info(f"serving ws://{self.p.host}:{self.server.port} ({len(self.channels)}"
+                               f" channels; Foxglove: Open connection -> Foxglove WebSocket)")
+
+    def start(self) -> None:
+        self.peers = []  # nobody to wait for
+
+    def on_message(self, row: topics.Topic, data: bytes) -> None:
+        if row.stamped:
+            try:
+                ns = stamp_ns(data)
+            except (struct.error, IndexError):
+                return  # not a message of the row's type: not shown
+            self.now_ns = max(self.now_ns, ns)
+        else:
+            ns = self.now_ns
+        self.channels[row.name].log(bytes(data), log_time=ns)
+        if row is topics.PARAMETERS:
+            self.parameters(data)
+        elif self.derived is not None:
+            self.derived.recorded(row, ns, data)
+
+    def parameters(self, data: bytes) -> None:
+        """Keep the plant's and the controller's parameter sets (the run's geometry and task,
+        and dt), as the graph's nodes or a player of their bag publish them."""
+        try:
+            m = json.loads(deserialize_message(data, msg.String).data)
+            node, values = str(m["node"]).rsplit("/", 1)[-1], dict(m["params"])
+        except Exception:  # noqa: BLE001 - a set that cannot be read is not used
+            return
+        if node in ("plant", "controller") and node not in self.node_params:
+            self.node_params[node] = values
+            if self.derived is None and "dt" in values:
+                self.derived = Derived(float(values["dt"]))
+
+    def robot(self):
+        values = {}
+        for node in ("controller", "plant"):
+            values.update(self.node_params.get(node, {}))
+        return SimpleNamespace(**values) if all(k in values for k in ROBOT) else None
+
+    def tick(self) -> None:
+        """Every spin_timeout: the derived topics of what came since, the server's time."""
+        if self.derived:
+            for row, ns, data in self.derived.take(self.robot()):
+                self.channels[row.name].log(data, log_time=ns)
+        if self.now_ns != self.sent_time:
+            self.server.broadcast_time(self.now_ns)
+            self.sent_time = self.now_ns
+
+    def on_exit(self) -> None:
+        self.server.stop()
+
+
+def main(argv=None) -> None:
+    raise SystemExit(run(ViewerNode, argv))
