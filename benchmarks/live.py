@@ -1,6 +1,7 @@
 """``python -m benchmarks graph --live``: the recorded graph (case 1) with and without the live
-view, runs alternated ``--repeat`` times: no viewer; the viewer with no client; the viewer with
-a client subscribed to every channel and reading (what Foxglove does). Samples per second of
+view, runs alternated ``--repeat`` times: no viewer; the viewer with no client (it then
+subscribes only the latched rows); the viewer with a client subscribed to every channel and
+reading, in this process (what Foxglove does). Samples per second of
 each run (the plant's "run complete" line), the median of each kind, the spread of the runs
 without the view (the noise of one run), and what the reading client received."""
 from __future__ import annotations
@@ -31,10 +32,10 @@ def _run(kind: str, samples: int, logdir: Path) -> tuple[float, int]:
     with Procs(logdir, loopback_env(domain.env()), own_domain=False) as procs:
         reader = None
         if kind != "no view":
-            url = start_viewer(lambda _text: None, procs, cfg,
-                               SimpleNamespace(live_port=0, live_wait=0.0), [])
-            args.append("wait_for_viewer:=true")
+            url, _ = start_viewer(lambda _text: None, procs, cfg,
+                                  SimpleNamespace(live_port=0, live_wait=0.0), [])
             if kind == "view + reading client":
+                args.append("wait_for_viewer:=true")
                 client = Client(url, channels_expected=len(topics.TABLE))
                 client.subscribe(*client.channels)
                 reader = threading.Thread(target=lambda: got.extend(client.messages(60.0)),

@@ -196,17 +196,20 @@ def add_live(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--live-port", type=int, default=8765, metavar="N",
                     help="the viewer's port (default 8765; 0: a free one, printed)")
     ap.add_argument("--live-wait", type=float, default=0.0, metavar="S",
-                    help="wait up to S s for a Foxglove client before the graph starts "
-                         "(default 0: start at once)")
+                    help="wait up to S s for a Foxglove client before the graph starts; if "
+                         "one connects, the view begins at sample 0 (default 0: start at once, "
+                         "a client sees the run from when it connects)")
 
 
 #: wall seconds the viewer has to start serving
 VIEWER_START = 30.0
 
 
-def start_viewer(say, procs: Procs, params_file: Path, args, ros_args: list[str]) -> str:
+def start_viewer(say, procs: Procs, params_file: Path | None, args,
+                 ros_args: list[str]) -> tuple[str, bool]:
     """Start the viewer and wait until it serves (and, with --live-wait S, until a client
-    subscribed, at most S s); its ws:// address. LaunchError when it does not start."""
+    subscribed, at most S s); its ws:// address and whether a client came. LaunchError when
+    it does not start."""
     procs.start("viewer", node_argv("viewer", params_file, f"port:={args.live_port}",
                                     ros_args=ros_args))
     deadline = time.monotonic() + VIEWER_START
@@ -217,15 +220,16 @@ def start_viewer(say, procs: Procs, params_file: Path, args, ros_args: list[str]
                               f"the viewer did not start: {why}")
         time.sleep(0.05)
     say(f"live view at {m.group(1)} (Foxglove: Open connection -> Foxglove WebSocket)")
-    if args.live_wait > 0:
-        say(f"waiting up to {args.live_wait:g} s for a Foxglove client")
-        deadline = time.monotonic() + args.live_wait
-        while " connected (subscribed to " not in procs.log("viewer"):
-            if time.monotonic() > deadline:
-                say("no client connected; starting anyway")
-                break
-            time.sleep(0.05)
-    return m.group(1)
+    if args.live_wait <= 0:
+        return m.group(1), False
+    say(f"waiting up to {args.live_wait:g} s for a Foxglove client")
+    deadline = time.monotonic() + args.live_wait
+    while " connected (subscribed to " not in procs.log("viewer"):
+        if time.monotonic() > deadline:
+            say("no client connected; starting anyway")
+            return m.group(1), False
+        time.sleep(0.05)
+    return m.group(1), True
 
 
 def prepare(args) -> tuple[Path, int, dict, Domain | None]:
@@ -264,11 +268,14 @@ def run_graph(run: Run, args, case_file: Path, domain: Domain | None) -> float:
             f"{f', namespace {args.namespace}' if args.namespace else ''} -> {out}")
     t0 = time.monotonic()
     try:
+        watched = False
         if args.live:
-            start_viewer(run.say, procs, case_file, args, ros_args)
+            # a client came: the graph also waits for the viewer's subscriptions, so that the
+            # view begins at sample 0 (the viewer subscribes while a client is connected)
+            _, watched = start_viewer(run.say, procs, case_file, args, ros_args)
             t0 = time.monotonic()
         start_graph(procs, case_file, *([f"seed:={args.seed}"] if args.seed else []),
-                    *(["wait_for_viewer:=true"] if args.live else []),
+                    *(["wait_for_viewer:=true"] if watched else []),
                     bag=out.resolve() / "bag", ros_args=ros_args)
         run.wait(t0)
     finally:

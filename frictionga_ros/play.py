@@ -74,11 +74,14 @@ def main(argv: list[str] | None = None, prog: str = "frictionga play") -> int:
     for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(s, on_signal)
     try:
-        start_viewer(say, procs, None, args, args.ros_args)
+        _, watched = start_viewer(say, procs, None, args, args.ros_args)
+        # a client came: the player waits for the viewer's subscription (it subscribes while
+        # a client is connected), so that the view begins with the bag
         procs.start("player", node_argv(
-            "player", None, f"bag:={yaml_string(str(Path(args.bag).resolve()))}", f"rate:={args.rate}",
-            f"start_offset:={args.start_offset}", f"loop:={str(args.loop).lower()}",
-            "wait_for_subscribers:=1", ros_args=args.ros_args))
+            "player", None, f"bag:={yaml_string(str(Path(args.bag).resolve()))}",
+            f"rate:={args.rate}", f"start_offset:={args.start_offset}",
+            f"loop:={str(args.loop).lower()}", f"wait_for_subscribers:={int(watched)}",
+            ros_args=args.ros_args))
         say(f"playing {args.bag} at rate {args.rate:g} (logs in {logs})")
         t0 = time.monotonic()
         rc = exit_status(procs.procs["player"].wait())

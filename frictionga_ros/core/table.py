@@ -220,8 +220,9 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        node_only=True),
     Spec("wait_for_viewer", False, "plant, controller, learner: before sample 0, also wait until "
        "the viewer (nodes/viewer.py) subscribes each lock-step stream the node publishes "
-       "(frictionga run --live sets it: the live view then shows the run from sample 0); a "
-       "start-up wait only, the samples are the same", takes=LOCK_STEP, node_only=True),
+       "(it does while a client is connected; frictionga run --live --live-wait S sets it when a "
+       "client came: the view then shows the run from sample 0); a start-up wait only, the "
+       "samples are the same", takes=LOCK_STEP, node_only=True),
     Spec("progress_period", 60.0, "plant: simulated seconds between progress lines in the log",
        0.01, 1e6, takes=PLANT, node_only=True),
     Spec("compensation_timeout", 0.5, "controller: wall seconds to wait for u(k) from the learner, "

@@ -114,9 +114,14 @@ class GraphNode(Parameters, Diagnostics, Handshake, SinglePublisherGuard, Node):
                 last[name] = time.monotonic()
                 inner(m)
         holder["sub"] = self.create_subscription(
-            msg.type_of(topic), topic.name, self.guarded(callback), msg.qos(topic), raw=raw,
+            msg.type_of(topic), topic.name, self.guarded(callback), self.subscription_qos(topic),
+            raw=raw,
             event_callbacks=SubscriptionEventCallbacks(matched=matched))
         return holder["sub"]
+
+    def subscription_qos(self, topic: topics.Topic):
+        """The QoS of this node's subscription to a row: the row's."""
+        return msg.qos(topic)
 
     def guarded(self, callback):
         """``callback`` with a NodeExit turned into the node's finish, and any other exception

@@ -112,6 +112,11 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         self.sources = {t.name: {"gids": set(), "graph": set(), "foreign": set(), "total": 0}
                         for t in self.VETTED}
 
+    def subscription_qos(self, topic: topics.Topic):
+        """The row's QoS, with a history of RECORDER_DEPTH for the streams (the history is
+        the reader's own: it does not enter the QoS match)."""
+        return msg.RECORDER_STREAM_QOS if topic.qos == "stream" else msg.qos(topic)
+
     def start(self) -> None:
         self.subs = {t.name: self.subscription(t, (lambda data, t=t: self.on_message(t, data)),
                                                raw=True) for t in topics.RECORDED}

@@ -12,9 +12,11 @@ A subscriber nobody waits for: its subscriptions are BEST_EFFORT (a reliable pub
 waits for a best-effort subscriber's acknowledgement; the latched rows are RELIABLE
 TRANSIENT_LOCAL, so that the URDF and parameters of a run already going still come), it
 announces no readiness, and it publishes nothing (no parameters, no /diagnostics, no
-/rosout): a run with the viewer is the run without it. A client that reads slower than the
-run loses its own oldest messages (``client_backlog`` per client, foxglove-sdk's
-message_backlog_size); the bag keeps everything.
+/rosout): a run with the viewer is the run without it. It subscribes the streams only while
+a client is connected (with none, the graph sends it nothing but the latched rows) and runs
+at the lowest CPU priority. A client that reads slower than the run loses its own oldest
+messages (``client_backlog`` per client, foxglove-sdk's message_backlog_size); the bag keeps
+everything.
 
     viewer --ros-args -p port:=8765
 
@@ -25,6 +27,7 @@ start and stop it with the graph or the player.
 from __future__ import annotations
 
 import json
+import os
 import struct
 from types import SimpleNamespace
 
@@ -60,20 +63,26 @@ def stamp_ns(data: bytes) -> int:
 
 
 class Listener:
-    """foxglove-sdk's server listener: a client's first subscription is logged (the launcher
-    waits for that line with --live-wait)."""
+    """foxglove-sdk's server listener (called from the server's threads): the channels each
+    client is subscribed to; a client's first subscription is logged (the launcher waits for
+    that line with --live-wait)."""
 
     def __init__(self, node: "ViewerNode"):
-        self.node, self.clients = node, set()
+        self.node = node
+        self.clients: dict[int, int] = {}  # client id -> channels it is subscribed to
 
     def on_subscribe(self, client, channel) -> None:
         if client.id not in self.clients:
-            self.clients.add(client.id)
             self.node.get_logger().info(f"client {client.id} connected (subscribed to "
                                         f"{channel.topic})")
+        self.clients[client.id] = self.clients.get(client.id, 0) + 1
 
     def on_unsubscribe(self, client, channel) -> None:
-        return None
+        left = self.clients.get(client.id, 0) - 1
+        if left > 0:
+            self.clients[client.id] = left
+        elif self.clients.pop(client.id, None) is not None:
+            self.node.get_logger().info(f"client {client.id} left")
 
 
 class ViewerNode(base.GraphNode):
@@ -93,25 +102,42 @@ class ViewerNode(base.GraphNode):
         self.channels = {row.name: foxglove.Channel(self.topic_name(row), schema=schema(row),
                                                     message_encoding="cdr")
                          for row in topics.TABLE}
+        self.listener = Listener(self)
         try:
             self.server = foxglove.start_server(
                 name=f"frictionga_ros {self.fqn}", host=self.p.host, port=self.p.port,
                 capabilities=[Capability.Time], message_backlog_size=self.p.client_backlog,
-                server_listener=Listener(self))
+                server_listener=self.listener)
         except RuntimeError as exc:  # foxglove-sdk's FoxgloveError
             why = str(exc).removeprefix("FoxgloveError: ")
             raise self.fatal(2, f"parameter 'port' = {self.p.port}: cannot serve on "
                                 f"{self.p.host}:{self.p.port}: {why} (another port: -p port:=N; "
                                 f"0 for a free one)") from None
-        self.subs = [self.create_subscription(
-            msg.type_of(row), row.name, self.guarded(lambda data, row=row: self.on_message(row, data)),
-            msg.LATCHED_QOS if row.qos == "latched" else VIEW_QOS, raw=True)
-            for row in topics.TABLE if row.source == "topic"]
+        self.latched = [self.subscribe(row) for row in topics.TABLE
+                        if row.source == "topic" and row.qos == "latched"]
+        self.subs: list = []  # the other rows', while a client is connected
         self.get_logger().info(f"serving ws://{self.p.host}:{self.server.port} ({len(self.channels)}"
                                f" channels; Foxglove: Open connection -> Foxglove WebSocket)")
 
     def start(self) -> None:
         self.peers = []  # nobody to wait for
+
+    def subscribe(self, row: topics.Topic):
+        return self.create_subscription(
+            msg.type_of(row), row.name, self.guarded(lambda data: self.on_message(row, data)),
+            msg.LATCHED_QOS if row.qos == "latched" else VIEW_QOS, raw=True)
+
+    def follow_clients(self) -> None:
+        """Subscribe the streams, the diagnostics and the log while a client is connected,
+        and nothing but the latched rows while none is: with no client the graph sends the
+        viewer nothing (each subscriber of a stream costs its publisher a send per message)."""
+        if self.listener.clients and not self.subs:
+            self.subs = [self.subscribe(row) for row in topics.TABLE
+                         if row.source == "topic" and row.qos != "latched"]
+        elif not self.listener.clients and self.subs:
+            for sub in self.subs:
+                self.destroy_subscription(sub)
+            self.subs = []
 
     def on_message(self, row: topics.Topic, data: bytes) -> None:
         if row.stamped:
@@ -148,7 +174,9 @@ class ViewerNode(base.GraphNode):
         return SimpleNamespace(**values) if all(k in values for k in ROBOT) else None
 
     def tick(self) -> None:
-        """Every spin_timeout: the derived topics of what came since, the server's time."""
+        """Every spin_timeout: the subscriptions the clients need, the derived topics of what
+        came since, the server's time."""
+        self.follow_clients()
         if self.derived:
             for row, ns, data in self.derived.take(self.robot()):
                 self.channels[row.name].log(data, log_time=ns)
@@ -160,5 +188,11 @@ class ViewerNode(base.GraphNode):
         self.server.stop()
 
 
+#: the viewer's CPU priority (Linux nice): the lowest, so that where the cores are short it
+#: is the viewer that waits, not the graph
+NICE = 19
+
+
 def main(argv=None) -> None:
+    os.nice(NICE - os.nice(0))  # every thread started from here on (DDS, the server) too
     raise SystemExit(run(ViewerNode, argv))
