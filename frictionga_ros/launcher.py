@@ -188,11 +188,12 @@ def parse_run(prog: str, argv: list[str]) -> argparse.Namespace:
     return args
 
 
-def add_live(ap: argparse.ArgumentParser) -> None:
-    """The live view's options (the viewer node: nodes/viewer.py)."""
-    ap.add_argument("--live", action="store_true",
-                    help="serve the run live to Foxglove (the viewer node, started first): "
-                         "Open connection -> Foxglove WebSocket -> ws://127.0.0.1:PORT")
+def add_live(ap: argparse.ArgumentParser, flag: bool = True) -> None:
+    """The live view's options (the viewer node: nodes/viewer.py); ``flag``: with --live."""
+    if flag:
+        ap.add_argument("--live", action="store_true",
+                        help="serve the run live to Foxglove (the viewer node, started first): "
+                             "Open connection -> Foxglove WebSocket -> ws://127.0.0.1:PORT")
     ap.add_argument("--live-port", type=int, default=8765, metavar="N",
                     help="the viewer's port (default 8765; 0: a free one, printed)")
     ap.add_argument("--live-wait", type=float, default=0.0, metavar="S",

@@ -34,7 +34,7 @@ def parse(prog: str, argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--start-offset", type=float, default=0.0, metavar="S",
                     help="recorded seconds to skip from the bag's start")
     ap.add_argument("--loop", action="store_true", help="play again until stopped (Ctrl-C)")
-    add_live(ap)
+    add_live(ap, flag=False)
     extra = []
     if "--" in argv:
         i = argv.index("--")
