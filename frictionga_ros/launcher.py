@@ -155,6 +155,14 @@ class Run:
         self.say(f"logs in {logs}; the bag, if any, in {self.out / 'bag'}")
 
 
+def split_ros_args(argv: list[str]) -> tuple[list[str], list[str]]:
+    """(the launcher's own arguments, the ROS arguments after ``--``)."""
+    if "--" not in argv:
+        return argv, []
+    i = argv.index("--")
+    return argv[:i], argv[i + 1:]
+
+
 def parse_run(prog: str, argv: list[str]) -> argparse.Namespace:
     ap = argparse.ArgumentParser(
         prog=prog, usage=f"{prog} [-h] [--namespace NS] [--live [--live-port N] [--live-wait S]] "
@@ -174,12 +182,9 @@ def parse_run(prog: str, argv: list[str]) -> argparse.Namespace:
                     help="a case of config/ (case1 ... case5, no_compensation) or a parameter file")
     ap.add_argument("out", metavar="OUTDIR", help="the run's folder (its bag must not exist)")
     ap.add_argument("seed", metavar="SEED", nargs="?", default="", help="the GA's seed")
-    extra = []
-    if "--" in argv:
-        i = argv.index("--")
-        argv, extra = argv[:i], argv[i + 1:]
+    argv, args_ros = split_ros_args(argv)
     args = ap.parse_args(argv)
-    args.ros_args = extra
+    args.ros_args = args_ros
     ns = args.namespace
     if ns and not NAMESPACE.match(ns):
         ap.exit(2, f"{prog}: --namespace '{ns}' is not a ROS namespace (names of letters, digits "

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from .bagfile import BagError, metadata
-from .launcher import add_live, first_error, run_env, start_viewer
+from .launcher import add_live, first_error, run_env, split_ros_args, start_viewer
 from .procs import LaunchError, Procs, exit_status, node_argv, yaml_string
 
 
@@ -35,12 +35,9 @@ def parse(prog: str, argv: list[str]) -> argparse.Namespace:
                     help="recorded seconds to skip from the bag's start")
     ap.add_argument("--loop", action="store_true", help="play again until stopped (Ctrl-C)")
     add_live(ap, flag=False)
-    extra = []
-    if "--" in argv:
-        i = argv.index("--")
-        argv, extra = argv[:i], argv[i + 1:]
+    argv, ros_args = split_ros_args(argv)
     args = ap.parse_args(argv)
-    args.ros_args, args.live = extra, True
+    args.ros_args, args.live = ros_args, True
     return args
 
 

@@ -137,6 +137,15 @@ def test_the_view_shows_the_run_as_its_bag_has_it(live):
         assert all(bag.get(t) == data for t, data in got[topic]), topic
     stamps = [t for t, _ in got["/joint_states"]]
     assert stamps[0] == 0 and stamps == sorted(stamps)
+    # decoded as a Foxglove client decodes them: by the channel's schema name
+    from rosbags.typesys import Stores, get_typestore
+    store = get_typestore(Stores.ROS2_JAZZY)
+    name = live.reader.channels["/joint_states"]["schemaName"]
+    first = store.deserialize_cdr(got["/joint_states"][0][1], name)
+    assert list(first.name) == ["joint1", "joint2"] and first.header.stamp.sec == 0
+    best = store.deserialize_cdr(got["/learner/best"][-1][1],
+                                 live.reader.channels["/learner/best"]["schemaName"])
+    assert len(best.data) == 4 and 0 <= best.data[0] <= 50 and 0.0 <= best.data[1] <= 3.0
     # the viewer subscribes best effort (nobody waits for it): a starved viewer loses some,
     # never most (the loss without wait_for_viewer was the run's first 40-80 %)
     assert len(stamps) >= 0.5 * len(live.bag["/joint_states"])
