@@ -22,7 +22,7 @@ from frictionga_ros.core import params as P
 from frictionga_ros.foxglove_client import Client
 from frictionga_ros.procs import executable
 
-from conftest import RUN_LIMIT, differing, run_case_env, truth_differs
+from conftest import RUN_LIMIT, differing, run_case_env, truth_differs, wait_for
 
 ROOT = Path(__file__).resolve().parent.parent
 SHOWN = ("/joint_states", "/learner/best", "/tf", "/tf_static", "/robot_description")
@@ -70,6 +70,23 @@ def collect(client: Client) -> tuple[threading.Thread, list]:
     return t, got
 
 
+LATCHED = ("/robot_description", "/tf_static", "/frictionga/parameters")
+
+
+def late_joiner(url: str, got: list) -> dict[str, list]:
+    """A client that connects once the reading client has 2,000 messages (the run going) and
+    subscribes to the latched rows: what it gets within 10 s, by topic."""
+    wait_for(lambda: len(got) >= 2000, 120, "2,000 messages to the reading client")
+    late: dict[str, list] = {}
+    with Client(url, channels_expected=len(topics.TABLE)) as c:
+        c.subscribe(*LATCHED)
+        for topic, t, data in c.messages(timeout=10):
+            late.setdefault(topic, []).append((t, data))
+            if len(late) == len(LATCHED) and len(late["/frictionga/parameters"]) >= 4:
+                break
+    return late
+
+
 def bag_messages(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
     from rosbags.highlevel import AnyReader
     out: dict[str, list] = {}
@@ -89,6 +106,7 @@ def live(tmp_path_factory):
         reader.subscribe(*SHOWN)
         thread, got = collect(reader)  # the graph starts once it subscribed (--live-wait)
         stalled = stalled_client(url)
+        late = late_joiner(url, got)
         proc.wait(timeout=RUN_LIMIT + 60)
         thread.join(timeout=60)
         stalled_got = list(stalled.messages(timeout=5))  # what reached it before the end
@@ -97,7 +115,7 @@ def live(tmp_path_factory):
             proc.kill()
             proc.wait(30)
     return SimpleNamespace(out=out, rc=proc.returncode, output="".join(lines), reader=reader,
-                           got=got, stalled=stalled, stalled_got=stalled_got,
+                           got=got, stalled=stalled, stalled_got=stalled_got, late=late,
                            bag=bag_messages(out / "bag"))
 
 
@@ -152,6 +170,25 @@ def test_the_view_shows_the_run_as_its_bag_has_it(live):
     best = [data for _, data in got["/learner/best"]]
     bag_best = [data for _, data in live.bag["/learner/best"]]
     assert best and best == [d for d in bag_best if d in best]
+
+
+def test_a_client_that_joins_a_run_going_gets_its_urdf_frames_and_parameters(live):
+    """The protocol has no latching: the viewer sends the latched rows (and /tf_static) again
+    to a client that subscribes later: the URDF and the frames the bag's, one parameter set
+    for each node of the run (the lock-step nodes' the bag's; the recorder's in the bag is
+    the one it writes itself)."""
+    from rosbags.typesys import Stores, get_typestore
+    store = get_typestore(Stores.ROS2_JAZZY)
+    assert live.rc == 0, live.output
+    for topic in LATCHED:
+        assert live.late.get(topic), (topic, sorted(live.late))
+    for topic in ("/robot_description", "/tf_static"):
+        assert {d for _, d in live.late[topic]} == {d for _, d in live.bag[topic]}, topic
+    sets = {json.loads(store.deserialize_cdr(d, "std_msgs/msg/String").data)["node"]: d
+            for _, d in live.late["/frictionga/parameters"]}
+    assert sorted(sets) == ["/controller", "/learner", "/plant", "/recorder"]
+    bag = {d for _, d in live.bag["/frictionga/parameters"]}
+    assert all(sets[n] in bag for n in ("/controller", "/learner", "/plant"))
 
 
 def test_a_client_that_never_reads_changes_nothing_in_the_run(live):

@@ -6,7 +6,9 @@ has it) and the CDR bytes the nodes send, logged at the message's stamp (the sam
 as the recorder writes it: a layout opens on a live run as on its bag). /tf, /tf_static and
 the task-space topics are derived from /joint_states and the ground truth as the recorder
 derives them (nodes/derived.py), once the plant's and the controller's parameter sets came.
-The server's time (the protocol's "time" capability) follows the newest stamp.
+The server's time (the protocol's "time" capability) follows the newest stamp. The
+protocol has no latching: the latched rows' messages and /tf_static are kept and sent again
+when a client subscribes to their channel (every client subscribed to it gets them again).
 
 A subscriber nobody waits for: its subscriptions are BEST_EFFORT (a reliable publisher never
 waits for a best-effort subscriber's acknowledgement; the latched rows are RELIABLE
@@ -72,6 +74,7 @@ class Listener:
         self.clients: dict[int, int] = {}  # client id -> channels it is subscribed to
 
     def on_subscribe(self, client, channel) -> None:
+        self.node.resend.add(channel.topic)  # the latched rows again, from the node's thread
         if client.id not in self.clients:
             self.node.get_logger().info(f"client {client.id} connected (subscribed to "
                                         f"{channel.topic})")
@@ -99,9 +102,15 @@ class ViewerNode(base.GraphNode):
         self.sent_time = -1
         self.node_params: dict[str, dict] = {}  # "plant", "controller" -> its parameter set
         self.derived: Derived | None = None
+        # the latched rows' messages (and /tf_static), sent again to a client that subscribes
+        # later: the protocol has no latching, and a late 3D panel needs the URDF and frames
+        self.kept: dict[str, dict[bytes, int]] = {t.name: {} for t in topics.TABLE
+                                                  if t.qos == "latched"}
+        self.resend: set[str] = set()  # channel topics a client subscribed to since last tick
         self.channels = {row.name: foxglove.Channel(self.topic_name(row), schema=schema(row),
                                                     message_encoding="cdr")
                          for row in topics.TABLE}
+        self.row_of = {ch.topic(): name for name, ch in self.channels.items()}
         self.listener = Listener(self)
         try:
             self.server = foxglove.start_server(
@@ -148,11 +157,18 @@ class ViewerNode(base.GraphNode):
             self.now_ns = max(self.now_ns, ns)
         else:
             ns = self.now_ns
-        self.channels[row.name].log(bytes(data), log_time=ns)
+        self.log(row, ns, bytes(data))
         if row is topics.PARAMETERS:
             self.parameters(data)
         elif self.derived is not None:
             self.derived.recorded(row, ns, data)
+
+    def log(self, row: topics.Topic, ns: int, data: bytes) -> None:
+        """To the row's channel at log time ``ns``; a latched row's message is kept."""
+        self.channels[row.name].log(data, log_time=ns)
+        kept = self.kept.get(row.name)
+        if kept is not None and len(kept) < 64:  # one a node, a few nodes
+            kept.setdefault(data, ns)
 
     def parameters(self, data: bytes) -> None:
         """Keep the plant's and the controller's parameter sets (the run's geometry and task,
@@ -177,9 +193,13 @@ class ViewerNode(base.GraphNode):
         """Every spin_timeout: the subscriptions the clients need, the derived topics of what
         came since, the server's time."""
         self.follow_clients()
+        while self.resend:
+            name = self.row_of.get(self.resend.pop())
+            for data, ns in list(self.kept.get(name, {}).items()):
+                self.channels[name].log(data, log_time=ns)
         if self.derived:
             for row, ns, data in self.derived.take(self.robot()):
-                self.channels[row.name].log(data, log_time=ns)
+                self.log(row, ns, data)
         if self.now_ns != self.sent_time:
             self.server.broadcast_time(self.now_ns)
             self.sent_time = self.now_ns
