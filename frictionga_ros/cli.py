@@ -207,7 +207,8 @@ def build_parser() -> argparse.ArgumentParser:
                                           "friction ratios, with a hold phase")
     cmp_.add_argument("--out", required=True, help="output folder (new or empty)")
     cmp_.add_argument("--group", action="append",
-                      help="only these groups: table_iv, cases, noise_f_n, ratio, ablation")
+                      help="only these groups: table_iv, cases, noise_f_n, ratio, ablation; "
+                           "plants (with --law): every plant beside its frictionless run")
     cmp_.add_argument("--workers", type=int, default=0, help="processes (0: one per core)")
     cmp_.add_argument("--law", action="append", metavar="LAW[,LAW...]",
                       help="compare learners x these compensation laws ("

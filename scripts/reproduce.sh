@@ -6,7 +6,8 @@
 # every compensation law beside the frictionless plant (frictionga compare --law), the GA study
 # (frictionga sweep ga-study: 10,000 runs of the paper's GA over its settings, 200 of the
 # learners), every learner against the native plant, LuGre friction and MuJoCo (frictionga
-# sweep plants), then docs/results.md from those outputs.
+# sweep plants), every learner under every law on every plant beside its frictionless run
+# (frictionga compare --group plants), then docs/results.md from those outputs.
 #
 #   scripts/reproduce.sh [OUTDIR]      (default runs/reproduce; it must not exist yet)
 set -euo pipefail
@@ -45,4 +46,7 @@ echo "The GA over its settings, and the learners over Table IV (frictionga sweep
 frictionga sweep ga-study --out "$out/study" --no-progress | grep -E "run now in" | sed 's/^/      /' >&2
 echo "Every learner against three plants (frictionga sweep plants, 1,200 runs)" >&2
 frictionga sweep plants --out "$out/plants" --no-progress | grep -E "run now in" | sed 's/^/      /' >&2
+echo "Every learner under every law on every plant (frictionga compare --group plants)" >&2
+frictionga compare --out "$out/compensation_plants" --group plants --law measured,desired,blend,smooth \
+  --no-progress 2>/dev/null | grep -E "runs in" | sed 's/^/      /' >&2
 frictionga results "$out" --out docs/results.md

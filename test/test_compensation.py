@@ -144,3 +144,33 @@ def test_sim_writes_the_tracking_measures(tmp_path):
         assert np.isfinite(tr[key]), key
     trace = np.load(out / "trace.npz")
     assert {"x1d_dot", "u", "q1"} <= set(trace.files)
+
+
+def test_the_plants_comparison_sets_each_plant_beside_its_own_frictionless_run():
+    """frictionga compare --group plants: every plant and seed has its frictionless run, and
+    the table divides each run by the frictionless run of its own plant and seed (rows made
+    up here: no run), counting the runs a safety limit stopped."""
+    from frictionga_ros.analysis import compare, plants_compare
+    todo = compare.law_tasks(("plants",), ("desired",), {})
+    runs = {(t[2]["plant"], t[2]["seed"], t[3]) for t in todo}
+    for plant in plants_compare.PLANTS:
+        for seed in plants_compare.SEEDS:
+            assert {(plant, seed, "frictionless"), (plant, seed, "rls")} <= runs
+    assert len(todo) == len(plants_compare.PLANTS) * len(plants_compare.SEEDS) * (
+        len(compare.REFERENCES) + len(compare.UNDER_LAWS))
+
+    def row(plant, seed, method, rms, law="-", **more):
+        return {"group": "plants", "case": "case1", "method": method, "law": law,
+                "seed": seed, "overrides": {"plant": plant, "seed": seed},
+                "pos_rms_hold": rms, **more}
+    rows = [row("case 1", 0, "frictionless", 1e-4), row("case 1", 1, "frictionless", 2e-4),
+            row("MuJoCo", 0, "frictionless", 1e-4),
+            row("case 1", 0, "rls", 1.1e-4, "desired"), row("case 1", 1, "rls", 3e-4, "desired"),
+            row("MuJoCo", 0, "rls", 1.5e-4, "desired"),
+            row("MuJoCo", 1, "rls", 0.0, "desired", stopped="max_torque")]
+    md = "\n".join(plants_compare.markdown(rows, plants_compare.combos(
+        rows, compare.REFERENCES, compare.UNDER_LAWS)))
+    assert "| method | law | case 1 | MuJoCo | stopped | limit cycles |" in md
+    assert "| frictionless, hold rms in mm | - | 0.150 | 0.100 | 0 | - |" in md
+    # case 1: 1.1 and 1.5 (goal 1.2: not every seed within); MuJoCo: 1.5 (goal 2) and 1 stopped
+    assert "| rls | desired | 1.30 (1.50) | 1.50 (1.50) ✓ | 1 | 0 |" in md
