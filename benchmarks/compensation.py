@@ -18,17 +18,12 @@ from multiprocessing import get_context
 
 import numpy as np
 
-PLANTS = {
-    "case1": ("case1", {}), "case2": ("case2", {}), "case3 (Stribeck)": ("case3", {}),
-    "case4 (H error)": ("case4", {}), "case5 (position)": ("case5", {}),
-    "LuGre": ("case1", {"friction_model": "lugre"}), "MuJoCo": ("case1", {"engine": "mujoco"}),
-}
-GOAL = {"case1": 1.2, "case2": 1.2, "case4 (H error)": 1.2, "case3 (Stribeck)": 1.5,
-        "case5 (position)": 1.5, "LuGre": 1.5, "MuJoCo": 2.0}
+# the plants, their goals and seeds: those of frictionga compare --group plants
+from frictionga_ros.analysis.plants_compare import GOAL, PLANTS, SEEDS
+
 PAIRS = (("rls", "measured"), ("rls", "desired"), ("adaptive", "desired"),
          ("rls_extended", "desired"), ("dob", "desired"),
          ("rls_dob", "desired"), ("rls_dob", "measured"))
-SEEDS = range(5)
 
 
 def _one(task):
