@@ -39,6 +39,9 @@ class GraphNode(Parameters, Diagnostics, Handshake, SinglePublisherGuard, Node):
     node_name = "node"
     #: longest wait of the executor between ticks, s
     spin_timeout = 0.05
+    #: the loop goes on without this node (the recorder; the learner, the controller running
+    #: degraded): its streams' histories are messages.CATCH_UP_DEPTH deep
+    catches_up = False
     #: a watchdog tick this late (s) means the node itself did not run (SIGSTOP, a starved
     #: core): its peers' silence over that time says nothing about them
     PAUSE = 0.5
@@ -120,8 +123,9 @@ class GraphNode(Parameters, Diagnostics, Handshake, SinglePublisherGuard, Node):
         return holder["sub"]
 
     def subscription_qos(self, topic: topics.Topic):
-        """The QoS of this node's subscription to a row: the row's."""
-        return msg.qos(topic)
+        """The QoS of this node's subscription to a row: the row's, with the catch-up history
+        (messages.CATCH_UP_DEPTH) for the streams of a node the loop goes on without."""
+        return msg.CATCH_UP_QOS if self.catches_up and topic.qos == "stream" else msg.qos(topic)
 
     def guarded(self, callback):
         """``callback`` with a NodeExit turned into the node's finish, and any other exception

@@ -4,6 +4,8 @@ core.description), and the task-space position and force of each ground-truth sa
 x1d as the report computes them, core.truth). ROS-free: CDR bytes in, CDR bytes out."""
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 from .. import cdr, topics
 from ..core import description, params
 from ..core.model import robot_record
@@ -12,6 +14,13 @@ from ..core.truth import desired_path, sample_index, task_path
 #: the run's parameters the derived topics need: the plant's geometry, the controller's task
 ROBOT = ("l1", "l2", "m1", "m2", "gravity", "surface_x2", "x1d_amplitude", "x1d_omega",
          "f_n_desired")
+
+
+def robot_of(controller: dict, plant: dict):
+    """The run's ROBOT values from the controller's and the plant's parameter sets (the
+    plant's win where both have one), or None while one of them is missing."""
+    values = {**controller, **plant}
+    return SimpleNamespace(**values) if all(k in values for k in ROBOT) else None
 
 
 def warm_up() -> None:

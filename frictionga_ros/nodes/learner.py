@@ -30,6 +30,7 @@ from .runtime import run
 
 class LearnerNode(LockStepNode):
     node_name = "learner"
+    catches_up = True
 
     def __init__(self):
         super().__init__()

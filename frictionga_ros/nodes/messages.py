@@ -29,14 +29,16 @@ BEST_LABEL = "gen,mu_e,sigma_e,fitness"
 DEPTH = 1000
 STREAM_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                         depth=DEPTH, durability=DurabilityPolicy.VOLATILE)
-# the recorder's history of each stream: nobody waits for the recorder, and one starved of CPU
-# for 1.6-2.2 s (2 cores, the live view and a client beside the graph) lost 100-400 of 5,001
-# messages a stream with DEPTH, its history overwritten before it ran; with ten times DEPTH
-# none in 4 of 4 such runs (measured: benchmarks/live.py's "view + reading client")
-RECORDER_DEPTH = 10 * DEPTH
-RECORDER_STREAM_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                                 history=HistoryPolicy.KEEP_LAST, depth=RECORDER_DEPTH,
-                                 durability=DurabilityPolicy.VOLATILE)
+# the history of each stream a node subscribes that the loop goes on without (the recorder
+# always, the learner while the controller runs degraded): it must hold what arrives while the
+# node does not run. With DEPTH, a recorder starved of CPU for 1.6-2.2 s (2 cores, the live
+# view and a client beside the graph) lost 100-400 of 5,001 messages a stream (none in 4 of 4
+# such runs with ten times DEPTH: benchmarks/live.py's "view + reading client"), and a learner
+# paused for 3 s while the loop went on at 777 samples/s lost its next sample (2,300 arrived).
+# A reader's history is its own: it does not enter the QoS match.
+CATCH_UP_DEPTH = 10 * DEPTH
+CATCH_UP_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                          depth=CATCH_UP_DEPTH, durability=DurabilityPolicy.VOLATILE)
 # once-per-node data that late joiners (a recorder) must still get
 LATCHED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                          depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)

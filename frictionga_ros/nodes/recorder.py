@@ -29,7 +29,6 @@ import struct
 import time
 from datetime import datetime
 from pathlib import Path
-from types import SimpleNamespace
 
 from rosbags.interfaces import (
     Qos,
@@ -70,6 +69,7 @@ def to_rosbags_qos(q) -> Qos:
 
 class RecorderNode(Vetting, Completeness, base.GraphNode):
     node_name = "recorder"
+    catches_up = True
     LINGER = 1.0  # s
 
     def __init__(self):
@@ -111,11 +111,6 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         self.undecodable = 0
         self.sources = {t.name: {"gids": set(), "graph": set(), "foreign": set(), "total": 0}
                         for t in self.VETTED}
-
-    def subscription_qos(self, topic: topics.Topic):
-        """The row's QoS, with a history of RECORDER_DEPTH for the streams (the history is
-        the reader's own: it does not enter the QoS match)."""
-        return msg.RECORDER_STREAM_QOS if topic.qos == "stream" else msg.qos(topic)
 
     def start(self) -> None:
         self.subs = {t.name: self.subscription(t, (lambda data, t=t: self.on_message(t, data)),
@@ -218,10 +213,8 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         """The run's geometry and task (the plant's l1, l2, surface_x2, the controller's
         x1d_amplitude, x1d_omega, f_n_desired: the truth), or None before their parameters
         came."""
-        values = {}
-        for node in ("controller", "plant"):
-            values.update(self.node_params.get(self.peer_name(node), {}))
-        return SimpleNamespace(**values) if all(k in values for k in derived.ROBOT) else None
+        return derived.robot_of(self.node_params.get(self.peer_name("controller"), {}),
+                                self.node_params.get(self.peer_name("plant"), {}))
 
     def write_derived(self) -> None:
         """The derived topics of what was recorded since the last call (nodes/derived.py),

@@ -31,7 +31,7 @@ from __future__ import annotations
 import json
 import os
 import struct
-from types import SimpleNamespace
+from functools import cache
 
 import foxglove
 from foxglove.websocket import Capability
@@ -42,7 +42,7 @@ from rosbags.typesys import Stores, get_typestore
 from .. import topics
 from . import base
 from . import messages as msg
-from .derived import ROBOT, Derived
+from .derived import Derived, robot_of
 from .runtime import run
 
 #: what the viewer subscribes with: best effort (nobody waits for it), the graph's depth
@@ -50,11 +50,14 @@ VIEW_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=History
                       depth=msg.DEPTH, durability=DurabilityPolicy.VOLATILE)
 
 
+@cache
+def type_store():
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
 def schema(row: topics.Topic) -> foxglove.Schema:
     """The row's ros2msg schema: its definition with those it uses (as MCAP's ros2msg)."""
-    store = getattr(schema, "store", None) or get_typestore(Stores.ROS2_JAZZY)
-    schema.store = store
-    text, _ = store.generate_msgdef(row.type, ros_version=2)
+    text, _ = type_store().generate_msgdef(row.type, ros_version=2)
     return foxglove.Schema(name=row.type, encoding="ros2msg", data=text.encode())
 
 
@@ -184,10 +187,7 @@ class ViewerNode(base.GraphNode):
                 self.derived = Derived(float(values["dt"]))
 
     def robot(self):
-        values = {}
-        for node in ("controller", "plant"):
-            values.update(self.node_params.get(node, {}))
-        return SimpleNamespace(**values) if all(k in values for k in ROBOT) else None
+        return robot_of(self.node_params.get("controller", {}), self.node_params.get("plant", {}))
 
     def tick(self) -> None:
         """Every spin_timeout: the subscriptions the clients need, the derived topics of what
