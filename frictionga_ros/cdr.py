@@ -112,6 +112,13 @@ def vector3_stamped(ns: int, vec, frame_id: str = "") -> bytes:
     return Vector3StampedCoder(frame_id).encode(ns, tuple(float(v) for v in vec))
 
 
+def stamp_ns(data: bytes) -> int:
+    """The stamp in ns of a message that begins with one (a header's, or /clock's time), in
+    either byte order; struct.error when the bytes are too short."""
+    sec, nsec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
+    return sec * 1_000_000_000 + nsec
+
+
 def string_data(data: bytes) -> str:
     """The ``data`` of a std_msgs/String (UTF-8, without its terminating NUL)."""
     if len(data) < 9 or data[:2] != b"\x00\x01":

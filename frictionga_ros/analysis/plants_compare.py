@@ -77,12 +77,10 @@ def markdown(rows: list[dict], combos: list[tuple[str, str]], spare: int = 2) ->
         mine = [r for r in rows if r["method"] == method and r["law"] == law]
         if not mine or method == "frictionless":
             continue
-        cells = []
-        for name in names:
-            ratios = [r["pos_rms_hold"] / limit[(name, r["seed"])] for r in ok
-                      if r in mine and plant_of(r) == name and (name, r["seed"]) in limit
-                      and math.isfinite(r["pos_rms_hold"])]
-            cells.append(_cell(ratios, GOAL[name]))
+        ran = [r for r in mine if "stopped" not in r and math.isfinite(r["pos_rms_hold"])]
+        cells = [_cell([r["pos_rms_hold"] / limit[(name, r["seed"])] for r in ran
+                        if plant_of(r) == name and (name, r["seed"]) in limit], GOAL[name])
+                 for name in names]
         stopped = sum("stopped" in r for r in mine)
         cycles = sum(r.get("v_sign_changes_hold", 0) > r.get("x1d_dot_sign_changes_hold", 0)
                      + spare * r.get("reversals_hold", 0) for r in mine if "stopped" not in r)

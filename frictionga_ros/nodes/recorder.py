@@ -25,7 +25,6 @@ recorder's environment, which run_case.sh and the tests share with the other nod
 from __future__ import annotations
 
 import json
-import struct
 import time
 from datetime import datetime
 from pathlib import Path
@@ -187,8 +186,7 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         if not row.stamped:
             ns = self.now_ns
         else:
-            sec, nsec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
-            ns = sec * 1_000_000_000 + nsec
+            ns = cdr.stamp_ns(data)
             if ns <= self.last_stamp[topic]:
                 self.duplicates += 1
                 return

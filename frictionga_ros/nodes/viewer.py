@@ -36,10 +36,9 @@ from functools import cache
 import foxglove
 from foxglove.websocket import Capability
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message
 from rosbags.typesys import Stores, get_typestore
 
-from .. import topics
+from .. import cdr, topics
 from . import base
 from . import messages as msg
 from .derived import Derived, robot_of
@@ -59,12 +58,6 @@ def schema(row: topics.Topic) -> foxglove.Schema:
     """The row's ros2msg schema: its definition with those it uses (as MCAP's ros2msg)."""
     text, _ = type_store().generate_msgdef(row.type, ros_version=2)
     return foxglove.Schema(name=row.type, encoding="ros2msg", data=text.encode())
-
-
-def stamp_ns(data: bytes) -> int:
-    """The stamp of a stamped row's CDR (its header's, or /clock's time), in ns."""
-    sec, nsec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
-    return sec * 1_000_000_000 + nsec
 
 
 class Listener:
@@ -154,7 +147,7 @@ class ViewerNode(base.GraphNode):
     def on_message(self, row: topics.Topic, data: bytes) -> None:
         if row.stamped:
             try:
-                ns = stamp_ns(data)
+                ns = cdr.stamp_ns(data)
             except (struct.error, IndexError):
                 return  # not a message of the row's type: not shown
             self.now_ns = max(self.now_ns, ns)
@@ -177,9 +170,9 @@ class ViewerNode(base.GraphNode):
         """Keep the plant's and the controller's parameter sets (the run's geometry and task,
         and dt), as the graph's nodes or a player of their bag publish them."""
         try:
-            m = json.loads(deserialize_message(data, msg.String).data)
+            m = json.loads(cdr.string_data(bytes(data)))
             node, values = str(m["node"]).rsplit("/", 1)[-1], dict(m["params"])
-        except Exception:  # noqa: BLE001 - a set that cannot be read is not used
+        except (cdr.CdrError, ValueError, KeyError, TypeError):  # not a set: not used
             return
         if node in ("plant", "controller") and node not in self.node_params:
             self.node_params[node] = values
