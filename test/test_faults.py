@@ -284,48 +284,56 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_
 
 
 @pytest.mark.graph
-def test_the_hang_guard_ends_a_process_whose_executor_stops_running():
-    """runtime.arm_hang_guard: a process that does not re-arm it in time (a hung executor: the
-    CI run whose nodes never ended) exits with status 1 and every thread's stack on stderr.
-    The guard is a C thread, so it fires while the main thread is stuck outside Python too."""
-    code = ("import time; from frictionga_ros.nodes.runtime import arm_hang_guard; "
-            "arm_hang_guard(0.5); time.sleep(30)")
+def test_the_watchdog_ends_a_process_whose_executor_stops_running():
+    """runtime.guard_the_run (HANG_LIMIT shortened to 1 s): a process whose heartbeat does not
+    move the watchdog's bound on in time (a hung executor: the CI run whose nodes never ended)
+    exits with status 1, every thread's stack and then one line on stderr."""
+    code = ("import time; from frictionga_ros.nodes import runtime; runtime.HANG_LIMIT = 1.0; "
+            "runtime._PROCESS['name'] = 'plant'; runtime.guard_the_run(); time.sleep(30)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60)
-    assert proc.returncode == 1
-    assert proc.stderr.startswith("Timeout (0:00:00.500000)!")
+    assert proc.returncode == 1, proc.stderr
+    assert proc.stderr.startswith("Timeout (0:00:00.500000)!"), proc.stderr
     assert "time.sleep(30)" in proc.stderr or 'File "<string>", line 1' in proc.stderr
+    assert proc.stderr.strip().splitlines()[-1] == (
+        "[plant] error: the executor did not run for 1 s (hung) (the stacks above); exiting "
+        "with status 1"), proc.stderr
 
 
 @pytest.mark.graph
-def test_the_way_out_ends_a_process_stuck_in_c_with_the_gil_held_with_the_run_status():
-    """nodes._exit.ExitLater, the way out's bound (runtime.WayOut): a C thread that ends the
-    process with the status set last, even while the main thread is stuck in C holding the
-    GIL (as a node was caught in rclpy's destroy_node): a Python timer never fires there."""
-    code = ("import ctypes, threading; from frictionga_ros.nodes._exit import ExitLater; "
-            "e = ExitLater(1.0, 1, 'not this line'); e.set_status(7, 'the way out ended'); "
+def test_the_watchdog_ends_a_process_stuck_in_c_with_the_gil_held_with_the_status_set_last():
+    """nodes.watchdog: a C thread that ends the process with the status and line armed last,
+    even while the main thread is stuck in C holding the GIL (as a node was caught in rclpy's
+    destroy_node): a Python timer never fires there."""
+    code = ("import ctypes, threading; from frictionga_ros.nodes.watchdog import watchdog; "
+            "w = watchdog(); w.arm(0.6, 1, 'not this line'); w.arm(1.0, 7, 'the way out ended'); "
             "threading.Timer(0.2, lambda: print('python timer', flush=True)).start(); "
             "ctypes.PyDLL(None).sleep(30)")  # PyDLL: the call keeps the GIL
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 7, proc.stderr
-    assert proc.stderr.strip() == "the way out ended", proc.stderr
+    assert proc.stderr.strip().splitlines()[-1] == "the way out ended", proc.stderr
+    assert "not this line" not in proc.stderr
     assert "python timer" not in proc.stdout  # the GIL was held throughout
 
 
 @pytest.mark.graph
 @pytest.mark.parametrize("closed", [False, True])
 def test_a_hung_way_out_ends_with_the_runs_status_once_the_files_are_closed(closed):
-    """runtime.WayOut (EXIT_GRACE shortened to 2 s): a complete run (status 0) whose way out
-    hangs in C after on_exit ends with status 0 (nothing is lost), before on_exit with 1;
-    the stacks and one line saying which come first."""
+    """runtime._way_out (EXIT_GRACE shortened to 2 s) of a complete run (status 0) whose node
+    hangs in C, holding the GIL, in on_exit (before its files are closed: status 1) or in
+    destroy_node (after: status 0, nothing is lost); the stacks and one line saying which."""
+    hang = "ctypes.PyDLL(None).sleep(30)"
     code = ("import ctypes; from frictionga_ros.nodes import runtime; runtime.EXIT_GRACE = 2.0; "
-            "w = runtime.WayOut('plant', 0); "
-            + ("w.closed(0); " if closed else "") + "ctypes.PyDLL(None).sleep(30)")
+            "runtime._PROCESS['name'] = 'plant'\n"
+            "class Node:\n"
+            f"    def on_exit(self): {'pass' if closed else hang}\n"
+            f"    def destroy_node(self): {hang}\n"
+            "runtime._way_out(0, {'node': Node()})\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == (0 if closed else 1), proc.stderr
-    assert "Thread 0x" in proc.stderr and 'File "<string>", line 1' in proc.stderr  # stacks
+    assert "Thread 0x" in proc.stderr and 'File "<string>", line' in proc.stderr  # stacks
     last = proc.stderr.strip().splitlines()[-1]
     assert last.startswith("[plant] " + ("warning" if closed else "error") + ": the way out "
                            "did not finish within 2 s"), last

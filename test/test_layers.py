@@ -143,7 +143,6 @@ LAZY = {
     "frictionga_ros.analysis.runner": "0.75 s (the numba kernels); only the commands that run",
     "frictionga_ros.analysis.batch": "0.6 s (the numba kernels); only a sweep's workers",
     "frictionga_ros.core.plant": "the numba kernels; only a sweep's workers",
-    "frictionga_ros.nodes._exit": "0.15-0.56 s (its compiled thread); paid at the way out",
     "frictionga_ros.analysis": "the cli and the launcher load a command's module when it runs "
                                "(the report: 1.0 s with matplotlib)",
     "frictionga_ros.core": "the cli's urdf command",

@@ -24,7 +24,7 @@ from .. import topics
 from . import messages as msg
 from .guard import SinglePublisherGuard
 from .handshake import Handshake
-from .runtime import HANG_LIMIT, NodeExit, arm_hang_guard
+from .runtime import NodeExit, guard_the_run
 from .status import Diagnostics, Parameters
 
 #: the clock of throttled log lines (steady: wall time that does not jump)
@@ -163,9 +163,9 @@ class GraphNode(Parameters, Diagnostics, Handshake, SinglePublisherGuard, Node):
         return time.monotonic() - self._last_progress
 
     def heartbeat(self) -> None:
-        """The 1 Hz steady timer: diagnostics, and the hang guard re-armed (the executor
-        runs)."""
-        arm_hang_guard(HANG_LIMIT)
+        """The 1 Hz steady timer: diagnostics, and the watchdog's bound moved on (the
+        executor runs)."""
+        guard_the_run()
         self.publish_diagnostics()
 
     def watchdog(self) -> None:

@@ -1,6 +1,7 @@
 """A node's process: what runs before rclpy starts (real-time scheduling, the transport
 profile, signals, dying with the parent), the spin loop until the node finishes or a signal
-arrives, the end-of-run flush, and a way out that is bounded (a process never stays behind).
+arrives, the end-of-run flush, and the way out; all of it bounded by the process's one
+watchdog (nodes/watchdog.py: a process never stays behind).
 
 :func:`run` is the whole life of a node's process; each node's ``main`` is
 ``raise SystemExit(run(NodeClass, argv))``.
@@ -13,7 +14,6 @@ import gc
 import os
 import signal
 import sys
-import threading
 import time
 from typing import Callable
 
@@ -25,15 +25,16 @@ from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 
 from ..core import params
+from .watchdog import watchdog
 
 #: wall seconds the executor may go without running the node's 1 Hz heartbeat before the
 #: process is taken as hung: every thread's Python stack goes to the log, and the process
-#: exits with status 1. A C-level watchdog thread (faulthandler), so it fires even when the
-#: executor is stuck in C without the GIL; a node stopped (SIGSTOP) for longer than this
-#: exits as hung when it resumes.
+#: exits with status 1 (the watchdog, a C thread: it fires even when the executor is stuck in
+#: C with the GIL held); a node stopped (SIGSTOP) for longer than this exits as hung when it
+#: resumes.
 HANG_LIMIT = 120.0
-#: wall seconds the node's way out (closing its files, destroying the node, rcl shutdown)
-#: may take before the process exits anyway
+#: wall seconds the node's way out (closing its files, destroying the node, rcl shutdown,
+#: Python's teardown) may take before the watchdog ends the process anyway
 EXIT_GRACE = 20.0
 #: the Fast DDS profile a node loads for itself when the user gave none (config/)
 WRITER_PROFILE = "fastdds_writers.xml"
@@ -138,9 +139,22 @@ def transport_profile() -> str:
     return str(path)
 
 
-def arm_hang_guard(seconds: float) -> None:
-    """(Re)start the hang guard: exit 1, with the stacks logged, unless re-armed in time."""
-    faulthandler.dump_traceback_later(seconds, exit=True)
+_PROCESS = {"name": "node"}  # the node this process runs (run() sets it), for the lines
+
+
+def bound(seconds: float, status: int, what: str, when: str = "") -> None:
+    """The process ends ``seconds`` from now with ``status`` unless bound again before: its
+    stacks, then "[node] error: WHAT (the stacks above); exiting with status S (WHEN)"."""
+    tail = f" ({when})" if when else ""
+    watchdog().arm(seconds, status, f"[{_PROCESS['name']}] {'error' if status else 'warning'}: "
+                                    f"{what} (the stacks above); exiting with status "
+                                    f"{status}{tail}")
+
+
+def guard_the_run() -> None:
+    """The heartbeat's bound: the executor runs again within HANG_LIMIT s, or the process
+    exits 1 as hung."""
+    bound(HANG_LIMIT, 1, f"the executor did not run for {HANG_LIMIT:.0f} s (hung)")
 
 
 def _say(name: str, text: str) -> None:
@@ -188,7 +202,7 @@ def _spin_up(node):
     steady = Clock(clock_type=ClockType.STEADY_TIME)
     node.create_timer(node.spin_timeout, node.guarded(node.watchdog), clock=steady)
     node.create_timer(node.diagnostics_period, node.guarded(node.heartbeat), clock=steady)
-    arm_hang_guard(HANG_LIMIT)
+    guard_the_run()
     # what start-up made (imports, rclpy, the kernels: about 120,000 objects) lives as long as
     # the process: out of the collector's way, so that a full collection during the run walks
     # only what the run allocates (the lock-step nodes allocate little cyclic garbage: a
@@ -224,7 +238,8 @@ def _flush_at_exit(node) -> None:
     EXIT_GRACE, not after HANG_LIMIT."""
     node.publish_diagnostics()
     wait = float(getattr(node.p, "command_timeout", 5.0)) + 5.0 if node.status == 0 else 1.0
-    arm_hang_guard(wait + EXIT_GRACE)
+    bound(wait + EXIT_GRACE, 1, f"the end-of-run flush did not finish within "
+                                f"{wait + EXIT_GRACE:.0f} s")
     if not flush(node.outputs() + [p for p in [node.diagnostics_publisher] if p], timeout=wait) \
             and node.outputs() and node.status == 0:
         node.get_logger().warning(f"exiting with messages not acknowledged by every "
@@ -262,29 +277,34 @@ def _fatal_exit(node, name: str, exc: NodeExit) -> int:
     return exc.status
 
 
-def _way_out(name: str, status: int, held: dict) -> None:
-    """Executor, files, node and rcl torn down, bounded by :class:`WayOut`. The executor is
-    shut down and dropped first, while the node and the context live (rclpy's order; left to
-    Python's teardown after rclpy.shutdown, the EventsExecutor was seen to hang in an event
-    handler's __exit__); ``held`` holds the last references to node and executor."""
-    way_out = WayOut(name, status)
-    executor = held.pop("executor", None)
+def _way_out(status: int, refs: dict) -> None:
+    """Executor, files, node, rcl and Python's teardown, within EXIT_GRACE s in all (the
+    watchdog): with the run's status or 1 until the node's files are closed (on_exit), with
+    the run's status after (a hang there loses nothing: all was published, acknowledged or
+    said not to be, and written). The executor is shut down and dropped first, while the node
+    and the context live (rclpy's order; left to Python's teardown after rclpy.shutdown, the
+    EventsExecutor was seen to hang in an event handler's __exit__); ``refs`` holds the last
+    references to node and executor."""
+    end = time.monotonic() + EXIT_GRACE
+    what = f"the way out did not finish within {EXIT_GRACE:.0f} s"
+    bound(EXIT_GRACE, status or 1, what, "before its files were closed")
+    executor = refs.pop("executor", None)
     if executor is not None:
         try:
             executor.shutdown(timeout_sec=EXIT_GRACE / 2)
         except Exception:  # noqa: BLE001 - best effort on the way out
             pass
         del executor
-    node = held.pop("node", None)
+    node = refs.pop("node", None)
     if node is not None:
         try:
             node.on_exit()
-            way_out.closed(status)
+            bound(max(0.0, end - time.monotonic()), status, what,
+                  "after its files were closed: nothing of the run is lost")
         finally:
             node.destroy_node()
     if rclpy.ok():
         rclpy.shutdown()
-    way_out.python_teardown()
 
 
 def run(factory: Callable, argv: list[str] | None = None) -> int:
@@ -292,68 +312,21 @@ def run(factory: Callable, argv: list[str] | None = None) -> int:
     shut down; the exit status."""
     argv = sys.argv if argv is None else argv
     name = getattr(factory, "node_name", "node")
+    _PROCESS["name"] = name
     status = _start_process(name, argv)
     if status:
         return status
     stop = _catch_signals()
-    held: dict = {}
+    refs: dict = {}  # the node and its executor: _way_out drops them in order
     try:
-        held["node"] = factory()
-        held["executor"] = _spin_up(held["node"])
-        status = _spin(held["node"], held["executor"], stop)
-        _flush_at_exit(held["node"])
+        refs["node"] = factory()
+        refs["executor"] = _spin_up(refs["node"])
+        status = _spin(refs["node"], refs["executor"], stop)
+        _flush_at_exit(refs["node"])
     except NodeExit as exc:
-        status = _fatal_exit(held.get("node"), name, exc)
+        status = _fatal_exit(refs.get("node"), name, exc)
     except (KeyboardInterrupt, ExternalShutdownException):
         status = 0
     finally:
-        _way_out(name, status, held)
+        _way_out(status, refs)
     return status
-
-
-class WayOut:
-    """The bound on a node's way out (executor, files, node and rcl teardown, Python's own):
-    EXIT_GRACE seconds from its start, then every thread's stack to the log and the process
-    ends. A hang there after the node closed its files (on_exit) loses nothing: all was
-    published, acknowledged (or said not to be) and written, so the process ends with the
-    run's status; before that, with the run's status or 1. The end comes from a C thread
-    (_exit.ExitLater): a hang was caught in rclpy's destroy_node, in C with the GIL held,
-    where no Python timer runs and faulthandler's exit is always status 1. Without compiled
-    code (NUMBA_DISABLE_JIT) a Python timer and faulthandler's exit do it."""
-
-    def __init__(self, name: str, status: int):
-        # imported here: its compiled thread routine takes 0.15-0.56 s to load (measured,
-        # python -X importtime), paid at the way out rather than before the first sample
-        from . import _exit
-        self.name, self.status = name, status
-        self.c = _exit.ExitLater(EXIT_GRACE, status or 1, self._line(status or 1, "before "
-                                 "its files were closed"))
-        self.timer = None
-        if self.c.started:
-            faulthandler.dump_traceback_later(EXIT_GRACE - 1.0, exit=False)
-        else:
-            self.timer = threading.Timer(EXIT_GRACE, _hung_exit, args=(name, status))
-            self.timer.daemon = True
-            self.timer.start()
-
-    def _line(self, status: int, when: str) -> str:
-        return (f"[{self.name}] {'error' if status else 'warning'}: the way out did not finish "
-                f"within {EXIT_GRACE:.0f} s (the stacks above); exiting with status {status} "
-                f"({when})")
-
-    def closed(self, status: int) -> None:
-        """The node's files are closed (on_exit returned): a later hang loses nothing."""
-        self.c.set_status(status, self._line(status, "after its files were closed: nothing "
-                                                     "of the run is lost"))
-
-    def python_teardown(self) -> None:
-        """rcl is shut down; what is left is Python's teardown, still bounded."""
-        if self.timer is not None:
-            self.timer.cancel()
-            arm_hang_guard(EXIT_GRACE)
-
-
-def _hung_exit(name: str, status: int) -> None:
-    _say(name, f"shutdown did not finish within {EXIT_GRACE:.0f} s; exiting with status "
-               f"{status or 1}")
-    os._exit(status or 1)
