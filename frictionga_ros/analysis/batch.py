@@ -18,7 +18,7 @@ from ..core.compensation import CompensationLaw
 from ..core.controller import computed_torque, control_record, saturate
 from ..core.friction import compensation
 from ..core.ga import SimpleGA
-from ..core.learner import judge, observe
+from ..core.learner import Observation, judge, observe
 from ..core.model import robot_record, surface_joint_state
 from ..core.plant import (
     PLANT,
@@ -39,7 +39,7 @@ STATE = np.dtype([(f, np.float64) for f in (
 # what the learner's arithmetic needs, shared by the runs of a batch
 LEARN = np.dtype([("dt", np.float64), ("g_v", np.float64), ("g_e", np.float64),
                   ("f_nd", np.float64), ("delta1", np.float64), ("delta2", np.float64),
-                  ("held", np.bool_), ("amplitude", np.float64), ("omega", np.float64)])
+                  ("errors_at_k", np.bool_), ("amplitude", np.float64), ("omega", np.float64)])
 
 
 @jit
@@ -65,8 +65,8 @@ def _generation(st, k0, mu_e, sigma_e, xi, arms, ctrl, lp, substeps,
                 fit[b, j] = 0.0
                 continue
             t = k * dt
-            prev = (r.obs_v, r.obs_e, r.obs_edot, r.obs_a_d, r.obs_m_t)
-            u = compensation(mu_e[b, j], sigma_e[b, j], r.f_n_measured, prev[0])
+            prev = Observation(r.obs_v, r.obs_e, r.obs_edot, r.obs_a_d, r.obs_m_t)
+            u = compensation(mu_e[b, j], sigma_e[b, j], r.f_n_measured, prev.x1dot)
             u_applied[b, k] = u
             tau1, tau2 = computed_torque(r.q1, r.q2, r.qd1, r.qd2, t, u, ctrl)
             tau1, tau2, sat = saturate(tau1, tau2, limit)
@@ -88,7 +88,7 @@ def _generation(st, k0, mu_e, sigma_e, xi, arms, ctrl, lp, substeps,
                                                  xi[b, k + 1, 2], arm)
             now = observe(q1, q2, qd1, qd2, (k + 1) * dt, lp.amplitude, lp.omega, arm)
             fit[b, j] = judge(prev, now, f_nm, dt, lp.g_v, lp.g_e, lp.f_nd, lp.delta1, lp.delta2,
-                              lp.held)
+                              lp.errors_at_k)
             r.q1, r.q2, r.qd1, r.qd2, r.f_n_measured = q1, q2, qd1, qd2, f_nm
             r.obs_v, r.obs_e, r.obs_edot, r.obs_a_d, r.obs_m_t = now
 

@@ -21,11 +21,11 @@ warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning,
 
 # A record passed from Python costs numba about 1.8 us a call to take (a numpy.record 0.7 us),
 # a one-element array of it 0.2-0.4 us (measured on a kernel that returns one field). The
-# objects that call kernels once a sample hold their records as such arrays (held), and the
+# objects that call kernels once a sample hold their records as such arrays (record_array), and the
 # kernels they call take either (record): a sample of the in-process run pays for three
 # records less.
 
-def held(rec):
+def record_array(rec):
     """The record ``rec`` as the one-element array that a kernel takes faster."""
     out = np.empty(1, dtype=rec.dtype)
     out[0] = rec
@@ -33,7 +33,7 @@ def held(rec):
 
 
 def record(r):
-    """The record a kernel was given: ``r`` itself, or the element of :func:`held`'s array
+    """The record a kernel was given: ``r`` itself, or the element of :func:`record_array`'s array
     (as Python, with NUMBA_DISABLE_JIT: a numpy.record, whose fields are attributes)."""
     return r.view(np.recarray)[0] if isinstance(r, np.ndarray) else r
 

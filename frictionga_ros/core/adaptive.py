@@ -34,7 +34,7 @@ class Adaptive(EstimatingLearner):
         self.gamma = (float(p.adaptive_gamma_mu), float(p.adaptive_gamma_sigma))
 
     def update(self, k, prev, u, now) -> None:
-        v, e, edot = now.obs[0], now.obs[1], now.obs[2]
+        v, e, edot = now.obs.x1dot, now.obs.e, now.obs.edot
         f_n = now.f_n
         s = edot + self.lam * e
         phi1, phi2 = self.law.regressor(f_n, v, now.t)

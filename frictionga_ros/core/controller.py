@@ -6,7 +6,7 @@ from math import isfinite
 
 import numpy as np
 
-from ._jit import held, jit, record
+from ._jit import jit, record, record_array
 from .friction import compensation
 from .model import ROBOT, constrained_terms, joint_torque, robot_record, task_state
 from .task import desired_motion, desired_reaction
@@ -90,7 +90,7 @@ class Controller:
     """Eqs 6-7 over a measured joint state and the compensation u, with a torque limit."""
 
     def __init__(self, p):
-        self.ctrl = held(control_record(p))
+        self.ctrl = record_array(control_record(p))
         self.robot = self.ctrl
         self.limit = float(p.torque_limit)
         self.saturations = 0

@@ -22,35 +22,42 @@ The parameter ``learner`` picks one (:func:`frictionga_ros.core.registry.make_le
 """
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 from math import isfinite
 
 import numpy as np
 
-from ._jit import held, jit, record
+from ._jit import jit, record, record_array
 from .compensation import CompensationLaw
 from .fitness import fitness
 from .ga import Best, SimpleGA
 from .model import constrained_terms, robot_record, task_state
 from .task import desired_motion
 
+#: what the learner needs of a measurement at time t: the surface velocity x1dot (m/s), the
+#: tracking error e = x1 - x1d (m) and its rate edot (m/s), the desired acceleration
+#: x1d_ddot (m/s^2) and the constrained inertia M_t (kg, eq 13)
+Observation = namedtuple("Observation", "x1dot e edot x1d_ddot M_t")
+
 
 @jit
 def observe(q1, q2, qd1, qd2, t, amplitude, omega, robot):
-    """What the learner needs of a measurement at time t: (x1dot, e, edot, x1d_ddot, M_t)."""
+    """The :data:`Observation` of a measurement at time t."""
     robot = record(robot)
     x1, _, v, _ = task_state(q1, q2, qd1, qd2, robot)
     x1d, vd, a_d = desired_motion(t, amplitude, omega)
-    return v, x1 - x1d, v - vd, a_d, constrained_terms(q1, q2, qd1, qd2, robot)[0]
+    return Observation(v, x1 - x1d, v - vd, a_d, constrained_terms(q1, q2, qd1, qd2, robot)[0])
 
 
 @jit
-def judge(prev, now, f_n, dt, g_v, g_e, f_nd, delta1, delta2, held):
-    """F of the candidate applied at the sample of ``prev``, seen at the sample of ``now``
-    (both as returned by observe); ``held`` picks the errors at k, else at k+1 (eq 17)."""
-    then = prev if held else now
-    return fitness(prev[4], prev[0], now[0], then[1], then[2], then[3], f_n, dt, g_v, g_e,
-                   f_nd, delta1, delta2)[0]
+def judge(prev, now, f_n, dt, g_v, g_e, f_nd, delta1, delta2, errors_at_k):
+    """F of the candidate applied at the sample k of ``prev``, seen at the sample k+1 of
+    ``now`` (both Observations); ``errors_at_k`` takes eq 17's errors at k (those the torque
+    held over sample k was computed from), else at k+1 (the paper's)."""
+    then = prev if errors_at_k else now
+    return fitness(prev.M_t, prev.x1dot, now.x1dot, then.e, then.edot, then.x1d_ddot, f_n, dt,
+                   g_v, g_e, f_nd, delta1, delta2)[0]
 
 
 @dataclass(frozen=True)
@@ -60,7 +67,7 @@ class Output:
     u: float  # N
     mu_e: float
     sigma_e: float
-    learning: bool  # (mu_e, sigma_e) is a candidate under test, not the held best
+    learning: bool  # (mu_e, sigma_e) is a candidate under test, not the best kept
     generation: Best | None  # set at the sample that completed a generation (window)
     fitness: float  # F of the candidate judged at this sample (nan if none)
 
@@ -73,7 +80,7 @@ class FrictionLearner:
 
     def __init__(self, p):
         self.p = p
-        self.robot = held(robot_record(p))
+        self.robot = record_array(robot_record(p))
         self.enabled = p.compensation == "learner"
         self.dt = float(p.dt)
         self.law = CompensationLaw(p)
@@ -91,7 +98,7 @@ class FrictionLearner:
                              f"{values}")
         p = self.p
         now = observe(q1, q2, qd1, qd2, t, p.x1d_amplitude, p.x1d_omega, self.robot)
-        worst_u = p.mu_max * abs(f_n) + p.sigma_max * abs(now[0])
+        worst_u = p.mu_max * abs(f_n) + p.sigma_max * abs(now.x1dot)
         if not (all(isfinite(x) for x in now) and isfinite(worst_u)):
             raise ValueError(f"measurement at sample {k} gives a non-finite model state "
                              f"(x1dot, e, edot, x1d_ddot, M_t) = {now}: refused")
@@ -141,7 +148,7 @@ class EstimatingLearner(FrictionLearner):
 
     def compensate(self, mu_e: float, sigma_e: float, now: "Seen", t: float) -> float:
         """u(k) of the estimate under the compensation law, at the measurement ``now``."""
-        return self.law(mu_e, sigma_e, now.f_n, now.obs[0], t)
+        return self.law(mu_e, sigma_e, now.f_n, now.obs.x1dot, t)
 
     def estimate(self) -> tuple[float, float]:
         """The (mu_e, sigma_e) applied now."""
@@ -169,7 +176,8 @@ class EstimatingLearner(FrictionLearner):
             return now
         window = None
         if self._prev is not None:
-            self.update(k, self._prev[0], self._prev[1], now)
+            seen, u = self._prev
+            self.update(k, seen, u, now)
             if k % self.n == 0:
                 window = self.close_window(k // self.n)
         learning = k < self.n * self.generations
@@ -182,14 +190,14 @@ class EstimatingLearner(FrictionLearner):
 @dataclass(frozen=True)
 class Seen:
     """A measurement as a learner keeps it: time (s), joint state (rad, rad/s), measured f_n
-    (N) and its observation (x1dot, e, edot, x1d_ddot, M_t)."""
+    (N) and its :data:`Observation`."""
     t: float
     q1: float
     q2: float
     qd1: float
     qd2: float
     f_n: float
-    obs: tuple
+    obs: Observation
 
 
 class PaperGA(FrictionLearner):
@@ -199,9 +207,9 @@ class PaperGA(FrictionLearner):
         super().__init__(p)
         self.ga = SimpleGA.from_params(p, rng if rng is not None else np.random.default_rng(
             [p.seed, 2]))
-        self.held_indexing = p.fitness_indexing == "held"  # eq 17's errors at k, not k+1
-        self._prev = None  # (M_t, v, e, edot, a_d) at the sample of the pending candidate
-        self.held = (0.0, 0.0)  # (mu_e, sigma_e) once learning is over
+        self.errors_at_k = p.fitness_indexing == "held"  # eq 17's errors at k, not k+1
+        self._prev = None  # the Observation at the sample of the pending candidate
+        self.final = (0.0, 0.0)  # (mu_e, sigma_e) kept once learning is over
 
     @property
     def history(self) -> list[Best]:
@@ -227,7 +235,7 @@ class PaperGA(FrictionLearner):
         score = float("nan")
         if self._prev is not None:
             score = judge(self._prev, now, f_n, self.dt, p.g_v, p.g_e, p.f_n_desired, p.delta1,
-                          p.delta2, self.held_indexing)
+                          p.delta2, self.errors_at_k)
         if not (self._prev is None or isfinite(score)):
             raise ValueError(f"measurement at sample {k} gives a non-finite fitness: refused")
         best = None
@@ -235,14 +243,14 @@ class PaperGA(FrictionLearner):
             best = self.ga.tell(score)
             self._prev = None
             if self.ga.done:
-                self.held = (best.mu, best.sigma)
+                self.final = (best.mu, best.sigma)
         learning = not self.ga.done
         if learning:
             mu_e, sigma_e = self.ga.ask()
             self._prev = now
         else:
-            mu_e, sigma_e = self.held
-        return Output(k, self.law(mu_e, sigma_e, f_n, now[0], t), mu_e, sigma_e, learning, best,
+            mu_e, sigma_e = self.final
+        return Output(k, self.law(mu_e, sigma_e, f_n, now.x1dot, t), mu_e, sigma_e, learning, best,
                       score)
 
 

@@ -41,7 +41,7 @@ import numpy as np
 from numba import carray
 
 from . import _mjc
-from ._jit import held, jit, record
+from ._jit import jit, record, record_array
 from ._mjc import ccall, doubles, ints
 from .description import END, TIP_RADIUS, mjcf
 from .model import jacobian, surface_joint_state, task_state
@@ -136,7 +136,7 @@ class MujocoPlant:
         mj = _mujoco()  # (params.validate refuses the friction models it cannot apply)
         self.mj = mj
         self.p = p
-        self.arm = held(plant_record(p))
+        self.arm = record_array(plant_record(p))
         self.robot = self.arm
         self.dt, self.substeps = float(p.dt), int(p.mujoco_substeps)
         self.model = mj.MjModel.from_xml_string(mjcf(p))

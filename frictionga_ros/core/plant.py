@@ -17,7 +17,7 @@ from math import ceil, isfinite, sqrt
 
 import numpy as np
 
-from ._jit import held, jit, record
+from ._jit import jit, record, record_array
 from .friction import FRICTION, friction_record, lugre_force, lugre_zdot, sliding_parts
 from .model import (
     ROBOT,
@@ -165,7 +165,7 @@ def integrate_lugre(x1, v, z, tau1, tau2, dt, substeps, arm):
 NOISE = [("noise_x1", np.float64), ("noise_x1dot", np.float64), ("noise_f_n", np.float64),
          ("noise_relative", np.bool_)]
 # the plant's record: the robot, its surface and its sensors, one kernel argument (a record
-# crosses from Python at a cost, so the plant passes one, not three; held: _jit.held)
+# crosses from Python at a cost, so the plant passes one, not three: _jit.record_array)
 PLANT = np.dtype(ROBOT.descr + FRICTION.descr + NOISE)
 
 
@@ -258,7 +258,7 @@ class Plant:
 
     def __init__(self, p):
         self.p = p
-        self.arm = held(plant_record(p))
+        self.arm = record_array(plant_record(p))
         self.robot = self.arm  # the model kernels read the robot's fields of it
         self.dt, self.substeps = float(p.dt), int(p.substeps)
         self._noise = NoiseStream(p.seed)

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._jit import held, jit, record
+from ._jit import jit, record, record_array
 from .controller import computed_torque, control_record
 from .ga import Best, SimpleGA
 from .learner import EstimatingLearner
@@ -69,7 +69,7 @@ class _Regression(EstimatingLearner):
     def __init__(self, p):
         super().__init__(p)
         # the learner's model of H is the nominal one (the controller's error of case 4 unknown)
-        self.ctrl = held(control_record(p, h_error=0.0))
+        self.ctrl = record_array(control_record(p, h_error=0.0))
 
     def warm_up(self) -> None:
         super().warm_up()
@@ -201,7 +201,7 @@ class ExtendedRLS(_Regression):
         valid, phi1, phi2, y = self.sample(prev, u, now)
         if not valid:
             return
-        x = 0.5 * (prev.obs[1] + now.obs[1]) + 0.5 * (self.law_x1d(prev.t) + self.law_x1d(now.t))
+        x = 0.5 * (prev.obs.e + now.obs.e) + 0.5 * (self.law_x1d(prev.t) + self.law_x1d(now.t))
         phi = self.regressors(now.f_n, phi2, x)
         g = self.P @ phi
         gain = g / (self.lam + phi @ g)
@@ -220,8 +220,8 @@ class ExtendedRLS(_Regression):
         harmonics are not, before the arm has moved along x1) cannot push harder than the
         box allows."""
         law, th = self.law, self.full
-        f_n, v = now.f_n, now.obs[0]
-        x = now.obs[1] + self.law_x1d(t)
+        f_n, v = now.f_n, now.obs.x1dot
+        x = now.obs.e + self.law_x1d(t)
         sn, cs = np.sin(self.k_x * x), np.cos(self.k_x * x)
         mu_x, sigma_x = self.project(th[0] + th[3] * sn + th[4] * cs,
                                      th[1] + th[5] * sn + th[6] * cs)

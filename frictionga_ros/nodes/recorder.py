@@ -104,8 +104,8 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         self.node_status: dict[str, dict] = {}  # each node's latest diagnostics values
         self._expected_now: dict[str, int] | None = None  # expected_now(), until diagnostics
         # what is recorded comes from the graph's own nodes only: messages whose publisher is
-        # not identified yet wait in ``held``; those of other nodes are dropped and counted
-        self.held: dict[str, list[tuple[topics.Topic, bytes, float]]] = {}  # row -> in order
+        # not identified yet wait in ``pending``; those of other nodes are dropped and counted
+        self.pending: dict[str, list[tuple[topics.Topic, bytes, float]]] = {}  # row -> in order
         self.dropped: dict[str, int] = {}  # row -> messages not recorded: not the graph's
         self.undecodable = 0
         self.sources = {t.name: {"gids": set(), "graph": set(), "foreign": set(), "total": 0}
@@ -167,9 +167,9 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
             return
         if row.per_sample:
             if topic not in self.confirmed:  # its publisher's node not identified yet
-                return self.hold(row, data, since)
-            if since is None and self.held.get(topic):  # what waited goes first (in order)
-                self.release_held(topic)
+                return self.keep_pending(row, data, since)
+            if since is None and self.pending.get(topic):  # what waited goes first (in order)
+                self.release_pending(topic)
             try:
                 cdr.check(row.type, data)
             except cdr.CdrError as exc:
@@ -178,7 +178,7 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         elif topic in self.sources:
             verdict = self.source_of(row)
             if verdict == "unidentified":
-                return self.hold(row, data, since)
+                return self.keep_pending(row, data, since)
             if verdict:
                 return self.drop(row, verdict)
             if row is topics.PARAMETERS and not self.parameters_of(data):
@@ -270,8 +270,8 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
     def tick(self) -> None:
         if self.broken:
             return
-        if self.held:
-            self.release_held()
+        if self.pending:
+            self.release_pending()
         if self.status is None and not self.began and self.writer is not None and \
                 self.waited() > self.FIRST_SAMPLE * self.p.startup_timeout:
             return self.finish(1, f"no sample came within "

@@ -1,5 +1,5 @@
 """What the recorder believes: a message is recorded as the run's only when it is the graph's
-own. A lock-step stream's messages wait (``held``) until discovery identifies their
+own. A lock-step stream's messages wait (``pending``) until discovery identifies their
 publisher's node; the rows several nodes publish (parameters, diagnostics, the robot
 description) are taken only while every publisher of the row is a node of the graph (rclpy's
 messages do not say which publisher sent them); what is not the graph's is dropped and
@@ -22,17 +22,17 @@ class Vetting:
     #: taken only while every publisher of the row is one of the graph's nodes
     VETTED = (topics.PARAMETERS, topics.DIAGNOSTICS, topics.ROBOT_DESCRIPTION)
 
-    #: wall seconds a message waits in ``held`` for discovery to identify its publisher
-    HOLD = 5.0
+    #: wall seconds a message waits in ``pending`` for discovery to identify its publisher
+    PENDING_WAIT = 5.0
 
-    def hold(self, row: topics.Topic, data: bytes, since: float | None) -> None:
+    def keep_pending(self, row: topics.Topic, data: bytes, since: float | None) -> None:
         """Keep a message until discovery identifies its publisher's node (``tick`` hands it
-        back), at most HOLD wall seconds; then it is dropped as not the graph's."""
+        back), at most PENDING_WAIT wall seconds; then it is dropped as not the graph's."""
         since = time.monotonic() if since is None else since
-        held = self.held.setdefault(row.name, [])
-        if time.monotonic() - since > self.HOLD or len(held) >= 4 * msg.DEPTH:
+        pending = self.pending.setdefault(row.name, [])
+        if time.monotonic() - since > self.PENDING_WAIT or len(pending) >= 4 * msg.DEPTH:
             return self.drop(row, "its publisher's node was never identified")
-        held.append((row, bytes(data), since))
+        pending.append((row, bytes(data), since))
 
     def source_of(self, row: topics.Topic) -> str:
         """'' when every publisher of ``row`` is a node of the graph (the robot description:
@@ -72,10 +72,10 @@ class Vetting:
         self.dropped[row.name] = self.dropped.get(row.name, 0) + 1
         self.reject(row, f"not recorded, {why}")
 
-    def release_held(self, row: str | None = None) -> None:
-        """Hand back what waits in ``held``, of one row or of all, in order."""
-        for name in [row] if row is not None else list(self.held):
-            for row_, data, since in self.held.pop(name, []):
+    def release_pending(self, row: str | None = None) -> None:
+        """Hand back what waits in ``pending``, of one row or of all, in order."""
+        for name in [row] if row is not None else list(self.pending):
+            for row_, data, since in self.pending.pop(name, []):
                 self.on_message(row_, data, since)
 
     def ours(self, data: bytes) -> bool:
