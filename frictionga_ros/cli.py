@@ -91,8 +91,8 @@ def cmd_results(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .analysis import compare
-    return compare.main(args)
+    from .analysis import compare_pages
+    return compare_pages.main(args)
 
 
 def cmd_sweep(args) -> int:

@@ -7,16 +7,13 @@ from pathlib import Path
 PKG = Path(__file__).resolve().parent.parent / "frictionga_ros"
 MODULE_LINES, FUNCTION_LINES = 400, 60
 #: module -> why it is longer
-LONG_MODULES = {
-    "analysis/compare.py": "the learners' compare: its runs, aggregates and its two generated "
-                           "pages' tables; not split yet",
-}
+LONG_MODULES: dict[str, str] = {}
 #: module:function -> why it is longer
 LONG_FUNCTIONS = {
     "cli.py:build_parser": "the argparse declaration of every command: data, one block each",
     "analysis/results.py:write": "the template of docs/results.md, section after section",
-    "analysis/compare.py:markdown": "the template of the compare page's tables",
-    "analysis/compare.py:law_markdown": "the template of the compensation laws' tables",
+    "analysis/compare_pages.py:markdown": "the template of the compare page's tables",
+    "analysis/compare_pages.py:law_markdown": "the template of the compensation laws' tables",
     "core/description.py:urdf": "the URDF's XML template",
     "analysis/batch.py:run_batch": "the batch engine's loop over samples, kept whole so that it "
                                    "reads as the in-process runner does; not split yet",
