@@ -15,10 +15,6 @@ LONG_FUNCTIONS = {
     "analysis/compare_pages.py:markdown": "the template of the compare page's tables",
     "analysis/compare_pages.py:law_markdown": "the template of the compensation laws' tables",
     "core/description.py:urdf": "the URDF's XML template",
-    "analysis/batch.py:run_batch": "the batch engine's loop over samples, kept whole so that it "
-                                   "reads as the in-process runner does; not split yet",
-    "analysis/report.py:read": "the bag reader's checks in the order a bag is read; not split yet",
-    "analysis/reindex.py:_reindex": "the reindex's read-write-rename sequence; not split yet",
 }
 
 

@@ -124,16 +124,9 @@ def run_batch(plist: list, stops: str = "raise", traces: list | None = None) -> 
     gets a summary with ``stopped`` (the sample) and its reason, the rest of the batch
     going on."""
     t_start = time.perf_counter()
+    _check_batch(plist)
     p0 = plist[0]
-    for p in plist:
-        if not batchable(p):
-            raise ValueError("the batch engine runs learning periods (duration 0) of the paper's "
-                             "learner ga on the native plant")
-        for f in SHARED:
-            if getattr(p, f) != getattr(p0, f):
-                raise ValueError(f"runs of one batch must share '{f}'")
-    n_runs, n, gens = len(plist), p0.population, p0.generations
-    samples = n * gens
+    n, gens = p0.population, p0.generations
     ctrl = control_record(p0)
     bounds = np.array([p0.max_torque, p0.max_normal_force, p0.max_speed, p0.l1 + p0.l2])
     lp = np.array([(p0.dt, p0.g_v, p0.g_e, p0.f_n_desired, p0.delta1, p0.delta2,
@@ -142,32 +135,59 @@ def run_batch(plist: list, stops: str = "raise", traces: list | None = None) -> 
     arms = np.array([plant_record(p) for p in plist], dtype=PLANT)
     gas = [SimpleGA.from_params(p, np.random.default_rng([p.seed, 2])) for p in plist]
     # the plant's noise stream, drawn as the Plant draws it: 3 numbers per measurement
-    xi = np.array([np.random.default_rng([p.seed, 1]).uniform(-1.0, 1.0, (samples + 1, 3))
+    xi = np.array([np.random.default_rng([p.seed, 1]).uniform(-1.0, 1.0, (n * gens + 1, 3))
                    for p in plist])
-    st = np.zeros(n_runs, dtype=STATE)
-    q_true = np.zeros((n_runs, samples + 1, 4))
-    fn_true = np.zeros((n_runs, samples + 1))
-    ft_true = np.zeros((n_runs, samples + 1))
-    u_applied = np.full((n_runs, samples + 1), np.nan)
-    for b, p in enumerate(plist):
-        x1 = initial_x1(p)
-        _, f_t, f_n = surface_acceleration(x1, 0.0, 0.0, 0.0, arms[b], arms[b])
-        q_true[b, 0] = surface_joint_state(x1, 0.0, arms[b])
-        fn_true[b, 0], ft_true[b, 0] = f_n, f_t
-        q1, q2, qd1, qd2, f_nm = measurement(x1, 0.0, f_n, xi[b, 0, 0], xi[b, 0, 1], xi[b, 0, 2],
-                                             arms[b])
-        obs = observe(q1, q2, qd1, qd2, 0.0, p.x1d_amplitude, p.x1d_omega, arms[b])
-        st[b] = (x1, 0.0, f_t, f_n, q1, q2, qd1, qd2, f_nm) + tuple(obs) + (0.0,)
-    sats = np.zeros(n_runs, dtype=np.int64)
-    fit = np.zeros((n_runs, n))
+    st, paths = _initial_states(plist, arms, xi, n * gens)
+    sats = np.zeros(len(plist), dtype=np.int64)
+    fit = np.zeros((len(plist), n))
     for g in range(gens):
         mu_e = np.array([ga.mu for ga in gas])
         sigma_e = np.array([ga.sigma for ga in gas])
         _generation(st, g * n, mu_e, sigma_e, xi, arms, ctrl, lp, p0.substeps, p0.torque_limit,
-                    bounds, q_true, fn_true, ft_true, u_applied, fit, sats)
+                    bounds, paths["q"], paths["f_n"], paths["f_t"], paths["u"], fit, sats)
         for b, ga in enumerate(gas):
             ga.tell_generation(fit[b])
-    wall = (time.perf_counter() - t_start) / n_runs
+    wall = (time.perf_counter() - t_start) / len(plist)
+    return _summaries(plist, st, gas, paths, wall, stops, traces)
+
+
+def _check_batch(plist: list) -> None:
+    """ValueError unless every run is batchable and shares SHARED with the first."""
+    p0 = plist[0]
+    for p in plist:
+        if not batchable(p):
+            raise ValueError("the batch engine runs learning periods (duration 0) of the paper's "
+                             "learner ga on the native plant")
+        for f in SHARED:
+            if getattr(p, f) != getattr(p0, f):
+                raise ValueError(f"runs of one batch must share '{f}'")
+
+
+def _initial_states(plist: list, arms, xi, samples: int) -> tuple[np.ndarray, dict]:
+    """Each run's state at sample 0 (STATE) and its true paths over samples 0..S, filled at
+    sample 0: joint state ``q``, ``f_n``, ``f_t``, and the compensation ``u`` (nan)."""
+    n_runs = len(plist)
+    st = np.zeros(n_runs, dtype=STATE)
+    paths = {"q": np.zeros((n_runs, samples + 1, 4)), "f_n": np.zeros((n_runs, samples + 1)),
+             "f_t": np.zeros((n_runs, samples + 1)),
+             "u": np.full((n_runs, samples + 1), np.nan)}
+    for b, p in enumerate(plist):
+        x1 = initial_x1(p)
+        _, f_t, f_n = surface_acceleration(x1, 0.0, 0.0, 0.0, arms[b], arms[b])
+        paths["q"][b, 0] = surface_joint_state(x1, 0.0, arms[b])
+        paths["f_n"][b, 0], paths["f_t"][b, 0] = f_n, f_t
+        q1, q2, qd1, qd2, f_nm = measurement(x1, 0.0, f_n, xi[b, 0, 0], xi[b, 0, 1], xi[b, 0, 2],
+                                             arms[b])
+        obs = observe(q1, q2, qd1, qd2, 0.0, p.x1d_amplitude, p.x1d_omega, arms[b])
+        st[b] = (x1, 0.0, f_t, f_n, q1, q2, qd1, qd2, f_nm) + tuple(obs) + (0.0,)
+    return st, paths
+
+
+def _summaries(plist: list, st, gas, paths: dict, wall: float, stops: str,
+               traces: list | None) -> list[dict]:
+    """The summary of each run of the batch (see run_batch)."""
+    p0 = plist[0]
+    samples = p0.population * p0.generations
     t = sample_times(samples, p0.dt)
     x1d, x1d_dot = desired_path(t, p0.x1d_amplitude, p0.x1d_omega)[:2]
     out = []
@@ -182,11 +202,11 @@ def run_batch(plist: list, stops: str = "raise", traces: list | None = None) -> 
             if traces is not None:
                 traces.append(None)
             continue
-        x1, v = task_path(q_true[b], robot_record(p))
+        x1, v = task_path(paths["q"][b], robot_record(p))
         if traces is not None:
-            traces.append({"t": t, "x1": x1, "v": v, "x1d": x1d, "f_n": fn_true[b],
-                           "f_t": ft_true[b]})
+            traces.append({"t": t, "x1": x1, "v": v, "x1d": x1d, "f_n": paths["f_n"][b],
+                           "f_t": paths["f_t"][b]})
         out.append(summary.summarize(p.as_dict(), [h.as_dict() for h in gas[b].history], x1,
-                               x1d, fn_true[b], wall, samples, v=v, f_t=ft_true[b],
-                               x1d_dot=x1d_dot, u=u_applied[b]))
+                                     x1d, paths["f_n"][b], wall, samples, v=v,
+                                     f_t=paths["f_t"][b], x1d_dot=x1d_dot, u=paths["u"][b]))
     return out

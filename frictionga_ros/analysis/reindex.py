@@ -68,9 +68,9 @@ def reindex(bag: str | Path, force: bool = False) -> dict:
 
 
 def _reindex(bag: Path, tmp: Path, force: bool) -> dict:
+    """Rebuild the bag in ``tmp`` (every whole message of its one .mcap file), then put the
+    new file and metadata.yaml in place, the old file kept beside them."""
     from rosbags.rosbag2 import StoragePlugin, Writer
-    from rosbags.rosbag2.metadata import parse_qos
-    from rosbags.typesys import Stores, get_typestore
     if not bag.is_dir():
         raise BagError(f"{bag} is not a bag folder")
     files = sorted(bag.glob("*.mcap"))
@@ -80,60 +80,81 @@ def _reindex(bag: Path, tmp: Path, force: bool) -> dict:
     if (bag / "metadata.yaml").is_file() and not force:
         raise BagError(f"{bag} has its metadata.yaml already (the recorder closed it); "
                        f"--force rebuilds it anyway")
-    store = get_typestore(Stores.ROS2_JAZZY)
     if tmp.exists():
         shutil.rmtree(tmp)
     schemas, channels, stream, state = _messages(src)
     writer = Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP)
     writer.open()
-    conns, counts = {}, {}
-    node_params: dict[str, dict] = {}
-    names: dict[str, str] = {}
     try:
-        for m in stream:
-            ch = channels.get(m.channel_id)
-            if ch is None:
-                continue
-            if m.channel_id not in conns:
-                schema = schemas.get(ch.schema_id)
-                msgtype = schema.name if schema else ""
-                qos = parse_qos(ch.metadata.get("offered_qos_profiles", "[]")) \
-                    if ch.metadata.get("offered_qos_profiles") else []
-                if msgtype in store.types:
-                    conns[m.channel_id] = writer.add_connection(
-                        ch.topic, msgtype, typestore=store, serialization_format="cdr",
-                        offered_qos_profiles=qos)
-                else:
-                    conns[m.channel_id] = writer.add_connection(
-                        ch.topic, msgtype, msgdef=schema.data.decode(),
-                        rihs01="", serialization_format="cdr", offered_qos_profiles=qos)
-                rows = [t for t in topics.TABLE if ch.topic == t.default or
-                        ch.topic.endswith("/" + t.name.lstrip("/"))]
-                if rows:  # the longest: /a/ground_truth/joint_states is not joint_states
-                    names[max(rows, key=lambda t: len(t.name)).name] = ch.topic
-            writer.write(conns[m.channel_id], m.log_time, m.data)
-            counts[ch.topic] = counts.get(ch.topic, 0) + 1
-            if ch.topic == names.get(topics.PARAMETERS.name):
-                _parameters(m.data, node_params)
-        namespace = _namespace(node_params)
-        writer.set_custom_data("frictionga.complete", "false")
-        writer.set_custom_data("frictionga.reindexed", "true")
-        writer.set_custom_data("frictionga.topics", json.dumps(names))
-        writer.set_custom_data("frictionga.namespace", namespace)
-        writer.set_custom_data("frictionga.parameters_from", ",".join(sorted(node_params)))
-        recorder = node_params.get(namespace.rstrip("/") + "/recorder", {})
-        try:
-            run = params.run_from_nodes(node_params, {**params.validate({}).as_dict(), **{
-                k: v for k, v in recorder.items() if k in params.SPECS}}, namespace)
-            writer.set_custom_data("frictionga.params", json.dumps(run))
-            writer.set_custom_data("frictionga.samples", str(params.validate(run).samples))
-        except params.ParameterError:
-            pass  # the report says the parameters are missing
+        counts, names, node_params = _copy(writer, schemas, channels, stream)
+        _mark_reindexed(writer, names, node_params)
     finally:
         writer.close()
-    # the new bag's file in place of the old; the old kept beside it
+    kept = _swap_in(bag, tmp, src, force)
+    return {"messages": sum(counts.values()), "topics": counts, "damaged": state["error"],
+            "kept": kept.name, "parameters_from": sorted(node_params)}
+
+
+def _copy(writer, schemas: dict, channels: dict, stream) -> tuple[dict, dict, dict]:
+    """Every message of ``stream`` into ``writer``, a connection per channel (the Jazzy
+    definition where rosbags knows the type, else the schema the file carries); the counts
+    per topic, the topic-table rows' names in the bag, and each node's parameter set."""
+    from rosbags.rosbag2.metadata import parse_qos
+    from rosbags.typesys import Stores, get_typestore
+    store = get_typestore(Stores.ROS2_JAZZY)
+    conns, counts, names = {}, {}, {}
+    node_params: dict[str, dict] = {}
+    for m in stream:
+        ch = channels.get(m.channel_id)
+        if ch is None:
+            continue
+        if m.channel_id not in conns:
+            schema = schemas.get(ch.schema_id)
+            msgtype = schema.name if schema else ""
+            qos = parse_qos(ch.metadata.get("offered_qos_profiles", "[]")) \
+                if ch.metadata.get("offered_qos_profiles") else []
+            if msgtype in store.types:
+                conns[m.channel_id] = writer.add_connection(
+                    ch.topic, msgtype, typestore=store, serialization_format="cdr",
+                    offered_qos_profiles=qos)
+            else:
+                conns[m.channel_id] = writer.add_connection(
+                    ch.topic, msgtype, msgdef=schema.data.decode(),
+                    rihs01="", serialization_format="cdr", offered_qos_profiles=qos)
+            rows = [t for t in topics.TABLE if ch.topic == t.default or
+                    ch.topic.endswith("/" + t.name.lstrip("/"))]
+            if rows:  # the longest: /a/ground_truth/joint_states is not joint_states
+                names[max(rows, key=lambda t: len(t.name)).name] = ch.topic
+        writer.write(conns[m.channel_id], m.log_time, m.data)
+        counts[ch.topic] = counts.get(ch.topic, 0) + 1
+        if ch.topic == names.get(topics.PARAMETERS.name):
+            _parameters(m.data, node_params)
+    return counts, names, node_params
+
+
+def _mark_reindexed(writer, names: dict, node_params: dict) -> None:
+    """The rebuilt bag's custom_data: incomplete and reindexed, its topic names, namespace
+    and parameter senders, and the run's parameters where the nodes' sets give them."""
+    namespace = _namespace(node_params)
+    writer.set_custom_data("frictionga.complete", "false")
+    writer.set_custom_data("frictionga.reindexed", "true")
+    writer.set_custom_data("frictionga.topics", json.dumps(names))
+    writer.set_custom_data("frictionga.namespace", namespace)
+    writer.set_custom_data("frictionga.parameters_from", ",".join(sorted(node_params)))
+    recorder = node_params.get(namespace.rstrip("/") + "/recorder", {})
+    try:
+        run = params.run_from_nodes(node_params, {**params.validate({}).as_dict(), **{
+            k: v for k, v in recorder.items() if k in params.SPECS}}, namespace)
+        writer.set_custom_data("frictionga.params", json.dumps(run))
+        writer.set_custom_data("frictionga.samples", str(params.validate(run).samples))
+    except params.ParameterError:
+        pass  # the report says the parameters are missing
+
+
+def _swap_in(bag: Path, tmp: Path, src: Path, force: bool) -> Path:
+    """The new bag's file in place of the old, the old kept beside it (returned): everything
+    that needs space is written before the bag is touched, then only renames."""
     (new_mcap,) = tmp.glob("*.mcap")
-    # everything that needs space is written before the bag is touched: then only renames
     meta = (tmp / "metadata.yaml").read_text().replace(new_mcap.name, src.name)
     (tmp / "metadata.final").write_text(meta)
     kept = src.with_name(src.name + ".unindexed")
@@ -143,8 +164,7 @@ def _reindex(bag: Path, tmp: Path, force: bool) -> dict:
     new_mcap.rename(src)
     os.replace(tmp / "metadata.final", bag / "metadata.yaml")
     shutil.rmtree(tmp)
-    return {"messages": sum(counts.values()), "topics": counts, "damaged": state["error"],
-            "kept": kept.name, "parameters_from": sorted(node_params)}
+    return kept
 
 
 def _parameters(data: bytes, out: dict) -> None:

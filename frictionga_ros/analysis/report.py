@@ -52,8 +52,28 @@ def _sample(msg, dt: float) -> int:
 def read(path: str | Path, incomplete: bool = False) -> Recording:
     """The run in a bag folder; BagError for anything that is not a complete recording (with
     ``incomplete``, what an incomplete one holds, marked so)."""
-    from rosbags.highlevel import AnyReader
     path = Path(path)
+    reader = _open(path)
+    try:
+        custom = metadata(path).get("custom_data") or {}
+        if not isinstance(custom, dict):
+            raise BagError(f"{path}: custom_data in metadata.yaml is not a mapping")
+        names = topics.recorded_names(custom)  # row -> the name the bag holds it under
+        recorded = _run_parameters(path, custom, {c.topic for c in reader.connections}, names)
+        complete = custom.get("frictionga.complete") == "true"
+        if not complete and not incomplete:
+            why = custom.get("frictionga.stopped") or "the run or its recorder stopped early"
+            raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: {why}); "
+                           f"refusing to analyse it (--incomplete reads what it holds)")
+        data = _analysed_messages(path, reader, names)
+    finally:
+        reader.close()
+    return _recording(recorded, complete, custom, data)
+
+
+def _open(path: Path):
+    """rosbags' reader of the bag folder, opened; BagError for a folder that is not one."""
+    from rosbags.highlevel import AnyReader
     if not path.is_dir():
         raise BagError(f"{path} is not a rosbag2 bag folder")
     if not (path / "metadata.yaml").is_file():
@@ -67,57 +87,59 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
     except Exception as exc:  # noqa: BLE001 - rosbags raises several types
         raise BagError(f"{path} cannot be read as a rosbag2 bag: its storage file is damaged or "
                        f"truncated ({exc})") from None
+    return reader
+
+
+def _run_parameters(path: Path, custom: dict, recorded_topics: set, names: dict):
+    """The run's validated parameters (the plant's set in custom_data); BagError for a bag
+    that is not the graph's recording or lacks them."""
+    missing = [names[t.name] for t in topics.COUNTED if names[t.name] not in recorded_topics]
+    if missing:
+        raise BagError(f"{path} is not a recording of the frictionga graph: missing topics "
+                       + ", ".join(missing))
+    if "frictionga.params" not in custom:
+        raise BagError(f"{path} carries no frictionga.params in its metadata custom_data")
+    senders = custom.get("frictionga.parameters_from")
+    plant = str(custom.get("frictionga.namespace", "/")).rstrip("/") + "/plant"
+    if senders is not None and plant not in senders.split(","):
+        raise BagError(f"{path}: the plant's parameters are not in the bag (parameters "
+                       f"from: {senders or 'no node'}), so its true friction is unknown")
+    return validate(json.loads(custom["frictionga.params"]))
+
+
+def _json_of(custom: dict, key: str, default: str):
+    """custom_data[key] as JSON, or None when it is not JSON."""
     try:
-        recorded_topics = {c.topic for c in reader.connections}
-        custom = metadata(path).get("custom_data") or {}
-        if not isinstance(custom, dict):
-            raise BagError(f"{path}: custom_data in metadata.yaml is not a mapping")
-        names = topics.recorded_names(custom)  # row -> the name the bag holds it under
-        missing = [names[t.name] for t in topics.COUNTED if names[t.name] not in recorded_topics]
-        if missing:
-            raise BagError(f"{path} is not a recording of the frictionga graph: missing topics "
-                           + ", ".join(missing))
-        if "frictionga.params" not in custom:
-            raise BagError(f"{path} carries no frictionga.params in its metadata custom_data")
-        senders = custom.get("frictionga.parameters_from")
-        plant = str(custom.get("frictionga.namespace", "/")).rstrip("/") + "/plant"
-        if senders is not None and plant not in senders.split(","):
-            raise BagError(f"{path}: the plant's parameters are not in the bag (parameters "
-                           f"from: {senders or 'no node'}), so its true friction is unknown")
-        recorded = validate(json.loads(custom["frictionga.params"]))
-        run_params = recorded.as_dict()
-        complete = custom.get("frictionga.complete") == "true"
-        try:
-            deviations = json.loads(custom.get("frictionga.deviations", "{}"))
-        except (TypeError, ValueError):
-            deviations = {"unreadable": {"frictionga.deviations": 1}}
-        if not isinstance(deviations, dict):
-            deviations = {"unreadable": {"frictionga.deviations": 1}}
-        try:
-            made_by = json.loads(custom.get("frictionga.versions", "null"))
-        except (TypeError, ValueError):
-            made_by = None
-        if not (isinstance(made_by, dict) and all(isinstance(v, str) for v in made_by.values())):
-            made_by = {"unrecorded": "the bag does not say which versions recorded it"}
-        if not complete and not incomplete:
-            why = custom.get("frictionga.stopped") or "the run or its recorder stopped early"
-            raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: {why}); "
-                           f"refusing to analyse it (--incomplete reads what it holds)")
-        # what the analysis reads: the true trajectory and the learner's windows
-        rows = {names[t.name]: t.name for t in (topics.TRUE_JOINT_STATES, topics.TRUE_WRENCH, topics.BEST,
-                                                topics.COMPENSATION)}
-        data: dict[str, list] = {name: [] for name in rows.values()}
-        conns = [c for c in reader.connections if c.topic in rows]
-        try:
-            for conn, _ts, raw in reader.messages(connections=conns):
-                data[rows[conn.topic]].append(reader.deserialize(raw, conn.msgtype))
-        except Exception as exc:  # noqa: BLE001
-            raise BagError(f"{path}: a message cannot be read ({exc}); the bag is damaged") \
-                from None
-    finally:
-        reader.close()
+        return json.loads(custom.get(key, default))
+    except (TypeError, ValueError):
+        return None
+
+
+def _analysed_messages(path: Path, reader, names: dict) -> dict[str, list]:
+    """What the analysis reads, by topic-table row: the true trajectory, the learner's
+    windows, the compensation applied."""
+    rows = {names[t.name]: t.name for t in (topics.TRUE_JOINT_STATES, topics.TRUE_WRENCH,
+                                            topics.BEST, topics.COMPENSATION)}
+    data: dict[str, list] = {name: [] for name in rows.values()}
+    conns = [c for c in reader.connections if c.topic in rows]
+    try:
+        for conn, _ts, raw in reader.messages(connections=conns):
+            data[rows[conn.topic]].append(reader.deserialize(raw, conn.msgtype))
+    except Exception as exc:  # noqa: BLE001
+        raise BagError(f"{path}: a message cannot be read ({exc}); the bag is damaged") from None
     if not data[topics.TRUE_JOINT_STATES.name]:
         raise BagError(f"{path} holds no samples")
+    return data
+
+
+def _recording(recorded, complete: bool, custom: dict, data: dict) -> Recording:
+    """The Recording of the bag's messages and its custom_data."""
+    deviations = _json_of(custom, "frictionga.deviations", "{}")
+    if not isinstance(deviations, dict):
+        deviations = {"unreadable": {"frictionga.deviations": 1}}
+    made_by = _json_of(custom, "frictionga.versions", "null")
+    if not (isinstance(made_by, dict) and all(isinstance(v, str) for v in made_by.values())):
+        made_by = {"unrecorded": "the bag does not say which versions recorded it"}
     robot = robot_record(recorded)
     n = min(len(data[topics.TRUE_JOINT_STATES.name]), len(data[topics.TRUE_WRENCH.name]))
     gt = data[topics.TRUE_JOINT_STATES.name][:n]  # an incomplete bag may end between the two
@@ -131,7 +153,7 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
              "fitness": float(m.data[3]) if m.data[3] >= 0.0 else float("nan")}
             for m in data[topics.BEST.name]]
     return Recording(
-        params=run_params, complete=complete, t=t, x1=x1,
+        params=recorded.as_dict(), complete=complete, t=t, x1=x1,
         f_n=np.array([m.wrench.force.y for m in gw]), generations=gens,
         deviations={k: n for k, n in deviations.items() if k != "unconfirmed"},
         v=v, f_t=np.array([m.wrench.force.x for m in gw]), versions=made_by,
