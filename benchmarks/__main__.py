@@ -1,4 +1,4 @@
-"""python -m benchmarks core|graph|sweep|soak|realtime|recorder|mujoco|compensation|playback [--repeat N] [--samples N]
+"""python -m benchmarks core|graph|sweep|soak|realtime|recorder|mujoco|compensation|playback|wayout [--repeat N] [--samples N]
 [--minutes M] [--idle] [--fifo PRIO] [--bare]"""
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m benchmarks",
                                  description="speed benchmarks of frictionga_ros; print figures")
     ap.add_argument("which", choices=["core", "graph", "sweep", "soak", "realtime", "recorder",
-                                      "mujoco", "compensation", "playback"])
+                                      "mujoco", "compensation", "playback", "wayout"])
     ap.add_argument("--minutes", type=float, default=10.0,
                     help="soak, realtime: simulated minutes")
     ap.add_argument("--idle", action="store_true",
@@ -22,7 +22,7 @@ def parser() -> argparse.ArgumentParser:
                     help="realtime: the platform's floor instead of the graph: one process "
                          "that only sleeps until each sample's due time (no ROS, no work)")
     ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--samples", type=int, default=0, help="graph: samples per run")
+    ap.add_argument("--samples", type=int, default=0, help="graph, wayout: samples per run")
     ap.add_argument("--live", action="store_true",
                     help="graph: the recorded graph with and without the live view (viewer)")
     return ap
@@ -43,6 +43,8 @@ def main(args) -> int:
         from .compensation import main as run
     elif args.which == "playback":
         from .playback import main as run
+    elif args.which == "wayout":
+        from .wayout import main as run
     elif args.which == "soak":
         from .graph import soak as run
     elif args.which == "realtime":

@@ -83,6 +83,10 @@ READY = Topic("frictionga/ready", "std_msgs/msg/String", "learner, controller, r
               ("plant",), "latched", False, "per node", recorded=False)
 ROBOT_DESCRIPTION = Topic("robot_description", "std_msgs/msg/String", "plant", ("recorder",),
                           "latched", False, "per node")
+# each lock-step node's own count of every stream it published, at the end of its run (JSON:
+# node, complete, published {row: n}, deviations {key: n}); the recorder's completeness
+COUNTS = Topic("frictionga/counts", "std_msgs/msg/String", "plant, controller, learner",
+               ("recorder",), "latched", False, "per node")
 DIAGNOSTICS = Topic("diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "every node",
                     ("recorder",), "status", False, "wall")
 ROSOUT = Topic("/rosout", "rcl_interfaces/msg/Log", "every node", ("recorder",), "rosout", False,
@@ -98,7 +102,7 @@ TF_STATIC = Topic("tf_static", "tf2_msgs/msg/TFMessage", "recorder", (), "latche
 
 TABLE: tuple[Topic, ...] = (JOINT_STATES, CONTACT_WRENCH, JOINT_COMMAND, COMPENSATION, CANDIDATE,
                             BEST, CLOCK, TRUE_JOINT_STATES, TRUE_WRENCH, PARAMETERS, READY,
-                            ROBOT_DESCRIPTION, DIAGNOSTICS, ROSOUT, TF, TF_STATIC, TASK_POSITION,
+                            COUNTS, ROBOT_DESCRIPTION, DIAGNOSTICS, ROSOUT, TF, TF_STATIC, TASK_POSITION,
                             TASK_FORCE)
 BY_NAME = {t.name: t for t in TABLE}
 #: what the recorder subscribes and records

@@ -239,27 +239,57 @@ def call(node, client, request, timeout, resend=2.0):
                          f"({len(futures)} requests)")
 
 
-def test_the_recorder_expects_the_windows_of_a_learner_that_resynced_without_skipping():
-    """recorder.expected_now: a learner that resynced keeps counting: the windows it closed
-    replace the whole run's count even when it skipped no sample (it resumed at the sample it
-    was on; a fresh-clone CI run waited for a 30th /learner/best the learner never closed);
-    the per-sample streams lose what it skipped."""
+def test_the_recorder_expects_what_a_node_that_ran_its_whole_run_states_it_published():
+    """completeness.expected_now: a whole run's counts, where a lock-step node that states it
+    ran its whole run (/frictionga/counts: a learner that resynced published fewer, and may
+    have closed fewer windows even without skipping a sample) gives its own count of each of
+    its streams; a node stopped early, or a statement of another node's rows, changes
+    nothing."""
     from types import SimpleNamespace
+
     from frictionga_ros import topics as T
     from frictionga_ros.core import params as P
     from frictionga_ros.nodes.recorder import RecorderNode
     expected = T.expected_counts(P.load_case("case1", {"duration": 6.0}))
-    learner_rows = {t.name for t in T.COUNTED if t.publisher == "learner"}
-    best = next(t.name for t in T.COUNTED if t.count == "windows")
-    per_sample = sorted(learner_rows - {best})
-    for values, windows, lost in (({"resyncs": "1", "skipped_samples": "0", "windows": "29"},
-                                   29, 0),
-                                  ({"resyncs": "1", "skipped_samples": "873", "windows": "20"},
-                                   20, 873),
-                                  ({"resyncs": "0", "skipped_samples": "0", "windows": "3"},
-                                   expected[best], 0)):  # mid-run, no resync: the whole run
-        rec = SimpleNamespace(_expected_now=None, expected=dict(expected),
-                              node_status={"/learner": values})
-        out = RecorderNode.expected_now(rec)
-        assert out[best] == windows, values
-        assert all(out[n] == expected[n] - lost for n in per_sample), values
+    best = T.BEST.name
+    u, js = T.COMPENSATION.name, T.JOINT_STATES.name
+    lock_step = {"/plant": "plant", "/controller": "controller", "/learner": "learner"}
+    for stated, want in (
+            ({"/learner": {"complete": True, "published": {best: 29, u: 3000}}},
+             {best: 29, u: 3000}),
+            ({"/learner": {"complete": False, "published": {best: 3, u: 600}}}, {}),
+            ({"/learner": {"complete": True, "published": {js: 5}}}, {}),  # not its row
+            ({"/plant": {"complete": True, "published": {js: expected[js]}}}, {})):
+        rec = SimpleNamespace(_expected_now=None, expected=dict(expected), stated=stated,
+                              lock_step=lock_step)
+        assert RecorderNode.expected_now(rec) == {**expected, **want}, stated
+
+
+def test_the_recorder_takes_final_counts_only_of_the_graphs_lock_step_nodes():
+    """completeness.counts_of: a statement naming a node that is not one of the graph's
+    lock-step nodes, or with counts that are not whole numbers, is not taken (and not
+    recorded): only the three nodes' own statements decide completeness."""
+    import json
+    from types import SimpleNamespace
+
+    from frictionga_ros import topics as T
+    from frictionga_ros.nodes import messages as msg
+    from frictionga_ros.nodes.recorder import RecorderNode
+    from rclpy.serialization import serialize_message
+    rejected = []
+    rec = SimpleNamespace(lock_step={"/plant": "plant", "/learner": "learner"}, stated={},
+                          _expected_now=None, began=False, completed_at=None,
+                          reject=lambda row, why: rejected.append(why))
+
+    def counts(**body):
+        return serialize_message(msg.String(data=json.dumps(body)))
+    good = {"node": "/learner", "complete": True, "published": {T.BEST.name: 29},
+            "deviations": {"skipped_samples": 873}}
+    assert RecorderNode.counts_of(rec, counts(**good))
+    assert rec.stated["/learner"]["published"] == {T.BEST.name: 29}
+    for bad in ({**good, "node": "/zz/learner"}, {**good, "node": "/recorder"},
+                {**good, "published": {T.BEST.name: -1}}, {**good, "published": {T.BEST.name: 2.5}},
+                {**good, "complete": "yes"}, {"node": "/plant"}):
+        assert not RecorderNode.counts_of(rec, counts(**bad)), bad
+    assert len(rejected) == 6 and all(w.startswith("not recorded") for w in rejected), rejected
+    assert list(rec.stated) == ["/learner"]

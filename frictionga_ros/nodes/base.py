@@ -25,13 +25,13 @@ from . import messages as msg
 from .guard import SinglePublisherGuard
 from .handshake import Handshake
 from .runtime import NodeExit, guard_the_run
-from .status import Diagnostics, Parameters
+from .status import Counts, Diagnostics, Parameters
 
 #: the clock of throttled log lines (steady: wall time that does not jump)
 LOG_CLOCK = Clock(clock_type=ClockType.STEADY_TIME)
 
 
-class GraphNode(Parameters, Diagnostics, Handshake, SinglePublisherGuard, Node):
+class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard, Node):
     """A node of the graph: its parameters in ``self.p``, its diagnostics, the handshake, the
     single-publisher guard and the watchdog. Subclasses set ``node_name`` and override the
     hooks (``start``, ``on_peers``, ``tick``, ``outputs``, ``on_stop``, ``on_exit``)."""
@@ -51,6 +51,8 @@ class GraphNode(Parameters, Diagnostics, Handshake, SinglePublisherGuard, Node):
         # are sample indexes, timeouts are wall-clock), so by default none subscribes /clock
         super().__init__(self.node_name, enable_rosout=self.publishes_diagnostics)
         self.fqn = self.get_fully_qualified_name()
+        self.streams: dict = {}  # row -> its Counted publisher (Counts)
+        self.counts_publisher = None
         self.p = self.declare_rows()
         self.dt = getattr(self.p, "dt", None)
         self.samples = self.p.samples if self.dt else 0
@@ -88,10 +90,10 @@ class GraphNode(Parameters, Diagnostics, Handshake, SinglePublisherGuard, Node):
 
     def publisher(self, topic: topics.Topic):
         """A publisher of a row of the topic table, with its type and QoS; each match with a
-        subscriber re-checks the node's peers."""
-        return self.create_publisher(msg.type_of(topic), topic.name, msg.qos(topic),
-                                     event_callbacks=PublisherEventCallbacks(
-                                         matched=self._on_matched))
+        subscriber re-checks the node's peers; the node's own streams counted (Counts)."""
+        return self.counted(self.create_publisher(
+            msg.type_of(topic), topic.name, msg.qos(topic),
+            event_callbacks=PublisherEventCallbacks(matched=self._on_matched)), topic)
 
     def subscription(self, topic: topics.Topic, callback, raw: bool = False):
         """A subscription to a row of the topic table, with its type and QoS; each match with
@@ -212,5 +214,5 @@ class GraphNode(Parameters, Diagnostics, Handshake, SinglePublisherGuard, Node):
 
     def outputs(self) -> list:
         """The publishers whose last messages must reach their subscribers before the node
-        exits (run() waits for their acknowledgements, after the final diagnostics)."""
+        exits (run() waits for their acknowledgements, after the final diagnostics and counts)."""
         return []

@@ -1,56 +1,67 @@
-"""When the recorder's bag is complete, and what made the run deviate from the lock-step:
-the messages a whole run holds (topics.expected_counts), less what a learner that resynced
-never published, against the counts recorded; the nodes' final states and deviation counts
-from their last diagnostics. A mixin of the recorder: the state it reads is the recorder's."""
+"""When the recorder's bag is complete, and what made the run deviate from the lock-step.
+
+Each lock-step node states, at the end of its run, how many messages it published on each of
+its streams and its deviation counts (status.Counts, latched on /frictionga/counts). The bag
+is complete when every counted topic holds what a whole run carries (topics.expected_counts),
+where a node that ran its whole run states its own count instead (a learner that resynced
+published fewer); its deviations are the run's. A mixin of the recorder: the state it reads
+is the recorder's.
+"""
 from __future__ import annotations
 
+import json
 import time
 
 from rclpy.serialization import deserialize_message
 
-from .. import topics
+from .. import cdr, topics
 from . import messages as msg
+from .status import DEVIATIONS
 
 
 class Completeness:
     """The recorder's completeness and deviations (a mixin of RecorderNode)."""
 
+    def counts_of(self, data: bytes) -> bool:
+        """A /frictionga/counts message (JSON) of one of the graph's lock-step nodes: kept
+        (the node's last); whether it was one (else it is not recorded)."""
+        try:
+            stated = json.loads(cdr.string_data(data))
+            node, published = stated["node"], stated["published"]
+            deviations, complete = stated.get("deviations", {}), stated["complete"]
+            if node not in self.lock_step or not isinstance(complete, bool) or not all(
+                    isinstance(d, dict) and all(isinstance(k, str) and type(n) is int and n >= 0
+                                                for k, n in d.items())
+                    for d in (published, deviations)):
+                raise ValueError(f"not the final counts of a node of the graph: {stated!r}")
+        except (ValueError, KeyError, TypeError) as exc:
+            self.reject(topics.COUNTS, f"not recorded: {exc}")
+            return False
+        self.stated[node] = stated
+        self._expected_now = None
+        if self.began and self.completed_at is None and self.complete():
+            self.completed_at = time.monotonic()
+        return True
+
     def diagnostics_of(self, data: bytes) -> None:
-        """A /diagnostics message: each graph node's latest values by key (its ``state``,
-        its counts), the plant's sample (the recorder's lag is measured against it)."""
+        """A /diagnostics message: the plant's sample (the recorder's lag is measured
+        against it)."""
         try:
             for st in deserialize_message(data, msg.DiagnosticArray).status:
-                if st.name not in self.graph:
-                    continue
-                values = {kv.key: kv.value for kv in st.values}
-                if values.get("state") == "finished":
-                    self.finished.add(st.name)
-                self.node_status[st.name] = values
-                self._expected_now = None
-                if self.began and self.completed_at is None and \
-                        self.complete():  # a learner's last count may complete the bag
-                    self.completed_at = time.monotonic()
                 if st.name == self.graph[0]:  # the plant
-                    self.plant_sample = int(values["sample"])
+                    self.plant_sample = int({kv.key: kv.value for kv in st.values}["sample"])
         except Exception:  # noqa: BLE001 - someone else's diagnostics
             pass
 
-    #: what, in a node's diagnostics, makes a run deviate from the lock-step (and so not
-    #: comparable with an undisturbed run): samples commanded with the fallback u, samples a
-    #: learner never answered (it resumed after the loop went on without it), a publisher
-    #: that replaced a lost one. Pauses and rejected messages alone do not change the numbers
-    #: (the lock-step waits; a repeated sample is answered again).
-    DEVIATIONS = ("degraded_samples", "skipped_samples", "replaced_publishers")
-
     def deviations(self) -> dict:
-        """{node: {key: count}} of what made the run deviate, from the nodes' last
-        diagnostics; also the nodes whose final diagnostics never came."""
+        """{node: {key: count}} of what made the run deviate, from the nodes' final counts;
+        also the nodes whose final counts never came."""
         out = {}
-        for name, values in self.node_status.items():
-            dev = {k: int(values[k]) for k in self.DEVIATIONS
-                   if k in values and values[k].lstrip("-").isdigit() and int(values[k])}
+        for name, stated in self.stated.items():
+            dev = {k: n for k, n in stated.get("deviations", {}).items()
+                   if k in DEVIATIONS and n}
             if dev:
-                out[name.split(": ", 1)[-1]] = dev
+                out[name] = dev
         dropped = {self.names[k]: n for k, n in self.dropped.items() if n}
         for name, src in self.sources.items():  # a publisher gone before it was identified
             if src["total"] > len(src["gids"]):
@@ -59,32 +70,22 @@ class Completeness:
             out["not_recorded"] = dropped  # topic -> messages that were not the graph's
         if self.undecodable:
             out.setdefault("recorder", {})["undecodable_messages"] = self.undecodable
-        if self.complete() and set(self.graph) - self.finished:
-            missing = sorted(n.split(": ", 1)[-1] for n in set(self.graph) - self.finished)
-            out["unconfirmed"] = {"final_diagnostics_missing": len(missing)}
+        missing = set(self.lock_step) - set(self.stated)
+        if self.complete() and missing:
+            out["unconfirmed"] = {"final_counts_missing": len(missing)}
         return out
 
     def expected_now(self) -> dict[str, int]:
-        """The messages a complete bag holds: those of a whole run, less what a learner that
-        resynced never published (learner.py: its diagnostics count its ``resyncs``, the
-        samples the loop went on without it, ``skipped_samples``, and the windows it closed,
-        ``windows``). A resync changes the windows even when it skipped no sample (it resumed
-        at the sample it was on, the candidate in flight not judged: a fresh-clone CI run
-        waited for a 30th window that a learner with 0 skipped samples never closed)."""
+        """The messages a complete bag holds: those of a whole run, and for each stream of a
+        node that stated it ran its whole run, the count it states it published."""
         if self._expected_now is not None:
             return self._expected_now
         out = dict(self.expected)
-        for name, values in self.node_status.items():
-            skipped, windows, resyncs = (_count(values.get(k)) for k in (
-                "skipped_samples", "windows", "resyncs"))
-            if not (skipped or resyncs):
-                continue
-            node = name.rsplit("/", 1)[-1]
-            for row in topics.COUNTED:
-                if row.publisher == node and row.name in out:
-                    out[row.name] = (windows if row.count == "windows" else
-                                     max(0, out[row.name] - skipped))
-        self._expected_now = out  # until the next diagnostics
+        for node, stated in self.stated.items():
+            own = {row for row in out if topics.BY_NAME[row].publisher == self.lock_step[node]}
+            if stated["complete"]:
+                out.update({row: n for row, n in stated["published"].items() if row in own})
+        self._expected_now = out  # until the next statement
         return out
 
     def complete(self) -> bool:
@@ -93,8 +94,3 @@ class Completeness:
     def missing(self) -> str:
         return ", ".join(f"{t} {self.counts[t]}/{n}" for t, n in self.expected_now().items()
                          if self.counts[t] < n)
-
-
-def _count(value) -> int:
-    """A diagnostics value that is a whole count, else 0."""
-    return int(value) if isinstance(value, str) and value.isdigit() else 0

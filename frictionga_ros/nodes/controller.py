@@ -29,6 +29,7 @@ from .runtime import run, sleep_until
 
 class ControllerNode(LockStepNode):
     node_name = "controller"
+    states_counts = True
     RESUME_GRACE = 3.0  # s beyond compensation_timeout after the controller itself was paused
 
     def __init__(self):

@@ -30,6 +30,7 @@ from .runtime import run
 
 class LearnerNode(LockStepNode):
     node_name = "learner"
+    states_counts = True
     catches_up = True
 
     def __init__(self):

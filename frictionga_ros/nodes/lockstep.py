@@ -83,7 +83,7 @@ class LockStepNode(GraphNode):
             return self.reject(topics.JOINT_STATES, str(exc))
         nk = self.inbox.next_k
         if nk is not None and k == nk - 1 and self.answer is not None:
-            self.answer_pub.publish(self.answer)  # the plant sent k again: answer it again
+            self.answer_pub.repeat(self.answer)  # the plant sent k again: answer it again
             return
         if nk is not None and k > nk:
             self.on_ahead(k)

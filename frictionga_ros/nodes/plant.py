@@ -48,6 +48,7 @@ class Lateness:
 
 class PlantNode(base.GraphNode):
     node_name = "plant"
+    states_counts = True
 
     def __init__(self):
         super().__init__()

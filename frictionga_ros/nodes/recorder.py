@@ -93,16 +93,15 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         self.log_prefix = ns.replace("/", ".") + "." if ns else ""  # loggers of this namespace
         self.derived = derived.Derived(self.dt)  # tf and task topics pending to be written
         self.plant_sample = None  # the plant's sample in its latest diagnostics
-        # once complete, the recorder waits up to LINGER wall seconds for the final
-        # diagnostics (and /rosout lines) of the graph's nodes
+        # once complete, the recorder waits up to LINGER wall seconds for the final counts
+        # (and /rosout lines) of the graph's nodes
         self.completed_at = None
         self.last_checkpoint = time.monotonic()
         self.broken = False  # a write failed: the bag is left as it is on disk
-        self.graph = [f"frictionga_ros: {self.peer_name(n)}"
-                      for n in ("plant", "controller", "learner")]
-        self.finished: set[str] = set()
-        self.node_status: dict[str, dict] = {}  # each node's latest diagnostics values
-        self._expected_now: dict[str, int] | None = None  # expected_now(), until diagnostics
+        self.lock_step = {self.peer_name(n): n for n in ("plant", "controller", "learner")}
+        self.graph = [f"frictionga_ros: {n}" for n in self.lock_step]  # their diagnostics
+        self.stated: dict[str, dict] = {}  # node -> its final counts (Completeness)
+        self._expected_now: dict[str, int] | None = None  # expected_now(), until a statement
         # what is recorded comes from the graph's own nodes only: messages whose publisher is
         # not identified yet wait in ``pending``; those of other nodes are dropped and counted
         self.pending: dict[str, list[tuple[topics.Topic, bytes, float]]] = {}  # row -> in order
@@ -182,6 +181,8 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
             if verdict:
                 return self.drop(row, verdict)
             if row is topics.PARAMETERS and not self.parameters_of(data):
+                return
+            if row is topics.COUNTS and not self.counts_of(data):
                 return
         if not row.stamped:
             ns = self.now_ns
@@ -287,7 +288,7 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         except OSError as exc:
             self.write_failed(exc)
         if self.status is None and self.completed_at is not None and (
-                self.finished >= set(self.graph) or
+                set(self.stated) >= set(self.lock_step) or
                 time.monotonic() - self.completed_at > self.LINGER):
             self.finish(0, f"bag complete: {self.path} ({sum(self.counts.values())} messages, "
                            f"{self.duplicates} duplicates dropped)")

@@ -231,16 +231,18 @@ def _spin(node, executor, stop: dict) -> int:
 
 
 def _flush_at_exit(node) -> None:
-    """The final diagnostics first (the recorder waits for them), then every output
-    acknowledged: at the end of a run as long as a lagging recorder may take to catch up (its
+    """The final diagnostics and counts first (the recorder waits for the counts), then every
+    output acknowledged: at the end of a run as long as a lagging recorder may take to catch up (its
     own give-up: idle_timeout), after a failure or a signal briefly. The flush has its own
     bound: a node that hangs there writes its stacks and exits 1 after the wait and
     EXIT_GRACE, not after HANG_LIMIT."""
     node.publish_diagnostics()
+    node.state_counts()
     wait = float(getattr(node.p, "command_timeout", 5.0)) + 5.0 if node.status == 0 else 1.0
     bound(wait + EXIT_GRACE, 1, f"the end-of-run flush did not finish within "
                                 f"{wait + EXIT_GRACE:.0f} s")
-    if not flush(node.outputs() + [p for p in [node.diagnostics_publisher] if p], timeout=wait) \
+    if not flush(node.outputs() + [p for p in [node.diagnostics_publisher,
+                                               node.counts_publisher] if p], timeout=wait) \
             and node.outputs() and node.status == 0:
         node.get_logger().warning(f"exiting with messages not acknowledged by every "
                                   f"subscriber after {wait:.0f} s")
@@ -262,7 +264,7 @@ def flush(publishers, timeout: float = 2.0) -> bool:
 
 def _fatal_exit(node, name: str, exc: NodeExit) -> int:
     """A NodeExit out of the node's construction or spin: logged once (console and /rosout)
-    with the final diagnostics at level error; its status."""
+    with the final diagnostics at level error and the final counts; its status."""
     if getattr(exc, "logged", False):
         return exc.status
     if node is None:
@@ -272,6 +274,7 @@ def _fatal_exit(node, name: str, exc: NodeExit) -> int:
     node.get_logger().error(str(exc))
     try:
         node.publish_diagnostics()
+        node.state_counts()
     except Exception:  # noqa: BLE001 - best effort on the way out
         pass
     return exc.status

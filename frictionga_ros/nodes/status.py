@@ -1,7 +1,9 @@
 """What a node says about itself: the rows of the parameter table it takes, declared as
 read-only ROS parameters, validated by the core's rules and published latched on
-/frictionga/parameters (a recording says how the run was made), and its /diagnostics status
-about once a second of wall time and at exit."""
+/frictionga/parameters (a recording says how the run was made); its /diagnostics status
+about once a second of wall time and at exit; and, for the lock-step nodes, at the end of
+their run, how many messages they published on each stream, latched on /frictionga/counts
+(what the recorder's completeness is judged against)."""
 from __future__ import annotations
 
 import json
@@ -58,10 +60,67 @@ class Parameters:
 
     def publish_parameters(self) -> None:
         """The node's name and its whole parameter set, latched."""
+        if self.states_counts:
+            self.counts_publisher = self.publisher(topics.COUNTS)
         if self.publishes_parameters:
             self.parameters_publisher = self.publisher(topics.PARAMETERS)
             self.parameters_publisher.publish(String(data=json.dumps(
                 {"node": self.fqn, "params": self.p.as_dict()})))
+
+
+#: what, in a node's state, makes a run deviate from the lock-step (and so not comparable with
+#: an undisturbed run): samples commanded with the fallback u, samples a learner never
+#: answered (it resumed after the loop went on without it), a publisher that replaced a lost
+#: one. Pauses and rejected messages alone do not change the numbers (the lock-step waits; a
+#: repeated sample is answered again).
+DEVIATIONS = ("degraded_samples", "skipped_samples", "replaced_publishers")
+
+
+class Counted:
+    """A publisher of a lock-step stream that counts what it published (``published``);
+    everything else is the rclpy publisher's."""
+
+    def __init__(self, publisher):
+        self.publisher, self.published = publisher, 0
+
+    def publish(self, message) -> None:
+        self.publisher.publish(message)
+        self.published += 1
+
+    def repeat(self, message) -> None:
+        """Send a message already counted again (an answer the plant asked for twice: the
+        recorder keeps one of each stamp)."""
+        self.publisher.publish(message)
+
+    def __getattr__(self, name):
+        return getattr(self.publisher, name)
+
+
+class Counts:
+    """A lock-step node's final counts (a mixin of GraphNode): every stream of the topic
+    table it publishes is counted (:class:`Counted`), and :meth:`state_counts`, at the end of
+    the run, publishes them latched with the node's deviations."""
+
+    #: state the counts at the end of the run (the lock-step nodes: plant, controller, learner)
+    states_counts = False
+
+    def counted(self, publisher, topic: topics.Topic):
+        """``publisher`` of ``topic``, counted when it is one of this node's streams."""
+        if not (self.states_counts and topic.per_sample and topic.publisher == self.node_name):
+            return publisher
+        self.streams[topic.name] = Counted(publisher)
+        return self.streams[topic.name]
+
+    def state_counts(self) -> None:
+        """{"node", "complete" (the node ran its whole run: status 0, not stopped by a
+        signal), "published": {row: messages}, "deviations": {key: count}}, latched."""
+        if not self.states_counts or self.counts_publisher is None:
+            return
+        values = self.diagnostic_status()[2]
+        self.counts_publisher.publish(String(data=json.dumps({
+            "node": self.fqn, "complete": self.status == 0,
+            "published": {row: pub.published for row, pub in self.streams.items()},
+            "deviations": {k: int(values[k]) for k in DEVIATIONS if k in values}})))
 
 
 class Diagnostics:

@@ -20,7 +20,7 @@ class Vetting:
 
     #: rows of several publishers or of one that is not a lock-step stream, each message
     #: taken only while every publisher of the row is one of the graph's nodes
-    VETTED = (topics.PARAMETERS, topics.DIAGNOSTICS, topics.ROBOT_DESCRIPTION)
+    VETTED = (topics.PARAMETERS, topics.COUNTS, topics.DIAGNOSTICS, topics.ROBOT_DESCRIPTION)
 
     #: wall seconds a message waits in ``pending`` for discovery to identify its publisher
     PENDING_WAIT = 5.0
