@@ -18,7 +18,7 @@ from ..core.compensation import CompensationLaw
 from ..core.controller import computed_torque, control_record, saturate
 from ..core.friction import compensation
 from ..core.ga import SimpleGA
-from ..core.learner import Observation, judge, observe
+from ..core.learner import X1DOT, judge, observe
 from ..core.model import robot_record, surface_joint_state
 from ..core.plant import (
     PLANT,
@@ -65,8 +65,8 @@ def _generation(st, k0, mu_e, sigma_e, xi, arms, ctrl, lp, substeps,
                 fit[b, j] = 0.0
                 continue
             t = k * dt
-            prev = Observation(r.obs_v, r.obs_e, r.obs_edot, r.obs_a_d, r.obs_m_t)
-            u = compensation(mu_e[b, j], sigma_e[b, j], r.f_n_measured, prev.x1dot)
+            prev = (r.obs_v, r.obs_e, r.obs_edot, r.obs_a_d, r.obs_m_t)
+            u = compensation(mu_e[b, j], sigma_e[b, j], r.f_n_measured, prev[X1DOT])
             u_applied[b, k] = u
             tau1, tau2 = computed_torque(r.q1, r.q2, r.qd1, r.qd2, t, u, ctrl)
             tau1, tau2, sat = saturate(tau1, tau2, limit)

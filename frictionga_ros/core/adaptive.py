@@ -22,7 +22,7 @@ inside the box.
 """
 from __future__ import annotations
 
-from .learner import EstimatingLearner
+from .learner import EDOT, X1DOT, E, EstimatingLearner
 
 
 class Adaptive(EstimatingLearner):
@@ -34,7 +34,7 @@ class Adaptive(EstimatingLearner):
         self.gamma = (float(p.adaptive_gamma_mu), float(p.adaptive_gamma_sigma))
 
     def update(self, k, prev, u, now) -> None:
-        v, e, edot = now.obs.x1dot, now.obs.e, now.obs.edot
+        v, e, edot = now.obs[X1DOT], now.obs[E], now.obs[EDOT]
         f_n = now.f_n
         s = edot + self.lam * e
         phi1, phi2 = self.law.regressor(f_n, v, now.t)

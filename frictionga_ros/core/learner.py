@@ -22,7 +22,6 @@ The parameter ``learner`` picks one (:func:`frictionga_ros.core.registry.make_le
 """
 from __future__ import annotations
 
-from collections import namedtuple
 from dataclasses import dataclass
 from math import isfinite
 
@@ -35,28 +34,30 @@ from .ga import Best, SimpleGA
 from .model import constrained_terms, robot_record, task_state
 from .task import desired_motion
 
-#: what the learner needs of a measurement at time t: the surface velocity x1dot (m/s), the
-#: tracking error e = x1 - x1d (m) and its rate edot (m/s), the desired acceleration
-#: x1d_ddot (m/s^2) and the constrained inertia M_t (kg, eq 13)
-Observation = namedtuple("Observation", "x1dot e edot x1d_ddot M_t")
+#: what the learner needs of a measurement at time t, in this order (the positions of
+#: :func:`observe`'s tuple; a tuple, not a named one, because it crosses between Python and
+#: the compiled kernels every sample, where a plain tuple is cheapest): the surface velocity
+#: x1dot (m/s), the tracking error e = x1 - x1d (m) and its rate edot (m/s), the desired
+#: acceleration x1d_ddot (m/s^2) and the constrained inertia M_t (kg, eq 13)
+X1DOT, E, EDOT, X1D_DDOT, M_T = range(5)
 
 
 @jit
 def observe(q1, q2, qd1, qd2, t, amplitude, omega, robot):
-    """The :data:`Observation` of a measurement at time t."""
+    """What the learner needs of a measurement at time t: (x1dot, e, edot, x1d_ddot, M_t)."""
     robot = record(robot)
     x1, _, v, _ = task_state(q1, q2, qd1, qd2, robot)
     x1d, vd, a_d = desired_motion(t, amplitude, omega)
-    return Observation(v, x1 - x1d, v - vd, a_d, constrained_terms(q1, q2, qd1, qd2, robot)[0])
+    return v, x1 - x1d, v - vd, a_d, constrained_terms(q1, q2, qd1, qd2, robot)[0]
 
 
 @jit
 def judge(prev, now, f_n, dt, g_v, g_e, f_nd, delta1, delta2, errors_at_k):
     """F of the candidate applied at the sample k of ``prev``, seen at the sample k+1 of
-    ``now`` (both Observations); ``errors_at_k`` takes eq 17's errors at k (those the torque
-    held over sample k was computed from), else at k+1 (the paper's)."""
+    ``now`` (both as observe returns them); ``errors_at_k`` takes eq 17's errors at k (those
+    the torque held over sample k was computed from), else at k+1 (the paper's)."""
     then = prev if errors_at_k else now
-    return fitness(prev.M_t, prev.x1dot, now.x1dot, then.e, then.edot, then.x1d_ddot, f_n, dt,
+    return fitness(prev[M_T], prev[X1DOT], now[X1DOT], then[E], then[EDOT], then[X1D_DDOT], f_n, dt,
                    g_v, g_e, f_nd, delta1, delta2)[0]
 
 
@@ -98,7 +99,7 @@ class FrictionLearner:
                              f"{values}")
         p = self.p
         now = observe(q1, q2, qd1, qd2, t, p.x1d_amplitude, p.x1d_omega, self.robot)
-        worst_u = p.mu_max * abs(f_n) + p.sigma_max * abs(now.x1dot)
+        worst_u = p.mu_max * abs(f_n) + p.sigma_max * abs(now[X1DOT])
         if not (all(isfinite(x) for x in now) and isfinite(worst_u)):
             raise ValueError(f"measurement at sample {k} gives a non-finite model state "
                              f"(x1dot, e, edot, x1d_ddot, M_t) = {now}: refused")
@@ -148,7 +149,7 @@ class EstimatingLearner(FrictionLearner):
 
     def compensate(self, mu_e: float, sigma_e: float, now: "Seen", t: float) -> float:
         """u(k) of the estimate under the compensation law, at the measurement ``now``."""
-        return self.law(mu_e, sigma_e, now.f_n, now.obs.x1dot, t)
+        return self.law(mu_e, sigma_e, now.f_n, now.obs[X1DOT], t)
 
     def estimate(self) -> tuple[float, float]:
         """The (mu_e, sigma_e) applied now."""
@@ -190,14 +191,14 @@ class EstimatingLearner(FrictionLearner):
 @dataclass(frozen=True)
 class Seen:
     """A measurement as a learner keeps it: time (s), joint state (rad, rad/s), measured f_n
-    (N) and its :data:`Observation`."""
+    (N) and its observation (observe: x1dot, e, edot, x1d_ddot, M_t at X1DOT ... M_T)."""
     t: float
     q1: float
     q2: float
     qd1: float
     qd2: float
     f_n: float
-    obs: Observation
+    obs: tuple
 
 
 class PaperGA(FrictionLearner):
@@ -208,7 +209,7 @@ class PaperGA(FrictionLearner):
         self.ga = SimpleGA.from_params(p, rng if rng is not None else np.random.default_rng(
             [p.seed, 2]))
         self.errors_at_k = p.fitness_indexing == "held"  # eq 17's errors at k, not k+1
-        self._prev = None  # the Observation at the sample of the pending candidate
+        self._prev = None  # the observation at the sample of the pending candidate
         self.final = (0.0, 0.0)  # (mu_e, sigma_e) kept once learning is over
 
     @property
@@ -250,7 +251,7 @@ class PaperGA(FrictionLearner):
             self._prev = now
         else:
             mu_e, sigma_e = self.final
-        return Output(k, self.law(mu_e, sigma_e, f_n, now.x1dot, t), mu_e, sigma_e, learning, best,
+        return Output(k, self.law(mu_e, sigma_e, f_n, now[X1DOT], t), mu_e, sigma_e, learning, best,
                       score)
 
 

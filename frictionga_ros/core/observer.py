@@ -32,7 +32,7 @@ from __future__ import annotations
 
 from math import exp, isfinite, pi
 
-from .learner import Output
+from .learner import X1DOT, Output
 from .regression import RLS
 
 
@@ -67,7 +67,7 @@ class ResidualObserver(RLS):
             if k % self.n == 0 and k // self.n <= self.generations:
                 window = self.close_window(k // self.n)
         mu_e, sigma_e = self.estimate() if self.static else (0.0, 0.0)
-        u_s = self.law.static(mu_e, sigma_e, f_n, obs.x1dot, t) if self.static else 0.0
+        u_s = self.law.static(mu_e, sigma_e, f_n, obs[X1DOT], t) if self.static else 0.0
         u = self.law.apply(u_s + self.d)
         self._last = (now, u, u_s)
         return Output(k, u, mu_e, sigma_e, learning, window, float("nan"))

@@ -31,7 +31,7 @@ import numpy as np
 from ._jit import jit, record, record_array
 from .controller import computed_torque, control_record
 from .ga import Best, SimpleGA
-from .learner import EstimatingLearner
+from .learner import X1DOT, E, EstimatingLearner
 from .model import cartesian_force, constrained_terms, task_state
 from .task import desired_motion
 
@@ -201,7 +201,7 @@ class ExtendedRLS(_Regression):
         valid, phi1, phi2, y = self.sample(prev, u, now)
         if not valid:
             return
-        x = 0.5 * (prev.obs.e + now.obs.e) + 0.5 * (self.law_x1d(prev.t) + self.law_x1d(now.t))
+        x = 0.5 * (prev.obs[E] + now.obs[E]) + 0.5 * (self.law_x1d(prev.t) + self.law_x1d(now.t))
         phi = self.regressors(now.f_n, phi2, x)
         g = self.P @ phi
         gain = g / (self.lam + phi @ g)
@@ -220,8 +220,8 @@ class ExtendedRLS(_Regression):
         harmonics are not, before the arm has moved along x1) cannot push harder than the
         box allows."""
         law, th = self.law, self.full
-        f_n, v = now.f_n, now.obs.x1dot
-        x = now.obs.e + self.law_x1d(t)
+        f_n, v = now.f_n, now.obs[X1DOT]
+        x = now.obs[E] + self.law_x1d(t)
         sn, cs = np.sin(self.k_x * x), np.cos(self.k_x * x)
         mu_x, sigma_x = self.project(th[0] + th[3] * sn + th[4] * cs,
                                      th[1] + th[5] * sn + th[6] * cs)
