@@ -302,6 +302,17 @@ def reversal_figure(path: Path, laws: tuple[str, ...], learner: str = "rls",
     return path
 
 
+def _save(fig, legend_axes, title: str, path: Path) -> Path:
+    """The figure with its legend and title, written to ``path`` and closed."""
+    import matplotlib.pyplot as plt
+    legend_axes.legend(fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def figures(rows: list[dict], out: Path) -> list[Path]:
     """compare_table_iv.png (delta_sigma per learner over Table IV) and compare_case1.png
     (window estimates of each learner in case 1)."""
@@ -323,12 +334,8 @@ def figures(rows: list[dict], out: Path) -> list[Path]:
             ax[j].set_yscale("log")
             ax[j].set_xlabel("true μ (σ = 2 μ)")
             ax[j].set_ylabel(key.replace("delta_", "Δ"))
-        ax[0].legend(fontsize=7)
-        fig.suptitle("Table IV's 50 runs: Δ over windows 41-50 per learner")
-        fig.tight_layout()
-        paths.append(out / "compare_table_iv.png")
-        fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
+        paths.append(_save(fig, ax[0], "Table IV's 50 runs: Δ over windows 41-50 per learner",
+                           out / "compare_table_iv.png"))
     c1 = [r for r in rows if r["group"] == "cases" and r["case"] == "case1" and "windows" in r
           and r["method"] in params.LEARNERS]
     if c1:
@@ -344,12 +351,8 @@ def figures(rows: list[dict], out: Path) -> list[Path]:
         ax[1].set_ylabel("σ estimate [N s/m]")
         for a in ax:
             a.set_xlabel("t [s] (end of window)")
-        ax[0].legend(fontsize=7)
-        fig.suptitle("Case 1, seed 0: each learner's estimate per 0.2 s window")
-        fig.tight_layout()
-        paths.append(out / "compare_case1.png")
-        fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
+        paths.append(_save(fig, ax[0], "Case 1, seed 0: each learner's estimate per 0.2 s window",
+                           out / "compare_case1.png"))
     return paths
 
 
