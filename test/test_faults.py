@@ -159,7 +159,7 @@ def test_the_graph_stops_on_the_normal_force_limit(tmp_path):
     proc = start_run(out, "-p", "mu_max:=100.0", "-p", "sigma_max:=100.0")
     try:
         # (a CI run once hung here for 120 s: a node stopped by SIGTERM did not exit; the way
-        # out now has its own hang guard, about 21 s, that logs the stacks)
+        # out is bounded by the process watchdog, 20 s, which logs the stacks)
         _, stderr = proc.communicate(timeout=200)
     finally:
         if proc.poll() is None:

@@ -165,8 +165,8 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard
         return time.monotonic() - self._last_progress
 
     def heartbeat(self) -> None:
-        """The 1 Hz steady timer: diagnostics, and the watchdog's bound moved on (the
-        executor runs)."""
+        """The 1 Hz steady timer: diagnostics, and the process watchdog's bound moved on
+        (the executor runs)."""
         guard_the_run()
         self.publish_diagnostics()
 

@@ -1,7 +1,7 @@
 """A node's process: what runs before rclpy starts (real-time scheduling, the transport
 profile, signals, dying with the parent), the spin loop until the node finishes or a signal
-arrives, the end-of-run flush, and the way out; all of it bounded by the process's one
-watchdog (nodes/watchdog.py: a process never stays behind).
+arrives, the end-of-run flush, and the way out; all of it bounded by the process watchdog
+(nodes/watchdog.py, not the node's watchdog tick: a process never stays behind).
 
 :func:`run` is the whole life of a node's process; each node's ``main`` is
 ``raise SystemExit(run(NodeClass, argv))``.
@@ -196,7 +196,7 @@ def _catch_signals() -> dict:
 def _spin_up(node):
     """The node in its executor, its steady-clock timers (the watchdog also wakes the
     executor, so that a signal is seen when no message comes: the EventsExecutor's spin_once
-    has no timeout; the 1 Hz heartbeat), the hang guard armed, start-up's objects frozen."""
+    has no timeout; the 1 Hz heartbeat), the process watchdog armed, start-up's objects frozen."""
     executor = make_executor()
     executor.add_node(node)
     steady = Clock(clock_type=ClockType.STEADY_TIME)
