@@ -28,14 +28,14 @@ PAIRS = (("rls", "measured"), ("rls", "desired"), ("adaptive", "desired"),
 
 def _one(task):
     from frictionga_ros.analysis import runner
-    from frictionga_ros.core import params as P
+    from frictionga_ros.core import params
     from frictionga_ros.core.plant import SafetyStop
     plant, method, law, seed = task
     case, over = PLANTS[plant]
     extra = {"friction_model": "none", "compensation": "none"} if method == "frictionless" else (
         {"compensation": "none"} if method == "ideal" else
         {"learner": method, "compensation_law": law})
-    p = P.load_case(case, {**over, **extra, "seed": seed, "duration": 20.0})
+    p = params.load_case(case, {**over, **extra, "seed": seed, "duration": 20.0})
     try:
         t = runner.run(p, oracle=method == "ideal").summary()["tracking"]
     except SafetyStop as exc:

@@ -5,12 +5,12 @@ import statistics
 import time
 
 from frictionga_ros.analysis import runner
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 
 
 def bench_core(repeat: int) -> dict:
     """Wall time of one full case-1 run (5,000 samples) in process, after a warm-up run."""
-    p = P.load_case("case1")
+    p = params.load_case("case1")
     runner.run(p)  # compile / load the kernels
     times = []
     for _ in range(repeat):

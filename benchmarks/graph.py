@@ -11,7 +11,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 
 from frictionga_ros.procs import Procs, start_graph
 
@@ -52,7 +52,7 @@ def _skeleton(samples: int, env: dict, logdir: Path, sink: bool) -> float:
 def _graph(samples: int, env: dict, logdir: Path, record: bool) -> tuple[float, ...]:
     """(samples/s, plant start-up to sample 0 in s, the slowest peer's start-up to ready in s,
     wall s from the processes' start to the last one's exit: the bag closed)"""
-    cfg = P.config_dir() / "case1.yaml"
+    cfg = params.config_dir() / "case1.yaml"
     dur = f"duration:={samples * 0.002:.3f}"
     with Procs(logdir / ("graph_rec" if record else "graph"), env) as procs:
         t0 = time.monotonic()
@@ -71,7 +71,7 @@ def _graph(samples: int, env: dict, logdir: Path, record: bool) -> tuple[float, 
 def _profile_env(env: dict) -> dict:
     """``env`` with run_case.sh's Fast DDS profile file (config/fastdds_loopback.xml: its
     writers' heartbeat); the discovery range stays the benchmarks' LOCALHOST (Procs)."""
-    return dict(env, FASTRTPS_DEFAULT_PROFILES_FILE=str(P.config_dir() / "fastdds_loopback.xml"))
+    return dict(env, FASTRTPS_DEFAULT_PROFILES_FILE=str(params.config_dir() / "fastdds_loopback.xml"))
 
 
 def _run_case(samples: int, env: dict, out: Path) -> float:
@@ -91,7 +91,7 @@ def _run_case(samples: int, env: dict, out: Path) -> float:
 
 
 def main(args) -> int:
-    samples = args.samples or P.load_case("case1").samples
+    samples = args.samples or params.load_case("case1").samples
     rows = []
     with tempfile.TemporaryDirectory(prefix="frictionga-bench-") as tmp:
         for executor in ("events", "single"):
@@ -143,7 +143,7 @@ def soak(args) -> int:
     """A long run (default 10 simulated minutes) with the recorder: each node's resident
     memory and the graph's samples per second, minute by minute."""
     minutes = args.minutes
-    cfg = P.config_dir() / "case1.yaml"
+    cfg = params.config_dir() / "case1.yaml"
     common = (f"duration:={minutes * 60.0:.1f}", "progress_period:=60.0")
     nodes = ("plant", "learner", "controller", "recorder")
     with tempfile.TemporaryDirectory(prefix="frictionga-soak-") as tmp, \
@@ -235,7 +235,7 @@ def realtime(args) -> int:
     the plant published more than one sample period after their wall-clock due time (its
     deadline misses) and the latest, from its last log line."""
     import subprocess
-    cfg = P.config_dir() / "case1.yaml"
+    cfg = params.config_dir() / "case1.yaml"
     minutes = args.minutes
     busy = None if args.idle else subprocess.Popen(
         [sys.executable, "-c", "while True: pass"], stdin=subprocess.DEVNULL)

@@ -20,7 +20,7 @@ def main(argv: list[str]) -> int:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from frictionga_ros import topics as T
+    from frictionga_ros import topics
     from frictionga_ros.nodes import messages as msg
     depth = int(argv[3]) if len(argv) > 3 else msg.DEPTH
     rclpy.init()
@@ -35,7 +35,7 @@ def main(argv: list[str]) -> int:
 
     qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                      reliability=ReliabilityPolicy.RELIABLE)
-    node.create_subscription(msg.type_of(T.row(topic)), topic, on_message, qos)
+    node.create_subscription(msg.type_of(topics.row(topic)), topic, on_message, qos)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     deadline = time.monotonic() + timeout

@@ -14,7 +14,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from frictionga_ros import topics
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 from frictionga_ros.foxglove_client import Client
 from frictionga_ros.launcher import start_viewer
 from frictionga_ros.procs import Domain, Procs, loopback_env, start_graph
@@ -25,7 +25,7 @@ KINDS = ("no view", "view, no client", "view + reading client")
 
 def _run(kind: str, samples: int, logdir: Path) -> tuple[float, int]:
     """(samples/s, messages the client received) of one recorded run of ``kind``."""
-    cfg = P.config_dir() / "case1.yaml"
+    cfg = params.config_dir() / "case1.yaml"
     args = [f"duration:={samples * 0.002:.3f}"]
     got: list = []
     domain = Domain()  # the launcher's environment: a private domain, the loopback profile
@@ -53,7 +53,7 @@ def _run(kind: str, samples: int, logdir: Path) -> tuple[float, int]:
 
 
 def main(args) -> int:
-    samples = args.samples or P.load_case("case1").samples
+    samples = args.samples or params.load_case("case1").samples
     rates: dict[str, list[float]] = {k: [] for k in KINDS}
     received = []
     with tempfile.TemporaryDirectory(prefix="frictionga-bench-live-") as tmp:

@@ -8,7 +8,7 @@ import time
 import numpy as np
 
 from frictionga_ros.analysis import runner
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 from frictionga_ros.core.controller import Controller
 from frictionga_ros.core.registry import make_plant
 
@@ -16,7 +16,7 @@ VARIANTS = ((0.002, 0.002), (0.002, 0.2), (0.005, 0.5), (0.02, 1.0))
 
 
 def contact(over: dict) -> str:
-    p = P.load_case("case1", {"compensation": "none", "duration": 10.0, "engine": "mujoco",
+    p = params.load_case("case1", {"compensation": "none", "duration": 10.0, "engine": "mujoco",
                               "max_normal_force": 1e5, **over})
     plant, ctl = make_plant(p), Controller(p)
     fn, v, ft = (np.zeros(p.samples) for _ in range(3))
@@ -36,7 +36,7 @@ def contact(over: dict) -> str:
 
 def under_learning(tf: float) -> str:
     """Case 1 with the paper's GA (seed 0) on MuJoCo with friction time constant tf."""
-    r = runner.run(P.load_case("case1", {"engine": "mujoco", "mujoco_timeconst_friction": tf}))
+    r = runner.run(params.load_case("case1", {"engine": "mujoco", "mujoco_timeconst_friction": tf}))
     tr, s = r.trace, r.summary()
     v, fn, ft = tr["v"], tr["f_n"], tr["f_t"]
     sl = (np.abs(v) >= 0.01) & (fn != 0.0)
@@ -66,7 +66,7 @@ def main(args) -> int:
     for tf in (0.02, 0.05, 0.1, 0.3, 1.0):
         print(f"case 1, the paper's GA, mujoco_timeconst_friction {tf}: " + under_learning(tf))
     for engine, over in (("native", {}), ("mujoco", {}), ("mujoco", {"mujoco_substeps": 4})):
-        p = P.load_case("case1", {"engine": engine, **over})
+        p = params.load_case("case1", {"engine": engine, **over})
         runner.run(p)
         best = min(_timed(p) for _ in range(args.repeat))
         print(f"case 1 in process, engine {engine} {over or ''}: best of {args.repeat} "
@@ -82,8 +82,8 @@ def floor(n: int = 20000) -> None:
     each timed through the mujoco bindings at the initial contact state (best of 5)."""
     import mujoco as mj
     from frictionga_ros.core import plant as native
-    pn = make_plant(P.load_case("case1", {}))
-    pm = make_plant(P.load_case("case1", {"engine": "mujoco"}))
+    pn = make_plant(params.load_case("case1", {}))
+    pm = make_plant(params.load_case("case1", {"engine": "mujoco"}))
     m, d = pm.model, pm.data
     state = np.empty(mj.mj_stateSize(m, pm._spec))
     mj.mj_getState(m, d, state, pm._spec)
@@ -121,11 +121,11 @@ def checks() -> None:
     """The figures of docs/mujoco.md's table "What was measured" (the tests bound them)."""
     from frictionga_ros.core.registry import make_learner
     for engine in ("native", "mujoco"):
-        r = runner.run(P.load_case("case1", {"engine": engine, "friction_model": "none",
+        r = runner.run(params.load_case("case1", {"engine": engine, "friction_model": "none",
                                              "compensation": "none", "duration": 10.0}))
         e = np.abs(r.trace["x1"] - r.trace["x1d"])
         f = np.abs(np.abs(r.trace["f_n"][1:]) - 10.0)
-        s = runner.run(P.load_case("case1", {"engine": engine, "compensation": "none",
+        s = runner.run(params.load_case("case1", {"engine": engine, "compensation": "none",
                                              "duration": 10.0})).summary()
         print(f"{engine}: no friction, no compensation, 10 s: max |x1 - x1d| "
               f"{e.max() * 1e3:.3f} mm (rms {np.sqrt(np.mean(e ** 2)) * 1e3:.3f}), |f_n| error "
@@ -133,7 +133,7 @@ def checks() -> None:
               f"max / rms {s['position_error_max'] * 1e3:.2f} / "
               f"{s['position_error_rms'] * 1e3:.2f} mm")
     for name in ("ga", "rls"):
-        p = P.load_case("case1", {"engine": "mujoco", "learner": name})
+        p = params.load_case("case1", {"engine": "mujoco", "learner": name})
         plant, ctl, learner = make_plant(p), Controller(p), make_learner(p)
         gap, off = [], 0
         for _ in range(p.samples):

@@ -39,12 +39,12 @@ def _env(extra: dict) -> dict:
 
 
 def play(bag: Path, rate: float, extra: dict, logdir: Path) -> dict:
-    from frictionga_ros import topics as T
+    from frictionga_ros import topics
     from frictionga_ros.procs import Procs, executable
-    played = f"{T.JOINT_STATES.name},{T.CLOCK.name}"
+    played = f"{topics.JOINT_STATES.name},{topics.CLOCK.name}"
     with Procs(logdir, _env(extra)) as procs:
         procs.start("listener", [sys.executable, str(ROOT / "benchmarks" / "listener.py"),
-                                 T.JOINT_STATES.default, "5001", "300"])
+                                 topics.JOINT_STATES.default, "5001", "300"])
         t0 = time.monotonic()
         procs.start("player", [executable("player"), "--ros-args", "-p", f"bag:={bag}", "-p",
                                f"rate:={rate}", "-p", f"topics:={played}", "-p",
@@ -56,11 +56,11 @@ def play(bag: Path, rate: float, extra: dict, logdir: Path) -> dict:
 
 
 def by_hand(extra: dict, logdir: Path) -> tuple[float, str]:
-    from frictionga_ros.core import params as P
+    from frictionga_ros.core import params
     from frictionga_ros.procs import Procs, start_graph
     with Procs(logdir, _env(extra)) as procs:
         t0 = time.monotonic()
-        start_graph(procs, P.config_dir() / "case1.yaml", bag=logdir / "bag")
+        start_graph(procs, params.config_dir() / "case1.yaml", bag=logdir / "bag")
         status = procs.wait(300)
         wall = time.monotonic() - t0
         log = procs.log("plant")

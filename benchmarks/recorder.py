@@ -15,14 +15,14 @@ def _us(f, n: int) -> float:
 
 
 def main(args) -> int:
-    from rclpy.serialization import deserialize_message, serialize_message
+    from rclpy.serialization import deserialize_message
     from rosbags.typesys import Stores, get_typestore
-    from frictionga_ros.core import description, params as P
+    from frictionga_ros.core import description, params
     from frictionga_ros import cdr
     from frictionga_ros.nodes import messages as msg
-    p = P.load_case("case1")
-    js = serialize_message(msg.joint_state(5, p.dt, (0.1, -1.0), (0.3, 0.4), (1.0, 2.0)))
-    wrench = serialize_message(msg.wrench(5, p.dt, 0.1, -10.0))
+    p = params.load_case("case1")
+    js = msg.encode_joint_state(5, p.dt, (0.1, -1.0), (0.3, 0.4), (1.0, 2.0))  # the plant's
+    wrench = msg.encode_wrench(5, p.dt, 0.1, -10.0)
     store = get_typestore(Stores.ROS2_JAZZY)
     ty = store.types
     tf = description.link_transforms(0.1, -1.0, p)
@@ -41,9 +41,9 @@ def main(args) -> int:
 
     n = max(1000, args.repeat * 2000)
     rows = [
-        ("joint positions of a JointState", _us(lambda: cdr.joint_positions(js), n),
+        ("decode a JointState", _us(lambda: cdr.JOINT_STATE.decode(js), n),
          _us(lambda: deserialize_message(js, msg.JointState), n), "rclpy deserialize"),
-        ("force of a WrenchStamped", _us(lambda: cdr.wrench_force(wrench), n),
+        ("decode a WrenchStamped", _us(lambda: cdr.WRENCH.decode(wrench), n),
          _us(lambda: deserialize_message(wrench, msg.WrenchStamped), n), "rclpy deserialize"),
         ("TFMessage of the two links", _us(lambda: cdr.tf_message(10_000_000, tf), n),
          _us(rosbags_tf, n), "rosbags serialize"),

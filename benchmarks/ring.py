@@ -17,6 +17,8 @@ from rclpy.node import Node
 from frictionga_ros.nodes import runtime
 from frictionga_ros.nodes import messages as msg
 
+from . import objects
+
 DT = 0.002
 
 
@@ -39,9 +41,9 @@ class Ring(Node):
                              if self.pub.msg_type is msg.JointState else
                              msg.encode_wrench(k, DT, 0.0, 0.0))
         elif self.pub.msg_type is msg.JointState:
-            self.pub.publish(msg.joint_state(k, DT, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)))
+            self.pub.publish(objects.joint_state(k, DT, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)))
         else:
-            self.pub.publish(msg.wrench(k, DT, 0.0, 0.0))
+            self.pub.publish(objects.wrench(k, DT, 0.0, 0.0))
 
     def on_msg(self, m) -> None:
         if self.raw:

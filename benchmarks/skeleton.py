@@ -26,21 +26,23 @@ import time
 import rclpy
 from rclpy.node import Node
 
-from frictionga_ros import topics as T
+from frictionga_ros import topics
 from frictionga_ros.nodes import runtime
 from frictionga_ros.nodes import messages as msg
+
+from . import objects
 
 DT = 0.002
 NS = "/skeleton/"
 #: the rows of the graph's topic table it sends, with their publishers (topics.py)
-SENT = (T.JOINT_STATES, T.CONTACT_WRENCH, T.CLOCK, T.TRUE_JOINT_STATES, T.TRUE_WRENCH,
-        T.COMPENSATION, T.CANDIDATE, T.JOINT_COMMAND)
+SENT = (topics.JOINT_STATES, topics.CONTACT_WRENCH, topics.CLOCK, topics.TRUE_JOINT_STATES, topics.TRUE_WRENCH,
+        topics.COMPENSATION, topics.CANDIDATE, topics.JOINT_COMMAND)
 TOPICS = {row.name: (msg.type_of(row), row.publisher) for row in SENT}
-TAKES = {"plant": (T.JOINT_COMMAND.name,),
-         "learner": (T.JOINT_STATES.name, T.CONTACT_WRENCH.name),
-         "controller": (T.JOINT_STATES.name, T.CONTACT_WRENCH.name, T.COMPENSATION.name),
+TAKES = {"plant": (topics.JOINT_COMMAND.name,),
+         "learner": (topics.JOINT_STATES.name, topics.CONTACT_WRENCH.name),
+         "controller": (topics.JOINT_STATES.name, topics.CONTACT_WRENCH.name, topics.COMPENSATION.name),
          "sink": tuple(TOPICS)}
-JS, WRENCH, CLOCK = T.JOINT_STATES.name, T.CONTACT_WRENCH.name, T.CLOCK.name
+JS, WRENCH, CLOCK = topics.JOINT_STATES.name, topics.CONTACT_WRENCH.name, topics.CLOCK.name
 
 
 class Skeleton(Node):
@@ -73,14 +75,14 @@ class Skeleton(Node):
 
     def publish_sample(self, k: int) -> None:
         z = (0.0, 0.0)
-        self.send(JS, k, lambda: msg.joint_state(k, DT, z, z, z),
+        self.send(JS, k, lambda: objects.joint_state(k, DT, z, z, z),
                   lambda: msg.encode_joint_state(k, DT, z, z, z))
-        self.send(WRENCH, k, lambda: msg.wrench(k, DT, 0.0, -10.0),
+        self.send(WRENCH, k, lambda: objects.wrench(k, DT, 0.0, -10.0),
                   lambda: msg.encode_wrench(k, DT, 0.0, -10.0))
-        self.send(CLOCK, k, lambda: msg.clock(k, DT), lambda: msg.encode_clock(k, DT))
-        self.send(T.TRUE_JOINT_STATES.name, k, lambda: msg.joint_state(k, DT, z, z, z),
+        self.send(CLOCK, k, lambda: objects.clock(k, DT), lambda: msg.encode_clock(k, DT))
+        self.send(topics.TRUE_JOINT_STATES.name, k, lambda: objects.joint_state(k, DT, z, z, z),
                   lambda: msg.encode_joint_state(k, DT, z, z, z))
-        self.send(T.TRUE_WRENCH.name, k, lambda: msg.wrench(k, DT, 0.0, -10.0),
+        self.send(topics.TRUE_WRENCH.name, k, lambda: objects.wrench(k, DT, 0.0, -10.0),
                   lambda: msg.encode_wrench(k, DT, 0.0, -10.0))
 
     def on_msg(self, topic: str, k: int) -> None:
@@ -106,12 +108,12 @@ class Skeleton(Node):
         if any(self.have.get(t) != k for t in TAKES[role]):
             return
         if role == "learner":
-            self.send(T.COMPENSATION.name, k, lambda: msg.wrench(k, DT, 0.0, 0.0),
+            self.send(topics.COMPENSATION.name, k, lambda: objects.wrench(k, DT, 0.0, 0.0),
                       lambda: msg.encode_wrench(k, DT, 0.0, 0.0))
-            self.send(T.CANDIDATE.name, k, lambda: msg.candidate(k, DT, 0.0, 0.0, -1.0),
+            self.send(topics.CANDIDATE.name, k, lambda: objects.candidate(k, DT, 0.0, 0.0, -1.0),
                       lambda: msg.encode_candidate(k, DT, 0.0, 0.0, -1.0))
         else:
-            self.send(T.JOINT_COMMAND.name, k, lambda: msg.joint_command(k, DT, 0.0, 0.0),
+            self.send(topics.JOINT_COMMAND.name, k, lambda: objects.joint_command(k, DT, 0.0, 0.0),
                       lambda: msg.encode_joint_command(k, DT, 0.0, 0.0))
 
 
@@ -125,8 +127,8 @@ def main() -> int:
     if role == "plant":
         want = {JS: 2 + sink, WRENCH: 2 + sink}
         while any(node.pubs[t].get_subscription_count() < n for t, n in want.items()) or \
-                node.count_publishers(NS + T.JOINT_COMMAND.name) < 1 or \
-                node.count_publishers(NS + T.COMPENSATION.name) < 1:
+                node.count_publishers(NS + topics.JOINT_COMMAND.name) < 1 or \
+                node.count_publishers(NS + topics.COMPENSATION.name) < 1:
             time.sleep(0.05)
         time.sleep(0.5)  # let the others match their own peers
         node.t0 = time.perf_counter()

@@ -1,6 +1,7 @@
 """What the nodes and the analysis share about a rosbag2 bag folder, without ROS: its
-metadata.yaml, the error that names what is wrong with a bag, and the versions a recording
-states it was made with (custom data ``frictionga.versions``; summary.json's ``versions``).
+metadata.yaml, the writer that makes one (:class:`BagWriter`: the recorder's and reindex's),
+the error that names what is wrong with a bag, and the versions a recording states it was
+made with (custom data ``frictionga.versions``; summary.json's ``versions``).
 
 The CDR coders both need are :mod:`frictionga_ros.cdr`.
 """
@@ -10,6 +11,8 @@ from importlib import metadata as _dist
 from pathlib import Path
 
 import yaml
+from mcap.writer import CompressionType, Writer
+from rosbags.rosbag2.metadata import dump_qos_v9
 
 from .core.params import ParameterError
 
@@ -50,3 +53,107 @@ def versions() -> dict[str, str]:
                 continue
         out[name] = found
     return out
+
+
+class BagWriter:
+    """A rosbag2 bag folder as rosbag2's MCAP storage writes it (metadata.yaml version 9 and
+    one ``<name>.mcap``, CDR messages, ``ros2msg`` schemas, each channel's offered QoS), with
+    the mcap library's public :class:`mcap.writer.Writer`.
+
+    :meth:`checkpoint` is that writer's ``flush()``: the pending chunk written out and the file
+    flushed, so that a writer killed between checkpoints (SIGKILL, a lost machine) leaves a file
+    that ``frictionga reindex`` reads up to the last one. Chunks are uncompressed (the
+    recorder's time goes to the run, not to zstd) and close by themselves at
+    :attr:`CHUNK_SIZE`. The methods follow rosbags' ``Writer`` (``set_custom_data``, ``open``,
+    ``add_connection``, ``write``, ``close``); ``add_connection`` returns the channel id.
+    """
+
+    #: bytes of messages a chunk collects before it is written out (rosbags' and mcap's 1 MiB)
+    CHUNK_SIZE = 1 << 20
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        self.file = self.path / f"{self.path.name}.mcap"
+        self.custom: dict[str, str] = {}
+        self.topics: list[dict] = []  # topic_metadata, as metadata.yaml lists them
+        self.counts: dict[int, int] = {}  # channel id -> messages
+        self.schemas: dict[str, int] = {}  # type -> schema id
+        self.start = self.end = None
+        self.mcap = None
+
+    def set_custom_data(self, key: str, value: str) -> None:
+        if not isinstance(value, str):
+            raise TypeError(f"custom_data {key!r} must be a string, not {value!r}")
+        self.custom[key] = value
+
+    def open(self) -> None:
+        """Create the folder (which must not exist) and start the MCAP file."""
+        self.path.mkdir(mode=0o755, parents=True)
+        self.stream = open(self.file, "xb")
+        self.mcap = Writer(self.stream, chunk_size=self.CHUNK_SIZE,
+                           compression=CompressionType.NONE)
+        self.mcap.start(profile="ros2", library=f"frictionga_ros {versions()['frictionga_ros']}")
+
+    def add_connection(self, topic: str, msgtype: str, *, typestore=None, msgdef=None,
+                       rihs01: str = "", serialization_format: str = "cdr",
+                       offered_qos_profiles=()) -> int:
+        """A channel for ``topic``: its type's definition and RIHS01 hash from ``typestore``
+        (rosbags' Jazzy store) unless ``msgdef`` is given; ``offered_qos_profiles`` rosbags
+        :class:`~rosbags.interfaces.Qos` objects."""
+        if msgdef is None:
+            msgdef, _ = typestore.generate_msgdef(msgtype, ros_version=2)
+            rihs01 = typestore.hash_rihs01(msgtype)
+        if msgtype not in self.schemas:
+            idl = msgdef.startswith("=" * 80 + "\nIDL: ")
+            self.schemas[msgtype] = self.mcap.register_schema(
+                msgtype, "ros2idl" if idl else "ros2msg", msgdef.encode())
+        qos = dump_qos_v9(list(offered_qos_profiles))
+        cid = self.mcap.register_channel(topic, serialization_format, self.schemas[msgtype], {
+            "offered_qos_profiles": yaml.safe_dump(qos, sort_keys=False).strip(),
+            "topic_type_hash": rihs01})
+        self.topics.append({"name": topic, "type": msgtype,
+                            "serialization_format": serialization_format,
+                            "offered_qos_profiles": qos, "type_description_hash": rihs01})
+        self.counts[cid] = 0
+        return cid
+
+    def write(self, channel: int, timestamp: int, data: bytes) -> None:
+        """One message, logged and published at ``timestamp`` (ns)."""
+        self.mcap.add_message(channel, log_time=timestamp, data=data, publish_time=timestamp)
+        self.counts[channel] += 1
+        self.start = timestamp if self.start is None else min(self.start, timestamp)
+        self.end = timestamp if self.end is None else max(self.end, timestamp)
+
+    def checkpoint(self) -> None:
+        """Everything written so far onto the file (mcap's ``Writer.flush``)."""
+        self.mcap.flush()
+
+    def information(self) -> dict:
+        """metadata.yaml's rosbag2_bagfile_information for what was written."""
+        start, duration = self.start or 0, (self.end or 0) - (self.start or 0)
+        count = sum(self.counts.values())
+
+        def span():  # new dicts each time: no YAML anchors, which rosbag2's reader need not take
+            return {"starting_time": {"nanoseconds_since_epoch": start},
+                    "duration": {"nanoseconds": duration}}
+        return {"version": 9, "storage_identifier": "mcap",
+                "relative_file_paths": [self.file.name], **span(), "message_count": count,
+                "topics_with_message_count": [
+                    {"topic_metadata": t, "message_count": n}
+                    for t, n in zip(self.topics, self.counts.values())],
+                "compression_format": "", "compression_mode": "",
+                "files": [{"path": self.file.name, **span(), "message_count": count}],
+                "custom_data": dict(self.custom) or None, "ros_distro": "jazzy"}
+
+    def close(self) -> None:
+        """Finish the MCAP (its summary, and the metadata as a ``rosbag2`` record, as rosbag2
+        writes it), then metadata.yaml (written beside, then renamed into place)."""
+        info = self.information()
+        self.mcap.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(
+            info, sort_keys=False)})
+        self.mcap.finish()
+        self.stream.close()
+        self.mcap = None
+        tmp = self.path / "metadata.yaml.tmp"
+        tmp.write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
+        tmp.replace(self.path / "metadata.yaml")

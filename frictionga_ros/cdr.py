@@ -3,9 +3,13 @@ graph's per-sample messages, with struct instead of a message library. The nodes
 take their lock-step streams as these bytes (rclpy publishes bytes as they are and hands a raw
 subscription the bytes), so no Python message object is built or converted per sample: that
 conversion was most of a node's time (benchmarks.skeleton: the graph's messages as objects
-about 1,100 samples/s, as bytes about 3,200). The recorder reads the joint positions of a
-JointState and the force of a WrenchStamped, writes a TFMessage and a Vector3Stamped, and
-(for `frictionga reindex`) reads a std_msgs/String.
+about 1,100 samples/s, as bytes about 3,200).
+
+One coder per message type: JointState, WrenchStamped and Vector3Stamped each a class that
+encodes a fixed layout in one pack and decodes it in one unpack, reading any other layout
+field by field with every bound checked (the graph's instances: :data:`JOINT_STATE`,
+:data:`WRENCH`, :data:`VECTOR3`); TFMessage (the recorder's and the plant's /tf), Clock and
+std_msgs/String (parameter sets, counts; for `frictionga reindex`) each a function.
 Measured here: a rosbags serialization of a two-transform TFMessage 41 us, an rclpy
 deserialization of a JointState 34 us; these take a few microseconds. Tests compare every
 function with rclpy's and rosbags' own, byte for byte (test/test_cdr.py).
@@ -16,6 +20,8 @@ to their size.
 from __future__ import annotations
 
 import struct
+
+from .core import description
 
 HEADER = b"\x00\x01\x00\x00"  # CDR_LE encapsulation, options 0
 _U32, _F64 = struct.Struct("<I"), struct.Struct("<d")
@@ -35,36 +41,6 @@ def _string_end(data: bytes, off: int) -> int:
 def _check_header(data: bytes) -> None:
     if len(data) < 12 or data[:2] != b"\x00\x01":
         raise CdrError("not little-endian CDR")
-
-
-def joint_positions(data: bytes) -> tuple[float, ...]:
-    """The ``position`` array of a sensor_msgs/JointState."""
-    _check_header(data)
-    try:
-        off = _string_end(data, 8)  # header: stamp (8 bytes), frame_id
-        off += (-off) % 4
-        (names,) = _U32.unpack_from(data, 4 + off)
-        off += 4
-        for _ in range(names):
-            off = _string_end(data, off)
-        off += (-off) % 4
-        (n,) = _U32.unpack_from(data, 4 + off)
-        off += 4
-        off += (-off) % 8
-        return struct.unpack_from(f"<{n}d", data, 4 + off)
-    except struct.error as exc:
-        raise CdrError(f"truncated JointState ({exc})") from None
-
-
-def wrench_force(data: bytes) -> tuple[float, float, float]:
-    """``wrench.force`` (x, y, z) of a geometry_msgs/WrenchStamped."""
-    _check_header(data)
-    try:
-        off = _string_end(data, 8)
-        off += (-off) % 8
-        return struct.unpack_from("<3d", data, 4 + off)
-    except struct.error as exc:
-        raise CdrError(f"truncated WrenchStamped ({exc})") from None
 
 
 class _Writer:
@@ -105,11 +81,6 @@ def tf_message(ns: int, transforms) -> bytes:
         w.string(child)
         w.f64s(tuple(xyz) + tuple(q))
     return w.bytes()
-
-
-def vector3_stamped(ns: int, vec, frame_id: str = "") -> bytes:
-    """A geometry_msgs/Vector3Stamped stamped ``ns``."""
-    return Vector3StampedCoder(frame_id).encode(ns, tuple(float(v) for v in vec))
 
 
 def stamp_ns(data: bytes) -> int:
@@ -176,8 +147,9 @@ class JointStateCoder:
         return self
 
     def decode(self, data) -> tuple:
-        """As :func:`read_joint_state`; one unpack when the message has this coder's frame_id,
-        names and an expected layout, the general reader otherwise."""
+        """(sec, nanosec, frame_id, names, position, velocity, effort): one unpack when the message has this coder's frame_id,
+        names and an expected layout, else read field by field with every bound checked
+        (CdrError names what is wrong)."""
         fast = self._fast.get(len(data))
         if fast is not None and bytes(data[:4]) == HEADER and \
                 data[12:12 + len(self.prefix)] == self.prefix:
@@ -188,7 +160,7 @@ class JointStateCoder:
                 p, i = v[i:i + n1], i + n1 + 1
                 q, i = v[i:i + n2], i + n2 + 1
                 return v[0], v[1], self.frame_id, self.names, p, q, v[i:i + n3]
-        return read_joint_state(data)
+        return _read_joint_state(data)
 
     def encode(self, ns: int, position, velocity, effort) -> bytes:
         lens = (len(position), len(velocity), len(effort))
@@ -213,12 +185,13 @@ class WrenchStampedCoder:
                                       *force, *torque)
 
     def decode(self, data) -> tuple:
-        """As :func:`read_wrench_stamped`; one unpack when the frame_id is this coder's."""
+        """(sec, nanosec, frame_id, force (x, y, z), torque (x, y, z)): one unpack when the
+        frame_id is this coder's, else read field by field (CdrError)."""
         if len(data) == 4 + self._st.size and bytes(data[:4]) == HEADER and \
                 data[12:12 + len(self.prefix)] == self.prefix:
             v = self._st.unpack_from(data, 4)
             return v[0], v[1], self.frame_id, v[3:6], v[6:9]
-        return read_wrench_stamped(data)
+        return _read_wrench_stamped(data)
 
 
 class Vector3StampedCoder(WrenchStampedCoder):
@@ -295,7 +268,7 @@ class _Reader:
         return self.f64s(n)
 
 
-def read_joint_state(data) -> tuple:
+def _read_joint_state(data) -> tuple:
     """(sec, nanosec, frame_id, names, position, velocity, effort) of a sensor_msgs/JointState."""
     r = _Reader(data, "JointState")
     sec, nsec = r.stamp()
@@ -307,7 +280,7 @@ def read_joint_state(data) -> tuple:
     return sec, nsec, frame, names, r.f64_sequence(), r.f64_sequence(), r.f64_sequence()
 
 
-def read_wrench_stamped(data) -> tuple:
+def _read_wrench_stamped(data) -> tuple:
     """(sec, nanosec, frame_id, force (x, y, z), torque (x, y, z)) of a WrenchStamped."""
     r = _Reader(data, "WrenchStamped")
     sec, nsec = r.stamp()
@@ -321,9 +294,9 @@ def check(type_name: str, data) -> None:
     The recorder writes only messages this accepts."""
     r = _Reader(data, type_name.rsplit("/", 1)[-1])
     if type_name == "sensor_msgs/msg/JointState":
-        read_joint_state(data)
+        _read_joint_state(data)
     elif type_name == "geometry_msgs/msg/WrenchStamped":
-        read_wrench_stamped(data)
+        _read_wrench_stamped(data)
     elif type_name == "geometry_msgs/msg/Vector3Stamped":
         r.stamp(), r.string(), r.f64s(3)
     elif type_name == "rosgraph_msgs/msg/Clock":
@@ -338,3 +311,13 @@ def check(type_name: str, data) -> None:
         r.f64_sequence(limit=1 << 16)
     else:
         raise CdrError(f"no decoder for {type_name}")
+
+
+# -- the graph's coders: one per lock-step message type, its joints and surface frame --------
+
+#: /joint_states, /ground_truth/joint_states (2, 2, 2 values) and /joint_command (0, 0, 2)
+JOINT_STATE = JointStateCoder(description.JOINTS).expect((2, 2, 2), (0, 0, 2))
+#: /contact_wrench, /ground_truth/contact_wrench, /compensation, /u in the surface frame
+WRENCH = WrenchStampedCoder(description.SURFACE)
+#: /learner/candidate and the recorder's task-space topics (no frame)
+VECTOR3 = Vector3StampedCoder("")

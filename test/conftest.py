@@ -9,7 +9,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 from frictionga_ros.procs import Domain
 
 
@@ -67,11 +67,11 @@ def run_case_env() -> dict:
 
 @pytest.fixture
 def case1():
-    return P.load_case("case1")
+    return params.load_case("case1")
 
 
 def case(name="case1", **over):
-    return P.load_case(name, over)
+    return params.load_case(name, over)
 
 
 #: what differs between two runs of the same parameters by nature: how long they took, what

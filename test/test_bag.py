@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 from frictionga_ros.cli import main
 from frictionga_ros.procs import Procs, node_argv, start_graph
 from conftest import statuses, wait_for
@@ -24,21 +24,21 @@ def test_player_republishes_a_recorded_run(ros, case1_run, tmp_path):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from frictionga_ros.nodes import messages as msg
-    from frictionga_ros import topics as T
-    topics = ["/joint_states", "/learner/best"]
+    from frictionga_ros import topics
+    wanted = ["/joint_states", "/learner/best"]
     node = Node("player_listener")
-    got = {t: [] for t in topics}
-    for t in topics:
-        node.create_subscription(msg.type_of(T.row(t)), t, got[t].append, msg.STREAM_QOS)
+    got = {t: [] for t in wanted}
+    for t in wanted:
+        node.create_subscription(msg.type_of(topics.row(t)), t, got[t].append, msg.STREAM_QOS)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     env_dom = ros.domain
     with Procs(tmp_path, env_dom.env()) as procs:
         procs.domain.release()  # play in this process's domain
         procs.env = env_dom.env()
-        procs.start("player", [node_argv("player", P.config_dir() / "case1.yaml")[0],
+        procs.start("player", [node_argv("player", params.config_dir() / "case1.yaml")[0],
                                "--ros-args", "-p", f"bag:={case1_run / 'bag'}", "-p", "rate:=2.0",
-                               "-p", "topics:=" + ",".join(topics),
+                               "-p", "topics:=" + ",".join(wanted),
                                "-p", "wait_for_subscribers:=1"])
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and (len(got["/joint_states"]) < 5001
@@ -47,8 +47,8 @@ def test_player_republishes_a_recorded_run(ros, case1_run, tmp_path):
         status = procs.wait(30)
     node.destroy_node()
     assert status["player"] == 0, procs.log("player")
-    want = bag_messages(case1_run / "bag", topics)
-    for t in topics:
+    want = bag_messages(case1_run / "bag", wanted)
+    for t in wanted:
         rec = [m for topic, m in want if topic == t]
         assert len(got[t]) == len(rec), t
     for a, b in zip(got["/joint_states"], [m for t, m in want if t == "/joint_states"]):
@@ -62,7 +62,7 @@ def test_player_republishes_a_recorded_run(ros, case1_run, tmp_path):
 @pytest.mark.graph
 def test_sigint_to_the_recorder_leaves_a_readable_bag(tmp_path):
     from mcap.reader import make_reader
-    cfg = P.config_dir() / "case1.yaml"
+    cfg = params.config_dir() / "case1.yaml"
     bag = tmp_path / "bag"
     with Procs(tmp_path / "logs") as procs:
         # paced at real time, so that the run is under way for 10 s however fast the machine
@@ -85,7 +85,7 @@ def test_sigint_to_the_recorder_leaves_a_readable_bag(tmp_path):
     assert 0 < counts["/joint_states"] < 5001
     assert all(by_topic.get(t, 0) == n for t, n in counts.items())
     assert len(bag_messages(bag, ["/joint_states"])) == counts["/joint_states"]
-    with pytest.raises(P.ParameterError, match="INCOMPLETE"):
+    with pytest.raises(params.ParameterError, match="INCOMPLETE"):
         from frictionga_ros.analysis import report
         report.read(bag)
 
@@ -169,8 +169,8 @@ def test_a_plain_subscriber_gets_every_joint_state_at_the_recorded_pace_without_
     assert "played 10002 messages" in procs.log("player")
 
 
-def _play(case1_run, tmp_path, want, *params, stop_after=False, timeout=90):
-    """The player at rate 2 with ``params`` to a plain listener of /joint_states that waits
+def _play(case1_run, tmp_path, want, *settings, stop_after=False, timeout=90):
+    """The player at rate 2 with ``settings`` to a plain listener of /joint_states that waits
     for ``want`` messages; with ``stop_after``, SIGINT to the player once the listener is done.
     (At rate 0 a Python listener falls behind the player and its KEEP_LAST history drops the
     oldest: 3,790 and 3,941 of 4,001 in 2 of 4 runs here; see the player's docstring.)"""
@@ -183,7 +183,7 @@ def _play(case1_run, tmp_path, want, *params, stop_after=False, timeout=90):
                                  str(timeout)])
         argv = [executable("player"), "--ros-args", "-p", f"bag:={case1_run / 'bag'}", "-p",
                 "topics:=joint_states", "-p", "wait_for_subscribers:=1", "-p", "rate:=2.0"]
-        for item in params:
+        for item in settings:
             argv += ["-p", item]
         procs.start("player", argv)
         if stop_after:
@@ -216,7 +216,7 @@ def test_a_bag_re_recorded_from_its_playback_reports_the_original_numbers(case1_
     from conftest import differing
     bag = tmp_path / "again"
     with Procs(tmp_path / "logs") as procs:
-        procs.start("recorder", node_argv("recorder", P.config_dir() / "case1.yaml",
+        procs.start("recorder", node_argv("recorder", params.config_dir() / "case1.yaml",
                                           f"path:={bag}", "wait_for:=learner,controller,recorder"))
         procs.start("player", [executable("player"), "--ros-args", "-p",
                                f"bag:={case1_run / 'bag'}", "-p", "rate:=1.0", "-p",
@@ -228,3 +228,64 @@ def test_a_bag_re_recorded_from_its_playback_reports_the_original_numbers(case1_
     again = json.loads((tmp_path / "report" / "summary.json").read_text())
     original = json.loads((case1_run / "summary.json").read_text())
     assert differing(again, original) == []
+
+
+def _file_messages(path):
+    """The Message records on disk of an MCAP file that may not be finished."""
+    from mcap.records import Message
+    from mcap.stream_reader import StreamReader
+    with open(path, "rb") as f:
+        out = []
+        try:
+            for record in StreamReader(f, skip_magic=False).records:
+                if isinstance(record, Message):
+                    out.append(record)
+        except Exception:  # noqa: BLE001 - the unfinished end of the file
+            pass
+        return out
+
+
+def test_bag_writer_checkpoints_what_it_holds_and_closes_into_a_rosbag2_bag(tmp_path):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, \
+        QosReliability, QosTime
+    from rosbags.typesys import Stores, get_typestore
+    from frictionga_ros.bagfile import BagWriter, custom_data, metadata
+    store = get_typestore(Stores.ROS2_JAZZY)
+    string = store.types["std_msgs/msg/String"]
+    never = QosTime(sec=9223372036, nsec=854775807)
+    qos = Qos(QosHistory.KEEP_LAST, 10, QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL,
+              never, never, QosLiveliness.AUTOMATIC, never, False)
+    w = BagWriter(tmp_path / "bag")
+    w.set_custom_data("frictionga.samples", "150")
+    w.open()
+    cid = w.add_connection("/chatter", "std_msgs/msg/String", typestore=store,
+                           offered_qos_profiles=[qos])
+    for i in range(100):
+        w.write(cid, 1000 + i, store.serialize_cdr(string(data=f"m{i}"), "std_msgs/msg/String"))
+    mcap_file = tmp_path / "bag" / "bag.mcap"
+    assert len(_file_messages(mcap_file)) == 0  # held in the writer's pending chunk
+    w.checkpoint()
+    on_disk = _file_messages(mcap_file)
+    assert [m.log_time for m in on_disk] == list(range(1000, 1100))
+    for i in range(100, 150):
+        w.write(cid, 1000 + i, store.serialize_cdr(string(data=f"m{i}"), "std_msgs/msg/String"))
+    w.close()
+    with AnyReader([tmp_path / "bag"]) as r:
+        (conn,) = r.connections
+        assert conn.msgtype == "std_msgs/msg/String"
+        assert conn.ext.offered_qos_profiles == [qos]
+        got = [r.deserialize(raw, conn.msgtype).data for _c, _t, raw in r.messages()]
+    assert got == [f"m{i}" for i in range(150)]
+    info = metadata(tmp_path / "bag")
+    assert info["message_count"] == 150 and info["duration"]["nanoseconds"] == 149
+    assert info["topics_with_message_count"][0]["topic_metadata"]["type_description_hash"] \
+        == store.hash_rihs01("std_msgs/msg/String")
+    assert custom_data(tmp_path / "bag") == {"frictionga.samples": "150"}
+    assert "&id" not in (tmp_path / "bag" / "metadata.yaml").read_text()
+    with open(mcap_file, "rb") as f:  # the schema as ROS tools decode it (mcap-ros2-support)
+        decoded = [m.data for _s, _c, _m, m in
+                   make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()]
+    assert decoded == got

@@ -13,7 +13,7 @@ names = st.text(alphabet="abcdefghij_/0123456789", max_size=9)
 @settings(max_examples=60, deadline=None)
 @given(k=st.integers(0, 10**7), q=st.lists(floats, min_size=0, max_size=3),
        frame=names, joint_names=st.lists(names, max_size=3))
-def test_joint_positions_as_rclpy_reads_them(k, q, frame, joint_names):
+def test_joint_state_decoded_as_rclpy_serializes_it(k, q, frame, joint_names):
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
     m = JointState()
@@ -22,19 +22,25 @@ def test_joint_positions_as_rclpy_reads_them(k, q, frame, joint_names):
     m.name = joint_names
     m.position = q
     m.velocity = [1.0] * len(q)
-    assert list(cdr.joint_positions(serialize_message(m))) == q
+    raw = serialize_message(m)
+    got = (k, k % 1000, frame, joint_names, tuple(q), (1.0,) * len(q), ())
+    assert cdr.JOINT_STATE.decode(raw) == got  # another layout: read field by field
+    coder = cdr.JointStateCoder(joint_names, frame).expect((len(q), len(q), 0))
+    assert coder.decode(raw) == got  # its own layout (one unpack where rclpy's bytes fit)
+    assert coder.decode(coder.encode(k * 10**9 + k % 1000, q, [1.0] * len(q), ())) == got
 
 
 @settings(max_examples=40, deadline=None)
 @given(f=st.tuples(floats, floats, floats), frame=names)
-def test_wrench_force_as_rclpy_reads_it(f, frame):
+def test_wrench_decoded_as_rclpy_serializes_it(f, frame):
     from geometry_msgs.msg import WrenchStamped
     from rclpy.serialization import serialize_message
     m = WrenchStamped()
     m.header.frame_id = frame
     m.wrench.force.x, m.wrench.force.y, m.wrench.force.z = f
     m.wrench.torque.x = 7.0
-    assert cdr.wrench_force(serialize_message(m)) == f
+    for coder in (cdr.WRENCH, cdr.WrenchStampedCoder(frame)):
+        assert coder.decode(serialize_message(m))[2:] == (frame, f, (7.0, 0.0, 0.0))
 
 
 @settings(max_examples=40, deadline=None)
@@ -81,59 +87,72 @@ def test_vector3_stamped_is_rosbags_serialization(ns, v, frame):
             stamp=ty["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9),
             frame_id=frame),
         vector=ty["geometry_msgs/msg/Vector3"](x=v[0], y=v[1], z=v[2]))
-    assert cdr.vector3_stamped(ns, v, frame) == bytes(
+    assert cdr.Vector3StampedCoder(frame).encode(ns, v) == bytes(
         store.serialize_cdr(msg, "geometry_msgs/msg/Vector3Stamped"))
 
 
 def test_bytes_that_are_not_the_message_are_refused():
     for bad in (b"", b"\x00\x00\x00\x00" + b"\x00" * 20, b"\x00\x01\x00\x00" + b"\xff" * 9):
         with pytest.raises(cdr.CdrError):
-            cdr.joint_positions(bad)
+            cdr.JOINT_STATE.decode(bad)
         with pytest.raises(cdr.CdrError):
-            cdr.wrench_force(bad)
+            cdr.WRENCH.decode(bad)
         with pytest.raises(cdr.CdrError):
             cdr.string_data(bad)
 
 
 # -- the lock-step streams as the nodes publish and take them (messages.encode_*, read_*) --
 
-def _same(a, b) -> bool:
-    """Two messages equal field by field (rclpy's messages compare by value)."""
-    return a == b
+def _objects(k, dt, q, qd, e):
+    """The messages of the lock-step streams as rclpy objects, built field by field here: the
+    reference the nodes' bytes are checked against."""
+    from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from frictionga_ros.nodes import messages as msg
+    stamp = msg.stamp(k, dt)
+    js = JointState(name=msg.JOINTS, position=list(q), velocity=list(qd), effort=list(e))
+    cmd = JointState(name=msg.JOINTS, effort=list(e))
+    wrench = WrenchStamped()
+    wrench.header.frame_id = msg.SURFACE_FRAME
+    wrench.wrench.force.x, wrench.wrench.force.y = q
+    cand = Vector3Stamped()
+    cand.vector.x, cand.vector.y, cand.vector.z = qd[0], qd[1], e[0]
+    for m in (js, cmd, wrench, cand):
+        m.header.stamp = stamp
+    return js, cmd, wrench, Clock(clock=stamp), cand
 
 
 @settings(max_examples=60, deadline=None)
 @given(k=st.integers(0, 10**8), q=st.tuples(floats, floats), qd=st.tuples(floats, floats),
        e=st.tuples(floats, floats))
 def test_the_nodes_cdr_is_what_rclpy_reads_as_the_message(k, q, qd, e):
-    """Each encoder's bytes, deserialised by rclpy, are the message the object builder makes;
-    each reader gives, from rclpy's serialisation of the object, what it gives from the object."""
+    """Each encoder's bytes, deserialised by rclpy, are the message built field by field;
+    each reader gives from rclpy's serialisation of it what it gives from the encoder's."""
     from rclpy.serialization import deserialize_message, serialize_message
     from frictionga_ros.nodes import messages as msg
     dt = 0.002
-    pairs = [(msg.encode_joint_state(k, dt, q, qd, e), msg.joint_state(k, dt, q, qd, e)),
-             (msg.encode_joint_command(k, dt, *e), msg.joint_command(k, dt, *e)),
-             (msg.encode_wrench(k, dt, q[0], q[1]), msg.wrench(k, dt, q[0], q[1])),
-             (msg.encode_clock(k, dt), msg.clock(k, dt)),
-             (msg.encode_candidate(k, dt, *qd, e[0]), msg.candidate(k, dt, *qd, e[0]))]
+    raws = [msg.encode_joint_state(k, dt, q, qd, e), msg.encode_joint_command(k, dt, *e),
+            msg.encode_wrench(k, dt, q[0], q[1]), msg.encode_clock(k, dt),
+            msg.encode_candidate(k, dt, *qd, e[0])]
+    pairs = list(zip(raws, _objects(k, dt, q, qd, e)))
     for raw, obj in pairs:
-        assert _same(deserialize_message(raw, type(obj)), obj), type(obj)
+        assert deserialize_message(raw, type(obj)) == obj, type(obj)
         # rclpy's bytes: the same, but for what padding holds (rclpy leaves it unset) and
         # trailing bytes after the last field (Fast CDR's buffer)
         theirs = serialize_message(obj)
         assert len(theirs) >= len(raw)
-        assert _same(deserialize_message(theirs[:len(raw)], type(obj)), obj)
+        assert deserialize_message(theirs[:len(raw)], type(obj)) == obj
     small = all(abs(x) < 1.0 for x in q + qd + e)  # within the plausibility limits
     if small:
-        for raw, obj in pairs[:1]:
-            assert msg.read_joint_state(raw, dt) == msg.read_joint_state(obj, dt) == \
-                msg.read_joint_state(serialize_message(obj), dt)
+        raw, obj = pairs[0]
+        assert msg.read_joint_state(raw, dt) == msg.read_joint_state(serialize_message(obj), dt)
         raw, obj = pairs[1]
-        assert msg.read_joint_command(raw, dt) == msg.read_joint_command(obj, dt) == \
+        assert msg.read_joint_command(raw, dt) == \
             msg.read_joint_command(serialize_message(obj), dt)
         raw, obj = pairs[2]
         for field in "xy":
-            assert msg.read_wrench(raw, dt, field) == msg.read_wrench(obj, dt, field) == \
+            assert msg.read_wrench(raw, dt, field) == \
                 msg.read_wrench(serialize_message(obj), dt, field)
 
 

@@ -48,8 +48,8 @@ def test_colcon_build_installs_the_ros2_run_layout(tmp_path):
     try:
         where = subprocess.run(
             [sys.executable, "-c", "from ament_index_python.packages import get_package_prefix;"
-             "import frictionga_ros.core.params as P; print(get_package_prefix('frictionga_ros'));"
-             "print(P.__file__); print(P.config_dir())"],
+             "from frictionga_ros.core import params; print(get_package_prefix('frictionga_ros'));"
+             "print(params.__file__); print(params.config_dir())"],
             capture_output=True, text=True, env=env, timeout=60, cwd=tmp_path)
         lines = where.stdout.split()
         assert lines[0] == str(prefix), where.stderr

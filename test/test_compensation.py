@@ -10,14 +10,14 @@ from hypothesis import strategies as st
 
 from frictionga_ros.analysis import runner
 from frictionga_ros.cli import main
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 from frictionga_ros.core.compensation import CompensationLaw, law_force, regressor
 from frictionga_ros.core.friction import compensation
 from frictionga_ros.core.task import desired_motion
 
 from conftest import case, differing, node_logs, run_case
 
-LAW = {name: i for i, name in enumerate(P.LAWS)}
+LAW = {name: i for i, name in enumerate(params.LAWS)}
 NAN = float("nan")
 finite = st.floats(-50.0, 50.0, allow_nan=False)
 speeds = st.floats(-1.0, 1.0, allow_nan=False)
@@ -65,7 +65,7 @@ def test_smoothing_tends_to_the_sign(mu_e, sigma_e, f_n, vd):
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.sampled_from(P.LAWS), st.floats(0.0, 3.0), st.floats(0.0, 3.0), finite, speeds, speeds,
+@given(st.sampled_from(params.LAWS), st.floats(0.0, 3.0), st.floats(0.0, 3.0), finite, speeds, speeds,
        st.floats(0.1, 10.0), st.floats(-20.0, 20.0))
 def test_the_cap_and_the_slew_limit_bound_u(law, mu_e, sigma_e, f_n, v, vd, cap, prev):
     free = u_of(law, mu_e, sigma_e, f_n, v, vd)
@@ -96,8 +96,8 @@ def test_the_law_object_feeds_x1d_dot_at_t_and_keeps_the_last_u_for_the_slew():
     ("compensation_cap", -1.0, r"a number in \[0.0, 10000.0\]"),
     ("compensation_slew", "fast", "a number")])
 def test_bad_law_values_are_refused_by_name(name, value, accepts):
-    with pytest.raises(P.ParameterError, match=f"parameter '{name}' = .* it takes {accepts}"):
-        P.load_case("case1", {name: value})
+    with pytest.raises(params.ParameterError, match=f"parameter '{name}' = .* it takes {accepts}"):
+        params.load_case("case1", {name: value})
 
 
 def test_the_papers_learner_under_the_papers_law_is_unchanged_by_the_law_parameters():

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from frictionga_ros import topics as T
+from frictionga_ros import topics
 
 ROOT = Path(__file__).resolve().parent.parent
 CORE = sorted(p.stem for p in (ROOT / "frictionga_ros" / "core").glob("*.py")
@@ -44,7 +44,7 @@ def _literals(path: Path):
 def test_each_topic_name_is_written_once_in_the_code():
     sources = [p for d in ("frictionga_ros", "benchmarks") for p in (ROOT / d).rglob("*.py")]
     sources += list((ROOT / "scripts").glob("*.sh"))
-    found = {t.name: [] for t in T.TABLE}
+    found = {t.name: [] for t in topics.TABLE}
     for path in sources:
         if path.suffix == ".py":
             items = list(_literals(path))
@@ -68,8 +68,8 @@ def test_the_readme_topic_table_is_the_code_s():
         m = re.match(r"\| `(/[\w/]+)` \| ([\w/]+) \| ([^|]+) \|", line)
         if m:
             rows[m.group(1)] = (m.group(2), m.group(3).strip())
-    assert set(rows) == {t.default for t in T.TABLE}  # as under the root namespace
-    for t in T.TABLE:
+    assert set(rows) == {t.default for t in topics.TABLE}  # as under the root namespace
+    for t in topics.TABLE:
         pkg, _, name = t.type.split("/")
         assert rows[t.default][0] == f"{pkg}/{name}", t.name
         assert rows[t.default][1] == t.publisher, t.name

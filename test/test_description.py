@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, case
-from frictionga_ros import topics as T
+from frictionga_ros import topics
 from frictionga_ros.core import description as D
 from frictionga_ros.core.model import forward_kinematics, inverse_kinematics, robot_record
 
@@ -73,7 +73,7 @@ def test_the_foxglove_layout_reads_topics_of_the_table():
     layout = json.loads((ROOT / "config" / "foxglove_layout.json").read_text())
     text = json.dumps(layout)
     used = set(re.findall(r'"(/[a-z_/]+?)(?:\.|")', text))
-    names = {t.default for t in T.TABLE}
+    names = {t.default for t in topics.TABLE}
     assert used and used <= names, used - names
     assert {"/robot_description", "/ground_truth/task_position", "/ground_truth/task_force",
             "/learner/best"} <= used

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from frictionga_ros.analysis import runner
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 
 from conftest import case, differing, node_logs, run_case
 
@@ -34,7 +34,7 @@ def test_the_stribeck_term_takes_most_of_the_stribeck_effect():
 @pytest.mark.parametrize("name,value", [("extended_stribeck_velocity", 0.0),
                                         ("extended_wavelength", -1.0)])
 def test_bad_model_settings_are_refused_by_name(name, value):
-    with pytest.raises(P.ParameterError, match=f"parameter '{name}' = "):
+    with pytest.raises(params.ParameterError, match=f"parameter '{name}' = "):
         case(learner="rls_extended", **{name: value})
 
 

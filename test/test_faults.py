@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 from frictionga_ros.analysis import runner
 from frictionga_ros.core.plant import SafetyStop
 from frictionga_ros.procs import Procs, node_argv, start_graph
@@ -104,7 +104,7 @@ def test_a_bag_whose_writes_fail_mid_run_is_one_clear_error_and_reindexes(tmp_pa
     process): the recorder stops with one line naming the bag, the error and the way out
     (reindex); the run goes on without it; the bag, reindexed, opens and reports as
     incomplete."""
-    cfg = P.config_dir() / "case1.yaml"
+    cfg = params.config_dir() / "case1.yaml"
     bag = tmp_path / "bag"
     args = ("duration:=4.0", "wait_for:=learner,controller,recorder")
     with Procs(tmp_path) as procs:
@@ -126,7 +126,7 @@ def test_a_bag_whose_writes_fail_mid_run_is_one_clear_error_and_reindexes(tmp_pa
 
 @pytest.mark.graph
 def test_a_restarted_learner_takes_over_again(tmp_path):
-    cfg = P.config_dir() / "case1.yaml"
+    cfg = params.config_dir() / "case1.yaml"
     args = ("duration:=15.0", "progress_period:=0.5", "real_time_factor:=1.0")
     with Procs(tmp_path) as procs:
         start_graph(procs, cfg, *args)
@@ -181,7 +181,7 @@ def test_two_graphs_at_once_each_equal_their_library_run(tmp_path):
     for (name, seed), p, (_, err) in zip(runs, procs, outs):
         assert p.returncode == 0, err
         s = json.loads((tmp_path / name / "summary.json").read_text())
-        ref = runner.run(P.load_case(name, {"seed": int(seed), "duration": 4.0})).summary()
+        ref = runner.run(params.load_case(name, {"seed": int(seed), "duration": 4.0})).summary()
         assert s["generations"] == ref["generations"] and len(s["generations"]) == 20
 
 
@@ -215,7 +215,7 @@ def check_reindexed(bag, rep, samples=4000):
 @pytest.mark.graph
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_every_node_exits_cleanly_on_a_signal_mid_run(tmp_path, sig):
-    cfg = P.config_dir() / "case1.yaml"
+    cfg = params.config_dir() / "case1.yaml"
     args = ("progress_period:=0.5",)
     with Procs(tmp_path) as procs:
         start_graph(procs, cfg, *args, bag=tmp_path / "bag")
@@ -241,7 +241,7 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_
     node: either that, or the bag says why not (incomplete, or deviations recorded and the
     summary not comparable); never a complete, comparable bag with another result."""
     from frictionga_ros.cli import main
-    cfg = P.config_dir() / "case1.yaml"
+    cfg = params.config_dir() / "case1.yaml"
     # every timeout longer than the pause and the transport's recovery after it: a message
     # whose sending the pause interrupted is resent on the writer's next heartbeat (Fast DDS:
     # 3 s), so with the default 5 s and a 3 s pause the plant once gave up 2 s after SIGCONT
@@ -255,7 +255,7 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_
         procs.signal(victim, signal.SIGCONT)
         status = procs.wait(120)
         logs = {n: procs.log(n) for n in status}
-    lib = runner.run(P.load_case("case1", {"seed": 0, "duration": 6.0}))
+    lib = runner.run(params.load_case("case1", {"seed": 0, "duration": 6.0}))
     if victim in ("controller", "plant"):
         expected = {"recorder": 0, "learner": 0, "controller": 0, "plant": 0}
         assert status == expected, statuses(status, expected, tmp_path)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 from frictionga_ros.analysis import runner
 
 from conftest import differing, truth_differs
@@ -26,7 +26,7 @@ def test_graph_equals_the_library_bit_for_bit(case1_run):
     """Every number of summary.json (static_fit included) from the bag equals the in-process
     run's, and so do the per-sample t, x1, v and x1d (core.truth: one definition)."""
     s = json.loads((case1_run / "summary.json").read_text())
-    lib = runner.run(P.load_case("case1", {"seed": 0}))
+    lib = runner.run(params.load_case("case1", {"seed": 0}))
     assert len(s["generations"]) == 50
     assert differing(s, lib.summary()) == []
     assert truth_differs(case1_run / "bag", lib.trace) == []
@@ -115,7 +115,7 @@ def test_the_bag_carries_the_robot_its_tf_diagnostics_and_log(case1_run):
     assert {(t.header.frame_id, t.child_frame_id) for t in static.transforms} == {
         ("world", "base_link"), ("world", "surface"), ("link2", "end_effector")}
     assert len(got["/tf"]) == 5001 == len(got["/joint_states"])
-    p = P.load_case("case1", {"seed": 0})
+    p = params.load_case("case1", {"seed": 0})
     for tf, js in list(zip(got["/tf"], got["/joint_states"]))[::997]:
         a, b = tf.transforms[0].header.stamp, js.header.stamp
         assert (a.sec, a.nanosec) == (b.sec, b.nanosec)
@@ -170,7 +170,7 @@ def test_two_graphs_in_one_domain_under_two_namespaces_each_equal_to_the_library
         assert f"in ROS domain {env['ROS_DOMAIN_ID']}, namespace {ns}" in outs[ns]
         out = tmp_path / ns.strip("/")
         s = json.loads((out / "summary.json").read_text())
-        lib = runner.run(P.load_case("case1", {"seed": seed, "duration": 2.0}))
+        lib = runner.run(params.load_case("case1", {"seed": seed, "duration": 2.0}))
         assert len(s["generations"]) == 10
         assert s["generations"] == lib.history
         meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())
@@ -199,5 +199,5 @@ def test_a_remapped_graph_records_and_reports_the_remapped_names(tmp_path):
     assert json.loads(info["custom_data"]["frictionga.topics"])["joint_states"] == \
         "/arm/joint_states"
     s = json.loads((out / "summary.json").read_text())
-    lib = runner.run(P.load_case("case1", {"seed": 3, "duration": 1.0}))
+    lib = runner.run(params.load_case("case1", {"seed": 3, "duration": 1.0}))
     assert s["generations"] == lib.history

@@ -11,9 +11,9 @@ import time
 import pyarrow.parquet as pq
 import pytest
 
-from frictionga_ros.analysis import batch, grid as G, runner
+from frictionga_ros.analysis import batch, grid, runner
 from frictionga_ros.cli import main
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 
 from frictionga_ros.procs import DaskCluster
 from conftest import case, wait_for
@@ -26,7 +26,7 @@ SMALL = ["--zip", "mu,sigma=0.2/0.4,0.5/1.0", "--set", "population=10,16",
 def stored(out) -> list[str]:
     """The store's rows without wall times, by run id, each as JSON (NaN equal to NaN: the
     learners without a fitness store NaN): what two sweeps must agree on, bit for bit."""
-    rows = G.Store(out).read()
+    rows = grid.Store(out).read()
     for r in rows:
         r.pop("wall_s")
     return [json.dumps(r, sort_keys=True) for r in sorted(rows, key=lambda r: r["run_id"])]
@@ -48,7 +48,7 @@ def test_a_grid_is_the_product_and_each_row_equals_its_own_run(tmp_path, capsys)
         p = case(**{k: r[k] for k in ("mu", "sigma", "population", "generations", "seed",
                                       "learner")})
         s = runner.run(p).summary()
-        assert r["run_id"] == G.run_id(p.as_dict())
+        assert r["run_id"] == grid.run_id(p.as_dict())
         assert [r["delta_mu"], r["delta_sigma"], r["position_error_max"],
                 r["force_error_rms"]] == [s["delta_mu"], s["delta_sigma"],
                                           s["position_error_max"], s["force_error_rms"]]
@@ -65,13 +65,13 @@ def test_a_grid_is_the_product_and_each_row_equals_its_own_run(tmp_path, capsys)
 
 
 def test_tasks_group_what_one_batch_can_take():
-    runs = list(G.Grid(["case1"], [G.parse_set("population=10,16"), G.parse_set("mu=0.1,0.2"),
-                                   G.parse_set("learner=ga,rls")], [1, 2]).runs())
-    tasks = G.plan(runs, task_size=3)
+    runs = list(grid.Grid(["case1"], [grid.parse_set("population=10,16"), grid.parse_set("mu=0.1,0.2"),
+                                   grid.parse_set("learner=ga,rls")], [1, 2]).runs())
+    tasks = grid.plan(runs, task_size=3)
     assert sum(len(t) for t in tasks) == len(runs) == 16
     for t in tasks:
         assert len(t) <= 3
-        ps = [P.validate(d) for d in t]
+        ps = [params.validate(d) for d in t]
         assert len({batch.batch_key(p) for p in ps}) == 1 or not batch.batchable(ps[0])
         assert len({(p.learner, p.population) for p in ps}) == 1
 
@@ -85,7 +85,7 @@ def test_a_stopped_run_is_stored_and_the_sweep_goes_on(tmp_path):
     assert main(["sweep", "grid", "--out", str(out), "--zip",
                  "mu,sigma=0.1/0.2,1.0/2.0,2.0/4.0", "--set", "max_normal_force=20", "--set", "population=20",
                  "--set", "generations=5", "--no-progress"]) == 0
-    rows = {r["mu"]: r for r in G.Store(out).read()}
+    rows = {r["mu"]: r for r in grid.Store(out).read()}
     assert rows[0.1]["stopped"] > 0 and "safety limit" in rows[0.1]["stop_reason"]
     assert rows[0.1]["delta_mu"] != rows[0.1]["delta_mu"]  # NaN
     for mu in (1.0, 2.0):
@@ -158,8 +158,8 @@ def test_ctrl_c_stops_a_sweep_with_a_message_and_the_same_command_resumes_it(tmp
 def test_a_half_written_part_is_never_read(tmp_path):
     """A kill during a write leaves a .tmp- file (never renamed): the next start removes it
     and counts nothing from it."""
-    g = G.Grid(["case1"], [G.parse_set("mu=0.1")], [1])
-    store = G.Store(tmp_path / "s")
+    g = grid.Grid(["case1"], [grid.parse_set("mu=0.1")], [1])
+    store = grid.Store(tmp_path / "s")
     store.open(g)
     (store.dir / ".tmp-part-1.parquet").write_bytes(b"PAR1 half a file")
     store.open(g)
@@ -245,11 +245,11 @@ def test_the_plants_study_aggregates_each_plant_against_its_static_fit(tmp_path)
     plant x learner."""
     from frictionga_ros.analysis import study
     g = study.plants_grid([1])
-    g.dims[1] = G.Dim(("learner",), [("rls",)])
-    g.dims[2] = G.Dim(g.dims[2].names, g.dims[2].values[4:5])  # mu = 0.5
+    g.dims[1] = grid.Dim(("learner",), [("rls",)])
+    g.dims[2] = grid.Dim(g.dims[2].names, g.dims[2].values[4:5])  # mu = 0.5
     g.fixed = {"population": 20, "generations": 10}
-    G.run_grid(g, tmp_path / "p", progress=False)
-    rows = G.Store(tmp_path / "p").read()
+    grid.run_grid(g, tmp_path / "p", progress=False)
+    rows = grid.Store(tmp_path / "p").read()
     assert len(rows) == 2 * 3  # cases 1-2 x three plants
     agg = study.aggregate_plants(rows)
     native = agg["native/coulomb_viscous/rls"]
@@ -264,12 +264,12 @@ def test_a_ctrl_c_during_a_part_write_is_held_until_the_part_is_whole(tmp_path):
     """A SIGINT that lands inside pyarrow's writer was once lost (printed as "Exception
     ignored" in a finaliser; the sweep went on to exit 0): it is held until the part is
     written and renamed, then raised."""
-    g = G.Grid(["case1"], [G.parse_set("mu=0.1")], [1])
-    store = G.Store(tmp_path / "s")
+    g = grid.Grid(["case1"], [grid.parse_set("mu=0.1")], [1])
+    store = grid.Store(tmp_path / "s")
     store.open(g)
-    rows = G.run_task([next(g.runs())])
+    rows = grid.run_task([next(g.runs())])
     with pytest.raises(KeyboardInterrupt):
-        with G._sigint_deferred():
+        with grid._sigint_deferred():
             os.kill(os.getpid(), signal.SIGINT)
             time.sleep(0.05)  # the handler runs here, in the main thread
             store.append(rows)

@@ -5,6 +5,8 @@ import math
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from rclpy.serialization import deserialize_message, serialize_message
+
 from frictionga_ros.nodes import messages as msg
 
 DT = 0.002
@@ -18,10 +20,11 @@ stamps = st.one_of(st.integers(0, 60).map(lambda k: k * 2_000_000),
 
 
 def joint_states():
+    """JointStates as the nodes take them: CDR bytes (rclpy's serialization)."""
     def build(name, pos, vel, eff, ns):
         m = msg.JointState(name=name, position=pos, velocity=vel, effort=eff)
         m.header.stamp = msg.Time(sec=ns // 10**9, nanosec=ns % 10**9)
-        return m
+        return serialize_message(m)
     return st.builds(build, names, arrays, arrays, arrays, stamps)
 
 
@@ -31,7 +34,7 @@ def wrenches():
         m.header.frame_id = frame
         m.header.stamp = msg.Time(sec=ns // 10**9, nanosec=ns % 10**9)
         m.wrench.force.x, m.wrench.force.y = fx, fy
-        return m
+        return serialize_message(m)
     return st.builds(build, st.sampled_from(["surface", "", "world"]), floats, floats, stamps)
 
 
@@ -54,9 +57,12 @@ def parse_fails(fn, m, *args) -> bool:
 
 
 def capture(node, *pubs):
+    """What the publishers are given, as messages (bytes read back with rclpy's own
+    deserialisation)."""
     sent = []
     for p in pubs:
-        p.publish = sent.append
+        p.publish = (lambda m, t=p.msg_type: sent.append(
+            deserialize_message(m, t) if isinstance(m, bytes) else m))
     return sent
 
 
@@ -128,7 +134,7 @@ def test_rejections_are_logged_at_a_bounded_rate(ros, capfd):
     node = ControllerNode()
     node.log_clock = FakeClock()
     try:
-        bad = msg.joint_state(0, DT, (math.nan, 0.0), (0.0, 0.0), (0.0, 0.0))
+        bad = msg.encode_joint_state(0, DT, (math.nan, 0.0), (0.0, 0.0), (0.0, 0.0))
         for i in range(500):  # 500 in 2.5 s of the fake clock: lines at 0, 1.0 and 2.0 s
             now[0] = 100.0 + 0.005 * i
             node.on_joint_state(bad)

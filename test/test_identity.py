@@ -18,16 +18,16 @@ RUN_CASE = str(ROOT / "scripts" / "run_case.sh")
 FOREIGN = """
 import sys, time, rclpy
 from rclpy.node import Node
-from frictionga_ros import topics as T
+from frictionga_ros import topics
 from frictionga_ros.nodes import messages as msg
 rclpy.init()
 node = Node("intruder")
-pub = node.create_publisher(msg.JointState, T.JOINT_COMMAND.name, msg.STREAM_QOS)
+pub = node.create_publisher(msg.JointState, topics.JOINT_COMMAND.name, msg.STREAM_QOS)
 print("intruder up", flush=True)
 end = time.monotonic() + float(sys.argv[1])
 k = 0
 while time.monotonic() < end:
-    pub.publish(msg.joint_command(k, 0.002, 0.0, 0.0))
+    pub.publish(msg.encode_joint_command(k, 0.002, 0.0, 0.0))
     k += 1
     rclpy.spin_once(node, timeout_sec=0.002)
 rclpy.shutdown()
@@ -142,9 +142,9 @@ def test_two_graphs_in_one_domain_and_namespace_stop_with_a_clear_error(tmp_path
             assert "a second publisher of" in err, err
         else:
             from frictionga_ros.analysis import runner
-            from frictionga_ros.core import params as P
+            from frictionga_ros.core import params
             s = json.loads((tmp_path / n / "summary.json").read_text())
-            ref = runner.run(P.load_case("case1", {"seed": 0, "duration": float(LONG_RUN)})).summary()
+            ref = runner.run(params.load_case("case1", {"seed": 0, "duration": float(LONG_RUN)})).summary()
             assert s["generations"] == ref["generations"] and "deviations" not in s, err
 
 

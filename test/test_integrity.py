@@ -28,9 +28,9 @@ FORGER = """
 import json, sys, time, rclpy
 from rclpy.node import Node
 from std_msgs.msg import String
-from frictionga_ros import topics as T
+from frictionga_ros import topics
 from frictionga_ros.nodes import messages as msg
-row, payload, period, seconds = T.row(sys.argv[1]), json.loads(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
+row, payload, period, seconds = topics.row(sys.argv[1]), json.loads(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
 rclpy.init()
 node = Node("forger")
 pub = node.create_publisher(msg.type_of(row), row.name, msg.qos(row))
@@ -151,13 +151,13 @@ def test_a_forged_parameter_set_sent_mid_run_stops_the_run(tmp_path):
 
 
 def test_the_run_parameters_are_the_graph_plants_own():
-    from frictionga_ros.core import params as P
-    base = P.load_case("case1").as_dict()
+    from frictionga_ros.core import params
+    base = params.load_case("case1").as_dict()
     forged = {"/zz/plant": {"mu": 0.9, "sigma": 3.0}, "/plantx": {"mu": 0.8},
               "/plant": {"mu": 0.5, "sigma": 1.0}}
-    run = P.run_from_nodes(forged, base)
+    run = params.run_from_nodes(forged, base)
     assert (run["mu"], run["sigma"]) == (0.5, 1.0)
-    assert P.run_from_nodes(forged, base, "/zz")["mu"] == 0.9  # the /zz graph's own plant
+    assert params.run_from_nodes(forged, base, "/zz")["mu"] == 0.9  # the /zz graph's own plant
 
 
 # 2. forged diagnostics ----------------------------------------------------------------------
@@ -183,8 +183,8 @@ def test_forged_diagnostics_are_not_recorded_and_make_the_run_not_comparable(tmp
         assert names <= {f"frictionga_ros: /{n}" for n in
                          ("plant", "controller", "learner", "recorder")}, names
     from frictionga_ros.analysis import runner
-    from frictionga_ros.core import params as P
-    ref = runner.run(P.load_case("case1", {"seed": 0, "duration": 4.0})).summary()
+    from frictionga_ros.core import params
+    ref = runner.run(params.load_case("case1", {"seed": 0, "duration": 4.0})).summary()
     assert not differing(ref, s, ["delta_mu", "delta_sigma", "position_error_max",
                                   "generations"]), (ref, s)
 
@@ -221,8 +221,8 @@ def test_a_foreign_node_does_not_replace_a_paused_learner(tmp_path):
     """The learner SIGSTOPped mid-run (its endpoints linger), then a foreign node publishes
     u = 50 N on /friction_compensation: the controller stops on it rather than take it as
     the learner's replacement."""
-    from frictionga_ros.core import params as P
-    cfg = P.config_dir() / "case1.yaml"
+    from frictionga_ros.core import params
+    cfg = params.config_dir() / "case1.yaml"
     args = ("duration:=30.0", "wait_for:=learner,controller,recorder")
     from frictionga_ros.nodes import messages as msg
     u = {"raw": msg.encode_wrench(0, 0.002, 50.0, 0.0).hex()}
@@ -325,8 +325,8 @@ def test_a_grid_beyond_its_size_limit_is_refused_before_it_takes_memory(tmp_path
 
 @pytest.mark.graph
 def test_the_recorder_gives_up_when_the_plant_dies_before_sample_0(tmp_path):
-    from frictionga_ros.core import params as P
-    cfg = P.config_dir() / "case1.yaml"
+    from frictionga_ros.core import params
+    cfg = params.config_dir() / "case1.yaml"
     # startup_timeout also bounds the nodes' own start-up (the recorder gives up when the
     # learner's publishers have not matched by then): 8 s, not less, for a loaded machine (a
     # fresh-clone CI run saw the learner not up within 3 s)

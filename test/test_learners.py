@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 from frictionga_ros.analysis import runner
 from frictionga_ros.cli import main
 from frictionga_ros.core.registry import make_learner
@@ -51,7 +51,7 @@ def test_learners_hold_their_last_window_estimate_after_learning():
                                         ("regression_v_min", -0.1),
                                         ("rga_mutation_probability", 2.0)])
 def test_bad_learner_parameters_are_rejected_by_name(name, value, tmp_path, capsys):
-    with pytest.raises(P.ParameterError, match=f"parameter '{name}'"):
+    with pytest.raises(params.ParameterError, match=f"parameter '{name}'"):
         case(**{name: value})
     assert main(["sim", "--set", f"{name}={value}", "--out", str(tmp_path / "o")]) == 2
     assert f"'{name}'" in capsys.readouterr().err
@@ -96,7 +96,7 @@ def test_stick_holds_v_at_zero_until_the_force_exceeds_f_max():
 
 
 def test_every_learner_has_the_one_interface():
-    for name in P.LEARNERS:
+    for name in params.LEARNERS:
         learner = make_learner(case(learner=name))
         learner.warm_up()
         out = learner.step(0, 0.0, 0.0, -1.0, 0.0, 0.0, -10.0)

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from frictionga_ros.analysis import batch, runner
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 from frictionga_ros.core.friction import friction_record, lugre_force, lugre_g, lugre_zdot
 
 from conftest import case
@@ -66,7 +66,7 @@ def test_presliding_is_a_spring_of_stiffness_sigma0():
     assert stiffness == pytest.approx(fp["lugre_sigma0"], rel=2e-3)
 
 
-@pytest.mark.parametrize("learner", P.LEARNERS)
+@pytest.mark.parametrize("learner", params.LEARNERS)
 def test_every_learner_runs_against_lugre_unchanged(learner):
     """Case 1 on a LuGre surface (Fc = 5 N = mu |f_n^d|, sigma2 = 2): each learner's best fit
     is finite and the run completes; the regression learners find the equivalent
@@ -82,5 +82,5 @@ def test_every_learner_runs_against_lugre_unchanged(learner):
 def test_lugre_runs_one_by_one_and_not_on_mujoco():
     p = case(friction_model="lugre")
     assert not batch.batchable(p)
-    with pytest.raises(P.ParameterError, match="not available with engine mujoco"):
+    with pytest.raises(params.ParameterError, match="not available with engine mujoco"):
         case(friction_model="lugre", engine="mujoco")

@@ -10,7 +10,7 @@ import pytest
 
 from frictionga_ros.analysis import runner
 from frictionga_ros.cli import main
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 from frictionga_ros.core.mujoco_plant import MujocoPlant
 from frictionga_ros.core.plant import Plant
 
@@ -84,7 +84,7 @@ def test_the_graph_on_mujoco_equals_the_in_process_run_bit_for_bit(tmp_path):
 
 
 def test_friction_models_the_mujoco_plant_cannot_apply_are_refused(tmp_path, capsys):
-    with pytest.raises(P.ParameterError, match="not available with engine mujoco"):
+    with pytest.raises(params.ParameterError, match="not available with engine mujoco"):
         MujocoPlant(case(engine="mujoco", friction_model="stribeck"))
     assert main(["sim", "--case", "case3", "--set", "engine=mujoco", "--out",
                  str(tmp_path / "x")]) == 2
@@ -135,14 +135,14 @@ def test_the_kernels_run_as_python_with_numba_disabled_and_give_the_same_numbers
     calls (through ctypes then), run as Python with the numbers of the compiled run."""
     over = {"engine": engine, "duration": 1.0}
     code = ("import json; from frictionga_ros.analysis import runner; "
-            "from frictionga_ros.core import params as P; "
-            f"r = runner.run(P.load_case('case2', {over!r})); "
+            "from frictionga_ros.core import params; "
+            f"r = runner.run(params.load_case('case2', {over!r})); "
             "print(json.dumps([float(r.trace['x1'][-1]), float(r.trace['f_n'][-1]), "
             "r.summary()['delta_mu'], r.summary()['position_error_rms']]))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=300, env={**os.environ, "NUMBA_DISABLE_JIT": "1"})
     assert out.returncode == 0, out.stderr[-2000:]
-    r = runner.run(P.load_case("case2", over))
+    r = runner.run(params.load_case("case2", over))
     compiled = [float(r.trace["x1"][-1]), float(r.trace["f_n"][-1]), r.summary()["delta_mu"],
                 r.summary()["position_error_rms"]]
     assert json.loads(out.stdout.strip().splitlines()[-1]) == pytest.approx(compiled, rel=1e-9)

@@ -5,6 +5,7 @@ import subprocess
 
 import pytest
 
+from frictionga_ros import cdr
 from frictionga_ros.nodes import messages as msg
 from frictionga_ros.procs import Domain, executable
 
@@ -23,7 +24,7 @@ def capture(publisher):
 
 
 def good_state(k, q=(0.0, -math.pi / 3), qd=(0.0, 0.0)):
-    return msg.joint_state(k, DT, q, qd, (0.0, 0.0))
+    return msg.encode_joint_state(k, DT, q, qd, (0.0, 0.0))
 
 
 def test_plant_rejects_bad_torque_commands_and_never_applies_them(ros):
@@ -32,20 +33,21 @@ def test_plant_rejects_bad_torque_commands_and_never_applies_them(ros):
     node = PlantNode()
     try:
         sent = capture(node.pub_js)
-        bad = [msg.JointState(name=["joint1", "joint2", "joint3"], effort=[1.0, 2.0, 3.0]),
-               msg.joint_command(0, DT, NAN, 1.0), msg.joint_command(0, DT, math.inf, 1.0),
-               msg.JointState(name=["joint1"], effort=[1.0]), msg.joint_command(5, DT, 1.0, 1.0)]
-        bad[0].header.stamp = msg.stamp(0, DT)
+        bad = [cdr.JointStateCoder(["joint1", "joint2", "joint3"]).encode(0, (), (), (1, 2, 3)),
+               msg.encode_joint_command(0, DT, NAN, 1.0),
+               msg.encode_joint_command(0, DT, math.inf, 1.0),
+               cdr.JointStateCoder(["joint1"]).encode(0, (), (), (1.0,)),
+               msg.encode_joint_command(5, DT, 1.0, 1.0)]
         for m in bad:
             node.on_command(m)
         assert node.rejected == len(bad) and node.plant.k == 0 and sent == []
-        node.on_command(msg.joint_command(0, DT, 1.0, -1.0))
+        node.on_command(msg.encode_joint_command(0, DT, 1.0, -1.0))
         assert node.plant.k == 1 and node.plant.tau == (1.0, -1.0)
         assert [msg.sample_of(m.header.stamp, DT) for m in sent] == [1]
-        node.on_command(msg.joint_command(0, DT, 1.0, -1.0))  # a repeat is not applied twice
+        node.on_command(msg.encode_joint_command(0, DT, 1.0, -1.0))  # a repeat is not applied twice
         assert node.plant.k == 1 and node.duplicates == 1
         with pytest.raises(base.NodeExit) as stop:  # beyond the plant's own limit: status 3
-            node.on_command(msg.joint_command(1, DT, 9e5, 0.0))
+            node.on_command(msg.encode_joint_command(1, DT, 9e5, 0.0))
         assert stop.value.status == 3 and "max_torque" in str(stop.value) and node.plant.k == 1
     finally:
         node.destroy_node()
@@ -58,12 +60,12 @@ def test_controller_rejects_non_finite_joint_states(ros):
         node.started = True
         sent = capture(node.pub)
         node.on_joint_state(good_state(0, q=(NAN, 0.0)))
-        node.on_joint_state(msg.joint_state(0, DT, (0.0,), (0.0,), (0.0,)))
-        bad_u = msg.wrench(0, DT, math.inf, 0.0)
+        node.on_joint_state(msg.encode_joint_state(0, DT, (0.0,), (0.0,), (0.0,)))
+        bad_u = msg.encode_wrench(0, DT, math.inf, 0.0)
         node.on_u(bad_u)
         assert node.rejected == 3 and sent == []
         node.on_joint_state(good_state(0))
-        node.on_u(msg.wrench(0, DT, 1.0, 0.0))
+        node.on_u(msg.encode_wrench(0, DT, 1.0, 0.0))
         assert len(sent) == 1
         (tau1, tau2) = sent[0].effort
         assert math.isfinite(tau1) and math.isfinite(tau2)
@@ -79,13 +81,11 @@ def test_learner_rejects_bad_measurements(ros):
         node.started = True
         sent = capture(node.pub_u)
         node.on_joint_state(good_state(0, qd=(math.inf, 0.0)))
-        w = msg.wrench(0, DT, 0.0, -10.0)
-        w.header.frame_id = "world"
-        node.on_wrench(w)
-        node.on_wrench(msg.wrench(0, DT, 0.0, NAN))
+        node.on_wrench(cdr.WrenchStampedCoder("world").encode(0, (0.0, -10.0, 0.0)))
+        node.on_wrench(msg.encode_wrench(0, DT, 0.0, NAN))
         assert node.rejected == 3 and sent == []
         node.on_joint_state(good_state(0))
-        node.on_wrench(msg.wrench(0, DT, 0.0, -10.0))
+        node.on_wrench(msg.encode_wrench(0, DT, 0.0, -10.0))
         assert len(sent) == 1 and math.isfinite(sent[0].wrench.force.x)
     finally:
         node.destroy_node()
@@ -176,7 +176,7 @@ def test_learner_and_controller_never_receive_the_plants_friction_or_noise(ros, 
     from rcl_interfaces.srv import GetParameters, ListParameters
     from rclpy.node import Node
     from frictionga_ros.procs import Procs, node_argv
-    from frictionga_ros.core import params as P
+    from frictionga_ros.core import params
     hidden = {"mu", "sigma", "friction_model", "stribeck_c1", "stribeck_c2", "stribeck_c3",
               "position_variation", "position_wavelength", "noise_x1", "noise_x1dot",
               "noise_f_n", "noise_relative", "f_max_ratio", "stick_velocity"}
@@ -188,7 +188,7 @@ def test_learner_and_controller_never_receive_the_plants_friction_or_noise(ros, 
             procs.env = ros.domain.env()
             for node in ("learner", "controller", "plant"):
                 extra = ("use_sim_time:=true",) if node == "plant" else ()
-                procs.start(node, node_argv(node, P.config_dir() / "case2.yaml",
+                procs.start(node, node_argv(node, params.config_dir() / "case2.yaml",
                                             "startup_timeout:=60.0", *extra))
             for node in ("learner", "controller", "plant"):
                 cli = client_node.create_client(ListParameters, f"/{node}/list_parameters")
@@ -209,7 +209,7 @@ def test_learner_and_controller_never_receive_the_plants_friction_or_noise(ros, 
     assert names["plant"] >= {"mu", "sigma", "noise_f_n"}  # the plant has them
     for node in ("learner", "controller"):
         assert names[node] and not names[node] & hidden, (node, names[node] & hidden)
-        assert names[node] == {s.name for s in P.rows(node)} | {
+        assert names[node] == {s.name for s in params.rows(node)} | {
             "use_sim_time", "start_type_description_service"}  # and rclpy's own
 
 
@@ -247,12 +247,12 @@ def test_the_recorder_expects_what_a_node_that_ran_its_whole_run_states_it_publi
     nothing."""
     from types import SimpleNamespace
 
-    from frictionga_ros import topics as T
-    from frictionga_ros.core import params as P
+    from frictionga_ros import topics
+    from frictionga_ros.core import params
     from frictionga_ros.nodes.recorder import RecorderNode
-    expected = T.expected_counts(P.load_case("case1", {"duration": 6.0}))
-    best = T.BEST.name
-    u, js = T.COMPENSATION.name, T.JOINT_STATES.name
+    expected = topics.expected_counts(params.load_case("case1", {"duration": 6.0}))
+    best = topics.BEST.name
+    u, js = topics.COMPENSATION.name, topics.JOINT_STATES.name
     lock_step = {"/plant": "plant", "/controller": "controller", "/learner": "learner"}
     for stated, want in (
             ({"/learner": {"complete": True, "published": {best: 29, u: 3000}}},
@@ -272,7 +272,7 @@ def test_the_recorder_takes_final_counts_only_of_the_graphs_lock_step_nodes():
     import json
     from types import SimpleNamespace
 
-    from frictionga_ros import topics as T
+    from frictionga_ros import topics
     from frictionga_ros.nodes import messages as msg
     from frictionga_ros.nodes.recorder import RecorderNode
     from rclpy.serialization import serialize_message
@@ -283,12 +283,12 @@ def test_the_recorder_takes_final_counts_only_of_the_graphs_lock_step_nodes():
 
     def counts(**body):
         return serialize_message(msg.String(data=json.dumps(body)))
-    good = {"node": "/learner", "complete": True, "published": {T.BEST.name: 29},
+    good = {"node": "/learner", "complete": True, "published": {topics.BEST.name: 29},
             "deviations": {"skipped_samples": 873}}
     assert RecorderNode.counts_of(rec, counts(**good))
-    assert rec.stated["/learner"]["published"] == {T.BEST.name: 29}
+    assert rec.stated["/learner"]["published"] == {topics.BEST.name: 29}
     for bad in ({**good, "node": "/zz/learner"}, {**good, "node": "/recorder"},
-                {**good, "published": {T.BEST.name: -1}}, {**good, "published": {T.BEST.name: 2.5}},
+                {**good, "published": {topics.BEST.name: -1}}, {**good, "published": {topics.BEST.name: 2.5}},
                 {**good, "complete": "yes"}, {"node": "/plant"}):
         assert not RecorderNode.counts_of(rec, counts(**bad)), bad
     assert len(rejected) == 6 and all(w.startswith("not recorded") for w in rejected), rejected

@@ -6,7 +6,7 @@ import json
 import pytest
 
 from frictionga_ros.analysis import runner
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 
 from conftest import case, differing, node_logs, run_case
 
@@ -40,7 +40,7 @@ def test_the_model_free_observer_alone_compensates_within_its_lag():
 
 @pytest.mark.parametrize("value", [0.0, -5.0, 251.0, "fast"])
 def test_a_bad_observer_cutoff_is_refused_by_name(value):
-    with pytest.raises(P.ParameterError, match="parameter 'observer_cutoff' = .* it takes a "
+    with pytest.raises(params.ParameterError, match="parameter 'observer_cutoff' = .* it takes a "
                                                r"number in \(0.0, 250.0\]"):
         case(learner="dob", observer_cutoff=value)
 

@@ -1,29 +1,29 @@
 """The parameter table, the case files, and bad input."""
 import pytest
 
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 from frictionga_ros.cli import main
 
 
 def test_every_case_file_loads_and_uses_known_names():
-    assert set(P.case_names()) == {"case1", "case2", "case3", "case4", "case5",
+    assert set(params.case_names()) == {"case1", "case2", "case3", "case4", "case5",
                                    "no_compensation", "recommended"}
-    for name in P.case_names():
-        raw = P.read_params_file(P.config_dir() / f"{name}.yaml")
-        assert set(raw) == {"/**"} and set(raw["/**"]) <= set(P.SPECS)
-        p = P.load_case(name)
+    for name in params.case_names():
+        raw = params.read_params_file(params.config_dir() / f"{name}.yaml")
+        assert set(raw) == {"/**"} and set(raw["/**"]) <= set(params.SPECS)
+        p = params.load_case(name)
         assert p.case == name
-    assert P.load_case("case2").noise_x1dot == 0.005
-    assert P.load_case("case4").h_error == 0.01
+    assert params.load_case("case2").noise_x1dot == 0.005
+    assert params.load_case("case4").h_error == 0.01
     # the paper's cases keep the paper's law; the recommended one is kept apart
-    assert all(P.load_case(c).compensation_law == "measured" for c in P.case_names()
+    assert all(params.load_case(c).compensation_law == "measured" for c in params.case_names()
                if c != "recommended")
-    rec = P.load_case("recommended")
+    rec = params.load_case("recommended")
     assert (rec.learner, rec.compensation_law, rec.duration) == ("rls_dob", "desired", 20.0)
 
 
 def test_defaults_are_the_papers():
-    p = P.load_case("case1")
+    p = params.load_case("case1")
     assert (p.population, p.generations, p.dt, p.g_v, p.g_e) == (100, 50, 0.002, 50.0, 50.0)
     assert (p.crossover_probability, p.mutation_probability, p.delta1, p.delta2) == \
         (0.98, 0.002, 1.0, 0.01)
@@ -37,25 +37,25 @@ def test_defaults_are_the_papers():
     ("population", 2.5, "an integer"), ("elitism", "maybe", "true or false"),
 ])
 def test_out_of_range_values_name_the_parameter(name, value, words):
-    with pytest.raises(P.ParameterError) as err:
-        P.validate({name: value})
+    with pytest.raises(params.ParameterError) as err:
+        params.validate({name: value})
     assert name in str(err.value) and words in str(err.value)
 
 
 def test_unknown_names_and_cases():
-    with pytest.raises(P.ParameterError, match="unknown parameter 'foo'"):
-        P.validate({"foo": 1})
-    with pytest.raises(P.ParameterError, match="unknown case 'case9'; known cases: case1"):
-        P.load_case("case9")
-    with pytest.raises(P.ParameterError, match="'mu_min' = 3.0 must be below 'mu_max'"):
-        P.validate({"mu_min": 3.0})
+    with pytest.raises(params.ParameterError, match="unknown parameter 'foo'"):
+        params.validate({"foo": 1})
+    with pytest.raises(params.ParameterError, match="unknown case 'case9'; known cases: case1"):
+        params.load_case("case9")
+    with pytest.raises(params.ParameterError, match="'mu_min' = 3.0 must be below 'mu_max'"):
+        params.validate({"mu_min": 3.0})
 
 
 def test_not_a_params_file(tmp_path):
     f = tmp_path / "x.yaml"
     f.write_text("just: text\n")
-    with pytest.raises(P.ParameterError, match="not a ROS 2 parameter file"):
-        P.load_case(str(f))
+    with pytest.raises(params.ParameterError, match="not a ROS 2 parameter file"):
+        params.load_case(str(f))
 
 
 @pytest.mark.parametrize("argv,words", [
@@ -76,14 +76,14 @@ def test_cli_rejects_bad_input_and_writes_nothing(tmp_path, capsys, argv, words)
 
 
 def test_each_node_takes_only_its_rows_and_the_learner_never_the_truth():
-    learner, controller = P.load_case("case1", node="learner"), P.load_case("case1", node="controller")
+    learner, controller = params.load_case("case1", node="learner"), params.load_case("case1", node="controller")
     for hidden in ("mu", "sigma", "friction_model", "stribeck_c1", "position_variation",
                    "noise_x1", "noise_x1dot", "noise_f_n"):
         for p in (learner, controller):
             assert not hasattr(p, hidden), (type(p).__name__, hidden)
-    assert P.load_case("case1", node="plant").mu == 0.5
+    assert params.load_case("case1", node="plant").mu == 0.5
     assert hasattr(controller, "command_timeout")  # node-only rows of its own
-    assert not hasattr(P.load_case("case1"), "command_timeout")  # not a row of the run
+    assert not hasattr(params.load_case("case1"), "command_timeout")  # not a row of the run
     with pytest.raises(AttributeError):
         learner.mu_min = 1.0  # frozen
 
@@ -93,24 +93,24 @@ def test_node_keyed_sections_as_rclpy_reads_them(tmp_path):
     f.write_text("/**:\n  ros__parameters:\n    case: keyed\n    mu: 0.5\n"
                  "plant:\n  ros__parameters:\n    mu: 0.9\n"
                  "/learner:\n  ros__parameters:\n    population: 20\n    generations: 5\n")
-    run = P.load_case(str(f))
+    run = params.load_case(str(f))
     assert (run.mu, run.population, run.case) == (0.9, 20, "keyed")  # as the plant reads it
-    assert P.load_case(str(f), node="plant").mu == 0.9
-    assert P.load_case(str(f), node="learner").population == 20
-    assert P.load_case(str(f), node="plant").population == 100  # the plant was not given it
+    assert params.load_case(str(f), node="plant").mu == 0.9
+    assert params.load_case(str(f), node="learner").population == 20
+    assert params.load_case(str(f), node="plant").population == 100  # the plant was not given it
     g = tmp_path / "bad.yaml"
     g.write_text("plant:\n  ros__parameters:\n    learner: rls\n")
-    with pytest.raises(P.ParameterError, match="the plant does not take it"):
-        P.load_case(str(g))
+    with pytest.raises(params.ParameterError, match="the plant does not take it"):
+        params.load_case(str(g))
     h = tmp_path / "clash.yaml"
     h.write_text("plant:\n  ros__parameters:\n    dt: 0.001\n"
                  "learner:\n  ros__parameters:\n    dt: 0.002\n")
-    with pytest.raises(P.ParameterError, match="'dt' is 0.001 for the plant but 0.002"):
-        P.load_case(str(h))
+    with pytest.raises(params.ParameterError, match="'dt' is 0.001 for the plant but 0.002"):
+        params.load_case(str(h))
 
 
 def test_ints_are_accepted_where_floats_are_meant():
-    assert P.validate({"mu": 1}).mu == 1.0 and isinstance(P.validate({"mu": 1}).mu, float)
+    assert params.validate({"mu": 1}).mu == 1.0 and isinstance(params.validate({"mu": 1}).mu, float)
 
 
 @pytest.mark.parametrize("values,words", [
@@ -118,11 +118,11 @@ def test_ints_are_accepted_where_floats_are_meant():
     ({"duration": 3600.0, "dt": 1e-6}, "duration / dt = 3,600,000,000"),
 ])
 def test_combinations_that_would_not_fit_are_refused_by_name(values, words):
-    with pytest.raises(P.ParameterError, match=words):
-        P.validate(values)
+    with pytest.raises(params.ParameterError, match=words):
+        params.validate(values)
 
 
 def test_names_become_paths_and_markdown_only_sanitised():
-    assert P.safe_name("../../etc") == "_.._etc" and "/" not in P.safe_name("a/b")
-    assert P.safe_name("case1") == "case1" and P.safe_name("") == "_"
-    assert P.safe_name("x` | <b>") == "x_____b_"
+    assert params.safe_name("../../etc") == "_.._etc" and "/" not in params.safe_name("a/b")
+    assert params.safe_name("case1") == "case1" and params.safe_name("") == "_"
+    assert params.safe_name("x` | <b>") == "x_____b_"

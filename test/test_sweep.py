@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from frictionga_ros.analysis import batch, runner
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 from frictionga_ros.cli import main
 
 from conftest import differing
@@ -23,7 +23,7 @@ def test_plant_noise_stream_drawn_at_once_equals_per_sample_draws():
                                        ("case1", {"seed": 6, "fitness_indexing": "held",
                                                   "elitism": True})])
 def test_batch_engine_equals_the_object_loop_bit_for_bit(name, over):
-    p = P.load_case(name, over)
+    p = params.load_case(name, over)
     traces = []
     (fast,) = batch.run_batch([p], traces=traces)
     run = runner.run(p)

@@ -18,7 +18,7 @@ import pytest
 from frictionga_ros import topics
 from frictionga_ros.analysis import runner
 from frictionga_ros.bagfile import custom_data
-from frictionga_ros.core import params as P
+from frictionga_ros.core import params
 from frictionga_ros.foxglove_client import Client
 from frictionga_ros.procs import executable
 
@@ -197,7 +197,7 @@ def test_a_client_that_never_reads_changes_nothing_in_the_run(live):
     backlog could not hold (the view drops for it, the run never waits)."""
     assert live.rc == 0, live.output
     s = json.loads((live.out / "summary.json").read_text())
-    lib = runner.run(P.load_case("case1", {"seed": 0}))
+    lib = runner.run(params.load_case("case1", {"seed": 0}))
     assert differing(s, lib.summary()) == []
     assert truth_differs(live.out / "bag", lib.trace) == []
     assert custom_data(live.out / "bag")["frictionga.complete"] == "true"

@@ -3,11 +3,12 @@
 
 A recorder killed by SIGKILL, a lost machine or a full disk leaves a .mcap without its summary
 and footer (rosbags and the mcap reader's indexed mode refuse it) and no metadata.yaml. The
-recorder writes its pending chunk out every half second (recorder.CHECKPOINT), so the file
-holds everything up to the last checkpoint. Reindexing reads the file record by record (the
-mcap stream reader) up to the first damaged record, writes every message it holds into a new,
-closed MCAP with the same topics, types and offered QoS (rosbags' writer, which also writes
-metadata.yaml), and keeps the original beside it as ``<name>.mcap.unindexed``. custom_data:
+recorder checkpoints its bag every half second (recorder.CHECKPOINT: the mcap writer's flush),
+so the file holds everything up to the last checkpoint. Reindexing reads the file record by
+record (the mcap stream reader) up to the first damaged record, writes every message it holds
+into a new, closed MCAP with the same topics, types and offered QoS (the recorder's writer,
+bagfile.BagWriter, which also writes metadata.yaml), and keeps the original beside it as
+``<name>.mcap.unindexed``. custom_data:
 frictionga.complete "false", frictionga.reindexed "true", the run's parameters rebuilt from the
 nodes' /frictionga/parameters messages in the bag (frictionga.params, parameters_from), the
 topics and namespace as the recorder names them.
@@ -20,7 +21,7 @@ import shutil
 from pathlib import Path
 
 from .. import topics
-from ..bagfile import BagError
+from ..bagfile import BagError, BagWriter
 from ..cdr import string_data
 from ..core import params
 
@@ -70,7 +71,6 @@ def reindex(bag: str | Path, force: bool = False) -> dict:
 def _reindex(bag: Path, tmp: Path, force: bool) -> dict:
     """Rebuild the bag in ``tmp`` (every whole message of its one .mcap file), then put the
     new file and metadata.yaml in place, the old file kept beside them."""
-    from rosbags.rosbag2 import StoragePlugin, Writer
     if not bag.is_dir():
         raise BagError(f"{bag} is not a bag folder")
     files = sorted(bag.glob("*.mcap"))
@@ -83,7 +83,7 @@ def _reindex(bag: Path, tmp: Path, force: bool) -> dict:
     if tmp.exists():
         shutil.rmtree(tmp)
     schemas, channels, stream, state = _messages(src)
-    writer = Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP)
+    writer = BagWriter(tmp)
     writer.open()
     try:
         counts, names, node_params = _copy(writer, schemas, channels, stream)

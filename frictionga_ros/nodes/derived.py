@@ -32,7 +32,7 @@ def warm_up() -> None:
 def joint_positions(data: bytes) -> tuple[float, float]:
     """(q1, q2) of a JointState's CDR; NaN for a message that is not one of two joints."""
     try:
-        pos = cdr.joint_positions(data)
+        pos = cdr.JOINT_STATE.decode(data)[4]
     except cdr.CdrError:
         pos = ()
     return (pos[0], pos[1]) if len(pos) == 2 else (float("nan"), float("nan"))
@@ -41,7 +41,7 @@ def joint_positions(data: bytes) -> tuple[float, float]:
 def normal_force(data: bytes) -> float:
     """force.y of a WrenchStamped's CDR (f_n); NaN for a message that is not one."""
     try:
-        return cdr.wrench_force(data)[1]
+        return cdr.WRENCH.decode(data)[3][1]
     except cdr.CdrError:
         return float("nan")
 
@@ -89,5 +89,5 @@ class Derived:
         for i, (row, ns, value) in enumerate(pending):
             vec = position[i] if row is topics.TASK_POSITION else (
                 abs(value), robot.f_n_desired, abs(value) - robot.f_n_desired)
-            out.append((row, ns, cdr.vector3_stamped(ns, vec)))
+            out.append((row, ns, cdr.VECTOR3.encode(ns, vec)))
         return out

@@ -126,119 +126,77 @@ def _joint_arrays(names, arrays: dict, fields: tuple[str, ...], what: str) -> li
     return out
 
 
-def _joint_state_fields(m) -> tuple:
-    """(sec, nanosec, names, {position, velocity, effort}) of a JointState, as a message
-    object or as its CDR bytes (a raw subscription's)."""
-    if isinstance(m, (bytes, bytearray, memoryview)):
-        try:
-            sec, nsec, _, names, pos, vel, eff = _JS.decode(m)
-        except cdr.CdrError as exc:
-            raise MessageError(str(exc)) from None
-        return sec, nsec, names, {"position": pos, "velocity": vel, "effort": eff}
-    return (m.header.stamp.sec, m.header.stamp.nanosec, m.name,
-            {"position": m.position, "velocity": m.velocity, "effort": m.effort})
+def _joint_state_fields(data) -> tuple:
+    """(sec, nanosec, names, {position, velocity, effort}) of a JointState's CDR bytes."""
+    try:
+        sec, nsec, _, names, pos, vel, eff = _JS.decode(data)
+    except cdr.CdrError as exc:
+        raise MessageError(str(exc)) from None
+    return sec, nsec, names, {"position": pos, "velocity": vel, "effort": eff}
 
 
-def joint_state(k: int, dt: float, q, qd, effort) -> JointState:
-    msg = JointState()
-    msg.header.stamp = stamp(k, dt)
-    msg.name = JOINTS
-    msg.position, msg.velocity, msg.effort = [float(x) for x in q], [float(x) for x in qd], \
-        [float(x) for x in effort]
-    return msg
-
-
-def read_joint_state(msg, dt: float):
-    """(k, q1, q2, qd1, qd2) of a /joint_states message (a JointState or its CDR bytes)."""
-    sec, nsec, names, arrays = _joint_state_fields(msg)
+def read_joint_state(data, dt: float):
+    """(k, q1, q2, qd1, qd2) of a /joint_states message's CDR bytes."""
+    sec, nsec, names, arrays = _joint_state_fields(data)
     k = _sample(sec, nsec, dt)
     (q1, q2), (qd1, qd2) = _joint_arrays(names, arrays, ("position", "velocity"), "joint state")
     return k, q1, q2, qd1, qd2
 
 
-def joint_command(k: int, dt: float, tau1: float, tau2: float) -> JointState:
-    msg = JointState()
-    msg.header.stamp = stamp(k, dt)
-    msg.name = JOINTS
-    msg.effort = [float(tau1), float(tau2)]
-    return msg
-
-
-def read_joint_command(msg, dt: float):
-    """(k, tau1, tau2) of a /joint_command message (a JointState or its CDR bytes)."""
-    sec, nsec, names, arrays = _joint_state_fields(msg)
+def read_joint_command(data, dt: float):
+    """(k, tau1, tau2) of a /joint_command message's CDR bytes (a JointState: effort only)."""
+    sec, nsec, names, arrays = _joint_state_fields(data)
     k = _sample(sec, nsec, dt)
     ((tau1, tau2),) = _joint_arrays(names, arrays, ("effort",), "torque command")
     return k, tau1, tau2
 
 
-def wrench(k: int, dt: float, fx: float, fy: float) -> WrenchStamped:
-    msg = WrenchStamped()
-    msg.header.stamp = stamp(k, dt)
-    msg.header.frame_id = SURFACE_FRAME
-    msg.wrench.force.x, msg.wrench.force.y = float(fx), float(fy)
-    return msg
-
-
-def read_wrench(msg, dt: float, field: str = "y"):
-    """(k, force.<field>) of a WrenchStamped in the surface frame (a message or its CDR)."""
-    if isinstance(msg, (bytes, bytearray, memoryview)):
-        try:
-            sec, nsec, frame, force, _ = _WRENCH.decode(msg)
-        except cdr.CdrError as exc:
-            raise MessageError(str(exc)) from None
-        value = force["xyz".index(field)]
-    else:
-        sec, nsec, frame = msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id
-        value = getattr(msg.wrench.force, field)
+def read_wrench(data, dt: float, field: str = "y"):
+    """(k, force.<field>) of a WrenchStamped's CDR bytes, in the surface frame."""
+    try:
+        sec, nsec, frame, force, _ = _WRENCH.decode(data)
+    except cdr.CdrError as exc:
+        raise MessageError(str(exc)) from None
     if frame != SURFACE_FRAME:
         raise MessageError(f"wrench in frame '{frame}', expected '{SURFACE_FRAME}'")
     k = _sample(sec, nsec, dt)
-    (value,) = _finite("force", [value], LIMITS["force"])
+    (value,) = _finite("force", [force["xyz".index(field)]], LIMITS["force"])
     return k, value
 
 
-def clock(k: int, dt: float) -> Clock:
-    return Clock(clock=stamp(k, dt))
-
-
-def candidate(k: int, dt: float, mu_e: float, sigma_e: float, fitness: float) -> Vector3Stamped:
-    msg = Vector3Stamped()
-    msg.header.stamp = stamp(k, dt)
-    msg.vector.x, msg.vector.y, msg.vector.z = float(mu_e), float(sigma_e), float(fitness)
-    return msg
-
-
-# The lock-step streams as the nodes publish them: the CDR bytes of the messages above (the
-# same bytes on the wire, no message object per sample; cdr.py says why), test/test_cdr.py
-_JS = cdr.JointStateCoder(JOINTS).expect((2, 2, 2), (0, 0, 2))
-_WRENCH = cdr.WrenchStampedCoder(SURFACE_FRAME)
-_VECTOR = cdr.Vector3StampedCoder("")
+# The lock-step streams as the nodes publish them: CDR bytes from the graph's coders (the
+# same bytes rclpy would serialize, no message object per sample; cdr.py says why)
+_JS, _WRENCH, _VECTOR = cdr.JOINT_STATE, cdr.WRENCH, cdr.VECTOR3
 
 
 def encode_joint_state(k: int, dt: float, q, qd, effort) -> bytes:
-    """:func:`joint_state` as CDR bytes."""
+    """A JointState stamped with sample k: the joints' positions, velocities, efforts."""
     return _JS.encode(k * dt_ns(dt), q, qd, effort)
 
 
 def encode_joint_command(k: int, dt: float, tau1: float, tau2: float) -> bytes:
-    """:func:`joint_command` as CDR bytes."""
+    """A JointState stamped with sample k carrying the torques as its effort (N m)."""
     return _JS.encode(k * dt_ns(dt), (), (), (tau1, tau2))
 
 
 def encode_wrench(k: int, dt: float, fx: float, fy: float) -> bytes:
-    """:func:`wrench` as CDR bytes."""
+    """A WrenchStamped in the surface frame stamped with sample k: force (fx, fy, 0) N."""
     return _WRENCH.encode(k * dt_ns(dt), (fx, fy, 0.0))
 
 
 def encode_clock(k: int, dt: float) -> bytes:
-    """:func:`clock` as CDR bytes."""
+    """A rosgraph_msgs/Clock at sample k."""
     return cdr.clock(k * dt_ns(dt))
 
 
 def encode_candidate(k: int, dt: float, mu_e: float, sigma_e: float, fitness: float) -> bytes:
-    """:func:`candidate` as CDR bytes."""
+    """A Vector3Stamped stamped with sample k: (mu_e, sigma_e, fitness)."""
     return _VECTOR.encode(k * dt_ns(dt), (mu_e, sigma_e, fitness))
+
+
+def encode_tf(k: int, dt: float, transforms) -> bytes:
+    """A tf2_msgs/TFMessage stamped with sample k from (parent, child, xyz, xyzw) tuples."""
+    return cdr.tf_message(k * dt_ns(dt), transforms)
 
 
 def best(gen: int, mu: float, sigma: float, fitness: float) -> Float64MultiArray:
@@ -262,19 +220,3 @@ def diagnostics(k: int, dt: float, name: str, hardware_id: str, level: str, mess
                                  values=[KeyValue(key=str(a), value=str(b))
                                          for a, b in values.items()])]
     return m
-
-
-def tf_message(k: int, dt: float, transforms) -> "TFMessage":
-    """A tf2_msgs/TFMessage stamped with sample k from (parent, child, xyz, xyzw) tuples (only
-    where tf2_msgs is installed; the recorder writes TF into bags with rosbags otherwise)."""
-    from geometry_msgs.msg import TransformStamped
-    out = TFMessage()
-    for parent, child, xyz, q in transforms:
-        t = TransformStamped()
-        t.header.stamp = stamp(k, dt)
-        t.header.frame_id, t.child_frame_id = parent, child
-        t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = xyz
-        (t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
-         t.transform.rotation.w) = q
-        out.transforms.append(t)
-    return out

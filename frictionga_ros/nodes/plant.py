@@ -68,7 +68,7 @@ class PlantNode(base.GraphNode):
         if self.tf:
             self.pub_tf = self.publisher(topics.TF)
             self.pub_tf_static = self.publisher(topics.TF_STATIC)
-            self.pub_tf_static.publish(msg.tf_message(0, self.dt,
+            self.pub_tf_static.publish(msg.encode_tf(0, self.dt,
                                                       description.static_transforms(self.p)))
         core.warm_up(self.p)  # compile (or load) the kernels, so that no sample waits for them
         self.pace = self.p.real_time_factor
@@ -125,7 +125,7 @@ class PlantNode(base.GraphNode):
         self.pub_true_js.publish(msg.encode_joint_state(k, dt, (q1, q2), (qd1, qd2), plant.tau))
         self.pub_true_wrench.publish(msg.encode_wrench(k, dt, plant.f_t, plant.f_n))
         if self.tf:
-            self.pub_tf.publish(msg.tf_message(k, dt, description.link_transforms(
+            self.pub_tf.publish(msg.encode_tf(k, dt, description.link_transforms(
                 m.q1, m.q2, self.p)))
         if k >= self.samples:
             self.finish(0, f"run complete: {self.samples} samples "

@@ -1,7 +1,8 @@
 """recorder: writes every topic of the graph to a rosbag2 bag (metadata version 9, MCAP, CDR).
 
-Raw subscriptions hand over the CDR bytes exactly as rosbag2 stores them; rosbags' Writer
-writes them with the type definitions and the publishers' real offered QoS. Every message is
+Raw subscriptions hand over the CDR bytes exactly as rosbag2 stores them; the bag writer
+(:class:`frictionga_ros.bagfile.BagWriter`, over the mcap library) writes them with the type
+definitions and the publishers' real offered QoS. Every message is
 logged at its simulated time (its stamp; the latest /clock for unstamped ones). Duplicates
 (samples the plant sent again) are dropped by stamp. No message is lost: the recorder
 announces itself ready (/frictionga/ready) once every subscription has matched its
@@ -37,11 +38,10 @@ from rosbags.interfaces import (
     QosReliability,
     QosTime,
 )
-from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from .. import cdr, topics
-from ..bagfile import versions
+from ..bagfile import BagWriter, versions
 from ..core import params
 from . import base, derived
 from . import messages as msg
@@ -135,7 +135,7 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
     def open_bag(self) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         store = get_typestore(Stores.ROS2_JAZZY)
-        self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer = BagWriter(self.path)
         self.writer.set_custom_data("frictionga.samples", str(self.p.samples))
         self.writer.set_custom_data("frictionga.complete", "false")
         self.writer.set_custom_data("frictionga.topics", json.dumps(
@@ -245,15 +245,7 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
     CHECKPOINT = 0.5
 
     def checkpoint(self) -> None:
-        storage = getattr(self.writer, "storage", None)
-        try:  # rosbags' MCAP writer keeps one chunk of up to 1 MiB in memory
-            if storage.chunk.bio.tell():
-                storage.close_chunk()
-            storage.bio.flush()
-        except AttributeError:  # a rosbags without these internals: no checkpoints
-            self.CHECKPOINT = float("inf")
-            self.get_logger().warning("this rosbags' MCAP writer cannot be checkpointed: a "
-                                      "killed recorder loses its last chunk (up to 1 MiB)")
+        self.writer.checkpoint()
         self.last_checkpoint = time.monotonic()
 
     def write_failed(self, exc: OSError):
