@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import subprocess
 import sys
 from pathlib import Path
 
@@ -60,15 +61,18 @@ def cmd_urdf(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    """The benchmarks live in the source tree (benchmarks/), not in the installed package."""
+    """``python -m benchmarks ARGS`` in the checkout this package was installed from: the
+    benchmarks live in the source tree (benchmarks/), apart from the installed package, which
+    does not import them; the exit status is theirs."""
     root = Path(__file__).resolve().parent.parent
     if not (root / "benchmarks" / "__main__.py").is_file():
         raise params.ParameterError("the benchmarks are in the source tree (benchmarks/): run "
-                               "'python -m benchmarks ...' from a checkout of frictionga_ros")
-    sys.path.insert(0, str(root))
-    from benchmarks.__main__ import main as bench_main
-    from benchmarks.__main__ import parser as bench_parser
-    return bench_main(bench_parser().parse_args(args.args))
+                                    "'python -m benchmarks ...' from a checkout of "
+                                    "frictionga_ros")
+    try:
+        return subprocess.call([sys.executable, "-m", "benchmarks", *args.args], cwd=root)
+    except KeyboardInterrupt:  # the benchmark got the same SIGINT and ends by itself
+        return 130
 
 
 def cmd_report(args) -> int:

@@ -136,9 +136,9 @@ LAZY = {
     "tqdm": "0.2 s; only a progress bar",
     "mujoco": "0.6 s; only the MuJoCo plant",
     "rosbags.highlevel": "0.14 s; only a bag reader (report, player)",
-    "rosbags.rosbag2": "0.15 s; only reindex",
+    "rosbags.rosbag2": "0.15 s; only reindex (bagfile's writer imports its metadata module)",
     "rosbags.typesys": "only reindex",
-    "mcap": "0.08 s; only reindex",
+    "mcap": "0.08 s; only reindex's stream reader (bagfile's writer imports mcap.writer)",
     "geometry_msgs.msg": "only where tf2_msgs is installed (a ROS install)",
     "frictionga_ros.analysis.runner": "0.75 s (the numba kernels); only the commands that run",
     "frictionga_ros.analysis.batch": "0.6 s (the numba kernels); only a sweep's workers",
@@ -148,7 +148,6 @@ LAZY = {
     "frictionga_ros.core": "the cli's urdf command",
     "frictionga_ros.launcher": "the cli's run command",
     "frictionga_ros.play": "the cli's play command",
-    "benchmarks": "the source tree's benchmarks, only for `frictionga bench`",
 }
 
 
