@@ -86,7 +86,7 @@ ROBOT_DESCRIPTION = Topic("robot_description", "std_msgs/msg/String", "plant", (
 # each lock-step node's own count of every stream it published, at the end of its run (JSON:
 # node, complete, published {row: n}, deviations {key: n}); the recorder's completeness
 COUNTS = Topic("frictionga/counts", "std_msgs/msg/String", "plant, controller, learner",
-               ("recorder",), "latched", False, "per node")
+               ("recorder", "learner"), "latched", False, "per node")
 DIAGNOSTICS = Topic("diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "every node",
                     ("recorder",), "status", False, "wall")
 ROSOUT = Topic("/rosout", "rcl_interfaces/msg/Log", "every node", ("recorder",), "rosout", False,

@@ -273,14 +273,51 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_
         # the controller ran degraded while the learner was stopped, no faster than the graph
         # had run (unpaced, plant and controller alone outran the recorder by more than its
         # history in a fresh-clone CI run: bag INCOMPLETE); the learner, run again, resyncs
-        # (the loop went on without it) and answers to the end. Every node exits 0, the bag
-        # is complete, and the deviation is in it and in the summary
-        expected = {"recorder": 0, "learner": 0, "controller": 0, "plant": 0}
-        assert status == expected, statuses(status, expected, tmp_path)
-        assert "learning complete" in logs["learner"], logs["learner"]
-        assert "complete" not in s and s["comparable"] is False, s  # (set when incomplete)
-        dev = {node.lstrip("/"): d for node, d in s["deviations"].items()}
-        assert dev["controller"]["degraded_samples"] > 0, dev
+        # (the loop went on without it) and answers to the end, or, where the degraded loop
+        # reached the end first, ends on the plant's statement. Either way every node exits
+        # 0, the bag is complete, and the deviation is in it and in the summary
+        learner_left_behind(status, logs, s, tmp_path)
+
+
+def learner_left_behind(status, logs, s, tmp_path) -> None:
+    """What a run whose learner was stopped while the loop went on must show: every node
+    exits 0, the bag complete (with what the learner states it published), the summary not
+    comparable, the controller's degraded samples and the learner's skipped ones in it."""
+    expected = {"recorder": 0, "learner": 0, "controller": 0, "plant": 0}
+    assert status == expected, statuses(status, expected, tmp_path)
+    assert "learning complete" in logs["learner"] or \
+        "the run ended without this learner" in logs["learner"], logs["learner"]
+    assert "complete" not in s and s["comparable"] is False, s  # (set when incomplete)
+    dev = {node.lstrip("/"): d for node, d in s["deviations"].items()}
+    assert dev["controller"]["degraded_samples"] > 0, dev
+    if "the run ended without this learner" in logs["learner"]:
+        assert dev["learner"]["skipped_samples"] > 0, dev
+
+
+@pytest.mark.graph
+def test_a_learner_stopped_longer_than_the_writers_history_ends_on_the_plants_statement(tmp_path):
+    """SIGSTOP to the learner 1 s into a 10 s run, SIGCONT 6 s later: the degraded loop sends
+    more samples than the writers keep (messages.DEPTH), which the stopped learner never
+    took; in a fresh-clone CI run none came any more after SIGCONT and the learner gave up
+    (exit 1, bag incomplete). Run again, the learner either resyncs and answers to the end,
+    or ends on the plant's final counts (it ran its whole run) with the samples it never took
+    counted as skipped: every node exits 0, the bag is complete and not comparable."""
+    from frictionga_ros.cli import main
+    cfg = params.config_dir() / "case1.yaml"
+    args = ("progress_period:=0.5", "duration:=10.0", "command_timeout:=10.0",
+            "idle_timeout:=10.0")
+    with Procs(tmp_path) as procs:
+        start_graph(procs, cfg, *args, bag=tmp_path / "bag")
+        wait_for(lambda: "sample 500 " in procs.log("plant"), 90, "the run to start")
+        procs.signal("learner", signal.SIGSTOP)
+        time.sleep(6.0)  # the fault itself lasts 6 s; nothing is asserted about time
+        procs.signal("learner", signal.SIGCONT)
+        status = procs.wait(120)
+        logs = {n: procs.log(n) for n in status}
+    rep = tmp_path / "rep"
+    assert main(["report", str(tmp_path / "bag"), "--out", str(rep), "--incomplete"]) == 0
+    s = json.loads((rep / "summary.json").read_text())
+    learner_left_behind(status, logs, s, tmp_path)
 
 
 @pytest.mark.graph

@@ -15,10 +15,19 @@ gone (its history may no longer hold it): the candidate it had applied is not ju
 paper's GA tries it again), and it goes on from the latest sample for which it has both
 inputs, as a restarted learner does but with its search kept. The samples it never answered
 are counted (``skipped_samples`` in its diagnostics: a deviation the bag and the report carry).
+
+The degraded loop may reach the run's end before such a learner runs again (a fast machine:
+2,450 samples at 1,198 samples/s while a learner was stopped for 3 s), and then no measurement
+comes any more. The plant states on /frictionga/counts that it ran its whole run; a learner
+that has that statement and has made no progress for :attr:`LearnerNode.AFTER_THE_END` s ends
+(status 0), the measurements it never took, from the one it waited for to the run's last, counted as
+``skipped_samples``: the bag is complete with what it published, and not comparable.
 """
 from __future__ import annotations
 
+import json
 import math
+import time
 
 from .. import topics
 from ..core.registry import make_learner
@@ -32,6 +41,10 @@ class LearnerNode(LockStepNode):
     node_name = "learner"
     states_counts = True
     catches_up = True
+    #: wall seconds without a measurement after the plant stated it ran its whole run before
+    #: this learner ends (what was on its way has come by then: the writers' heartbeat is
+    #: 0.1 s); the samples it did not take are counted, so an early end is never silent
+    AFTER_THE_END = 0.5
 
     def __init__(self):
         super().__init__()
@@ -45,6 +58,8 @@ class LearnerNode(LockStepNode):
         self.skipped_samples = 0  # samples the loop went on without this learner's answer
         self.resyncs = 0
         self._resync_from = None  # the sample it was answering when it resynced
+        self.plant_ended: float | None = None  # when the plant's "whole run" statement came
+        self.subscription(topics.COUNTS, self.on_counts)
         self.subs = [self.subscription(topics.JOINT_STATES, self.on_joint_state, raw=True),
                      self.subscription(topics.CONTACT_WRENCH, self.on_wrench, raw=True)]
 
@@ -93,6 +108,24 @@ class LearnerNode(LockStepNode):
         self.learner.resync()
         box.next_k = None  # start again at the latest sample for which both inputs are in
 
+    def on_counts(self, m) -> None:
+        """A node's final counts: the plant's, saying it ran its whole run, starts the wait
+        after which this learner stops waiting for measurements (the module docstring)."""
+        try:
+            stated = json.loads(m.data)
+            ended = stated["node"] == self.peer_name("plant") and stated["complete"] is True
+        except (ValueError, KeyError, TypeError):
+            return  # not a statement (the recorder says what it did not record)
+        if ended and self.plant_ended is None:
+            self.plant_ended = time.monotonic()
+
+    def estimate(self) -> str:
+        best = self.learner.best
+        model = self.learner.describe_model()
+        return (f"{self.p.learner}: estimate of window {best.gen}: mu_e = {best.mu:.4f}, "
+                f"sigma_e = {best.sigma:.4f}" if best else "no compensation") + (
+                    f"; model: {model}" if model else "")
+
     def advance(self) -> None:
         box = self.inbox
         while self.started and self.status is None and box.has("js", "fn"):
@@ -115,12 +148,7 @@ class LearnerNode(LockStepNode):
                 self.pub_best.publish(msg.best(g.gen, g.mu, g.sigma,
                                               -1.0 if math.isnan(g.fitness) else g.fitness))
             if k >= self.samples:
-                best = self.learner.best
-                model = self.learner.describe_model()
-                self.finish(0, "learning complete: " + (
-                    f"{self.p.learner}: estimate of window {best.gen}: mu_e = {best.mu:.4f}, "
-                    f"sigma_e = {best.sigma:.4f}" if best else "no compensation")
-                    + (f"; model: {model}" if model else ""))
+                self.finish(0, "learning complete: " + self.estimate())
                 return
             self.answer = msg.encode_wrench(k, self.dt, out.u, 0.0)
             self.pub_u.publish(self.answer)
@@ -142,6 +170,10 @@ class LearnerNode(LockStepNode):
     def tick(self) -> None:
         if self.status is not None or not self.started:
             return
+        wait = self.AFTER_THE_END
+        if self.plant_ended is not None and self.waited() > wait and \
+                time.monotonic() - self.plant_ended > wait:
+            return self.ended_without_it()
         first = self.answer is None  # before the first answer the plant may wait for others
         limit = getattr(self.p, "startup_timeout" if first else "command_timeout")
         if self.waited() > limit:
@@ -154,6 +186,20 @@ class LearnerNode(LockStepNode):
                                    f"{', '.join(have) or 'neither'}; matched publishers: "
                                    f"{[s.get_publisher_count() for s in self.subs]}): is the "
                                    f"plant running?")
+
+    def ended_without_it(self) -> None:
+        """The plant ran its whole run and nothing came for this learner since: end, the
+        measurements it never took (from the one it waited for to the run's last) skipped."""
+        box = self.inbox
+        first = self._resync_from if self._resync_from is not None else box.next_k
+        first = 0 if first is None else first  # none taken yet: all of them
+        self.skipped_samples += max(0, self.samples + 1 - first)
+        self._resync_from = None
+        self.finish(0, f"the run ended without this learner: the plant stated its run complete "
+                       f"and no measurement came for {self.AFTER_THE_END} s (samples "
+                       f"{first} to {self.samples} not taken; {self.skipped_samples} samples "
+                       f"skipped in all); "
+                       + self.estimate())
 
 
 def main(argv=None) -> None:
