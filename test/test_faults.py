@@ -232,6 +232,25 @@ def test_every_node_exits_cleanly_on_a_signal_mid_run(tmp_path, sig):
     assert (tmp_path / "bag" / "metadata.yaml").is_file()
 
 
+def paused_run(tmp_path, victim: str, pause: float, duration: float):
+    """(exit statuses, logs) of a case-1 graph run of ``duration`` s whose ``victim`` gets
+    SIGSTOP at sample 500 and SIGCONT ``pause`` wall seconds later. Every timeout is longer
+    than the pause and the transport's recovery after it: a message whose sending the pause
+    interrupted is resent on the writer's next heartbeat (Fast DDS: 3 s), so with the default
+    5 s and a 3 s pause the plant once gave up 2 s after SIGCONT."""
+    cfg = params.config_dir() / "case1.yaml"
+    args = ("progress_period:=0.5", f"duration:={duration}", "command_timeout:=10.0",
+            "idle_timeout:=10.0")
+    with Procs(tmp_path) as procs:
+        start_graph(procs, cfg, *args, bag=tmp_path / "bag")
+        wait_for(lambda: "sample 500 " in procs.log("plant"), 90, "the run to start")
+        procs.signal(victim, signal.SIGSTOP)
+        time.sleep(pause)  # the fault itself; nothing is asserted about time
+        procs.signal(victim, signal.SIGCONT)
+        status = procs.wait(120)
+        return status, {n: procs.log(n) for n in status}
+
+
 @pytest.mark.graph
 @pytest.mark.parametrize("victim", ["controller", "plant", "learner", "recorder"])
 def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_path, victim):
@@ -241,20 +260,7 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_
     node: either that, or the bag says why not (incomplete, or deviations recorded and the
     summary not comparable); never a complete, comparable bag with another result."""
     from frictionga_ros.cli import main
-    cfg = params.config_dir() / "case1.yaml"
-    # every timeout longer than the pause and the transport's recovery after it: a message
-    # whose sending the pause interrupted is resent on the writer's next heartbeat (Fast DDS:
-    # 3 s), so with the default 5 s and a 3 s pause the plant once gave up 2 s after SIGCONT
-    args = ("progress_period:=0.5", "duration:=6.0", "command_timeout:=10.0",
-            "idle_timeout:=10.0")
-    with Procs(tmp_path) as procs:
-        start_graph(procs, cfg, *args, bag=tmp_path / "bag")
-        wait_for(lambda: "sample 500 " in procs.log("plant"), 90, "the run to start")
-        procs.signal(victim, signal.SIGSTOP)
-        time.sleep(3.0)  # the fault itself lasts 3 s; nothing is asserted about time
-        procs.signal(victim, signal.SIGCONT)
-        status = procs.wait(120)
-        logs = {n: procs.log(n) for n in status}
+    status, logs = paused_run(tmp_path, victim, 3.0, 6.0)
     lib = runner.run(params.load_case("case1", {"seed": 0, "duration": 6.0}))
     if victim in ("controller", "plant"):
         expected = {"recorder": 0, "learner": 0, "controller": 0, "plant": 0}
@@ -303,17 +309,7 @@ def test_a_learner_stopped_longer_than_the_writers_history_ends_on_the_plants_st
     or ends on the plant's final counts (it ran its whole run) with the samples it never took
     counted as skipped: every node exits 0, the bag is complete and not comparable."""
     from frictionga_ros.cli import main
-    cfg = params.config_dir() / "case1.yaml"
-    args = ("progress_period:=0.5", "duration:=10.0", "command_timeout:=10.0",
-            "idle_timeout:=10.0")
-    with Procs(tmp_path) as procs:
-        start_graph(procs, cfg, *args, bag=tmp_path / "bag")
-        wait_for(lambda: "sample 500 " in procs.log("plant"), 90, "the run to start")
-        procs.signal("learner", signal.SIGSTOP)
-        time.sleep(6.0)  # the fault itself lasts 6 s; nothing is asserted about time
-        procs.signal("learner", signal.SIGCONT)
-        status = procs.wait(120)
-        logs = {n: procs.log(n) for n in status}
+    status, logs = paused_run(tmp_path, "learner", 6.0, 10.0)
     rep = tmp_path / "rep"
     assert main(["report", str(tmp_path / "bag"), "--out", str(rep), "--incomplete"]) == 0
     s = json.loads((rep / "summary.json").read_text())
