@@ -74,9 +74,9 @@ def run_with(tmp_path, extra_cmds, *node_args):
     return proc.returncode, proc.stderr, outs
 
 
-def assert_no_complete_bag(tmp_path):
+def assert_no_complete_bag(tmp_path, run="run"):
     """No bag, or one marked incomplete with the reason it stopped."""
-    path = tmp_path / "run" / "bag" / "metadata.yaml"
+    path = tmp_path / run / "bag" / "metadata.yaml"
     if path.exists():
         custom = yaml.safe_load(path.read_text())["rosbag2_bagfile_information"]["custom_data"]
         assert custom["frictionga.complete"] == "false"
@@ -134,12 +134,18 @@ def test_two_graphs_in_one_domain_and_namespace_stop_with_a_clear_error(tmp_path
     # the graph whose node sees the other's publisher first stops; the other one stops too,
     # unless the first was gone before it had discovered it (seen in a suite run: one graph
     # stopped 2 s before the other's slow start-up, 6 s, was done): that one then ran alone,
-    # and its result must be the clean run's
+    # and its result must be the clean run's. Or that one took the first one's samples
+    # before discovery had shown it both publishers of a stream (both nodes are /plant), then
+    # found its own plant behind them (a fresh-clone CI run: its controller at sample 153,
+    # its plant at 0): it fails, with no summary and no complete bag, never a result
     stopped = [p.returncode != 0 for p in procs]
     assert any(stopped), [err for _, err in outs]
+    assert any("a second publisher of" in err for _, err in outs), [err for _, err in outs]
     for n, p, (_, err) in zip(("a", "b"), procs, outs):
         if p.returncode != 0:
-            assert "a second publisher of" in err, err
+            assert "a second publisher of" in err or "FAILED: node" in err, err
+            assert not (tmp_path / n / "summary.json").exists(), err
+            assert_no_complete_bag(tmp_path, n)
         else:
             from frictionga_ros.analysis import runner
             from frictionga_ros.core import params
