@@ -19,9 +19,10 @@ are counted (``skipped_samples`` in its diagnostics: a deviation the bag and the
 The degraded loop may reach the run's end before such a learner runs again (a fast machine:
 2,450 samples at 1,198 samples/s while a learner was stopped for 3 s), and then no measurement
 comes any more. The plant states on /frictionga/counts that it ran its whole run; a learner
-that has that statement and has made no progress for :attr:`LearnerNode.AFTER_THE_END` s ends
-(status 0), the measurements it never took, from the one it waited for to the run's last, counted as
-``skipped_samples``: the bag is complete with what it published, and not comparable.
+that has that statement and has made no progress for :attr:`LearnerNode.AFTER_THE_END` s
+ends (status 0), the measurements it never took (from the one it waited for to the run's
+last) counted as ``skipped_samples``: the bag is complete with what it published, and not
+comparable.
 """
 from __future__ import annotations
 
