@@ -24,23 +24,11 @@ import struct
 from .core import description
 
 HEADER = b"\x00\x01\x00\x00"  # CDR_LE encapsulation, options 0
-_U32, _F64 = struct.Struct("<I"), struct.Struct("<d")
+_U32 = struct.Struct("<I")
 
 
 class CdrError(ValueError):
     """Bytes that are not the expected message."""
-
-
-def _string_end(data: bytes, off: int) -> int:
-    """Offset just after the string starting at ``off`` (body offsets)."""
-    off += (-off) % 4
-    (n,) = _U32.unpack_from(data, 4 + off)
-    return off + 4 + n
-
-
-def _check_header(data: bytes) -> None:
-    if len(data) < 12 or data[:2] != b"\x00\x01":
-        raise CdrError("not little-endian CDR")
 
 
 class _Writer:
