@@ -28,7 +28,7 @@ setup(
         "llvmlite",  # numba's own; the MuJoCo plant's kernels call C by address with it
         "pyyaml",
         "rosbags>=0.11",
-        "mcap>=1.2",
+        "mcap>=1.6",  # the release whose public Writer.flush() (the checkpoint) was checked
         "matplotlib>=3.8",
         "tqdm>=4.60",
         "pyarrow>=14",  # the sweep store (Parquet)
