@@ -1,5 +1,5 @@
-"""python -m benchmarks core|graph|sweep|soak|realtime|recorder|mujoco|compensation|playback|wayout [--repeat N] [--samples N]
-[--minutes M] [--idle] [--fifo PRIO] [--bare]"""
+"""python -m benchmarks core|graph|sweep|soak|realtime|recorder|mujoco|compensation|playback|wayout|teardown [--repeat N] [--samples N]
+[--minutes M] [--idle] [--fifo PRIO] [--bare] [--graphs K] [--spy S] [--keep DIR] [--workers W]"""
 from __future__ import annotations
 
 import argparse
@@ -10,7 +10,8 @@ def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m benchmarks",
                                  description="speed benchmarks of frictionga_ros; print figures")
     ap.add_argument("which", choices=["core", "graph", "sweep", "soak", "realtime", "recorder",
-                                      "mujoco", "compensation", "playback", "wayout"])
+                                      "mujoco", "compensation", "playback", "wayout",
+                                      "teardown"])
     ap.add_argument("--minutes", type=float, default=10.0,
                     help="soak, realtime: simulated minutes")
     ap.add_argument("--idle", action="store_true",
@@ -23,6 +24,15 @@ def parser() -> argparse.ArgumentParser:
                          "that only sleeps until each sample's due time (no ROS, no work)")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--samples", type=int, default=0, help="graph, wayout: samples per run")
+    ap.add_argument("--graphs", type=int, default=1,
+                    help="wayout: graphs run at once in each round (each in its own domain)")
+    ap.add_argument("--spy", type=float, default=0.0, metavar="S",
+                    help="wayout: catch (py-spy --native) a node still running S s after "
+                         "the first node of its graph ended (0: never)")
+    ap.add_argument("--keep", default="", metavar="DIR",
+                    help="wayout: where the caught stacks and the watchdog's logs go")
+    ap.add_argument("--workers", type=int, default=4,
+                    help="teardown: processes that make and destroy their nodes at once")
     ap.add_argument("--live", action="store_true",
                     help="graph: the recorded graph with and without the live view (viewer)")
     return ap
@@ -45,6 +55,8 @@ def main(args) -> int:
         from .playback import main as run
     elif args.which == "wayout":
         from .wayout import main as run
+    elif args.which == "teardown":
+        from .teardown import main as run
     elif args.which == "soak":
         from .graph import soak as run
     elif args.which == "realtime":

@@ -1,41 +1,149 @@
-"""The way out of the nodes, run after run: ``--repeat`` whole ``scripts/run_case.sh case1``
-runs back to back (``--samples`` each, default the case's 5,000), each node's exit status and
-whether its watchdog ended it (its line in the node's log: a hung executor, flush or way
-out). Prints the counts and each run's wall time."""
+"""The way out of the nodes, run after run: ``--repeat`` rounds of ``--graphs`` whole
+``scripts/run_case.sh case1`` runs at once (each in its own domain; ``--samples`` each, default
+the case's 5,000), each node's exit status and whether its watchdog ended it (its line in the
+node's log: a hung executor, flush or way out). Prints the counts and each round's wall time.
+
+``--spy S``: a node still running S s after the first node of its graph ended is caught
+where it is: ``py-spy dump --native`` (the Python threads' stacks with their C frames; py-spy
+from PyPI, if there), ``gdb``'s backtrace of every thread (the DDS threads too; if gdb is on
+PATH) and each thread's kernel wait channel, into ``--keep DIR``/round<i>-g<j>-<node>.txt,
+before its watchdog ends it. That is how a hang in rcl's node teardown is seen from outside."""
 from __future__ import annotations
 
+import os
+import shutil
 import statistics
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 #: the watchdog's lines (runtime.bound), as the node logs hold them
 FIRED = ("did not finish within", "the executor did not run for")
+NODES = ("plant", "controller", "learner", "recorder")
+
+
+def _children(pid: int) -> dict[int, str]:
+    """The node processes ``pid`` started: pid -> node name (their script in argv)."""
+    found = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            text = stat.read_text()
+            state, ppid = text.rsplit(")", 1)[1].split()[:2]
+            if int(ppid) != pid or state == "Z":  # a zombie has ended
+                continue
+            argv = (stat.parent / "cmdline").read_bytes().split(b"\0")[:2]
+        except (OSError, ValueError, IndexError):
+            continue
+        names = [Path(a.decode(errors="replace")).name for a in argv]  # python, script
+        for name in names:
+            if name in NODES:
+                found[int(stat.parent.name)] = name
+    return found
+
+
+def _catch(pid: int, name: str, waited: float) -> str:
+    """What ``pid`` is doing: py-spy's native dump, gdb's backtrace of every thread and each
+    thread's wait channel."""
+    lines = [f"# {name} (pid {pid}) still running {waited:.1f} s after the first node of "
+             f"its graph ended"]
+    spy = shutil.which("py-spy", path=f"{Path(sys.executable).parent}:{os.environ['PATH']}")
+    if spy:
+        done = subprocess.run([spy, "dump", "--native", "--pid", str(pid)],
+                              capture_output=True, text=True, timeout=60)
+        lines += [done.stdout, done.stderr]
+    else:
+        lines.append("(py-spy is not on PATH: `pip install py-spy` for the Python stacks)")
+    if shutil.which("gdb"):  # every thread's C stack, the DDS threads' too
+        done = subprocess.run(["gdb", "-p", str(pid), "-batch", "-nx", "-ex",
+                               "thread apply all bt"], capture_output=True, text=True,
+                              timeout=120)
+        lines += [done.stdout, done.stderr[-2000:]]
+    for task in sorted(Path(f"/proc/{pid}/task").glob("*")):
+        try:
+            comm = (task / "comm").read_text().strip()
+            wchan = (task / "wchan").read_text().strip()
+            syscall = (task / "syscall").read_text().split()[0]
+        except OSError:
+            continue
+        lines.append(f"thread {task.name} {comm}: wchan {wchan}, syscall {syscall}")
+    return "\n".join(lines) + "\n"
+
+
+def _round(script: Path, tmp: Path, i: int, graphs: int, extra: list[str], spy: float,
+           keep: Path | None) -> tuple[list, list, list]:
+    runs = []
+    for j in range(graphs):
+        out = tmp / f"round{i}-g{j}"
+        p = subprocess.Popen([str(script), "case1", str(out), str(j), *extra],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        runs.append((j, out, p, {}, [None], set()))
+    caught = []
+    deadline = time.monotonic() + 600
+    while any(p.poll() is None for _, _, p, *_ in runs) and time.monotonic() < deadline:
+        time.sleep(0.25)
+        now = time.monotonic()
+        for j, out, p, seen, first_end, spied in runs:
+            if p.poll() is not None:
+                continue
+            alive = _children(p.pid)
+            seen.update(alive)
+            if first_end[0] is None and set(seen) - set(alive):
+                first_end[0] = now
+            if spy and first_end[0] is not None and now - first_end[0] > spy:
+                for pid, name in alive.items():
+                    if pid in spied:
+                        continue
+                    spied.add(pid)
+                    text = _catch(pid, name, now - first_end[0])
+                    caught.append((i, j, name))
+                    if keep is not None:
+                        keep.mkdir(parents=True, exist_ok=True)
+                        (keep / f"round{i}-g{j}-{name}.txt").write_text(text)
+    failed, fired = [], []
+    for j, out, p, *_ in runs:
+        try:
+            _, err = p.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            _, err = p.communicate()
+        if p.returncode:
+            failed.append((i, j, p.returncode, err.strip().splitlines()[-1:]))
+        for log in sorted((out / "logs").glob("*.log")):
+            if any(f in log.read_text(errors="replace") for f in FIRED):
+                fired.append((i, j, log.stem))
+                if keep is not None:
+                    keep.mkdir(parents=True, exist_ok=True)
+                    shutil.copy(log, keep / f"round{i}-g{j}-{log.stem}.log")
+    return failed, fired, caught
 
 
 def main(args) -> int:
     script = Path(__file__).resolve().parents[1] / "scripts" / "run_case.sh"
     extra = ["--", "-p", f"duration:={args.samples * 0.002:.3f}"] if args.samples else []
-    walls, failed, fired = [], [], []
+    keep = Path(args.keep) if args.keep else None
+    walls, failed, fired, caught = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
-            out = Path(tmp) / f"run{i}"
             t0 = time.monotonic()
-            done = subprocess.run([str(script), "case1", str(out), "0", *extra],
-                                  capture_output=True, text=True, timeout=600)
+            f, w, c = _round(script, Path(tmp), i, args.graphs, extra, args.spy, keep)
             walls.append(time.monotonic() - t0)
-            if done.returncode:
-                failed.append((i, done.returncode, done.stderr.strip().splitlines()[-1:]))
-            for log in sorted((out / "logs").glob("*.log")):
-                if any(f in log.read_text(errors="replace") for f in FIRED):
-                    fired.append((i, log.stem))
-    nodes = 4 * args.repeat
-    print(f"{args.repeat} runs of run_case.sh case1 back to back ({nodes} node exits): "
-          f"{len(failed)} failed, the watchdog ended {len(fired)} node(s); wall per run "
-          f"{min(walls):.1f}-{max(walls):.1f} s (median {statistics.median(walls):.1f})")
-    for i, code, line in failed:
-        print(f"  run {i}: exit {code}: {' '.join(line)}")
-    for i, node in fired:
-        print(f"  run {i}: the watchdog ended {node}")
+            failed += f
+            fired += w
+            caught += c
+            for run in Path(tmp).glob(f"round{i}-g*"):
+                shutil.rmtree(run, ignore_errors=True)
+    nodes = len(NODES) * args.graphs * args.repeat
+    print(f"{args.repeat} rounds of {args.graphs} run_case.sh case1 at once ({nodes} node "
+          f"exits): {len(failed)} failed, the watchdog ended {len(fired)} node(s), "
+          f"{len(caught)} caught still running {args.spy:g} s after their graph's first "
+          f"node ended; wall per round {min(walls):.1f}-{max(walls):.1f} s "
+          f"(median {statistics.median(walls):.1f})")
+    for i, j, code, line in failed:
+        print(f"  round {i} graph {j}: exit {code}: {' '.join(line)}")
+    for i, j, node in fired:
+        print(f"  round {i} graph {j}: the watchdog ended {node}")
+    for i, j, node in caught:
+        print(f"  round {i} graph {j}: {node} caught" + (f" (in {keep})" if keep else ""))
     return 1 if failed or fired else 0

@@ -353,12 +353,13 @@ def test_the_watchdog_ends_a_process_stuck_in_c_with_the_gil_held_with_the_statu
 @pytest.mark.graph
 @pytest.mark.parametrize("closed", [False, True])
 def test_a_hung_way_out_ends_with_the_runs_status_once_the_files_are_closed(closed):
-    """runtime._way_out (EXIT_GRACE shortened to 2 s) of a complete run (status 0) whose node
-    hangs in C, holding the GIL, in on_exit (before its files are closed: status 1) or in
-    destroy_node (after: status 0, nothing is lost); the stacks and one line saying which."""
+    """runtime._way_out (EXIT_GRACE shortened to 2 s, DESTROY_GRACE to 1 s) of a complete run
+    (status 0) whose node hangs in C, holding the GIL, in on_exit (before its files are closed:
+    status 1 after 2 s) or in destroy_node (after: status 0 after 1 s more, nothing is lost; as
+    Fast DDS's participant deletion hangs); the stacks and one line saying which."""
     hang = "ctypes.PyDLL(None).sleep(30)"
     code = ("import ctypes; from frictionga_ros.nodes import runtime; runtime.EXIT_GRACE = 2.0; "
-            "runtime._PROCESS['name'] = 'plant'\n"
+            "runtime.DESTROY_GRACE = 1.0; runtime._PROCESS['name'] = 'plant'\n"
             "class Node:\n"
             f"    def on_exit(self): {'pass' if closed else hang}\n"
             f"    def destroy_node(self): {hang}\n"
@@ -368,8 +369,9 @@ def test_a_hung_way_out_ends_with_the_runs_status_once_the_files_are_closed(clos
     assert proc.returncode == (0 if closed else 1), proc.stderr
     assert "Thread 0x" in proc.stderr and 'File "<string>", line' in proc.stderr  # stacks
     last = proc.stderr.strip().splitlines()[-1]
+    within = "1 s of its files being closed" if closed else "2 s"
     assert last.startswith("[plant] " + ("warning" if closed else "error") + ": the way out "
-                           "did not finish within 2 s"), last
+                           f"did not finish within {within} (the stacks above)"), last
     assert ("nothing of the run is lost" in last) == closed, last
 
 

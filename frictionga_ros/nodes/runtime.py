@@ -36,6 +36,12 @@ HANG_LIMIT = 120.0
 #: wall seconds the node's way out (closing its files, destroying the node, rcl shutdown,
 #: Python's teardown) may take before the watchdog ends the process anyway
 EXIT_GRACE = 20.0
+#: wall seconds the rest of the way out may take once the node's files are closed (the
+#: watchdog then ends the process with the run's status: nothing is lost). destroy_node takes
+#: 20-70 ms (median) and at most 1.5 s with both cores overloaded (python -m benchmarks
+#: teardown); it can also never return: Fast DDS 2.14's participant deletion spins for good
+#: when a discovery callback is in flight (docs/faults.md), about once in 1,000 node exits
+DESTROY_GRACE = 5.0
 #: the Fast DDS profile a node loads for itself when the user gave none (config/)
 WRITER_PROFILE = "fastdds_writers.xml"
 PR_SET_PDEATHSIG = 1  # prctl(2)
@@ -282,12 +288,13 @@ def _fatal_exit(node, name: str, exc: NodeExit) -> int:
 
 def _way_out(status: int, refs: dict) -> None:
     """Executor, files, node, rcl and Python's teardown, within EXIT_GRACE s in all (the
-    watchdog): with the run's status or 1 until the node's files are closed (on_exit), with
-    the run's status after (a hang there loses nothing: all was published, acknowledged or
-    said not to be, and written). The executor is shut down and dropped first, while the node
-    and the context live (rclpy's order; left to Python's teardown after rclpy.shutdown, the
-    EventsExecutor was seen to hang in an event handler's __exit__); ``refs`` holds the last
-    references to node and executor."""
+    watchdog): with the run's status or 1 until the node's files are closed (on_exit); then
+    within DESTROY_GRACE s more with the run's status (a hang there loses nothing: all was
+    published, acknowledged or said not to be, and written; rcl's node destruction is where
+    Fast DDS's participant deletion can spin for good). The executor is shut down and dropped
+    first, while the node and the context live (rclpy's order; left to Python's teardown after
+    rclpy.shutdown, the EventsExecutor was seen to hang in an event handler's __exit__);
+    ``refs`` holds the last references to node and executor."""
     end = time.monotonic() + EXIT_GRACE
     what = f"the way out did not finish within {EXIT_GRACE:.0f} s"
     bound(EXIT_GRACE, status or 1, what, "before its files were closed")
@@ -302,8 +309,9 @@ def _way_out(status: int, refs: dict) -> None:
     if node is not None:
         try:
             node.on_exit()
-            bound(max(0.0, end - time.monotonic()), status, what,
-                  "after its files were closed: nothing of the run is lost")
+            bound(min(DESTROY_GRACE, max(0.0, end - time.monotonic())), status,
+                  f"the way out did not finish within {DESTROY_GRACE:g} s of its files being "
+                  f"closed", "nothing of the run is lost")
         finally:
             node.destroy_node()
     if rclpy.ok():

@@ -2,18 +2,19 @@
 
 A node arms it with a deadline, a status and a line (:meth:`Watchdog.arm`): during the run the
 1 Hz heartbeat re-arms it (runtime.HANG_LIMIT, status 1: the executor stopped running), the
-end-of-run flush and the way out arm it once each (runtime.EXIT_GRACE; the way out with the
-run's status once the node's files are closed, since a hang after that loses nothing). When a
-deadline passes, every thread's Python stack goes to stderr (faulthandler, half a second
-before), then the line, then ``_exit(status)``.
+end-of-run flush and the way out arm it (runtime.EXIT_GRACE; the way out again with the run's
+status and runtime.DESTROY_GRACE once the node's files are closed, since a hang after that
+loses nothing). When a deadline passes, every thread's Python stack goes to stderr
+(faulthandler, half a second before), then the line, then ``_exit(status)``.
 
-Why C: a node's way out was caught hanging in rclpy's ``destroy_node`` (rcl's node fini) with
-the GIL held, where no Python timer runs; faulthandler can write the stacks from its own C
-thread then, but its exit is always status 1, which would turn a complete run into a failed
-one. The watchdog is a POSIX thread running a numba ``cfunc`` (compiled, no GIL): every 0.1 s
-it reads CLOCK_MONOTONIC and the deadline from a buffer that Python writes, and calls libc's
-``write`` and ``_exit`` by address. Without compiled code (NUMBA_DISABLE_JIT) faulthandler's
-own exit bounds the process instead (status 1 always).
+Why C: a node's way out can hang in rclpy's ``destroy_node`` with the GIL held, where no Python
+timer runs (rcl's node destruction deletes the DDS participant, and Fast DDS 2.14 spins there
+for good when a discovery callback is in flight: docs/faults.md); faulthandler can write the
+stacks from its own C thread then, but its exit is always status 1, which would turn a complete
+run into a failed one. The watchdog is a POSIX thread running a numba ``cfunc`` (compiled, no
+GIL): every 0.1 s it reads CLOCK_MONOTONIC and the deadline from a buffer that Python writes,
+and calls libc's ``write`` and ``_exit`` by address. Without compiled code (NUMBA_DISABLE_JIT)
+faulthandler's own exit bounds the process instead (status 1 always).
 """
 from __future__ import annotations
 
