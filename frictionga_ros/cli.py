@@ -83,7 +83,9 @@ def cmd_report(args) -> int:
 def cmd_reindex(args) -> int:
     from .analysis import reindex
     info = reindex.reindex(args.bag, args.force)
+    empty = sum(1 for n in info["topics"].values() if not n)
     print(f"reindexed {args.bag}: {info['messages']} messages on {len(info['topics'])} topics"
+          + (f" ({empty} of them with none)" if empty else "")
           + (f" (read up to a damaged record: {info['damaged']})" if info["damaged"] else "")
           + f"; the original kept as {info['kept']}; marked incomplete")
     return 0

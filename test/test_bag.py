@@ -4,6 +4,7 @@ import signal
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -289,3 +290,43 @@ def test_bag_writer_checkpoints_what_it_holds_and_closes_into_a_rosbag2_bag(tmp_
         decoded = [m.data for _s, _c, _m, m in
                    make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()]
     assert decoded == got
+
+
+def test_reindex_keeps_every_channel_of_a_cut_bag_even_those_no_message_reached(tmp_path):
+    """A recorder opens every channel at once; cut before some topic's first message (a full
+    disk early in the run), the reindexed bag still declares that topic (0 messages), so the
+    report's check of the graph's topics takes it."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    from frictionga_ros import topics
+    from frictionga_ros.analysis import reindex, report
+    from frictionga_ros.bagfile import BagWriter, custom_data, metadata
+    store = get_typestore(Stores.ROS2_JAZZY)
+    w = BagWriter(tmp_path / "bag")
+    w.open()
+    conns = {t.default: w.add_connection(t.default, t.type, typestore=store)
+             for t in topics.RECORDED}
+    header = store.types["std_msgs/msg/Header"](
+        stamp=store.types["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id="")
+    js = store.types["sensor_msgs/msg/JointState"](
+        header=header, name=["joint1", "joint2"], position=np.array([0.1, 0.2]),
+        velocity=np.zeros(2), effort=np.zeros(0))
+    for k in range(5):
+        w.write(conns[topics.TRUE_JOINT_STATES.default], k * 2_000_000,
+                store.serialize_cdr(js, "sensor_msgs/msg/JointState"))
+    w.checkpoint()
+    w.stream.close()  # killed: no summary, no metadata.yaml
+    info = reindex.reindex(tmp_path / "bag")
+    assert info["messages"] == 5 and info["damaged"]
+    assert info["topics"] == {t.default: 5 if t is topics.TRUE_JOINT_STATES else 0
+                              for t in topics.RECORDED}
+    declared = {e["topic_metadata"]["name"]: e["message_count"]
+                for e in metadata(tmp_path / "bag")["topics_with_message_count"]}
+    assert declared == info["topics"]
+    with AnyReader([tmp_path / "bag"]) as r:
+        assert {c.topic for c in r.connections} == set(declared)
+        names = topics.recorded_names(custom_data(tmp_path / "bag"))
+        recorded = {c.topic for c in r.connections}
+    assert names == {t.name: t.default for t in topics.TABLE}
+    with pytest.raises(report.BagError, match="frictionga.params"):  # past the topic check
+        report._run_parameters(tmp_path / "bag", {}, recorded, names)

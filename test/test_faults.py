@@ -201,7 +201,8 @@ def check_reindexed(bag, rep, samples=4000):
         summary = make_reader(f).get_summary()
     by_topic = {summary.channels[c].topic: n
                 for c, n in summary.statistics.channel_message_counts.items()}
-    assert by_topic == counts
+    # mcap's statistics count only the channels that have messages; reindex keeps them all
+    assert by_topic == {t: n for t, n in counts.items() if n}
     # everything up to the last checkpoint (every 0.5 s of wall time)
     assert counts["/joint_states"] > 0 and counts["/ground_truth/joint_states"] > 0
     assert counts["/tf_static"] == 1 and counts["/robot_description"] == 1

@@ -2,6 +2,7 @@
 checks of parameters (as separate processes)."""
 import math
 import subprocess
+import time
 
 import pytest
 
@@ -199,9 +200,16 @@ def test_learner_and_controller_never_receive_the_plants_friction_or_noise(ros, 
             assert get.wait_for_service(timeout_sec=30.0)
             future = call(client_node, get, GetParameters.Request(names=["use_sim_time"]), 30.0)
             sim_time = future.result().values[0].bool_value
-            # only the plant, asked to, takes /clock: the nodes do not read their clocks
-            clock_takers = {i.node_name for i in
-                            client_node.get_subscriptions_info_by_topic("/clock")}
+            # only the plant, asked to, takes /clock: the nodes do not read their clocks. An
+            # endpoint's node name comes with its participant's ros_discovery_info, which can
+            # arrive after the endpoint itself (_NODE_NAME_UNKNOWN_ until then)
+            deadline = time.monotonic() + 30.0
+            while True:
+                clock_takers = {i.node_name for i in
+                                client_node.get_subscriptions_info_by_topic("/clock")}
+                if "_NODE_NAME_UNKNOWN_" not in clock_takers or time.monotonic() > deadline:
+                    break
+                time.sleep(0.1)
     finally:
         client_node.destroy_node()
     assert sim_time is True  # use_sim_time is the user's: set on the command line, read back

@@ -96,10 +96,10 @@ def _reindex(bag: Path, tmp: Path, force: bool) -> dict:
 
 
 def _copy(writer, schemas: dict, channels: dict, stream) -> tuple[dict, dict, dict]:
-    """Every message of ``stream`` into ``writer``, a connection per channel (the Jazzy
-    definition where rosbags knows the type, else the schema the file carries); the counts
-    per topic, the topic-table rows' names in the bag, and each node's parameter set."""
-    from rosbags.rosbag2.metadata import parse_qos
+    """Every message of ``stream`` into ``writer``, then every channel the file declares that
+    no message reached (the recorder opens them all at once: an early cut leaves some empty);
+    the counts per topic (0 for those), the topic-table rows' names in the bag, and each
+    node's parameter set."""
     from rosbags.typesys import Stores, get_typestore
     store = get_typestore(Stores.ROS2_JAZZY)
     conns, counts, names = {}, {}, {}
@@ -109,27 +109,37 @@ def _copy(writer, schemas: dict, channels: dict, stream) -> tuple[dict, dict, di
         if ch is None:
             continue
         if m.channel_id not in conns:
-            schema = schemas.get(ch.schema_id)
-            msgtype = schema.name if schema else ""
-            qos = parse_qos(ch.metadata.get("offered_qos_profiles", "[]")) \
-                if ch.metadata.get("offered_qos_profiles") else []
-            if msgtype in store.types:
-                conns[m.channel_id] = writer.add_connection(
-                    ch.topic, msgtype, typestore=store, serialization_format="cdr",
-                    offered_qos_profiles=qos)
-            else:
-                conns[m.channel_id] = writer.add_connection(
-                    ch.topic, msgtype, msgdef=schema.data.decode(),
-                    rihs01="", serialization_format="cdr", offered_qos_profiles=qos)
-            rows = [t for t in topics.TABLE if ch.topic == t.default or
-                    ch.topic.endswith("/" + t.name.lstrip("/"))]
-            if rows:  # the longest: /a/ground_truth/joint_states is not joint_states
-                names[max(rows, key=lambda t: len(t.name)).name] = ch.topic
+            conns[m.channel_id] = _connection(writer, store, schemas, ch, names)
         writer.write(conns[m.channel_id], m.log_time, m.data)
         counts[ch.topic] = counts.get(ch.topic, 0) + 1
         if ch.topic == names.get(topics.PARAMETERS.name):
             _parameters(m.data, node_params)
+    for cid, ch in channels.items():
+        if cid not in conns and ch.schema_id in schemas:
+            conns[cid] = _connection(writer, store, schemas, ch, names)
+            counts.setdefault(ch.topic, 0)
     return counts, names, node_params
+
+
+def _connection(writer, store, schemas: dict, ch, names: dict) -> int:
+    """The rebuilt bag's connection for channel ``ch`` (the Jazzy definition where rosbags
+    knows the type, else the schema the file carries); its topic-table row into ``names``."""
+    from rosbags.rosbag2.metadata import parse_qos
+    schema = schemas.get(ch.schema_id)
+    msgtype = schema.name if schema else ""
+    qos = parse_qos(ch.metadata.get("offered_qos_profiles", "[]")) \
+        if ch.metadata.get("offered_qos_profiles") else []
+    if msgtype in store.types:
+        cid = writer.add_connection(ch.topic, msgtype, typestore=store,
+                                    serialization_format="cdr", offered_qos_profiles=qos)
+    else:
+        cid = writer.add_connection(ch.topic, msgtype, msgdef=schema.data.decode(), rihs01="",
+                                    serialization_format="cdr", offered_qos_profiles=qos)
+    rows = [t for t in topics.TABLE if ch.topic == t.default or
+            ch.topic.endswith("/" + t.name.lstrip("/"))]
+    if rows:  # the longest: /a/ground_truth/joint_states is not joint_states
+        names[max(rows, key=lambda t: len(t.name)).name] = ch.topic
+    return cid
 
 
 def _mark_reindexed(writer, names: dict, node_params: dict) -> None:
