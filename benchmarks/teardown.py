@@ -78,6 +78,18 @@ def _frames(text: str) -> list[str]:
     return out
 
 
+def gdb_threads(pid: int) -> str | None:
+    """gdb's backtrace of every thread of ``pid`` (the DDS threads' C frames too); None when
+    gdb is not on PATH or could not attach. gdb runs with PATH only (the venv's Python
+    variables are not its own)."""
+    if not shutil.which("gdb"):
+        return None
+    dump = subprocess.run(["gdb", "-p", str(pid), "-batch", "-nx", "-ex", "thread apply all bt"],
+                          capture_output=True, text=True, timeout=120,
+                          env={"PATH": os.environ.get("PATH", "/usr/bin:/bin")}).stdout
+    return dump if "\nThread " in dump else None
+
+
 def catch(pid: int) -> list[str]:
     """What a stuck worker is doing, in a few lines."""
     try:
@@ -87,13 +99,9 @@ def catch(pid: int) -> list[str]:
     except OSError:
         return ["(it ended meanwhile)"]
     lines = [f"main thread in 2 s: {u1 - u0:.2f} s user CPU, {s1 - s0:.2f} s system CPU"]
-    if not shutil.which("gdb"):
-        return lines + ["(gdb is not on PATH: no frames)"]
-    dump = subprocess.run(["gdb", "-p", str(pid), "-batch", "-nx", "-ex", "thread apply all bt"],
-                          capture_output=True, text=True, timeout=120,
-                          env={"PATH": os.environ.get("PATH", "/usr/bin:/bin")}).stdout
-    if "\nThread " not in dump:
-        return lines + ["(gdb could not attach)"]
+    dump = gdb_threads(pid)
+    if dump is None:
+        return lines + ["(no frames: gdb is not on PATH or could not attach)"]
     for thread in re.split(r"\n(?=Thread \d+ )", dump):
         head = thread.split("\n", 1)[0]
         frames = _frames(thread)

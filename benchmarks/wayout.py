@@ -17,7 +17,10 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
+
+from .teardown import gdb_threads
 
 #: the watchdog's lines (runtime.bound), as the node logs hold them
 FIRED = ("did not finish within", "the executor did not run for")
@@ -55,11 +58,7 @@ def _catch(pid: int, name: str, waited: float) -> str:
         lines += [done.stdout, done.stderr]
     else:
         lines.append("(py-spy is not on PATH: `pip install py-spy` for the Python stacks)")
-    if shutil.which("gdb"):  # every thread's C stack, the DDS threads' too
-        done = subprocess.run(["gdb", "-p", str(pid), "-batch", "-nx", "-ex",
-                               "thread apply all bt"], capture_output=True, text=True,
-                              timeout=120)
-        lines += [done.stdout, done.stderr[-2000:]]
+    lines.append(gdb_threads(pid) or "(no gdb backtrace: gdb is not on PATH or could not attach)")
     for task in sorted(Path(f"/proc/{pid}/task").glob("*")):
         try:
             comm = (task / "comm").read_text().strip()
@@ -71,51 +70,61 @@ def _catch(pid: int, name: str, waited: float) -> str:
     return "\n".join(lines) + "\n"
 
 
+@dataclass
+class _Run:
+    """One run_case.sh of a round: its process, the node processes seen, when the first of
+    them ended, the ones caught."""
+    j: int
+    out: Path
+    proc: subprocess.Popen
+    seen: dict = field(default_factory=dict)
+    first_end: float | None = None
+    spied: set = field(default_factory=set)
+
+
 def _round(script: Path, tmp: Path, i: int, graphs: int, extra: list[str], spy: float,
            keep: Path | None) -> tuple[list, list, list]:
-    runs = []
-    for j in range(graphs):
-        out = tmp / f"round{i}-g{j}"
-        p = subprocess.Popen([str(script), "case1", str(out), str(j), *extra],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        runs.append((j, out, p, {}, [None], set()))
+    runs = [_Run(j, tmp / f"round{i}-g{j}", subprocess.Popen(
+        [str(script), "case1", str(tmp / f"round{i}-g{j}"), str(j), *extra],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)) for j in range(graphs)]
     caught = []
     deadline = time.monotonic() + 600
-    while any(p.poll() is None for _, _, p, *_ in runs) and time.monotonic() < deadline:
+    while any(r.proc.poll() is None for r in runs) and time.monotonic() < deadline:
         time.sleep(0.25)
         now = time.monotonic()
-        for j, out, p, seen, first_end, spied in runs:
-            if p.poll() is not None:
+        for r in runs:
+            if r.proc.poll() is not None:
                 continue
-            alive = _children(p.pid)
-            seen.update(alive)
-            if first_end[0] is None and set(seen) - set(alive):
-                first_end[0] = now
-            if spy and first_end[0] is not None and now - first_end[0] > spy:
-                for pid, name in alive.items():
-                    if pid in spied:
-                        continue
-                    spied.add(pid)
-                    text = _catch(pid, name, now - first_end[0])
-                    caught.append((i, j, name))
-                    if keep is not None:
-                        keep.mkdir(parents=True, exist_ok=True)
-                        (keep / f"round{i}-g{j}-{name}.txt").write_text(text)
-    failed, fired = [], []
-    for j, out, p, *_ in runs:
-        try:
-            _, err = p.communicate(timeout=60)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            _, err = p.communicate()
-        if p.returncode:
-            failed.append((i, j, p.returncode, err.strip().splitlines()[-1:]))
-        for log in sorted((out / "logs").glob("*.log")):
-            if any(f in log.read_text(errors="replace") for f in FIRED):
-                fired.append((i, j, log.stem))
+            alive = _children(r.proc.pid)
+            r.seen.update(alive)
+            if r.first_end is None and set(r.seen) - set(alive):
+                r.first_end = now
+            if not spy or r.first_end is None or now - r.first_end <= spy:
+                continue
+            for pid, name in alive.items():
+                if pid in r.spied:
+                    continue
+                r.spied.add(pid)
+                text = _catch(pid, name, now - r.first_end)
+                caught.append((i, r.j, name))
                 if keep is not None:
                     keep.mkdir(parents=True, exist_ok=True)
-                    shutil.copy(log, keep / f"round{i}-g{j}-{log.stem}.log")
+                    (keep / f"round{i}-g{r.j}-{name}.txt").write_text(text)
+    failed, fired = [], []
+    for r in runs:
+        try:
+            _, err = r.proc.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            r.proc.kill()
+            _, err = r.proc.communicate()
+        if r.proc.returncode:
+            failed.append((i, r.j, r.proc.returncode, err.strip().splitlines()[-1:]))
+        for log in sorted((r.out / "logs").glob("*.log")):
+            if any(f in log.read_text(errors="replace") for f in FIRED):
+                fired.append((i, r.j, log.stem))
+                if keep is not None:
+                    keep.mkdir(parents=True, exist_ok=True)
+                    shutil.copy(log, keep / f"round{i}-g{r.j}-{log.stem}.log")
     return failed, fired, caught
 
 

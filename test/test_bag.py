@@ -325,8 +325,8 @@ def test_reindex_keeps_every_channel_of_a_cut_bag_even_those_no_message_reached(
     assert declared == info["topics"]
     with AnyReader([tmp_path / "bag"]) as r:
         assert {c.topic for c in r.connections} == set(declared)
-        names = topics.recorded_names(custom_data(tmp_path / "bag"))
-        recorded = {c.topic for c in r.connections}
-    assert names == {t.name: t.default for t in topics.TABLE}
-    with pytest.raises(report.BagError, match="frictionga.params"):  # past the topic check
-        report._run_parameters(tmp_path / "bag", {}, recorded, names)
+    assert topics.recorded_names(custom_data(tmp_path / "bag")) == {
+        t.name: t.default for t in topics.TABLE}
+    # past the check of the graph's topics, to the next one (no node's parameter set here)
+    with pytest.raises(report.BagError, match="the plant's parameters are not in the bag"):
+        report.read(tmp_path / "bag", incomplete=True)
