@@ -15,7 +15,8 @@ import numpy as np
 
 from ..core._jit import jit
 from ..core.compensation import CompensationLaw
-from ..core.controller import computed_torque, control_record, saturate
+from ..core.controller import Controller, computed_torque, control_record, saturate
+from ..core.delay import LoopDelay, dt_ns, schedule_put, schedule_segments
 from ..core.friction import compensation
 from ..core.ga import SimpleGA
 from ..core.learner import X1DOT, judge, observe
@@ -25,6 +26,7 @@ from ..core.plant import (
     SafetyStop,
     initial_x1,
     integrate_sample,
+    integrate_segments,
     measurement,
     plant_record,
     surface_acceleration,
@@ -44,7 +46,7 @@ LEARN = np.dtype([("dt", np.float64), ("g_v", np.float64), ("g_e", np.float64),
 
 @jit
 def _generation(st, k0, mu_e, sigma_e, xi, arms, ctrl, lp, substeps,
-                limit, bounds, q_true, fn_true, ft_true, u_applied, fit, sats):
+                limit, bounds, q_true, fn_true, ft_true, u_applied, fit, sats, sched):
     """Apply candidate j of each run at sample k0 + j (j < N), judging each at the next sample.
 
     st: (B,) records of STATE, the measurement and observation of sample k0 already in them;
@@ -52,7 +54,8 @@ def _generation(st, k0, mu_e, sigma_e, xi, arms, ctrl, lp, substeps,
     bounds: the plant's safety limits (max_torque, max_normal_force, max_speed, l1 + l2): a
     run that crosses one stops there, as the Plant's safety stop does. q_true (B, S+1, 4):
     the true joint state of each sample, as Plant.true_joint_state gives it; u_applied (B,
-    S+1): the u of each sample.
+    S+1): the u of each sample. ``sched``: the loop delay (core/delay.py), None without;
+    else (delays (B, S) ns, rings (B, rows, 5), held (B, 3), seg, done, dt in ns).
     """
     n_runs, n = mu_e.shape
     dt = lp.dt
@@ -75,7 +78,15 @@ def _generation(st, k0, mu_e, sigma_e, xi, arms, ctrl, lp, substeps,
                 r.stopped = k + 1.0
                 fit[b, j] = 0.0
                 continue
-            x1, v, f_t, f_n = integrate_sample(r.x1, r.v, tau1, tau2, dt, substeps, arm)
+            if sched is None:
+                x1, v, f_t, f_n = integrate_sample(r.x1, r.v, tau1, tau2, dt, substeps, arm)
+            else:
+                delays, rings, held, seg, done, step = sched
+                if delays[b, k] >= 0:
+                    schedule_put(rings[b], k, float(k * step + delays[b, k]), tau1, tau2)
+                parts = schedule_segments(rings[b], held[b], k, step, seg, done)[0]
+                x1, v, _, f_t, f_n, _, _ = integrate_segments(r.x1, r.v, 0.0, seg, parts, dt,
+                                                              step, substeps, False, arm)
             if not (abs(f_n) <= bounds[1] and abs(v) <= bounds[2] and abs(x1) < bounds[3]):
                 r.stopped = k + 1.0
                 fit[b, j] = 0.0
@@ -105,10 +116,11 @@ SHARED = ("population", "generations", "dt", "substeps", "duration", "compensati
 def batchable(p) -> bool:
     """Whether the batch engine runs ``p``: a learning period (duration 0) of the paper's GA
     on the native plant, without LuGre friction (whose bristle state the batch has not), under
-    the paper's compensation law without safeguards."""
+    the paper's compensation law without safeguards, and the controller without its
+    predictor (any loop delay)."""
     return (p.duration == 0.0 and p.compensation == "learner" and p.learner == "ga"
             and p.engine == "native" and p.friction_model != "lugre"
-            and CompensationLaw(p).plain)
+            and CompensationLaw(p).plain and Controller(p).predictor is None)
 
 
 def batch_key(p) -> tuple:
@@ -140,15 +152,31 @@ def run_batch(plist: list, stops: str = "raise", traces: list | None = None) -> 
     st, paths = _initial_states(plist, arms, xi, n * gens)
     sats = np.zeros(len(plist), dtype=np.int64)
     fit = np.zeros((len(plist), n))
+    sched, delays = _schedules(plist, n * gens)
     for g in range(gens):
         mu_e = np.array([ga.mu for ga in gas])
         sigma_e = np.array([ga.sigma for ga in gas])
         _generation(st, g * n, mu_e, sigma_e, xi, arms, ctrl, lp, p0.substeps, p0.torque_limit,
-                    bounds, paths["q"], paths["f_n"], paths["f_t"], paths["u"], fit, sats)
+                    bounds, paths["q"], paths["f_n"], paths["f_t"], paths["u"], fit, sats, sched)
         for b, ga in enumerate(gas):
             ga.tell_generation(fit[b])
     wall = (time.perf_counter() - t_start) / len(plist)
+    paths["delay"] = np.where(delays >= 0, delays * 1e-9, np.nan)
     return _summaries(plist, st, gas, paths, wall, stops, traces)
+
+
+def _schedules(plist: list, samples: int) -> tuple:
+    """The batch's loop delay: (the kernel's ``sched``, or None when no run has a delay; each
+    run's delays of commands 0..samples-1 in ns, -1: never arrives)."""
+    loops = [LoopDelay(p) for p in plist]
+    delays = np.array([d.all(samples) for d in loops], dtype=np.int64)
+    if all(d.zero for d in loops):
+        return None, delays
+    step = dt_ns(plist[0].dt)
+    rows = max(d.longest for d in loops) // step + 3
+    return (delays, np.full((len(plist), rows, 5), -1.0),
+            np.tile(np.array([-1.0, 0.0, 0.0]), (len(plist), 1)), np.zeros((rows + 1, 3)),
+            np.zeros((rows, 3), dtype=np.int64), step), delays
 
 
 def _check_batch(plist: list) -> None:
@@ -208,5 +236,6 @@ def _summaries(plist: list, st, gas, paths: dict, wall: float, stops: str,
                            "f_t": paths["f_t"][b]})
         out.append(summary.summarize(p.as_dict(), [h.as_dict() for h in gas[b].history], x1,
                                      x1d, paths["f_n"][b], wall, samples, v=v,
-                                     f_t=paths["f_t"][b], x1d_dot=x1d_dot, u=paths["u"][b]))
+                                     f_t=paths["f_t"][b], x1d_dot=x1d_dot, u=paths["u"][b],
+                                     delays=paths["delay"][b]))
     return out

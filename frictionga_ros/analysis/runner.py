@@ -22,9 +22,10 @@ from ..core.truth import desired_path, sample_times, task_path
 from . import summary
 
 TRACE_FIELDS = ("t", "x1", "x1d", "x1d_dot", "v", "f_n", "f_t", "f_n_measured", "u", "mu_e", "sigma_e",
-                "tau1", "tau2", "fitness", "q1", "q2", "qd1", "qd2")
+                "tau1", "tau2", "fitness", "q1", "q2", "qd1", "qd2", "delay")
 # fitness[k]: F of the candidate of sample k-1; q1..qd2: the plant's true joint state, from
-# which t, x1, v and x1d are computed as every other path computes them (core.truth)
+# which t, x1, v and x1d are computed as every other path computes them (core.truth);
+# delay[k]: command k's loop delay in s (nan: it never arrived; core/delay.py)
 
 
 @dataclass
@@ -43,10 +44,17 @@ class Run:
         tr = self.trace
         return summary.summarize(self.params, self.history, tr["x1"], tr["x1d"], tr["f_n"],
                                  self.wall_s, self.samples, v=tr["v"], f_t=tr["f_t"],
-                                 x1d_dot=tr["x1d_dot"], u=tr["u"])
+                                 x1d_dot=tr["x1d_dot"], u=tr["u"], delays=tr["delay"])
 
     def save_trace(self, path) -> None:
         np.savez_compressed(path, **self.trace)
+
+
+def keep_record(tr: dict, record) -> None:
+    """Each command's delay from Plant.take_record into the trace's ``delay`` (s)."""
+    for k, delay_ns, _ in record:
+        if k < len(tr["delay"]):
+            tr["delay"][k] = delay_ns * 1e-9
 
 
 def run(p, oracle: bool = False, progress: Callable[[int, int], None] | None = None,
@@ -64,7 +72,7 @@ def run(p, oracle: bool = False, progress: Callable[[int, int], None] | None = N
     tr = {f: np.full(n + 1, np.nan) for f in TRACE_FIELDS}
     for k in range(n + 1):
         m = plant.measure()
-        out = learner.step(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, m.f_n)
+        out = learner.step(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, m.f_n, (m.tau1, m.tau2))
         tr["q1"][k], tr["q2"][k], tr["qd1"][k], tr["qd2"][k] = plant.true_joint_state()
         tr["f_n"][k], tr["f_t"][k], tr["f_n_measured"][k] = plant.f_n, plant.f_t, m.f_n
         tr["fitness"][k] = out.fitness
@@ -75,8 +83,10 @@ def run(p, oracle: bool = False, progress: Callable[[int, int], None] | None = N
         tr["u"][k], tr["mu_e"][k], tr["sigma_e"][k] = u, out.mu_e, out.sigma_e
         tr["tau1"][k], tr["tau2"][k] = cmd.tau1, cmd.tau2
         plant.step(cmd.tau1, cmd.tau2)
+        keep_record(tr, plant.take_record())
         if progress is not None and k % 500 == 0:
             progress(k, n)
+    keep_record(tr, [(k, d, -1) for k, d in plant.in_flight()])
     tr["t"] = sample_times(n, p.dt)
     tr["x1"], tr["v"] = task_path(np.column_stack([tr[f] for f in ("q1", "q2", "qd1", "qd2")]),
                                   robot_record(p))

@@ -20,6 +20,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from ..bagfile import VERSIONED, versions  # noqa: F401 - part of the schema's API
+from ..core import delay
 
 TABLE_IV_GENERATIONS = 10
 
@@ -120,11 +121,13 @@ def tracking(params: dict[str, Any], x1, x1d, vd, v, u=None) -> dict[str, float]
 def summarize(params: dict[str, Any], generations: list[dict], x1: np.ndarray, x1d: np.ndarray,
               f_n: np.ndarray, wall_s: float, samples: int, v: np.ndarray | None = None,
               f_t: np.ndarray | None = None, made_by: dict | None = None,
-              x1d_dot: np.ndarray | None = None, u: np.ndarray | None = None) -> dict[str, Any]:
+              x1d_dot: np.ndarray | None = None, u: np.ndarray | None = None,
+              delays: np.ndarray | None = None) -> dict[str, Any]:
     """The summary of a run from its true trajectory (arrays over samples 0..S); with the
     true v and f_t, the static fit of the plant's friction and the deviations from it.
     ``made_by``: the versions that computed the run (default: this environment's); with v and
-    ``x1d_dot`` (and ``u``), the tracking measures."""
+    ``x1d_dot`` (and ``u``), the tracking measures; with ``delays`` (each command's loop delay
+    in s, nan: it never arrived), the loop delay measures (core.delay.measures)."""
     pos = np.abs(np.asarray(x1) - np.asarray(x1d))
     force = np.abs(np.abs(np.asarray(f_n)[1:]) - params["f_n_desired"])
     d_mu, d_sigma = deviation(generations, params["mu"], params["sigma"])
@@ -143,7 +146,19 @@ def summarize(params: dict[str, Any], generations: list[dict], x1: np.ndarray, x
         "versions": dict(made_by) if made_by is not None else versions(),
         "tracking": (tracking(params, x1, x1d, x1d_dot, v, u)
                      if v is not None and x1d_dot is not None else {}),
+        "loop_delay": loop_delay(delays, samples, float(params["dt"])),
     }
+
+
+def loop_delay(delays, samples: int, dt: float) -> dict[str, Any]:
+    """summary.json's ``loop_delay`` from each command's delay in s (nan: never arrived):
+    commands, p50, p99, max, mean (s), held_samples, dropped (core.delay.measures); {} when
+    the run's delays are not known."""
+    if delays is None:
+        return {}
+    d = np.asarray(delays, dtype=float)[:samples]
+    ns = np.where(np.isfinite(d), np.round(np.nan_to_num(d, nan=-1.0) * 1e9), -1).astype(np.int64)
+    return delay.measures(ns, samples, dt)
 
 
 def stopped(params: dict[str, Any], sample: int, why: str, wall_s: float) -> dict[str, Any]:
@@ -158,7 +173,7 @@ def stopped(params: dict[str, Any], sample: int, why: str, wall_s: float) -> dic
             "stop_reason": why, "static_fit": {"mu": nan, "sigma": nan, "rms": nan,
                                                "samples": 0},
             "delta_mu_fit": nan, "delta_sigma_fit": nan, "versions": versions(),
-            "tracking": {}}
+            "tracking": {}, "loop_delay": {}}
 
 
 def describe(s: dict[str, Any]) -> str:
@@ -175,6 +190,11 @@ def describe(s: dict[str, Any]) -> str:
                  f"rms {s['position_error_rms'] * 1e3:.3f} mm")
     lines.append(f"force error ||f_n| - f_n^d|: max {s['force_error_max']:.3f} N  "
                  f"rms {s['force_error_rms']:.3f} N")
+    ld = s.get("loop_delay") or {}
+    if ld.get("max"):
+        lines.append(f"loop delay: p50 {ld['p50'] * 1e3:.2f} ms  p99 {ld['p99'] * 1e3:.2f} ms  "
+                     f"max {ld['max'] * 1e3:.2f} ms ({ld['commands']} commands); "
+                     f"{ld['held_samples']} samples with no new command, {ld['dropped']} dropped")
     tr = s.get("tracking") or {}
     if tr.get("reversals_hold"):
         lines.append(f"while holding: position rms {tr['position_rms_hold'] * 1e3:.3f} mm, max "

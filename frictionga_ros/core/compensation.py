@@ -15,7 +15,8 @@ Canudas de Wit 1994; docs/compensation.md). With the compensation velocity v_c:
   ``compensation_smoothing`` in m/s (a smoothed sign against chatter at v_c = 0);
 
 u = mu_e |f_n| s(v_c) + sigma_e v_c in N (s = sgn, or tanh for ``smooth``), with |f_n| the
-measured normal force. Two safeguards apply to every law, each off at 0: |u| at most
+measured normal force. Under a loop delay u acts ``assumed_delay`` s after it is computed
+(core/delay.py), so x1d_dot is taken at that time, t + assumed_delay. Two safeguards apply to every law, each off at 0: |u| at most
 ``compensation_cap`` N, and |u(k) - u(k-1)| at most ``compensation_slew`` * dt N (a slew
 limit, N/s).
 """
@@ -24,6 +25,7 @@ from __future__ import annotations
 from math import isfinite, tanh
 
 from ._jit import jit
+from .delay import assumed_delay
 from .friction import compensation
 from .params import LAWS
 from .task import desired_motion
@@ -86,6 +88,7 @@ class CompensationLaw:
         self.cap = float(p.compensation_cap)
         self.slew_step = float(p.compensation_slew) * float(p.dt)
         self.amplitude, self.omega = float(p.x1d_amplitude), float(p.x1d_omega)
+        self.lead = assumed_delay(p)  # s from computing u to its acting
         self.u_prev = float("nan")
 
     @property
@@ -94,8 +97,8 @@ class CompensationLaw:
         return self.law == MEASURED and self.cap == 0.0 and self.slew_step == 0.0
 
     def desired_velocity(self, t: float) -> float:
-        """x1d_dot at t s (eq 23), m/s."""
-        return desired_motion(t, self.amplitude, self.omega)[1]
+        """x1d_dot (eq 23, m/s) when a u computed at t s acts: at t + assumed_delay."""
+        return desired_motion(t + self.lead, self.amplitude, self.omega)[1]
 
     def regressor(self, f_n: float, v: float, t: float) -> tuple[float, float]:
         """(phi1, phi2) of :func:`regressor` at time t."""

@@ -1,4 +1,16 @@
-"""The inner loop: the modified computed-torque law of eqs 6-7 with the compensation input u."""
+"""The inner loop: the modified computed-torque law of eqs 6-7 with the compensation input u,
+and its Smith predictor for a loop delay (``predictor``: smith).
+
+With a loop delay tau (core/delay.py) the torque computed from the measurement at t_k acts
+from t_k + tau on, when the arm has moved on. The predictor (O. J. M. Smith 1957, in the
+state-predictor form that suits the double integrator the linearised loop is) computes the
+torque for the state expected at t_k + tau instead: from the measured (x1, x1dot) it
+integrates the commanded task acceleration a = x1d_ddot - g_v edot - g_e e (eqs 6-7: what
+the arm does when the model is right and u cancels the friction) of each command in flight
+over the time it will act, assuming each acts from its own t_i + tau on. The torque is then
+eqs 6-7 at the predicted state and at t_k + tau. Model error, noise and friction not
+cancelled make the prediction err; the measured state corrects it one delay later.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -7,8 +19,17 @@ from math import isfinite
 import numpy as np
 
 from ._jit import jit, record, record_array
+from .delay import assumed_delay, dt_ns
 from .friction import compensation
-from .model import ROBOT, constrained_terms, joint_torque, robot_record, task_state
+from .model import (
+    ROBOT,
+    cartesian_force,
+    constrained_terms,
+    joint_torque,
+    robot_record,
+    surface_joint_state,
+    task_state,
+)
 from .task import desired_motion, desired_reaction
 
 
@@ -54,6 +75,50 @@ def torque_command(q1, q2, qd1, qd2, t, u, ctrl, limit):
     return saturate(tau1, tau2, limit)
 
 
+@jit
+def model_acceleration(x1, v, tau1, tau2, u, ctrl):
+    """x1ddot in m/s^2 of the controller's model of the arm on the surface at (x1, v) under
+    the joint torque (tau1, tau2), with friction -u (the compensation u cancelling it): eq 4
+    with M_t, T_t and its (1 + h_error) H_t."""
+    q1, q2, qd1, qd2 = surface_joint_state(x1, v, ctrl)
+    m_t, _, h_t, _, j11, j12, j21, j22 = constrained_terms(q1, q2, qd1, qd2, ctrl)
+    t_t = cartesian_force(tau1, tau2, j11, j12, j21, j22)[0]
+    return (t_t - (1.0 + ctrl.h_error) * h_t - u) / m_t
+
+
+@jit
+def predict(x1, v, k, step, delay, ks, flight, ctrl):
+    """(x1, v) expected at t_k + delay (ns) from (x1, v) measured at t_k: each command i in
+    flight (``ks``: their samples, -1 free; ``flight`` rows: tau1, tau2, u) acts from
+    t_i + delay until the next command's t + delay, integrated with :func:`model_acceleration`
+    by one RK4 step per part; before the first command the arm is held by none (no torque)."""
+    ctrl = record(ctrl)
+    t = k * step
+    end = t + delay
+    i = (t - delay) // step  # the command in effect at t_k (floor, for negatives too)
+    while t < end:
+        nxt = min(end, (i + 1) * step + delay)
+        tau1 = tau2 = u = 0.0
+        best = -1
+        for r in range(ks.shape[0]):  # the newest command given up to i
+            if best < ks[r] <= i:
+                best = ks[r]
+                tau1, tau2, u = flight[r, 0], flight[r, 1], flight[r, 2]
+        h = (nxt - t) * 1e-9
+        a1 = model_acceleration(x1, v, tau1, tau2, u, ctrl)
+        v2 = v + 0.5 * h * a1
+        a2 = model_acceleration(x1 + 0.5 * h * v, v2, tau1, tau2, u, ctrl)
+        v3 = v + 0.5 * h * a2
+        a3 = model_acceleration(x1 + 0.5 * h * v2, v3, tau1, tau2, u, ctrl)
+        v4 = v + h * a3
+        a4 = model_acceleration(x1 + h * v3, v4, tau1, tau2, u, ctrl)
+        x1 = x1 + h * (v + 2.0 * v2 + 2.0 * v3 + v4) / 6.0
+        v = v + h * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0
+        t = nxt
+        i += 1
+    return x1, v
+
+
 GAINS = [("g_v", np.float64), ("g_e", np.float64), ("f_nd", np.float64),
          ("h_error", np.float64), ("amplitude", np.float64), ("omega", np.float64)]
 CONTROL = np.dtype(ROBOT.descr + GAINS)  # one kernel argument: the robot and the gains
@@ -75,6 +140,10 @@ def warm_up(p) -> None:
     v = task_state(0.0, -1.0, 0.0, 0.0, ctrl)[2]
     torque_command(0.0, -1.0, 0.0, 0.0, 0.0, compensation(0.0, 0.0, -1.0, v), ctrl,
                    float(p.torque_limit))
+    if p.predictor == "smith":
+        pred = Predictor(p.dt, 0.004, record_array(ctrl))
+        pred.state(0, 0.0, -1.0, 0.0, 0.0)
+        pred.keep(0, 0.0, 0.0, 0.0)
 
 
 @dataclass
@@ -86,14 +155,40 @@ class Command:
     saturated: bool
 
 
+class Predictor:
+    """The Smith predictor of the module docstring over a delay of ``delay`` s."""
+
+    def __init__(self, dt: float, delay: float, ctrl):
+        self.step, self.delay = dt_ns(dt), int(round(delay * 1e9))
+        rows = -(-self.delay // self.step) + 2  # the commands that can be in flight
+        self.ks = np.full(rows, -1, dtype=np.int64)
+        self.flight = np.zeros((rows, 3))
+        self.ctrl = ctrl
+
+    def state(self, k: int, q1: float, q2: float, qd1: float, qd2: float) -> tuple:
+        """The joint state (q1, q2, qd1, qd2) and time (s) at which command k will act."""
+        x1, _, v, _ = task_state(q1, q2, qd1, qd2, self.ctrl)
+        x1, v = predict(x1, v, k, self.step, self.delay, self.ks, self.flight, self.ctrl)
+        return surface_joint_state(x1, v, self.ctrl) + ((k * self.step + self.delay) * 1e-9,)
+
+    def keep(self, k: int, tau1: float, tau2: float, u: float) -> None:
+        """Command k (its torque, N m, and the compensation u in it, N) is in flight."""
+        r = k % len(self.ks)
+        self.ks[r] = k
+        self.flight[r] = (tau1, tau2, u)
+
+
 class Controller:
-    """Eqs 6-7 over a measured joint state and the compensation u, with a torque limit."""
+    """Eqs 6-7 over a measured joint state and the compensation u, with a torque limit and,
+    with ``predictor`` smith and a delay to predict over, the Smith predictor."""
 
     def __init__(self, p):
         self.ctrl = record_array(control_record(p))
         self.robot = self.ctrl
         self.limit = float(p.torque_limit)
         self.saturations = 0
+        lead = assumed_delay(p) if p.predictor == "smith" else 0.0
+        self.predictor = Predictor(p.dt, lead, self.ctrl) if lead > 0.0 else None
 
     def command(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
                 u: float) -> Command:
@@ -101,6 +196,10 @@ class Controller:
         if not all(isfinite(x) for x in values):
             raise ValueError(f"non-finite input to the controller at sample {k}: "
                              f"t, q1, q2, qd1, qd2, u = {values}")
+        if self.predictor is not None:
+            q1, q2, qd1, qd2, t = self.predictor.state(k, q1, q2, qd1, qd2)
         tau1, tau2, sat = torque_command(q1, q2, qd1, qd2, t, u, self.ctrl, self.limit)
+        if self.predictor is not None:
+            self.predictor.keep(k, tau1, tau2, u)
         self.saturations += sat
         return Command(k, tau1, tau2, sat)

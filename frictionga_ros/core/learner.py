@@ -106,7 +106,7 @@ class FrictionLearner:
         return now
 
     def step(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
-             f_n: float) -> Output:
+             f_n: float, effort: tuple = (0.0, 0.0)) -> Output:
         raise NotImplementedError
 
     def describe_model(self) -> str:
@@ -162,17 +162,17 @@ class EstimatingLearner(FrictionLearner):
         return self.history[-1]
 
     def seen(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
-             f_n: float) -> "Seen | Output":
+             f_n: float, effort: tuple = (0.0, 0.0)) -> "Seen | Output":
         """The measurement of sample k as a :class:`Seen`, or the Output of a learner that is
         off (compensation none: u = 0)."""
         obs = self.observe(k, t, q1, q2, qd1, qd2, f_n)
         if not self.enabled:
             return Output(k, 0.0, 0.0, 0.0, False, None, float("nan"))
-        return Seen(t, q1, q2, qd1, qd2, f_n, obs)
+        return Seen(t, q1, q2, qd1, qd2, f_n, obs, float(effort[0]), float(effort[1]))
 
     def step(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
-             f_n: float) -> Output:
-        now = self.seen(k, t, q1, q2, qd1, qd2, f_n)
+             f_n: float, effort: tuple = (0.0, 0.0)) -> Output:
+        now = self.seen(k, t, q1, q2, qd1, qd2, f_n, effort)
         if isinstance(now, Output):
             return now
         window = None
@@ -191,7 +191,8 @@ class EstimatingLearner(FrictionLearner):
 @dataclass(frozen=True)
 class Seen:
     """A measurement as a learner keeps it: time (s), joint state (rad, rad/s), measured f_n
-    (N) and its observation (observe: x1dot, e, edot, x1d_ddot, M_t at X1DOT ... M_T)."""
+    (N), its observation (observe: x1dot, e, edot, x1d_ddot, M_t at X1DOT ... M_T) and the
+    joint torque the plant reports it held over the sample before (N m, its mean)."""
     t: float
     q1: float
     q2: float
@@ -199,6 +200,8 @@ class Seen:
     qd2: float
     f_n: float
     obs: tuple
+    tau1: float = 0.0
+    tau2: float = 0.0
 
 
 class PaperGA(FrictionLearner):
@@ -228,7 +231,7 @@ class PaperGA(FrictionLearner):
         judge(now, now, -10.0, 0.002, 50.0, 50.0, 10.0, 1.0, 0.01, False)
 
     def step(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
-             f_n: float) -> Output:
+             f_n: float, effort: tuple = (0.0, 0.0)) -> Output:
         now = self.observe(k, t, q1, q2, qd1, qd2, f_n)
         p = self.p
         if not self.enabled:

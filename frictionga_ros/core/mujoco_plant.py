@@ -14,6 +14,8 @@ lift off a little: measured, see docs) and slides with MuJoCo's contact friction
   sample, held over the sample as the torque is (explicit), while in contact.
 - The torque is held over the sample (the motors' ctrl) for ``mujoco_substeps`` MuJoCo steps
   of dt / mujoco_substeps each (the implicitfast integrator, the Newton solver); 1 by default.
+  Under a loop delay (core/delay.py) a command takes effect at the MuJoCo step nearest its
+  arrival (with one step a sample: at a sample's start), MuJoCo's time step being fixed.
 - Measured: the joint state from MuJoCo's qpos and qvel; f_n the x2 component of the contact
   force on the end effector (MuJoCo's contact sensor, world frame, after the last step of the
   sample; 0 without contact).
@@ -46,7 +48,7 @@ from ._mjc import ccall, doubles, ints
 from .description import END, TIP_RADIUS, mjcf
 from .model import jacobian, surface_joint_state, task_state
 from .params import ParameterError
-from .plant import Measurement, NoiseStream, SafetyStop, initial_x1, plant_record
+from .plant import Commanded, Measurement, NoiseStream, SafetyStop, initial_x1, plant_record
 
 
 def _mujoco():
@@ -96,16 +98,34 @@ def _observe(a, sigma, xi0, xi1, xi2, arm):
 
 
 @jit
-def _sample(a, spec, stage, substeps, body, tau1, tau2, sigma, v, f_n, xi0, xi1, xi2, arm):
-    """Hold (tau1, tau2) N m over one sample: the state saved (``spec``), the viscous force
-    -sigma v at the contact point (from the state at the start of the sample, held as the
-    torque is), ``substeps`` MuJoCo steps, mj_forward; then :func:`_observe` with the
-    acceleration and MuJoCo's bad-acceleration warnings: (..._observe, qa1, qa2, warnings)."""
+def steps_of(seg, n, substeps, step):
+    """The MuJoCo steps of each part of a sample (``seg`` rows: duration ns, tau1, tau2),
+    in place of the durations: each part's end rounded to the nearest of the sample's
+    ``substeps`` steps (a part may get none)."""
+    done, t = 0, 0.0
+    for i in range(n):
+        t += seg[i, 0]
+        end = substeps if i == n - 1 else min(substeps, int(round(substeps * t / step)))
+        seg[i, 0] = end - done
+        done = end
+    return seg
+
+
+@jit
+def _sample(a, spec, stage, seg, n, body, sigma, v, f_n, xi0, xi1, xi2, arm):
+    """Hold each part's torque (``seg`` rows: MuJoCo steps, tau1, tau2 N m) over its steps
+    of one sample: the state saved (``spec``), the viscous force -sigma v at the contact
+    point (from the state at the start of the sample, held as the torque is), the MuJoCo
+    steps, mj_forward; then :func:`_observe` with the acceleration and MuJoCo's
+    bad-acceleration warnings: (..._observe, qa1, qa2, warnings)."""
     arm = record(arm)
     m, d = a[M], a[D]
     ccall(a[GET_STATE], (m, d, a[SAVED], np.int32(spec)))
     ctrl, applied = carray(doubles(a[CTRL]), 2), carray(doubles(a[APPLIED]), 2)
-    ctrl[0], ctrl[1] = tau1, tau2
+    first = 0
+    while first < n - 1 and seg[first, 0] == 0.0:
+        first += 1
+    ctrl[0], ctrl[1] = seg[first, 1], seg[first, 2]
     applied[0], applied[1] = 0.0, 0.0
     if sigma != 0.0 and f_n != 0.0:
         w, site = carray(doubles(a[WRENCH]), 9), carray(doubles(a[SITE]), 3)
@@ -120,19 +140,26 @@ def _sample(a, spec, stage, substeps, body, tau1, tau2, sigma, v, f_n, xi0, xi1,
     # applied force), mj_implicit integrates (implicitfast).
     ccall(a[FORWARD_SKIP], (m, d, np.int32(stage), np.int32(1)))
     ccall(a[IMPLICIT], (m, d))
-    for _ in range(substeps - 1):
-        ccall(a[STEP], (m, d))
+    left = int(seg[first, 0]) - 1
+    for i in range(first, n):
+        if i > first:
+            left = int(seg[i, 0])
+            if left:
+                ctrl[0], ctrl[1] = seg[i, 1], seg[i, 2]
+        for _ in range(left):
+            ccall(a[STEP], (m, d))
     ccall(a[FORWARD], (m, d))  # contacts and their forces at the end of the sample
     qacc = carray(doubles(a[QACC]), 2)
     warnings = carray(ints(a[WARNING]), 1)[0]
     return _observe(a, sigma, xi0, xi1, xi2, arm) + (qacc[0], qacc[1], warnings)
 
 
-class MujocoPlant:
+class MujocoPlant(Commanded):
     """The arm on the surface in MuJoCo, stepped one sample at a time; the interface of
-    plant.Plant (measure, step, k, t, x1, v, f_t, f_n, tau, true_joint_state)."""
+    plant.Plant (measure, command, advance, step, k, t, x1, v, f_t, f_n, tau,
+    true_joint_state)."""
 
-    def __init__(self, p):
+    def __init__(self, p, free: bool = False):
         mj = _mujoco()  # (params.validate refuses the friction models it cannot apply)
         self.mj = mj
         self.p = p
@@ -173,14 +200,10 @@ class MujocoPlant:
         d.qpos[:] = (q1, q2)
         d.qvel[:] = 0.0
         mj.mj_forward(self.model, d)
-        self.tau = (0.0, 0.0)
+        self.init_commands(p, free)
         self._observe()
 
     # -- the state -------------------------------------------------------------------------
-
-    @property
-    def t(self) -> float:
-        return self.k * self.dt
 
     def _observe(self) -> None:
         """The true state and the measurement of sample k from the data as it is."""
@@ -200,17 +223,18 @@ class MujocoPlant:
 
     def measure(self) -> Measurement:
         q1, q2, qd1, qd2, f_n = self._seen
-        return Measurement(self.k, self.t, q1, q2, qd1, qd2, f_n)
+        return Measurement(self.k, self.t, q1, q2, qd1, qd2, f_n, *self.tau)
 
     # -- one sample ------------------------------------------------------------------------
 
-    def _sample_bindings(self, tau1: float, tau2: float, xi) -> tuple:
+    def _sample_bindings(self, seg, xi) -> tuple:
         """:func:`_sample` through the mujoco package's bindings: the same C functions in the
         same order with the same arguments, for a MuJoCo the compiled calls were not tested
         against."""
         mj, m, d = self.mj, self.model, self.data
         mj.mj_getState(m, d, self._saved, self._spec)
-        d.ctrl[:] = (tau1, tau2)
+        first = next((i for i in range(len(seg) - 1) if seg[i, 0]), len(seg) - 1)
+        d.ctrl[:] = (seg[first, 1], seg[first, 2])
         d.qfrc_applied[:] = 0.0
         if self.sigma != 0.0 and self.f_n != 0.0:
             w, site = self._wrench, self._site_xpos
@@ -220,29 +244,30 @@ class MujocoPlant:
             mj.mj_applyFT(m, d, w[0:3], w[3:6], w[6:9], self._body, d.qfrc_applied)
         mj.mj_forwardSkip(m, d, self._stage, 1)
         mj.mj_implicit(m, d)
-        for _ in range(self.substeps - 1):
-            mj.mj_step(m, d)
+        for i in range(first, len(seg)):
+            left = int(seg[i, 0]) - (i == first)
+            if i > first and left:
+                d.ctrl[:] = (seg[i, 1], seg[i, 2])
+            for _ in range(left):
+                mj.mj_step(m, d)
         mj.mj_forward(m, d)
         warnings = int(d.warning[int(mj.mjtWarning.mjWARN_BADQACC)].number)
         return _observe(self._table, self.sigma, xi[0], xi[1], xi[2], self.arm) + (
             float(d.qacc[0]), float(d.qacc[1]), warnings)
 
-    def step(self, tau1: float, tau2: float) -> None:
-        """Hold (tau1, tau2) N m over sample k: ``mujoco_substeps`` MuJoCo steps, each with the
-        viscous force at the contact point; the safety limits of plant.Plant.step."""
-        if not (isfinite(tau1) and isfinite(tau2)):
-            raise ValueError(f"non-finite torque ({tau1}, {tau2}) refused at sample {self.k}")
+    def advance(self) -> None:
+        """Hold each command over its part of sample k (:meth:`Commanded.parts`, rounded to
+        ``mujoco_substeps`` MuJoCo steps), each step with the viscous force at the contact
+        point; the safety limits of plant.Plant.advance."""
         p = self.p
-        if max(abs(tau1), abs(tau2)) > self._max_torque:
-            raise SafetyStop(f"torque command ({tau1:.6g}, {tau2:.6g}) N m beyond max_torque = "
-                             f"{p.max_torque} N m at sample {self.k} (t = {self.t:.3f} s)")
         xi = self._noise(self.k + 1)
+        seg = self.parts()
+        steps_of(seg, len(seg), self.substeps, self.step_ns)
         if self.calls == "compiled":
-            out = _sample(self._table, self._spec, self._stage, self.substeps, self._body,
-                          float(tau1), float(tau2), self.sigma, self.v, self.f_n,
-                          xi[0], xi[1], xi[2], self.arm)
+            out = _sample(self._table, self._spec, self._stage, seg, len(seg), self._body,
+                          self.sigma, self.v, self.f_n, xi[0], xi[1], xi[2], self.arm)
         else:
-            out = self._sample_bindings(float(tau1), float(tau2), xi)
+            out = self._sample_bindings(seg, xi)
         x1, _, v, _, f_n = out[:5]
         qa1, qa2, warnings = out[11:]
         bad = ""
@@ -262,5 +287,9 @@ class MujocoPlant:
             self._observe()
             raise SafetyStop(bad + ": stopped")
         self._set(out)
-        self.tau = (float(tau1), float(tau2))
+        if len(seg) == 1:
+            self.tau = (float(seg[0, 1]), float(seg[0, 2]))
+        else:
+            w = seg[:, 0] / self.substeps
+            self.tau = (float(w @ seg[:, 1]), float(w @ seg[:, 2]))
         self.k += 1

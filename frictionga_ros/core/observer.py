@@ -30,8 +30,10 @@ the observer's d is the difference u - u_s.
 """
 from __future__ import annotations
 
+from collections import deque
 from math import exp, isfinite, pi
 
+from .delay import assumed_delay
 from .learner import X1DOT, Output
 from .regression import RLS
 
@@ -44,30 +46,36 @@ class ResidualObserver(RLS):
         self.static = static
         self.alpha = 1.0 - exp(-2.0 * pi * float(p.observer_cutoff) * self.dt)
         self.d = 0.0  # the observer's estimate, N
-        self._last = None  # (Seen, u applied, u_s) of the previous sample
+        self._last = None  # (Seen, u applied) of the previous sample
+        # u_s of the last samples: the static part acting over sample k-1 is the one computed
+        # `lag` samples before it (under a loop delay, for the time it acts)
+        self.lag = int(round(assumed_delay(p) / self.dt))
+        self._static = deque(maxlen=self.lag + 1)
 
     def resync(self) -> None:
         self._last = None
+        self._static.clear()
 
     def step(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
-             f_n: float) -> Output:
-        now = self.seen(k, t, q1, q2, qd1, qd2, f_n)
+             f_n: float, effort: tuple = (0.0, 0.0)) -> Output:
+        now = self.seen(k, t, q1, q2, qd1, qd2, f_n, effort)
         if isinstance(now, Output):
             return now
         obs = now.obs
         learning = k < self.n * self.generations
         window = None
         if self._last is not None:
-            prev, u_prev, us_prev = self._last
+            prev, u_prev = self._last
             valid, phi1, phi2, y = self.sample(prev, u_prev, now)
             if self.static and learning:
                 self.update_with(valid, phi1, phi2, y)
-            if isfinite(y):
-                self.d += self.alpha * ((y - us_prev) - self.d)
+            if isfinite(y) and len(self._static) == self._static.maxlen:
+                self.d += self.alpha * ((y - self._static[0]) - self.d)
             if k % self.n == 0 and k // self.n <= self.generations:
                 window = self.close_window(k // self.n)
         mu_e, sigma_e = self.estimate() if self.static else (0.0, 0.0)
         u_s = self.law.static(mu_e, sigma_e, f_n, obs[X1DOT], t) if self.static else 0.0
         u = self.law.apply(u_s + self.d)
-        self._last = (now, u, u_s)
+        self._last = (now, u)
+        self._static.append(u_s)
         return Output(k, u, mu_e, sigma_e, learning, window, float("nan"))

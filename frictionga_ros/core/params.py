@@ -28,6 +28,8 @@ from .table import (  # noqa: F401 - the table's API, here as before
     LAWS,
     LEARNERS,
     MAX_SAMPLES,
+    PREDICTORS,
+    TORQUES,
     MUJOCO_FRICTION,
     NODES,
     SELECTIONS,
@@ -106,6 +108,23 @@ def validate(values: dict[str, Any], node: str | None = None) -> Params:
     for lo, hi in (("mu_min", "mu_max"), ("sigma_min", "sigma_max")):
         if lo in out and out[lo] >= out[hi]:
             raise ParameterError(f"parameter '{lo}' = {out[lo]} must be below '{hi}' = {out[hi]}")
+    if out.get("fitness_indexing") == "residual" and out.get("learner", "ga_delayed") != "ga_delayed":
+        raise ParameterError(f"parameter 'fitness_indexing' = 'residual' is only for learner "
+                             f"ga_delayed (learner = {out['learner']!r}: the paper's ga keeps "
+                             f"eq 17)")
+    if out.get("assumed_delay", -1.0) != -1.0 and out["assumed_delay"] < 0.0:
+        raise ParameterError(f"parameter 'assumed_delay' = {out['assumed_delay']} is not "
+                             f"accepted: it takes -1 (loop_delay) or a delay in [0, 1] s")
+    if out.get("loop_delay", 0.0) + out.get("loop_delay_jitter", 0.0) > 1.0:
+        raise ParameterError(f"parameters 'loop_delay' = {out['loop_delay']} and "
+                             f"'loop_delay_jitter' = {out['loop_delay_jitter']} give delays "
+                             f"beyond 1 s")
+    simulated = (out.get("loop_delay", 0.0) > 0.0 or out.get("loop_delay_jitter", 0.0) > 0.0
+                 or out.get("loop_delay_trace", ""))
+    if out.get("free_running") and simulated:
+        raise ParameterError("parameter 'free_running' = true takes no simulated delay "
+                             "('loop_delay', 'loop_delay_jitter', 'loop_delay_trace'): its "
+                             "delays are the transport's own")
     if "dt" in out:  # what a run would allocate: a trace of some 13 floats a sample
         runs = {"duration / dt": round(out["duration"] / out["dt"])}
         if "population" in out:

@@ -18,6 +18,8 @@ from math import ceil, isfinite, sqrt
 import numpy as np
 
 from ._jit import jit, record, record_array
+from .commanded import Commanded, SafetyStop  # noqa: F401 - SafetyStop: the plant's error
+from .delay import LoopDelay, Schedule, dt_ns
 from .friction import FRICTION, friction_record, lugre_force, lugre_zdot, sliding_parts
 from .model import (
     ROBOT,
@@ -27,10 +29,6 @@ from .model import (
     surface_joint_state,
 )
 from .params import ParameterError
-
-
-class SafetyStop(RuntimeError):
-    """The plant stopped the run because a safety limit was crossed."""
 
 
 @jit
@@ -162,6 +160,35 @@ def integrate_lugre(x1, v, z, tau1, tau2, dt, substeps, arm):
     return x1, v, z, f_t, f_n
 
 
+@jit
+def integrate_segments(x1, v, z, seg, n, dt, step, substeps, lugre, arm):
+    """Advance (x1, v, z) over one sample made of n parts (``seg`` rows: duration ns, tau1,
+    tau2; core/delay.py), each integrated with its own held torque: (x1, v, z, f_t, f_n,
+    tau1, tau2) at the end of the sample, the forces with the last part's torque, (tau1,
+    tau2) the torque's mean over the sample. A part of the whole sample (step ns) is
+    :func:`integrate_sample` (or :func:`integrate_lugre`) with dt and ``substeps`` exactly; a
+    shorter one gets ceil(substeps * its share) RK4 steps of equal length."""
+    arm = record(arm)
+    f_t = f_n = 0.0
+    m1 = m2 = 0.0
+    for i in range(n):
+        dur, tau1, tau2 = seg[i, 0], seg[i, 1], seg[i, 2]
+        if dur == step:
+            h, m = dt, substeps
+        else:
+            h = dt * (dur / step)
+            m = max(1, int(ceil(substeps * dur / step)))
+        if lugre:
+            x1, v, z, f_t, f_n = integrate_lugre(x1, v, z, tau1, tau2, h, m, arm)
+        else:
+            x1, v, f_t, f_n = integrate_sample(x1, v, tau1, tau2, h, m, arm)
+        m1 += tau1 * dur
+        m2 += tau2 * dur
+    if n == 1:
+        return x1, v, z, f_t, f_n, seg[0, 1], seg[0, 2]
+    return x1, v, z, f_t, f_n, m1 / step, m2 / step
+
+
 NOISE = [("noise_x1", np.float64), ("noise_x1dot", np.float64), ("noise_f_n", np.float64),
          ("noise_relative", np.bool_)]
 # the plant's record: the robot, its surface and its sensors, one kernel argument (a record
@@ -213,6 +240,11 @@ def warm_up(p) -> None:
     surface_acceleration(x1, 0.0, 0.0, 0.0, arm, arm)
     if p.friction_model == "lugre":
         integrate_lugre(x1, 0.0, 0.0, 0.0, 0.0, float(p.dt), 1, arm)
+    if not LoopDelay(p).zero or getattr(p, "free_running", False):
+        seg = np.array([[dt_ns(p.dt), 0.0, 0.0]])
+        integrate_segments(x1, 0.0, 0.0, seg, 1, float(p.dt), dt_ns(p.dt), 1,
+                           p.friction_model == "lugre", arm)
+        Schedule(p.dt, 0).segments(0)
 
 
 def initial_x1(p) -> float:
@@ -234,6 +266,8 @@ class Measurement:
     qd1: float  # rad/s
     qd2: float
     f_n: float  # N, x2 component of the reaction on the end effector (about -10 N)
+    tau1: float = 0.0  # N m, the joint torque held over the previous sample (its mean)
+    tau2: float = 0.0
 
 
 class NoiseStream:
@@ -253,10 +287,10 @@ class NoiseStream:
         return self._xi[k - self._base]
 
 
-class Plant:
+class Plant(Commanded):
     """The simulated arm on the surface, stepped one sample at a time (see module docstring)."""
 
-    def __init__(self, p):
+    def __init__(self, p, free: bool = False):
         self.p = p
         self.arm = record_array(plant_record(p))
         self.robot = self.arm  # the model kernels read the robot's fields of it
@@ -265,7 +299,6 @@ class Plant:
         self._seen = None  # the measurement of sample k, once made
         self.k = 0
         self.x1, self.v = initial_x1(p), 0.0
-        self.tau = (0.0, 0.0)  # the torque held before the first command
         self.lugre = p.friction_model == "lugre"
         self.z = 0.0  # LuGre's bristle deflection in m (at rest, relaxed)
         if self.lugre:
@@ -274,10 +307,7 @@ class Plant:
         else:
             _, self.f_t, self.f_n = surface_acceleration(self.x1, self.v, 0.0, 0.0, self.arm,
                                                          self.arm)
-
-    @property
-    def t(self) -> float:
-        return self.k * self.dt
+        self.init_commands(p, free)
 
     def true_joint_state(self) -> tuple[float, float, float, float]:
         """The joint state of the true (x1, v), without noise: (q1, q2, qd1, qd2)."""
@@ -290,31 +320,29 @@ class Plant:
             xi = self._noise(self.k)
             self._seen = measurement(self.x1, self.v, self.f_n, xi[0], xi[1], xi[2], self.arm)
         q1, q2, qd1, qd2, f_n = self._seen
-        return Measurement(self.k, self.t, q1, q2, qd1, qd2, f_n)
+        return Measurement(self.k, self.t, q1, q2, qd1, qd2, f_n, *self.tau)
 
-    def step(self, tau1: float, tau2: float) -> None:
-        """Hold (tau1, tau2) N m over sample k and advance to k+1. The plant is the last safety
-        layer: a torque beyond max_torque, a state beyond its bounds (|f_n| > max_normal_force,
-        |v| > max_speed, x1 out of reach) or a failed integration is a SafetyStop, never
-        another exception; nothing of the step is applied then."""
-        if not (isfinite(tau1) and isfinite(tau2)):
-            raise ValueError(f"non-finite torque ({tau1}, {tau2}) refused at sample {self.k}")
+    def advance(self) -> None:
+        """Advance over sample k to k+1 with the torques held over it (:meth:`parts`) and
+        measure. The plant is the last safety layer: a state beyond its bounds (|f_n| >
+        max_normal_force, |v| > max_speed, x1 out of reach) or a failed integration is a
+        SafetyStop, never another exception; nothing of the step is applied then."""
         p = self.p
-        if max(abs(tau1), abs(tau2)) > p.max_torque:
-            raise SafetyStop(f"torque command ({tau1:.6g}, {tau2:.6g}) N m beyond max_torque = "
-                             f"{p.max_torque} N m at sample {self.k} (t = {self.t:.3f} s)")
         xi = self._noise(self.k + 1)
+        seg = self.parts()
         z = self.z
         try:
-            if self.lugre:
-                x1, v, z, f_t, f_n = integrate_lugre(self.x1, self.v, self.z, float(tau1),
-                                                     float(tau2), self.dt, self.substeps,
-                                                     self.arm)
+            if len(seg) == 1 and not self.lugre:  # one torque over the sample: one call
+                state = advance(self.x1, self.v, seg[0, 1], seg[0, 2], self.dt, self.substeps,
+                                xi[0], xi[1], xi[2], self.arm)
+                mean = (seg[0, 1], seg[0, 2])
+            else:
+                x1, v, z, f_t, f_n, m1, m2 = integrate_segments(
+                    self.x1, self.v, self.z, seg, len(seg), self.dt, self.step_ns,
+                    self.substeps, self.lugre, self.arm)
                 state = (x1, v, f_t, f_n) + measurement(x1, v, f_n, xi[0], xi[1], xi[2],
                                                         self.arm)
-            else:
-                state = advance(self.x1, self.v, float(tau1), float(tau2), self.dt,
-                                self.substeps, xi[0], xi[1], xi[2], self.arm)
+                mean = (m1, m2)
         except ArithmeticError as exc:
             raise SafetyStop(f"the integration failed at sample {self.k} ({exc}): stopped") \
                 from None
@@ -329,7 +357,7 @@ class Plant:
         if not (abs(v) <= p.max_speed and abs(x1) < p.l1 + p.l2):
             raise SafetyStop(f"end effector at x1 = {x1:.4g} m, v = {v:.4g} m/s beyond max_speed "
                              f"= {p.max_speed} m/s or the reach l1 + l2 at sample {self.k + 1}")
-        self.tau = (float(tau1), float(tau2))
+        self.tau = (float(mean[0]), float(mean[1]))
         self.x1, self.v, self.f_t, self.f_n, self.z = x1, v, f_t, f_n, z
         self._seen = tuple(state[4:])
         self.k += 1

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from .adaptive import Adaptive
+from .delayed_ga import DelayedGA
 from .learner import FrictionLearner, PaperGA
 from .mujoco_plant import MujocoPlant
 from .observer import ResidualObserver
@@ -22,6 +23,7 @@ LEARNERS = {
     "rls_extended": lambda p, rng: ExtendedRLS(p),
     "dob": lambda p, rng: ResidualObserver(p, static=False),
     "rls_dob": lambda p, rng: ResidualObserver(p, static=True),
+    "ga_delayed": lambda p, rng: DelayedGA(p, rng),
 }
 
 #: ``engine`` value -> the plant's class
@@ -37,6 +39,7 @@ def make_learner(p, rng: np.random.Generator | None = None) -> FrictionLearner:
     return make(p, rng)
 
 
-def make_plant(p):
-    """The plant of ``p.engine``: plant.Plant (native) or mujoco_plant.MujocoPlant."""
-    return PLANTS[getattr(p, "engine", "native")](p)
+def make_plant(p, free: bool = False):
+    """The plant of ``p.engine``: plant.Plant (native) or mujoco_plant.MujocoPlant; ``free``:
+    its commands' arrivals given by the caller (plant.Commanded)."""
+    return PLANTS[getattr(p, "engine", "native")](p, free=free)

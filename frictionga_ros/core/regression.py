@@ -37,19 +37,24 @@ from .task import desired_motion
 
 
 @jit
-def friction_sample(t0, q1, q2, qd1, qd2, u, r1, r2, rd1, rd2, f_n, dt, v_min, ctrl):
+def friction_sample(t0, q1, q2, qd1, qd2, u, r1, r2, rd1, rd2, f_n, dt, v_min, ctrl, tau1,
+                    tau2, measured):
     """(valid, phi1, phi2, y) of the regression above for sample k: the measured joint state
     at k (q, qd at time t0) and at k+1 (r, rd), u = u(k), f_n = the measured f_n(k+1).
 
     The torque held over the sample is the controller's (eqs 6-7 with the nominal model,
-    ``ctrl`` as controller.control_record with h_error = 0); the plant's M_t and T_t - H_t are
+    ``ctrl`` as controller.control_record with h_error = 0), or, ``measured``, (tau1, tau2):
+    the plant's report of what it held (its mean over the sample: under a loop delay not the
+    command of sample k, under prediction not eqs 6-7 at the measurement); the plant's M_t
+    and T_t - H_t are
     taken as the mean of their values at both ends of the sample, so that the regression
     carries no error of first order in dt (with the values at k alone, Table IV's median
     delta_sigma was 0.055, with the mean 0.006: H_t and J move with the arm, a force
     proportional to the velocity)."""
     ctrl = record(ctrl)
     robot = ctrl
-    tau1, tau2 = computed_torque(q1, q2, qd1, qd2, t0, u, ctrl)
+    if not measured:
+        tau1, tau2 = computed_torque(q1, q2, qd1, qd2, t0, u, ctrl)
     m0, _, h0, _, j11, j12, j21, j22 = constrained_terms(q1, q2, qd1, qd2, robot)
     t_0 = cartesian_force(tau1, tau2, j11, j12, j21, j22)[0]
     v0 = task_state(q1, q2, qd1, qd2, robot)[2]
@@ -70,16 +75,20 @@ class _Regression(EstimatingLearner):
         super().__init__(p)
         # the learner's model of H is the nominal one (the controller's error of case 4 unknown)
         self.ctrl = record_array(control_record(p, h_error=0.0))
+        self.measured = p.learner_torque == "measured"
 
     def warm_up(self) -> None:
         super().warm_up()
         friction_sample(0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, -10.0, self.dt, 0.01,
-                        self.ctrl)
+                        self.ctrl, 0.0, 0.0, self.measured)
 
     def sample(self, prev, u: float, now):
+        """The regression sample from ``prev`` to ``now`` (Seen), u(k) applied at prev; the
+        torque held in between is ``now``'s report of it under learner_torque measured."""
         return friction_sample(
             prev.t, prev.q1, prev.q2, prev.qd1, prev.qd2, u, now.q1, now.q2, now.qd1, now.qd2,
-            now.f_n, self.dt, self.p.regression_v_min, self.ctrl)
+            now.f_n, self.dt, self.p.regression_v_min, self.ctrl, now.tau1, now.tau2,
+            self.measured)
 
 
 class RLS(_Regression):

@@ -10,10 +10,13 @@ from .spec import Spec
 
 FRICTION_MODELS = ("none", "coulomb_viscous", "stribeck", "position_dependent", "lugre")
 COMPENSATIONS = ("learner", "none")
-LEARNERS = ("ga", "ga_regression", "rls", "adaptive", "rls_extended", "dob", "rls_dob")
+LEARNERS = ("ga", "ga_regression", "rls", "adaptive", "rls_extended", "dob", "rls_dob",
+            "ga_delayed")
 LAWS = ("measured", "desired", "blend", "smooth")  # core/compensation.py
+PREDICTORS = ("none", "smith")  # core/controller.py
+TORQUES = ("recomputed", "measured")  # what the learners take as the torque over a sample
 SELECTIONS = ("tournament", "roulette")
-INDEXINGS = ("paper", "held")
+INDEXINGS = ("paper", "held", "residual")
 ENGINES = ("native", "mujoco")
 MUJOCO_FRICTION = ("coulomb_viscous", "none")  # what the MuJoCo plant can apply
 
@@ -113,6 +116,16 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     Spec("noise_f_n", 0.0, "measurement noise amplitude on f_n (case 2: 0.001)", 0.0, 1.0, takes=PLANT),
     Spec("noise_relative", True, "noise amplitudes are relative to the measured value (else in m, "
        "m/s, N)", takes=PLANT),
+    # the loop delay (core/delay.py): when the plant applies each command
+    Spec("loop_delay", 0.0, "loop delay tau in s: the torque computed from the measurement at "
+       "t_k acts on the plant from t_k + tau on (the plant's step split at the arrival); 0: "
+       "the paper's loop, the command acting over its own sample", 0.0, 1.0,
+       takes=LOCK_STEP),
+    Spec("loop_delay_jitter", 0.0, "each command's delay is loop_delay plus this (s) times a "
+       "uniform draw on [0, 1) (seeded: generator [seed, 3])", 0.0, 1.0, takes=LOCK_STEP),
+    Spec("loop_delay_trace", "", "plant: a file of one delay per command in s, one a line (nan: "
+       "never arrives), instead of loop_delay and its jitter (a free-running run's, replayed: "
+       "frictionga replay); empty: none", takes=PLANT),
     Spec("max_normal_force", 200.0, "the plant stops the run when |f_n| exceeds this, in N", 0.0,
        1e6, lo_open=True, takes=PLANT),
     Spec("max_torque", 1000.0, "the plant's own joint torque limit in N m: a command beyond it "
@@ -127,6 +140,14 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        takes=CONTROLLER_LEARNER),
     Spec("h_error", 0.0, "relative error on H in the controller's model (case 4: 0.01)", -1.0, 1.0,
        takes=CONTROLLER),
+    Spec("predictor", "none", "controller: none, or smith: the torque is computed for the state "
+       "predicted at the time it will act, t_k + assumed_delay, from the measured state and the "
+       "commands in flight (a Smith predictor on the linearised loop, eqs 6-7)",
+       choices=PREDICTORS, takes=CONTROLLER),
+    Spec("assumed_delay", -1.0, "controller, learner: the loop delay in s the predictor, the "
+       "compensation law (evaluated at the time u acts) and ga_delayed's judging assume; -1: "
+       "the simulated delay's mean, loop_delay + loop_delay_jitter / 2 (known)", -1.0, 1.0,
+       takes=CONTROLLER_LEARNER),
     Spec("torque_limit", 500.0, "joint torque saturation of the controller in N m", 0.0, 1e6,
        lo_open=True, takes=CONTROLLER),
     # the outer loop, section 3.2, Table II
@@ -138,7 +159,8 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        "squares), adaptive (Lyapunov adaptive law), rls_extended (rls over eq 12 plus a "
        "Stribeck term and position harmonics), dob (a disturbance observer on the "
        "friction residual of eq 14, model-free), rls_dob (rls's static model with that "
-       "observer on what it lacks)", choices=LEARNERS, takes=LEARNER),
+       "observer on what it lacks), ga_delayed (the paper's GA judging each candidate at the "
+       "sample its torque acts on, assumed_delay later)", choices=LEARNERS, takes=LEARNER),
     # the law that turns an estimate into u (core/compensation.py); the learner applies it,
     # the controller too when it runs degraded on the last estimate
     Spec("compensation_law", "measured", "how u is built from (mu_e, sigma_e): measured (the "
@@ -173,8 +195,15 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     Spec("delta2", 0.01, "fitness scale delta_2 of E_n in N (eq 19)", 0.0, 1e6, lo_open=True,
        takes=LEARNER),
     Spec("fitness_indexing", "paper", "time index of the errors in E_t (eq 17): paper (k+1) or held "
-       "(k, consistent with the held torque)", choices=INDEXINGS, takes=LEARNER),
+       "(k, consistent with the held torque); residual (ga_delayed only): E_t = |u + f_t| with "
+       "f_t reconstructed by eq 14 from the torque the plant reports", choices=INDEXINGS,
+       takes=LEARNER),
     # the learners beside the paper's GA (docs/learners.md)
+    Spec("learner_torque", "recomputed", "rls, ga_regression, rls_extended, dob, rls_dob: the "
+       "joint torque over a sample in the friction residual of eq 14: recomputed (from the "
+       "controller's law, eqs 6-7, and u, as applied without delay or prediction) or measured "
+       "(the effort the plant reports with each joint state: what acted, delays included)",
+       choices=TORQUES, takes=LEARNER),
     Spec("regression_v_min", 0.01, "rls, ga_regression: samples whose measured |x1dot| at either "
        "end is below this (m/s), or whose velocity changes sign, are left out of the friction "
        "regression (stick, breakaway)", 0.0, 10.0, takes=LEARNER),
@@ -211,6 +240,11 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        "peers before it gives up (above the 2.5 s for which Fast DDS holds a publisher whose "
        "reliable subscriber died, measured: docs/faults.md)", 0.01, 3600.0, takes=LOCK_STEP,
        node_only=True),
+    Spec("free_running", False, "plant, controller, learner: the loop as hardware runs it: the "
+       "plant steps at the wall clock every dt and applies the newest command that has arrived "
+       "(its arrival time splits the step), never waiting; the controller and the learner "
+       "answer the newest measurement; false: the lock-step (the plant waits for each command)",
+       takes=LOCK_STEP, node_only=True),
     Spec("real_time_factor", 0.0, "plant: 0 as fast as the graph can; 1.0 samples paced to the wall "
        "clock at 1/dt", 0.0, 100.0, takes=PLANT, node_only=True),
     Spec("wait_for", "learner,controller", "the nodes of the graph the run waits for: the plant for "
