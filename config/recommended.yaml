@@ -1,11 +1,13 @@
 # The recommended compensation (not one of the paper's cases): case 1's plant, the friction
 # learned by recursive least squares on the residual of eq 14 with a disturbance observer on
 # what eq 12 lacks (learner rls_dob, Q filter 50 Hz), applied on the desired velocity
-# (compensation_law desired). 20 s: the 10 s learning period of eq 20, then 10 s holding.
-# Measured (frictionga compare --law ..., docs/compensation.md): hold-phase position rms
-# 0.046 mm, as the same plant without friction; the largest error while learning 0.47 mm.
-# For another plant or case keep these four lines and change the plant's (e.g. -p
-# friction_model:=stribeck, -p engine:=mujoco).
+# (compensation_law desired); the residual built from the torque the plant reports it held
+# (learner_torque measured) and the controller's Smith predictor (predictor smith) over the
+# loop delay, so that it holds under delay too (docs/results.md, Loop delay). 20 s: the 10 s
+# learning period of eq 20, then 10 s holding. For another plant or case keep these lines
+# and change the plant's (e.g. -p friction_model:=stribeck, -p engine:=mujoco); for a real
+# loop delay set assumed_delay to it (free running: the delay `frictionga replay` or the
+# report measured, docs/results.md).
 /**:
   ros__parameters:
     case: recommended
@@ -16,4 +18,6 @@
     learner: rls_dob
     compensation_law: desired
     observer_cutoff: 50.0
+    learner_torque: measured
+    predictor: smith
     duration: 20.0

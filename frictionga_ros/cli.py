@@ -80,6 +80,11 @@ def cmd_report(args) -> int:
     return report.main(args)
 
 
+def cmd_replay(args) -> int:
+    from .analysis import replay
+    return replay.main(args)
+
+
 def cmd_reindex(args) -> int:
     from .analysis import reindex
     info = reindex.reindex(args.bag, args.force)
@@ -229,6 +234,13 @@ def build_parser() -> argparse.ArgumentParser:
     res.add_argument("rundir", help="the OUTDIR of scripts/reproduce.sh")
     res.add_argument("--out", default="docs/results.md")
     res.set_defaults(func=cmd_results)
+
+    rp = sub.add_parser("replay", help="rerun a recorded run in process with the loop delays "
+                        "and answered samples its bag holds (a free-running graph's) and "
+                        "compare it with the recording; exit 1 if they differ")
+    rp.add_argument("bag", help="rosbag2 folder written by the recorder")
+    rp.add_argument("--out", help="also write the comparison to this JSON file")
+    rp.set_defaults(func=cmd_replay)
 
     ri = sub.add_parser("reindex", help="make a bag its recorder did not close readable again "
                         "(as ros2 bag reindex), marked incomplete")

@@ -77,6 +77,10 @@ TRUE_JOINT_STATES = Topic("ground_truth/joint_states", "sensor_msgs/msg/JointSta
                           ("recorder",), "stream", True, "S+1")
 TRUE_WRENCH = Topic("ground_truth/contact_wrench", "geometry_msgs/msg/WrenchStamped", "plant",
                     ("recorder",), "stream", True, "S+1")
+# each command's arrival at the plant (core/delay.py): x = its loop delay in s, y = the sample
+# it arrives in, stamped with the command's sample k
+LOOP_DELAY = Topic("plant/loop_delay", "geometry_msgs/msg/Vector3Stamped", "plant",
+                   ("recorder",), "stream", True, "S")
 PARAMETERS = Topic("frictionga/parameters", "std_msgs/msg/String", "every node", ("recorder",),
                    "latched", False, "per node")
 READY = Topic("frictionga/ready", "std_msgs/msg/String", "learner, controller, recorder",
@@ -101,7 +105,8 @@ TF_STATIC = Topic("tf_static", "tf2_msgs/msg/TFMessage", "recorder", (), "latche
                   "per node", source="bag")
 
 TABLE: tuple[Topic, ...] = (JOINT_STATES, CONTACT_WRENCH, JOINT_COMMAND, COMPENSATION, CANDIDATE,
-                            BEST, CLOCK, TRUE_JOINT_STATES, TRUE_WRENCH, PARAMETERS, READY,
+                            BEST, CLOCK, TRUE_JOINT_STATES, TRUE_WRENCH, LOOP_DELAY, PARAMETERS,
+                            READY,
                             COUNTS, ROBOT_DESCRIPTION, DIAGNOSTICS, ROSOUT, TF, TF_STATIC, TASK_POSITION,
                             TASK_FORCE)
 BY_NAME = {t.name: t for t in TABLE}

@@ -35,6 +35,8 @@ class Recording:
     f_t: np.ndarray | None = None  # true friction on the end effector, N
     versions: dict | None = None  # what recorded the run (custom_data frictionga.versions)
     u: np.ndarray | None = None  # the compensation applied over samples 0..S-1 (nan at S), N
+    delays: np.ndarray | None = None  # each command's loop delay, s (nan: never arrived)
+    commanded: np.ndarray | None = None  # the samples the controller commanded (read(commands))
 
     @property
     def samples(self) -> int:
@@ -49,9 +51,10 @@ def _sample(msg, dt: float) -> int:
         raise BagError(f"a ground-truth message's stamp names no sample: {exc}") from None
 
 
-def read(path: str | Path, incomplete: bool = False) -> Recording:
+def read(path: str | Path, incomplete: bool = False, commands: bool = False) -> Recording:
     """The run in a bag folder; BagError for anything that is not a complete recording (with
-    ``incomplete``, what an incomplete one holds, marked so)."""
+    ``incomplete``, what an incomplete one holds, marked so). ``commands``: also which
+    samples the controller commanded (``commanded``, for a replay)."""
     path = Path(path)
     reader = _open(path)
     try:
@@ -65,7 +68,7 @@ def read(path: str | Path, incomplete: bool = False) -> Recording:
             why = custom.get("frictionga.stopped") or "the run or its recorder stopped early"
             raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: {why}); "
                            f"refusing to analyse it (--incomplete reads what it holds)")
-        data = _analysed_messages(path, reader, names)
+        data = _analysed_messages(path, reader, names, commands)
     finally:
         reader.close()
     return _recording(recorded, complete, custom, data)
@@ -115,11 +118,14 @@ def _json_of(custom: dict, key: str, default: str):
         return None
 
 
-def _analysed_messages(path: Path, reader, names: dict) -> dict[str, list]:
+def _analysed_messages(path: Path, reader, names: dict, commands: bool = False) -> dict[str, list]:
     """What the analysis reads, by topic-table row: the true trajectory, the learner's
-    windows, the compensation applied."""
+    windows, the compensation applied, the commands' delays (and, ``commands``, the
+    commands)."""
     rows = {names[t.name]: t.name for t in (topics.TRUE_JOINT_STATES, topics.TRUE_WRENCH,
-                                            topics.BEST, topics.COMPENSATION)}
+                                            topics.BEST, topics.COMPENSATION,
+                                            topics.LOOP_DELAY)
+            + ((topics.JOINT_COMMAND,) if commands else ())}
     data: dict[str, list] = {name: [] for name in rows.values()}
     conns = [c for c in reader.connections if c.topic in rows]
     try:
@@ -157,25 +163,32 @@ def _recording(recorded, complete: bool, custom: dict, data: dict) -> Recording:
         f_n=np.array([m.wrench.force.y for m in gw]), generations=gens,
         deviations={k: n for k, n in deviations.items() if k != "unconfirmed"},
         v=v, f_t=np.array([m.wrench.force.x for m in gw]), versions=made_by,
-        u=_per_sample(data[topics.COMPENSATION.name], n, dt))
+        u=_per_sample(data[topics.COMPENSATION.name], n, dt, lambda m: m.wrench.force.x),
+        delays=(_per_sample(data[topics.LOOP_DELAY.name], n, dt, lambda m: m.vector.x)
+                if data[topics.LOOP_DELAY.name] else None),
+        commanded=(np.isfinite(_per_sample(data[topics.JOINT_COMMAND.name], n, dt,
+                                           lambda m: 0.0))
+                   if topics.JOINT_COMMAND.name in data else None))
 
 
-def _per_sample(msgs, n: int, dt: float) -> np.ndarray:
-    """u (wrench.force.x) of /friction_compensation by sample, over samples 0..n-1; nan
-    where the bag has none (sample S, or an incomplete bag)."""
-    u = np.full(n, np.nan)
+def _per_sample(msgs, n: int, dt: float, value) -> np.ndarray:
+    """``value`` of each message by its sample, over samples 0..n-1 (u of
+    /friction_compensation, the delay of /plant/loop_delay); nan where the bag has none
+    (sample S, a command that never arrived, or an incomplete bag)."""
+    out = np.full(n, np.nan)
     for m in msgs:
         k = _sample(m, dt)
         if 0 <= k < n:
-            u[k] = m.wrench.force.x
-    return u
+            out[k] = value(m)
+    return out
 
 
 def summarize(rec: Recording, wall_s: float = float("nan")) -> dict:
     p = rec.params
     x1d, x1d_dot = desired_path(rec.t, p["x1d_amplitude"], p["x1d_omega"])[:2]
     return summary.summarize(p, rec.generations, rec.x1, x1d, rec.f_n, wall_s, rec.samples,
-                       v=rec.v, f_t=rec.f_t, made_by=rec.versions, x1d_dot=x1d_dot, u=rec.u)
+                             v=rec.v, f_t=rec.f_t, made_by=rec.versions, x1d_dot=x1d_dot,
+                             u=rec.u, delays=rec.delays)
 
 
 def figures(rec: Recording, out: Path) -> list[Path]:

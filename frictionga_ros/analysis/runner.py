@@ -57,32 +57,55 @@ def keep_record(tr: dict, record) -> None:
             tr["delay"][k] = delay_ns * 1e-9
 
 
+@dataclass(frozen=True)
+class Answered:
+    """Which samples a free-running graph's learner and controller answered, and when each
+    command arrived at the plant (its delay in ns, -1: never): what ``run`` replays
+    (analysis/replay.py reads them from a bag)."""
+    learner: np.ndarray  # bool over samples 0..S-1
+    controller: np.ndarray  # bool over samples 0..S-1
+    delays: np.ndarray  # int64 ns over samples 0..S-1
+
+
 def run(p, oracle: bool = False, progress: Callable[[int, int], None] | None = None,
-        fixed: tuple[float, float] | None = None) -> Run:
+        fixed: tuple[float, float] | None = None, answered: Answered | None = None) -> Run:
     """Run the closed loop for ``p.samples`` samples.
 
     ``oracle``: u = -f_t, the true friction read from the plant (a test of the ideal
     compensation; nothing is learned). ``fixed``: (mu_e, sigma_e) applied from sample 0 under
     the compensation law instead of a learner's (core.learner.Fixed; a reference).
+    ``answered``: the loop as a free-running graph ran it: the learner steps only on the
+    samples it answered (resynced after a skip, as the learner node does), the controller
+    commands only those it answered, each command arriving at its recorded delay.
     """
     start = time.perf_counter()
-    plant, controller = make_plant(p), Controller(p)
+    plant, controller = make_plant(p, free=answered is not None), Controller(p)
     learner = make_learner(p) if fixed is None else Fixed(p, *fixed)
     n = p.samples
     tr = {f: np.full(n + 1, np.nan) for f in TRACE_FIELDS}
+    last = None  # the sample the learner answered last (replay)
     for k in range(n + 1):
         m = plant.measure()
-        out = learner.step(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, m.f_n, (m.tau1, m.tau2))
+        if answered is None or k == n or answered.learner[k]:
+            if answered is not None and last is not None and k != last + 1:
+                learner.resync()
+            last = k
+            out = learner.step(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, m.f_n, (m.tau1, m.tau2))
+            tr["fitness"][k] = out.fitness
         tr["q1"][k], tr["q2"][k], tr["qd1"][k], tr["qd2"][k] = plant.true_joint_state()
         tr["f_n"][k], tr["f_t"][k], tr["f_n_measured"][k] = plant.f_n, plant.f_t, m.f_n
-        tr["fitness"][k] = out.fitness
         if k == n:
             break
-        u = -plant.f_t if oracle else out.u
-        cmd = controller.command(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, u)
-        tr["u"][k], tr["mu_e"][k], tr["sigma_e"][k] = u, out.mu_e, out.sigma_e
-        tr["tau1"][k], tr["tau2"][k] = cmd.tau1, cmd.tau2
-        plant.step(cmd.tau1, cmd.tau2)
+        if answered is None or answered.controller[k]:
+            u = -plant.f_t if oracle else out.u
+            cmd = controller.command(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, u)
+            tr["u"][k], tr["mu_e"][k], tr["sigma_e"][k] = u, out.mu_e, out.sigma_e
+            tr["tau1"][k], tr["tau2"][k] = cmd.tau1, cmd.tau2
+            if answered is None:
+                plant.command(k, cmd.tau1, cmd.tau2)
+            elif answered.delays[k] >= 0:
+                plant.command(k, cmd.tau1, cmd.tau2, k * plant.step_ns + int(answered.delays[k]))
+        plant.advance()
         keep_record(tr, plant.take_record())
         if progress is not None and k % 500 == 0:
             progress(k, n)

@@ -174,7 +174,7 @@ def read_trace(path: str | Path) -> np.ndarray:
 def write_trace(path: str | Path, delays_ns) -> None:
     """A ``loop_delay_trace`` file of the delays in ns (-1: never arrived)."""
     lines = ["# loop delay of each command k, s (nan: it never arrived)"]
-    lines += ["nan" if d < 0 else repr(d / 1e9) for d in delays_ns]
+    lines += ["nan" if d < 0 else repr(int(d) / 1e9) for d in delays_ns]
     Path(path).write_text("\n".join(lines) + "\n")
 
 

@@ -90,6 +90,9 @@ class DelayedGA(PaperGA):
         if not self.residual:
             return judge(last[0], now, f_n, self.dt, p.g_v, p.g_e, p.f_n_desired, p.delta1,
                          p.delta2, self.errors_at_k)
+        if not (isfinite(effort[0]) and isfinite(effort[1])):
+            raise ValueError(f"fitness_indexing residual: the joint state at t = {t:.3f} s "
+                             f"reports no torque held (effort {effort})")
         _, t0, r1, r2, rd1, rd2 = last
         y = friction_sample(t0, r1, r2, rd1, rd2, u, q1, q2, qd1, qd2, f_n, self.dt, 0.0,
                             self.ctrl, float(effort[0]), float(effort[1]), True)[3]

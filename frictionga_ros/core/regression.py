@@ -26,6 +26,8 @@ plant's friction, its noise, or the controller's model error of case 4.
 """
 from __future__ import annotations
 
+from math import isfinite
+
 import numpy as np
 
 from ._jit import jit, record, record_array
@@ -84,7 +86,11 @@ class _Regression(EstimatingLearner):
 
     def sample(self, prev, u: float, now):
         """The regression sample from ``prev`` to ``now`` (Seen), u(k) applied at prev; the
-        torque held in between is ``now``'s report of it under learner_torque measured."""
+        torque held in between is ``now``'s report of it under learner_torque measured
+        (ValueError for a measurement without one)."""
+        if self.measured and not (isfinite(now.tau1) and isfinite(now.tau2)):
+            raise ValueError(f"learner_torque measured: the joint state at t = {now.t:.3f} s "
+                             f"reports no torque held (effort {now.tau1}, {now.tau2})")
         return friction_sample(
             prev.t, prev.q1, prev.q2, prev.qd1, prev.qd2, u, now.q1, now.q2, now.qd1, now.qd2,
             now.f_n, self.dt, self.p.regression_v_min, self.ctrl, now.tau1, now.tau2,

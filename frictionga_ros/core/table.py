@@ -243,8 +243,13 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     Spec("free_running", False, "plant, controller, learner: the loop as hardware runs it: the "
        "plant steps at the wall clock every dt and applies the newest command that has arrived "
        "(its arrival time splits the step), never waiting; the controller and the learner "
-       "answer the newest measurement; false: the lock-step (the plant waits for each command)",
-       takes=LOCK_STEP, node_only=True),
+       "answer the newest measurement, the recorder yields them the cores (nice 10); false: "
+       "the lock-step (the plant waits for each command)", takes=RUN, node_only=True),
+    Spec("free_running_apply", "arrival", "plant, free running: when a command that arrived "
+       "takes effect: arrival (from its wall-clock arrival, the sample split there, as the "
+       "loop_delay model does) or cycle (from the start of the next sample, as a ros2_control "
+       "hardware interface writes its command once a cycle)", choices=("arrival", "cycle"),
+       takes=PLANT, node_only=True),
     Spec("real_time_factor", 0.0, "plant: 0 as fast as the graph can; 1.0 samples paced to the wall "
        "clock at 1/dt", 0.0, 100.0, takes=PLANT, node_only=True),
     Spec("wait_for", "learner,controller", "the nodes of the graph the run waits for: the plant for "

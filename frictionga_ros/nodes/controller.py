@@ -12,6 +12,10 @@ learner answers again (a restarted learner starts a fresh search). Degraded, it 
 faster than the graph ran with the learner (its mean period from the first command to the
 learner's silence): plant and controller alone would run several times faster, and outrun the
 recorder by more than its history (messages.DEPTH samples; seen in a fresh-clone CI run).
+
+Free running (``free_running``) it answers the newest joint state: the older ones waiting
+are skipped (``skipped_measurements``), and it commands as soon as that sample's u is in
+(degraded, at once: the plant's clock paces the loop).
 """
 from __future__ import annotations
 
@@ -37,7 +41,10 @@ class ControllerNode(LockStepNode):
         self.controller = core.Controller(self.p)
         self.pub = self.publisher(topics.JOINT_COMMAND)
         self.answer_pub = self.pub
-        self.inbox = Inbox(("js", "u", "fn"))
+        self.free = self.p.free_running
+        self.inbox = Inbox(("js", "u", "fn"), free=self.free)
+        self.skipped_measurements = 0  # free running: joint states a newer one made stale
+        self.last_commanded: int | None = None
         self.degraded = False
         self.degraded_samples = 0  # samples commanded with the fallback u
         self.best = (0.0, 0.0)  # the learner's latest best-fit (mu_e, sigma_e)
@@ -51,8 +58,9 @@ class ControllerNode(LockStepNode):
         self.degraded_pace = None  # (wall time, k, period s) from which degraded mode is paced
         self.sub_js = self.subscription(topics.JOINT_STATES, self.on_joint_state, raw=True)
         self.sub_u = self.subscription(topics.COMPENSATION, self.on_u, raw=True)
-        self.subscription(topics.CONTACT_WRENCH, self.on_wrench, raw=True)
+        self.sub_fn = self.subscription(topics.CONTACT_WRENCH, self.on_wrench, raw=True)
         self.subscription(topics.BEST, self.on_best)
+        self.inputs = [self.sub_js, self.sub_u, self.sub_fn]
         core.warm_up(self.p)  # compile (or load) every kernel now, not in the lock-step
 
     def start(self) -> None:
@@ -77,11 +85,12 @@ class ControllerNode(LockStepNode):
             self.get_logger().warning(f"the learner answers again (sample {k}): using its "
                                       f"compensation from the next sample on")
         if k < self.inbox.next_k:
-            return  # late: already commanded without it
+            return  # late: already commanded without it (free running: a newer sample came)
         why = self.inbox.put("u", k, u)
         if why:
             return self.reject(topics.COMPENSATION, why)
-        self.advance()
+        if not self.free or self.drain():
+            self.advance()
 
     def on_wrench(self, m) -> None:
         try:
@@ -89,7 +98,7 @@ class ControllerNode(LockStepNode):
         except msg.MessageError as exc:
             return self.reject(topics.CONTACT_WRENCH, str(exc))
         self.inbox.put("fn", k, f_n)
-        if self.since is None:
+        if self.since is None and (not self.free or self.drain()):
             self.advance()  # the learner's timeout may start now
 
     def on_best(self, m) -> None:
@@ -106,19 +115,22 @@ class ControllerNode(LockStepNode):
 
     def advance(self) -> None:
         box = self.inbox
+        if self.free and self.started:
+            box.jump("js")
         while self.started and self.status is None and box.has("js"):
             k = box.next_k
             if k >= self.samples:
                 self.finish(0, f"run complete: {k} commands, {self.controller.saturations} "
                                f"saturated, {self.rejected} messages rejected")
                 return
-            q1, q2, qd1, qd2 = box.items["js"][k]
+            q1, q2, qd1, qd2 = box.items["js"][k][:4]
             if box.has("u") and not self.degraded:
                 u = box.take("u")
             elif self.degraded:
                 u = self.fallback_u(k, q1, q2, qd1, qd2)
                 self.degraded_samples += 1
-                self.pace_degraded(k)
+                if not self.free:
+                    self.pace_degraded(k)
             else:
                 # the learner's time runs from when it has all it needs (this sample's joint
                 # state and normal force, seen here too): a plant paused between the two
@@ -134,6 +146,9 @@ class ControllerNode(LockStepNode):
                     f"{self.controller.saturations} so far)", **self.once_a_second)
             self.answer = msg.encode_joint_command(k, self.dt, cmd.tau1, cmd.tau2)
             self.pub.publish(self.answer)
+            if self.last_commanded is not None and k != self.last_commanded + 1:
+                self.skipped_measurements += k - self.last_commanded - 1
+            self.last_commanded = k
             if self.first_command is None:
                 self.first_command = (time.monotonic(), k)
             box.advance()
@@ -170,6 +185,8 @@ class ControllerNode(LockStepNode):
         level, message, values = super().diagnostic_status()
         values.update(degraded=self.degraded, degraded_samples=self.degraded_samples,
                       torque_saturations=self.controller.saturations)
+        if self.free:
+            values["skipped_measurements"] = self.skipped_measurements
         if level == "ok" and (self.degraded or self.degraded_samples):
             level, message = "warn", ("degraded: the learner is lost, u from its last estimate"
                                       if self.degraded else

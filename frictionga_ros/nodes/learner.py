@@ -23,6 +23,11 @@ that has that statement and has made no progress for :attr:`LearnerNode.AFTER_TH
 ends (status 0), the measurements it never took (from the one it waited for to the run's
 last) counted as ``skipped_samples``: the bag is complete with what it published, and not
 comparable.
+
+Free running (``free_running``) the learner answers the newest measurement: the older ones
+waiting are skipped (``skipped_measurements``, not a deviation: the loop as hardware runs it),
+and after a skip the learner resyncs as above, so that ``frictionga replay`` can rerun it
+from the samples it answered (/friction_compensation's stamps).
 """
 from __future__ import annotations
 
@@ -55,14 +60,18 @@ class LearnerNode(LockStepNode):
         self.pub_best = self.publisher(topics.BEST)
         self.answer_pub = self.pub_u
         self.learner.warm_up()  # compile (or load) its kernels before the lock-step starts
-        self.inbox = Inbox(("js", "fn"), next_k=None)
+        self.free = self.p.free_running
+        self.inbox = Inbox(("js", "fn"), next_k=None, free=self.free)
         self.skipped_samples = 0  # samples the loop went on without this learner's answer
+        self.skipped_measurements = 0  # free running: measurements a newer one made stale
+        self.last_answered: int | None = None
         self.resyncs = 0
         self._resync_from = None  # the sample it was answering when it resynced
         self.plant_ended: float | None = None  # when the plant's "whole run" statement came
         self.subscription(topics.COUNTS, self.on_counts)
         self.subs = [self.subscription(topics.JOINT_STATES, self.on_joint_state, raw=True),
                      self.subscription(topics.CONTACT_WRENCH, self.on_wrench, raw=True)]
+        self.inputs = self.subs
 
     def start(self) -> None:
         js, fn = self.subs
@@ -84,12 +93,13 @@ class LearnerNode(LockStepNode):
             k, f_n = msg.read_wrench(m, self.dt)
         except msg.MessageError as exc:
             return self.reject(topics.CONTACT_WRENCH, str(exc))
-        if self.inbox.next_k is not None and k > self.inbox.next_k:
+        if self.inbox.next_k is not None and k > self.inbox.next_k and not self.free:
             self.on_ahead(k)
         why = self.inbox.put("fn", k, f_n)
-        if why and not (self.inbox.next_k is not None and k == self.inbox.next_k - 1):
+        if why and not (self.inbox.next_k is not None and (k == self.inbox.next_k - 1 or self.free)):
             return self.reject(topics.CONTACT_WRENCH, why)
-        self.advance()
+        if not self.free or self.drain():
+            self.advance()
 
     def on_ahead(self, k: int) -> None:
         """A measurement of sample k > next_k: the plant went on, so the controller commanded
@@ -129,15 +139,21 @@ class LearnerNode(LockStepNode):
 
     def advance(self) -> None:
         box = self.inbox
+        if self.free and self.started:
+            box.jump("js", "fn")
         while self.started and self.status is None and box.has("js", "fn"):
             k = box.next_k
             if self._resync_from is not None:
                 self.skipped_samples += k - self._resync_from
                 self._resync_from = None
-            q1, q2, qd1, qd2 = box.take("js")
+            if self.free and self.last_answered is not None and k != self.last_answered + 1:
+                self.skipped_measurements += k - self.last_answered - 1
+                self.learner.resync()
+            self.last_answered = k
+            q1, q2, qd1, qd2, tau1, tau2 = box.take("js")
             f_n = box.take("fn")
             try:
-                out = self.learner.step(k, k * self.dt, q1, q2, qd1, qd2, f_n)
+                out = self.learner.step(k, k * self.dt, q1, q2, qd1, qd2, f_n, (tau1, tau2))
             except ValueError as exc:  # a measurement the learner cannot use
                 box.advance()
                 self.reject(topics.JOINT_STATES, str(exc))
@@ -163,6 +179,8 @@ class LearnerNode(LockStepNode):
         level, message, values = super().diagnostic_status()
         values.update(skipped_samples=self.skipped_samples, resyncs=self.resyncs,
                       windows=len(self.learner.history) if self.learner.enabled else 0)
+        if self.free:
+            values["skipped_measurements"] = self.skipped_measurements
         if level == "ok" and self.skipped_samples:
             level, message = "warn", (f"{self.skipped_samples} samples went on without this "
                                       f"learner ({self.resyncs} resyncs)")

@@ -1,6 +1,8 @@
 """The lock-step of the learner and the controller: inputs kept by sample until everything
 for the current sample is in, and an answer per sample (a sample the plant sends again is
-answered again, never computed twice)."""
+answered again, never computed twice). Free running (``free_running``), they answer the
+newest sample instead: every message waiting is taken first (:meth:`LockStepNode.drain`),
+then the newest sample for which everything is in is answered, the older ones skipped."""
 from __future__ import annotations
 
 from .. import topics
@@ -13,13 +15,15 @@ class Inbox:
     waits here until everything for next_k is in. ``next_k = None`` starts at the latest
     sample for which all inputs are in (a node restarted mid-run)."""
 
-    def __init__(self, names: tuple[str, ...], next_k: int | None = 0):
+    def __init__(self, names: tuple[str, ...], next_k: int | None = 0, free: bool = False):
         self.items: dict[str, dict[int, object]] = {n: {} for n in names}
         self.next_k = next_k
+        self.free = free  # the newest sample is answered (jump); no bound ahead
 
     def put(self, name: str, k: int, value) -> str | None:
         """Keep ``value`` for sample k; the reason if it is refused."""
-        if self.next_k is None:  # not started: keep the latest DEPTH samples of each input
+        if self.next_k is None or (self.free and k >= self.next_k):
+            # not started, or free running: keep the latest DEPTH samples of each input
             box = self.items[name]
             box[k] = value
             while len(box) > msg.DEPTH:
@@ -45,6 +49,18 @@ class Inbox:
                     del box[k]
         return all(self.next_k in self.items[n] for n in names)
 
+    def jump(self, *names: str) -> None:
+        """Free running: go to the newest sample for which every input of ``names`` is in
+        (if any is newer than next_k), dropping what is older."""
+        common = set.intersection(*(set(self.items[n]) for n in names))
+        newest = max(common, default=None)
+        if newest is None or (self.next_k is not None and newest <= self.next_k):
+            return
+        self.next_k = newest
+        for box in self.items.values():
+            for k in [k for k in box if k < newest]:
+                del box[k]
+
     def take(self, name: str):
         return self.items[name].pop(self.next_k)
 
@@ -64,6 +80,9 @@ class LockStepNode(GraphNode):
     inbox: Inbox
     answer = None
     answer_pub = None
+    #: free running: the subscriptions whose waiting messages are taken before an answer
+    inputs: list = []
+    _draining = False
 
     def current_sample(self) -> int:
         return self.inbox.next_k or 0
@@ -76,6 +95,24 @@ class LockStepNode(GraphNode):
     def advance(self) -> None:
         raise NotImplementedError
 
+    def drain(self) -> bool:
+        """Free running: take every message waiting on the inputs (each through its
+        subscription's callback); False while already doing so (the caller answers then)."""
+        if self._draining:
+            return False
+        self._draining = True
+        try:
+            for sub in self.inputs:
+                while self.status is None:
+                    with sub.handle:
+                        got = sub.handle.take_message(sub.msg_type, sub.raw)
+                    if got is None:
+                        break
+                    sub.callback(got[0])
+        finally:
+            self._draining = False
+        return True
+
     def on_joint_state(self, m) -> None:
         try:
             k, *state = msg.read_joint_state(m, self.dt)
@@ -85,9 +122,10 @@ class LockStepNode(GraphNode):
         if nk is not None and k == nk - 1 and self.answer is not None:
             self.answer_pub.repeat(self.answer)  # the plant sent k again: answer it again
             return
-        if nk is not None and k > nk:
+        if nk is not None and k > nk and not self.inbox.free:
             self.on_ahead(k)
         why = self.inbox.put("js", k, tuple(state))
         if why:
             return self.reject(topics.JOINT_STATES, why)
-        self.advance()
+        if not self.inbox.free or self.drain():
+            self.advance()

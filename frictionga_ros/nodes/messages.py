@@ -136,11 +136,15 @@ def _joint_state_fields(data) -> tuple:
 
 
 def read_joint_state(data, dt: float):
-    """(k, q1, q2, qd1, qd2) of a /joint_states message's CDR bytes."""
+    """(k, q1, q2, qd1, qd2, tau1, tau2) of a /joint_states message's CDR bytes; the efforts
+    (the torque the plant held over the sample before, N m) nan where it carries none."""
     sec, nsec, names, arrays = _joint_state_fields(data)
     k = _sample(sec, nsec, dt)
     (q1, q2), (qd1, qd2) = _joint_arrays(names, arrays, ("position", "velocity"), "joint state")
-    return k, q1, q2, qd1, qd2
+    if len(arrays["effort"]) == 0:
+        return k, q1, q2, qd1, qd2, float("nan"), float("nan")
+    ((tau1, tau2),) = _joint_arrays(names, arrays, ("effort",), "joint state")
+    return k, q1, q2, qd1, qd2, tau1, tau2
 
 
 def read_joint_command(data, dt: float):
@@ -192,6 +196,13 @@ def encode_clock(k: int, dt: float) -> bytes:
 def encode_candidate(k: int, dt: float, mu_e: float, sigma_e: float, fitness: float) -> bytes:
     """A Vector3Stamped stamped with sample k: (mu_e, sigma_e, fitness)."""
     return _VECTOR.encode(k * dt_ns(dt), (mu_e, sigma_e, fitness))
+
+
+def encode_loop_delay(k: int, dt: float, delay_ns: int) -> bytes:
+    """A Vector3Stamped stamped with command k's sample: (its loop delay in s, the sample its
+    arrival falls in, 0)."""
+    step = dt_ns(dt)
+    return _VECTOR.encode(k * step, (delay_ns * 1e-9, float((k * step + delay_ns) // step), 0.0))
 
 
 def encode_tf(k: int, dt: float, transforms) -> bytes:

@@ -1,13 +1,32 @@
 """plant: the simulated arm on the frictional surface (core: frictionga_ros.core.plant.Plant).
 
-Publishes sample k (/joint_states, /contact_wrench, /clock, ground truth), then waits for the
-/joint_command stamped k, holds it over the sample and publishes k+1. The plant is the time
-source of the graph (/clock) and runs on wall time itself.
+In the lock-step (``free_running`` false) it publishes sample k (/joint_states,
+/contact_wrench, /clock, ground truth), then waits for the /joint_command stamped k, gives it
+to the core plant (which applies it after the run's simulated ``loop_delay``, core/delay.py)
+and publishes k+1: simulated time stops while the messages travel.
+
+Free running, it is the loop as hardware runs it (a ros2_control hardware interface's
+read/write cycle): simulated time is wall time since sample 0, t0 + t. Every dt it advances
+over each sample whose end has passed, with the commands that had arrived by then, each
+acting from its wall-clock arrival (the step split there), and publishes the sample; it never
+waits for a command, holds the last one when none came (``free_running_apply`` arrival, the
+default: a command takes effect from its arrival, the step split there; cycle: at the start
+of the sample after its arrival, as a ros2_control hardware interface writes once a cycle),
+and stops the run (safety stop,
+status 3) when none came for ``command_timeout``. A stalled plant process does not stall the
+physics: when it runs again it advances over every sample it owes, with the commands that had
+arrived by then. Each command's arrival is published on /plant/loop_delay (in both modes), so
+the bag holds the loop delay each command had, and ``frictionga replay`` reruns the run in
+process with those delays.
+
+The plant is the time source of the graph (/clock).
 """
 from __future__ import annotations
 
+import threading
 import time
 
+import numpy as np
 from std_msgs.msg import String
 
 from .. import topics
@@ -52,7 +71,14 @@ class PlantNode(base.GraphNode):
 
     def __init__(self):
         super().__init__()
-        self.plant = make_plant(self.p)
+        self.free = self.p.free_running
+        self.plant = make_plant(self.p, free=self.free)
+        self.pub_delay = self.publisher(topics.LOOP_DELAY)
+        self.last_command = -1  # the newest command's sample (free running)
+        self.lock = threading.Lock()  # free running: the clock thread's or a callback's turn
+        self.clock = threading.Thread(target=self.clock_loop, name="plant clock", daemon=True)
+        self.stopped = threading.Event()  # the clock thread's end
+        self.delays: list[int] = []  # ns, of each command given (the run's last line)
         self.pub_js = self.publisher(topics.JOINT_STATES)
         self.pub_wrench = self.publisher(topics.CONTACT_WRENCH)
         self.pub_clock = self.publisher(topics.CLOCK)
@@ -71,9 +97,10 @@ class PlantNode(base.GraphNode):
             self.pub_tf_static.publish(msg.encode_tf(0, self.dt,
                                                       description.static_transforms(self.p)))
         core.warm_up(self.p)  # compile (or load) the kernels, so that no sample waits for them
-        self.pace = self.p.real_time_factor
+        self.pace = 0.0 if self.free else self.p.real_time_factor  # free: the wall clock's own
         self.duplicates = 0
-        self.lateness = Lateness(self.dt / self.pace if self.pace > 0.0 else 0.0)
+        self.lateness = Lateness(self.dt if self.free else
+                                 self.dt / self.pace if self.pace > 0.0 else 0.0)
 
     def on_ready(self, m) -> None:
         self.peers_ready.add(m.data)
@@ -104,7 +131,33 @@ class PlantNode(base.GraphNode):
         self.get_logger().info(f"sample 0 {process_age():.2f} s after process start "
                                f"(imports, kernels, discovery, the peers' handshake)")
         self.t0 = time.monotonic()
+        self.t0_ns = time.monotonic_ns()
         self.publish_sample()
+        if self.free:
+            self.commanded_at = self.t0
+            self.clock.start()
+
+    def clock_loop(self) -> None:
+        """Free running, a thread of its own: at the end of each sample (a sleep to its wall
+        time, more precise than an executor's timer), advance over every sample whose end
+        has passed (module docstring), each one's lateness (from its end to its
+        publication) kept; the executor's callbacks wait for it (``lock``)."""
+        step = self.plant.step_ns
+        while not self.stopped.is_set() and self.status is None and self.plant.k < self.samples:
+            ahead = self.t0_ns + (self.plant.k + 1) * step - time.monotonic_ns()
+            if ahead > 0 and self.stopped.wait(ahead * 1e-9):
+                return
+            with self.lock:
+                if not self.stopped.is_set():
+                    self.guarded(self.on_clock)()
+
+    def on_clock(self) -> None:
+        while self.status is None and self.plant.k < self.samples:
+            late = time.monotonic_ns() - self.t0_ns - (self.plant.k + 1) * self.plant.step_ns
+            if late < 0:
+                return
+            self.lateness.record(self.plant.k + 1, late * 1e-9)
+            self.advance()
 
     def publish_sample(self) -> None:
         plant, k, dt = self.plant, self.plant.k, self.dt
@@ -133,13 +186,26 @@ class PlantNode(base.GraphNode):
                            f"{time.monotonic() - self.t0:.1f} s wall, {self.rejected} commands "
                            f"rejected, {self.duplicates} duplicates ignored"
                            + (f"; paced at {self.pace:g} x real time: {self.lateness}"
-                              if self.pace > 0.0 else ""))
+                              if self.pace > 0.0 else "")
+                           + (f"; free running: {self.lateness}" if self.free else "")
+                           + self.delay_line())
+
+    def delay_line(self) -> str:
+        """The loop delay of the run's commands, for its last log line."""
+        if not self.delays or not (self.free or max(self.delays)):
+            return ""
+        d = np.array(self.delays) * 1e-6
+        return (f"; loop delay of {len(d)} commands: p50 {np.percentile(d, 50):.2f} ms, p99 "
+                f"{np.percentile(d, 99):.2f} ms, max {d.max():.2f} ms")
 
     def on_command(self, m) -> None:
         try:
             k, tau1, tau2 = msg.read_joint_command(m, self.dt)
         except msg.MessageError as exc:
             return self.reject(topics.JOINT_COMMAND, str(exc))
+        if self.free:
+            with self.lock:
+                return self.on_free_command(k, tau1, tau2)
         if k < self.plant.k:
             self.duplicates += 1
             return
@@ -147,16 +213,56 @@ class PlantNode(base.GraphNode):
             return self.reject(topics.JOINT_COMMAND, f"command for sample {k} while at {self.plant.k}")
         if self.status is not None:
             return
+        self.give(k, tau1, tau2)
+        self.advance()
+
+    def on_free_command(self, k: int, tau1: float, tau2: float) -> None:
+        """Free running: command k acts from now on (its arrival, simulated time)."""
+        if k <= self.last_command:
+            self.duplicates += 1  # an older or repeated command: the newer one holds
+            return
+        if k > self.plant.k:
+            return self.reject(topics.JOINT_COMMAND, f"command for sample {k}, not measured "
+                                                     f"yet (at {self.plant.k})")
+        if self.status is not None:
+            return
+        self.last_command, self.commanded_at = k, time.monotonic()
+        arrival = time.monotonic_ns() - self.t0_ns
+        if self.p.free_running_apply == "cycle":  # from the next sample's start on
+            arrival = -(-arrival // self.plant.step_ns) * self.plant.step_ns
+        self.give(k, tau1, tau2, arrival)
+
+    def give(self, k: int, tau1: float, tau2: float, arrival_ns: int | None = None) -> None:
+        """Command k to the core plant, its arrival on /plant/loop_delay."""
         try:
-            self.plant.step(tau1, tau2)
+            delay = self.plant.command(k, tau1, tau2, arrival_ns)
+        except core.SafetyStop as exc:
+            raise base.NodeExit(3, f"safety stop: {exc}") from None
+        if delay >= 0:
+            self.pub_delay.publish(msg.encode_loop_delay(k, self.dt, delay))
+            self.delays.append(delay)
+
+    def advance(self) -> None:
+        """Sample k of the core plant, then the next sample published."""
+        try:
+            self.plant.advance()
         except core.SafetyStop as exc:
             raise base.NodeExit(3, f"safety stop: {exc}") from None
         self.progress()
         self.publish_sample()
 
+    def on_stop(self) -> None:
+        self.stopped.set()
+
+    def on_exit(self) -> None:
+        """The clock thread, if it ran, stops with the node."""
+        self.stopped.set()
+        if self.clock.is_alive():
+            self.clock.join(timeout=1.0)
+
     def outputs(self):
         return [self.pub_js, self.pub_wrench, self.pub_clock, self.pub_true_js,
-                self.pub_true_wrench] + ([self.pub_tf] if self.tf else [])
+                self.pub_true_wrench, self.pub_delay] + ([self.pub_tf] if self.tf else [])
 
     def current_sample(self) -> int:
         return self.plant.k
@@ -164,7 +270,7 @@ class PlantNode(base.GraphNode):
     def diagnostic_status(self):
         level, message, values = super().diagnostic_status()
         values.update(duplicate_commands=self.duplicates, samples=self.samples)
-        if self.pace > 0.0:
+        if self.pace > 0.0 or self.free:
             late = self.lateness
             values.update(deadline_misses=late.misses, late_stretches=late.stretches,
                           max_lateness_ms=round(late.latest * 1e3, 3))
@@ -172,6 +278,12 @@ class PlantNode(base.GraphNode):
 
     def tick(self) -> None:
         limit = self.p.command_timeout
+        if self.free:
+            if time.monotonic() - self.commanded_at > limit:
+                raise base.NodeExit(3, f"safety stop: no {self.topic_name(topics.JOINT_COMMAND)}"
+                                       f" for {limit} s while free running (sample "
+                                       f"{self.plant.k}): is the controller running?")
+            return
         if self.waited() > limit:
             raise base.NodeExit(1, f"no {self.topic_name(topics.JOINT_COMMAND)} for sample {self.plant.k} within "
                                    f"{limit} s: is the controller running?")

@@ -26,6 +26,7 @@ recorder's environment, which run_case.sh and the tests share with the other nod
 from __future__ import annotations
 
 import json
+import os
 import time
 from datetime import datetime
 from pathlib import Path
@@ -71,8 +72,15 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
     catches_up = True
     LINGER = 1.0  # s
 
+    #: the recorder's CPU priority (Linux nice) beside a free-running graph, whose loop runs on
+    #: the wall clock: where the cores are short the recorder waits (its history holds
+    #: messages.CATCH_UP_DEPTH samples), not the loop
+    FREE_NICE = 10
+
     def __init__(self):
         super().__init__()
+        if self.p.free_running and os.nice(0) < self.FREE_NICE:
+            os.nice(self.FREE_NICE - os.nice(0))
         # the case name becomes a path component only through safe_name ('../..' stays here)
         path = self.p.path or f"bags/{params.safe_name(self.p.case)}_{datetime.now():%Y%m%d_%H%M%S}"
         self.path = Path(path)
