@@ -1,5 +1,5 @@
-"""python -m benchmarks core|graph|sweep|soak|realtime|recorder|mujoco|compensation|playback|wayout|teardown [--repeat N] [--samples N]
-[--minutes M] [--idle] [--fifo PRIO] [--bare] [--graphs K] [--spy S] [--keep DIR] [--workers W]"""
+"""python -m benchmarks core|graph|sweep|soak|realtime|recorder|mujoco|compensation|playback|wayout|teardown|delay [--repeat N] [--samples N]
+[--minutes M] [--idle] [--fifo PRIO] [--bare] [--graphs K] [--spy S] [--keep DIR] [--workers W] [--free]"""
 from __future__ import annotations
 
 import argparse
@@ -11,7 +11,7 @@ def parser() -> argparse.ArgumentParser:
                                  description="speed benchmarks of frictionga_ros; print figures")
     ap.add_argument("which", choices=["core", "graph", "sweep", "soak", "realtime", "recorder",
                                       "mujoco", "compensation", "playback", "wayout",
-                                      "teardown"])
+                                      "teardown", "delay"])
     ap.add_argument("--minutes", type=float, default=10.0,
                     help="soak, realtime: simulated minutes")
     ap.add_argument("--idle", action="store_true",
@@ -33,6 +33,9 @@ def parser() -> argparse.ArgumentParser:
                     help="wayout: where the caught stacks and the watchdog's logs go")
     ap.add_argument("--workers", type=int, default=4,
                     help="teardown: processes that make and destroy their nodes at once")
+    ap.add_argument("--free", action="store_true",
+                    help="delay: the free-running graph (--repeat runs idle, as many with a "
+                         "busy core) instead of the in-process goals")
     ap.add_argument("--live", action="store_true",
                     help="graph: the recorded graph with and without the live view (viewer)")
     return ap
@@ -57,6 +60,8 @@ def main(args) -> int:
         from .wayout import main as run
     elif args.which == "teardown":
         from .teardown import main as run
+    elif args.which == "delay":
+        from .delay import main as run
     elif args.which == "soak":
         from .graph import soak as run
     elif args.which == "realtime":

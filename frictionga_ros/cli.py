@@ -102,8 +102,8 @@ def cmd_results(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .analysis import compare_pages
-    return compare_pages.main(args)
+    from .analysis import compare_command
+    return compare_command.main(args)
 
 
 def cmd_sweep(args) -> int:
@@ -227,6 +227,12 @@ def build_parser() -> argparse.ArgumentParser:
                       "compensation and none")
     cmp_.add_argument("--set", action="append", metavar="NAME=VALUE",
                       help="a parameter of every run (e.g. engine=mujoco)")
+    cmp_.add_argument("--delay", action="append", metavar="D[,D...]",
+                      help="with --law: every run at each loop delay D, in samples of dt "
+                           "(loop_delay = D dt), beside the frictionless plant at 0 and at D")
+    cmp_.add_argument("--delay-trace", metavar="FILE",
+                      help="with --law: also every run with FILE's per-command delays "
+                           "(loop_delay_trace; frictionga replay --trace writes one)")
     cmp_.add_argument("--no-progress", action="store_true", help="no progress bar")
     cmp_.set_defaults(func=cmd_compare)
 
@@ -240,6 +246,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "compare it with the recording; exit 1 if they differ")
     rp.add_argument("bag", help="rosbag2 folder written by the recorder")
     rp.add_argument("--out", help="also write the comparison to this JSON file")
+    rp.add_argument("--trace", metavar="FILE", help="also write each command's recorded delay "
+                    "to FILE, a loop_delay_trace for frictionga sim or compare --delay-trace")
     rp.set_defaults(func=cmd_replay)
 
     ri = sub.add_parser("reindex", help="make a bag its recorder did not close readable again "

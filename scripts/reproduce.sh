@@ -7,7 +7,9 @@
 # (frictionga sweep ga-study: 10,000 runs of the paper's GA over its settings, 200 of the
 # learners), every learner against the native plant, LuGre friction and MuJoCo (frictionga
 # sweep plants), every learner under every law on every plant beside its frictionless run
-# (frictionga compare --group plants), then docs/results.md from those outputs.
+# (frictionga compare --group plants), a free-running graph and every learner x law x loop delay
+# (frictionga compare --delay, with that graph's delays as one more column), then
+# docs/results.md from those outputs.
 #
 #   scripts/reproduce.sh [OUTDIR]      (default runs/reproduce; it must not exist yet)
 set -euo pipefail
@@ -48,5 +50,12 @@ echo "Every learner against three plants (frictionga sweep plants, 1,200 runs)" 
 frictionga sweep plants --out "$out/plants" --no-progress | grep -E "run now in" | sed 's/^/      /' >&2
 echo "Every learner under every law on every plant (frictionga compare --group plants)" >&2
 frictionga compare --out "$out/compensation_plants" --group plants --law measured,desired,blend,smooth \
+  --no-progress 2>/dev/null | grep -E "runs in" | sed 's/^/      /' >&2
+echo "Loop delay: a free-running graph's delays, then every learner x law x delay (frictionga compare --delay)" >&2
+scripts/run_case.sh recommended "$out/free_running" 0 -- -p free_running:=true -p assumed_delay:=0.002 \
+  >"$out/logs/free_running.log" 2>&1 || { cat "$out/logs/free_running.log" >&2; exit 1; }
+frictionga replay "$out/free_running/bag" --trace "$out/free_running/delays.txt" | sed 's/^/      /' >&2
+frictionga compare --out "$out/delay" --group cases --law measured,desired --delay 0,0.5,1,2,3,5,10 \
+  --delay-trace "$out/free_running/delays.txt" --set predictor=smith --set learner_torque=measured \
   --no-progress 2>/dev/null | grep -E "runs in" | sed 's/^/      /' >&2
 frictionga results "$out" --out docs/results.md

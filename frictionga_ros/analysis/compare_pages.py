@@ -1,13 +1,11 @@
 """The pages of ``frictionga compare --out DIR``: the comparison's tables (DIR/compare.md,
-docs/results.md's sections) and figures from the rows of :func:`compare.run_compare`, and
-the command itself (:func:`main`: the runs, then compare.json, compare.md and the figures).
-"""
+docs/results.md's sections) and figures from the rows of :func:`compare.run_compare`
+(compare_command.py is the command)."""
 from __future__ import annotations
 
 import json
 import math
 import os
-import time
 from pathlib import Path
 
 import numpy as np
@@ -24,9 +22,6 @@ from .compare import (
     REFERENCES,
     SPARE_SIGN_CHANGES,
     UNDER_LAWS,
-    law_tasks,
-    run_compare,
-    tasks,
 )
 
 
@@ -354,45 +349,3 @@ def figures(rows: list[dict], out: Path) -> list[Path]:
         paths.append(_save(fig, ax[0], "Case 1, seed 0: each learner's estimate per 0.2 s window",
                            out / "compare_case1.png"))
     return paths
-
-
-def main(args) -> int:
-    groups = tuple(args.group) if args.group else None
-    known = ("table_iv", "cases", "noise_f_n", "ratio", "ablation", "plants")
-    for g in groups or ():
-        if g not in known:
-            raise params.ParameterError(f"--group {g!r}: known groups are {', '.join(known)}")
-    laws = tuple(l for arg in (getattr(args, "law", None) or ()) for l in arg.split(","))
-    if "plants" in (groups or ()) and not laws:
-        raise params.ParameterError("--group plants compares learners x laws: give --law")
-    for law in laws:
-        if law not in params.LAWS:
-            raise params.ParameterError(f"--law {law!r}: the laws are {', '.join(params.LAWS)}")
-    extra = {}
-    for item in getattr(args, "set", None) or ():
-        name, value = params.parse_assignment(item)
-        extra[name] = value
-    params.load_case("case1", extra)  # every --set checked before anything runs
-    out = Path(args.out)
-    if out.exists() and any(out.iterdir()):
-        raise params.ParameterError(f"--out {out} exists and is not empty; nothing is overwritten")
-    todo = law_tasks(groups, laws, extra) if laws else [
-        (g, c, o, m, v, {**e, **extra}) for g, c, o, m, v, e in tasks(groups)]
-    t0 = time.perf_counter()
-    rows = run_compare(todo, args.workers, progress=not getattr(args, "no_progress", False))
-    wall = time.perf_counter() - t0
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "compare.json").write_text(json.dumps({"wall_s": wall, "cores": os.cpu_count(),
-                                                  "laws": list(laws), "set": extra,
-                                                  "rows": rows}, indent=1) + "\n")
-    md = law_markdown(rows, wall) if laws else markdown(rows, wall)
-    (out / "compare.md").write_text(("# Compensation laws compared\n\n" if laws
-                                     else "# Learners compared\n\n") + md)
-    if laws:
-        reversal_figure(out / "figures" / "reversal.png", laws, extra=extra)
-    else:
-        figures(rows, out / "figures")
-    print(md)
-    print(f"{len(rows)} runs in {wall:.1f} s; wrote {out / 'compare.json'}, {out / 'compare.md'} "
-          f"and {out / 'figures'}")
-    return 0

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core import delay
 from ..core.params import validate
 from . import report, runner
 
@@ -26,11 +27,8 @@ COMPARED = ("x1", "v", "f_n", "f_t")  # the true trajectory of every sample
 def answered_of(rec: report.Recording) -> runner.Answered:
     """What the bag says of the loop: the samples answered, each command's delay (ns)."""
     s = rec.samples
-    delays = rec.delays if rec.delays is not None else np.zeros(s + 1)
-    ns = np.where(np.isfinite(delays[:s]), np.round(np.nan_to_num(delays[:s], nan=-1.0) * 1e9),
-                  -1).astype(np.int64)
     return runner.Answered(learner=np.isfinite(rec.u[:s]), controller=rec.commanded[:s],
-                           delays=ns)
+                           delays=answered_of_delays(rec))
 
 
 def replay(bag: str | Path) -> dict:
@@ -73,4 +71,16 @@ def main(args) -> int:
                  f"not replayable)" if out["degraded"] else ""))
     if getattr(args, "out", None):
         Path(args.out).write_text(json.dumps(out, indent=2) + "\n")
+    if getattr(args, "trace", None):
+        rec = report.read(args.bag, incomplete=True)
+        delay.write_trace(args.trace, answered_of_delays(rec))
+        print(f"wrote the per-command delays to {args.trace} (a loop_delay_trace)")
     return 0 if out["equal"] else 1
+
+
+def answered_of_delays(rec: report.Recording) -> np.ndarray:
+    """Each command's delay in ns (-1: it never arrived) of a recording."""
+    s = rec.samples
+    delays = rec.delays if rec.delays is not None else np.zeros(s + 1)
+    return np.where(np.isfinite(delays[:s]), np.round(np.nan_to_num(delays[:s], nan=-1.0) * 1e9),
+                    -1).astype(np.int64)

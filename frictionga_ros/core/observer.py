@@ -38,19 +38,36 @@ from .learner import X1DOT, Output
 from .regression import RLS
 
 
+#: under a loop delay tau the Q filter's bandwidth is at most 1 / (DELAY_MARGIN tau): the
+#: delay then costs the observer's loop at most 2 pi / DELAY_MARGIN rad of phase at its
+#: bandwidth (30 degrees; Sariyildiz & Ohnishi: the bandwidth falls as the delay grows)
+DELAY_MARGIN = 12.0
+
+
+def cutoff(p) -> float:
+    """The Q filter's bandwidth in Hz: observer_cutoff, or 1 / (DELAY_MARGIN tau) when the
+    assumed loop delay tau makes that lower."""
+    tau = assumed_delay(p)
+    return min(float(p.observer_cutoff), 1.0 / (DELAY_MARGIN * tau)) if tau > 0.0 else float(
+        p.observer_cutoff)
+
+
 class ResidualObserver(RLS):
     """``dob`` (``static=False``) and ``rls_dob`` (``static=True``): see the module docstring."""
 
     def __init__(self, p, static: bool):
         super().__init__(p)
         self.static = static
-        self.alpha = 1.0 - exp(-2.0 * pi * float(p.observer_cutoff) * self.dt)
+        self.alpha = 1.0 - exp(-2.0 * pi * cutoff(p) * self.dt)
         self.d = 0.0  # the observer's estimate, N
         self._last = None  # (Seen, u applied) of the previous sample
-        # u_s of the last samples: the static part acting over sample k-1 is the one computed
-        # `lag` samples before it (under a loop delay, for the time it acts)
-        self.lag = int(round(assumed_delay(p) / self.dt))
-        self._static = deque(maxlen=self.lag + 1)
+        # u_s of the last samples: under a loop delay of l samples the static part acting over
+        # sample k-1 is the one computed floor(l) samples before it for the share 1 - f of
+        # the sample and ceil(l) samples before for f, f = l - floor(l) (the command of the
+        # sample before arrives f into it: core/delay.py)
+        lag = assumed_delay(p) / self.dt
+        self.lag, self.share = int(lag), lag - int(lag)
+        self._static = deque(maxlen=self.lag + 2)
 
     def resync(self) -> None:
         self._last = None
@@ -69,8 +86,11 @@ class ResidualObserver(RLS):
             valid, phi1, phi2, y = self.sample(prev, u_prev, now)
             if self.static and learning:
                 self.update_with(valid, phi1, phi2, y)
-            if isfinite(y) and len(self._static) == self._static.maxlen:
-                self.d += self.alpha * ((y - self._static[0]) - self.d)
+            if isfinite(y) and len(self._static) >= self.lag + 1 + (self.share > 0.0):
+                acting = self._static[-1 - self.lag]
+                if self.share > 0.0:
+                    acting += self.share * (self._static[-2 - self.lag] - acting)
+                self.d += self.alpha * ((y - acting) - self.d)
             if k % self.n == 0 and k // self.n <= self.generations:
                 window = self.close_window(k // self.n)
         mu_e, sigma_e = self.estimate() if self.static else (0.0, 0.0)
