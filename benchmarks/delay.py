@@ -15,7 +15,8 @@
    assumed_delay 0.002 s, recorded), ``--repeat`` runs with the other core idle and as many
    with a busy loop on one core: the loop delay the bag holds (p50, p99, max, samples with no
    new command), the hold rms over the lock-step run's (frictionga sim --case recommended),
-   safety stops, and whether ``frictionga replay`` reproduces the recording bit for bit.
+   safety stops, and whether ``frictionga replay`` reproduces the recording bit for bit;
+   ``--fifo P``: plant, controller and learner under SCHED_FIFO at P (FRICTIONGA_SCHED_FIFO).
 
 Nothing is asserted: the goals are printed beside the figures.
 """
@@ -145,7 +146,7 @@ def _busy(stop) -> None:
         pass
 
 
-def free_running(repeat: int) -> None:
+def free_running(repeat: int, fifo: int = 0) -> None:
     root = Path(__file__).resolve().parent.parent
     from frictionga_ros.analysis import replay, runner
     from frictionga_ros.core import params
@@ -164,10 +165,11 @@ def free_running(repeat: int) -> None:
         try:
             for i in range(repeat):
                 out = Path(tempfile.mkdtemp()) / "run"
+                env = dict(os.environ, **({"FRICTIONGA_SCHED_FIFO": str(fifo)} if fifo else {}))
                 proc = subprocess.run(
                     [str(root / "scripts" / "run_case.sh"), "recommended", str(out), "0", "--",
                      "-p", "free_running:=true", "-p", "assumed_delay:=0.002"],
-                    capture_output=True, text=True, timeout=600)
+                    capture_output=True, text=True, timeout=600, env=env)
                 if proc.returncode:
                     print(f"| {load} | {i} | exit {proc.returncode}: "
                           f"{(proc.stdout + proc.stderr).strip().splitlines()[-1][:80]} |")
@@ -188,7 +190,7 @@ def free_running(repeat: int) -> None:
 def main(args) -> int:
     t0 = time.perf_counter()
     if args.free:
-        free_running(args.repeat)
+        free_running(args.repeat, args.fifo)
     else:
         issue_table()
         recommended_goals()

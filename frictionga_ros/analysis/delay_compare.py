@@ -131,7 +131,10 @@ def figure(rows: list[dict], dt: float, path: Path) -> Path:
     import matplotlib.pyplot as plt
     cols = [c for c in columns_of(rows) if c != TRACE]
     x = [float(c) * dt * 1e3 for c in cols]
-    fig, ax = plt.subplots(figsize=(8, 4.8))
+    fig, ax = plt.subplots(figsize=(9, 5.5))
+    methods = list(dict.fromkeys(m for m, _ in combos(rows)))
+    laws = list(dict.fromkeys(law for _, law in combos(rows) if law != "-"))
+    colors = plt.get_cmap("tab20")
     for method, law in combos(rows):
         y = []
         for c in cols:
@@ -140,15 +143,17 @@ def figure(rows: list[dict], dt: float, path: Path) -> Path:
             if not m or any("stopped" in r for r in m):
                 break
             y.append(float(np.median([r["pos_rms_hold"] for r in m])) * 1e3)
-        style = {"color": "k", "ls": "--"} if method == "frictionless" else {}
+        style = {"color": "k", "ls": "--"} if method == "frictionless" else {
+            "color": colors(methods.index(method) % 20),
+            "ls": ("-", ":", "-.", (0, (5, 1)))[laws.index(law) % 4] if law in laws else "-"}
         if y:
-            ax.plot(x[:len(y)], y, "o-", ms=3, label=f"{method} + {law}" if law != "-"
+            ax.plot(x[:len(y)], y, marker="o", ms=3, label=f"{method} + {law}" if law != "-"
                     else method, **style)
     ax.set_yscale("log")
     ax.set_xlabel("loop delay [ms]")
     ax.set_ylabel("hold-phase position rms [mm]")
     ax.set_title("Hold rms against loop delay (a line ends at its first safety stop)")
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, ncol=2, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

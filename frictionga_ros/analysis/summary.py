@@ -182,8 +182,10 @@ def describe(s: dict[str, Any]) -> str:
              f"({s['samples']} samples, {s['wall_s']:.2f} s wall)"]
     if s["generations"]:
         last = s["generations"][-1]
-        lines.append(f"best of generation {last['gen']}: mu_e = {last['mu']:.4f}  "
-                     f"sigma_e = {last['sigma']:.4f}  fitness = {last['fitness']:.4f}")
+        fit = last["fitness"]
+        est = f"mu_e = {last['mu']:.4f}  sigma_e = {last['sigma']:.4f}"
+        lines.append(f"best of generation {last['gen']}: {est}  fitness = {fit:.4f}"
+                     if fit == fit else f"estimate of window {last['gen']}: {est}")
         lines.append(f"Table IV deviation (last 10 generations): delta_mu = {s['delta_mu']:.4f}  "
                      f"delta_sigma = {s['delta_sigma']:.4f}")
     lines.append(f"position error |x1 - x1d|: max {s['position_error_max'] * 1e3:.3f} mm  "
