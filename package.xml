@@ -30,12 +30,14 @@
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
-  <exec_depend>python3-pyarrow-pip</exec_depend>
-  <exec_depend>python3-dask-distributed-pip</exec_depend>
-  <exec_depend>python3-mujoco-pip</exec_depend>
-  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
-  <exec_depend>python3-websockets</exec_depend>
 
+  <!-- the optional features (setup.py's extras mujoco, sweep, live; frictionga_ros/core/
+       extras.py): not needed to run the graph, record and report; the tests use them all -->
+  <test_depend>python3-pyarrow-pip</test_depend>
+  <test_depend>python3-dask-distributed-pip</test_depend>
+  <test_depend>python3-mujoco-pip</test_depend>
+  <test_depend>python3-foxglove-sdk-pip</test_depend>
+  <test_depend>python3-websockets</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-mcap-ros2-support-pip</test_depend>

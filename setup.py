@@ -19,9 +19,10 @@ setup(
             "config/fastdds_loopback.xml", "config/fastdds_writers.xml"]),
     ],
     python_requires=">=3.10",
-    # what the package imports beyond ROS 2 (package.xml names the same under rosdep keys);
-    # ROS 2 itself is not a requirement here: a sourced ROS 2 Jazzy install provides it, and
-    # the PyPI route installs the ros-jazzy-* wheels with the extra "ros" (pip install .[ros])
+    # what the package imports beyond ROS 2 for the graph, the bag, the report and the
+    # in-process runs (package.xml names the same under rosdep keys); ROS 2 itself is not a
+    # requirement here: a sourced ROS 2 Jazzy install provides it, and the PyPI route installs
+    # the ros-jazzy-* wheels with the extra "ros" (pip install .[ros])
     install_requires=[
         "numpy>=1.26",
         "numba>=0.60",
@@ -31,18 +32,20 @@ setup(
         "mcap>=1.6",  # the release whose public Writer.flush() (the checkpoint) was checked
         "matplotlib>=3.8",
         "tqdm>=4.60",
-        "pyarrow>=14",  # the sweep store (Parquet)
-        "dask[distributed]>=2024.1",  # sweeps on a cluster (and the `dask` command)
-        "mujoco>=3.1",  # the second plant (engine: mujoco)
-        "foxglove-sdk>=0.30",  # the viewer's Foxglove WebSocket server
-        "websockets>=12",  # foxglove_client.py: a Foxglove protocol client (tests, benchmark)
     ],
+    # the optional features (frictionga_ros/core/extras.py guards each import)
     extras_require={
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-std-msgs", "ros-jazzy-sensor-msgs",
                 "ros-jazzy-geometry-msgs", "ros-jazzy-rosgraph-msgs",
                 "ros-jazzy-diagnostic-msgs", "ros-jazzy-common-interfaces"],
+        "mujoco": ["mujoco>=3.1"],  # the second plant (engine: mujoco)
+        "sweep": ["pyarrow>=14",  # the sweep store (Parquet)
+                  "dask[distributed]>=2024.1"],  # sweeps on a cluster (the `dask` command)
+        "live": ["foxglove-sdk>=0.30"],  # the viewer's Foxglove WebSocket server
+        "all": ["frictionga_ros[mujoco,sweep,live]"],  # every feature
         "test": ["pytest>=8", "hypothesis>=6", "mcap-ros2-support>=0.5",
-                 "urdf-parser-py>=0.0.4", "colcon-common-extensions", "setuptools"],
+                 "urdf-parser-py>=0.0.4", "colcon-common-extensions", "setuptools",
+                 "websockets>=12"],  # benchmarks/foxglove_client.py: a Foxglove client
     },
     zip_safe=True,
     maintainer="frictionga_ros developers",

@@ -15,7 +15,7 @@ from types import SimpleNamespace
 
 from frictionga_ros import topics
 from frictionga_ros.core import params
-from frictionga_ros.foxglove_client import Client
+from benchmarks.foxglove_client import Client
 from frictionga_ros.launcher import start_viewer
 from frictionga_ros.procs import Domain, Procs, loopback_env, start_graph
 

@@ -6,7 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from .core import params
+from .core import extras, params
 
 
 def _parse_sets(items: list[str]) -> dict:
@@ -27,6 +27,7 @@ def cmd_sim(args) -> int:
     if args.seed is not None:
         overrides["seed"] = args.seed
     p = params.load_case(args.case, overrides)  # every check before anything is written
+    extras.for_params(p)
     out = _prepare_out(args.out)
     run = runner.run(p)
     s = run.summary()

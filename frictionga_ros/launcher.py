@@ -14,7 +14,9 @@ import sys
 import time
 from pathlib import Path
 
-from .core import params
+import yaml
+
+from .core import extras, params
 from .procs import (
     GRAPH,
     Domain,
@@ -34,22 +36,32 @@ STACKS_WAIT = 5.0
 NAMESPACE = re.compile(r"^/?[A-Za-z][A-Za-z0-9_]*(/[A-Za-z][A-Za-z0-9_]*)*$")
 
 
-def check_run(case: str, seed: str | None, extra: list[str]) -> tuple[Path, int]:
-    """The case file, the seed and every ``-p NAME:=VALUE`` of ``extra`` checked before any
-    node starts (the run as a whole, then each node as it reads it); the case file and the
-    run's samples."""
+def check_run(case: str, seed: str | None, extra: list[str], live: bool = False) -> tuple[Path, int]:
+    """The case file, the seed and every ``-p NAME:=VALUE`` of ``extra`` (its value read as
+    rclpy reads it, YAML) checked before any node starts (the run as a whole, then each node
+    as it reads it), and the optional features the run needs (core/extras.py); the case file
+    and the run's samples."""
     path = params.case_path(case)
     if seed and not seed.isdigit():
         raise params.ParameterError(f"SEED {seed!r} is not a whole number")
     over = {"seed": int(seed)} if seed else {}
     for flag, item in zip(extra, extra[1:]):
         if flag in ("-p", "--param") and ":=" in item:
-            key = item.split(":=", 1)[0]
-            if key not in params.SPECS and key != "use_sim_time":
+            key, raw = item.split(":=", 1)
+            if key == "use_sim_time":
+                continue
+            if key not in params.SPECS:
                 raise params.ParameterError(params.unknown_message(key))
+            try:
+                over[key] = yaml.safe_load(raw)
+            except yaml.YAMLError:
+                over[key] = raw
     run = params.load_case(str(path), over)
     for node in GRAPH:
         params.load_case(str(path), over, node=node)
+    extras.for_params(run)
+    if live:
+        extras.need("live")
     return path, run.samples
 
 
@@ -246,7 +258,8 @@ def prepare(args) -> tuple[Path, int, dict, Domain | None]:
         raise LaunchError(2, f"{out / 'bag'} exists already; choose a new OUTDIR (nothing is "
                              f"overwritten)")
     try:
-        case_file, samples = check_run(args.case, args.seed, args.ros_args)
+        case_file, samples = check_run(args.case, args.seed, args.ros_args,
+                                       getattr(args, "live", False))
     except params.ParameterError as exc:
         raise LaunchError(2, str(exc)) from None
     (out / "logs").mkdir(parents=True, exist_ok=True)

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from .bagfile import BagError, metadata
+from .core.extras import MissingExtra, need
 from .launcher import add_live, first_error, run_env, split_ros_args, start_viewer
 from .procs import LaunchError, Procs, exit_status, node_argv, yaml_string
 
@@ -50,7 +51,8 @@ def main(argv: list[str] | None = None, prog: str = "frictionga play") -> int:
 
     try:
         metadata(Path(args.bag))
-    except BagError as exc:
+        need("live")
+    except (BagError, MissingExtra) as exc:
         say(f"error: {exc}")
         return 2
     logs = Path(tempfile.mkdtemp(prefix="frictionga-play-"))

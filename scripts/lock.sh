@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Refresh requirements.lock: resolve setup.py's ranges (extras ros and test) to the newest
+# Refresh requirements.lock: resolve setup.py's ranges (every extra: ros, test, all) to the newest
 # versions in a scratch virtual environment, write their exact versions to requirements.lock,
 # print what changed, then reinstall .venv from the new lock and run the test suite under it.
 #
@@ -18,13 +18,14 @@ echo "resolving setup.py's ranges in $scratch ..." >&2
 # as the package index serves them (an installed environment also lists the names of the
 # metadata some ROS wheels carry inside, which no index serves)
 "$scratch/venv/bin/python" -m pip install -q --disable-pip-version-check --dry-run --ignore-installed \
-  --report "$scratch/report.json" "$root[ros,test]" 2> >(grep -v "^WARNING: Location .* is ignored" >&2)
+  --report "$scratch/report.json" "$root[ros,test,all]" 2> >(grep -v "^WARNING: Location .* is ignored" >&2)
 "$scratch/venv/bin/python" - "$scratch/report.json" > "$scratch/requirements.lock" <<'PY'
 import json, platform, sys, time
 found = sorted((i["metadata"]["name"], i["metadata"]["version"])
                for i in json.load(open(sys.argv[1]))["install"])
 print("# Exact versions for scripts/env.sh (the README's two commands and CI): every package that")
-print(f"# pip install .[ros,test] brings, ROS 2 wheels included, resolved on {time.strftime('%Y-%m-%d')} with Python {platform.python_version()}.")
+print(f"# pip install .[ros,test,all] brings (every extra), ROS 2 wheels included, resolved on {time.strftime('%Y-%m-%d')} with Python {platform.python_version()};")
+print("# installed as constraints (pip install -c), so that an install of fewer extras takes only what they need.")
 print("# Refresh with scripts/lock.sh (the newest versions setup.py admits; then the suite).")
 for name, version in found:
     if name.replace("-", "_").lower() != "frictionga_ros":

@@ -13,6 +13,7 @@
 #
 #   scripts/reproduce.sh [OUTDIR]      (default runs/reproduce; it must not exist yet)
 set -euo pipefail
+export FRICTIONGA_EXTRAS=${FRICTIONGA_EXTRAS:-ros,all}  # the sweeps and the MuJoCo plant
 source "$(dirname "$0")/env.sh"
 cd "$FRICTIONGA_ROOT"
 out=${1:-runs/reproduce}

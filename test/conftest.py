@@ -18,9 +18,12 @@ GRAPH_FIXTURES = {"case1_run", "ros"}
 
 
 def pytest_collection_modifyitems(items):
+    quick = os.environ.get("FRICTIONGA_QUICK") == "1"  # scripts/test.sh --quick
     for item in items:
         if GRAPH_FIXTURES & set(getattr(item, "fixturenames", ())):
             item.add_marker(pytest.mark.graph)
+        if quick and item.get_closest_marker("slow"):
+            item.add_marker(pytest.mark.skip(reason="slow: scripts/test.sh --quick skips it"))
 
 
 def _started_by_the_project() -> bool:

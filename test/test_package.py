@@ -6,6 +6,8 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from frictionga_ros.core import extras
+
 ROOT = Path(__file__).resolve().parent.parent
 OWN = {"frictionga_ros", "benchmarks", "conftest"}
 # top-level module -> (rosdep key, PyPI requirement or None for ROS 2 itself)
@@ -68,16 +70,31 @@ def requirements() -> tuple[set[str], set[str]]:
     return bare(kw["install_requires"]), bare(sum(kw["extras_require"].values(), []))
 
 
+#: the modules of the optional features (frictionga_ros/core/extras.py): an extra of setup.py
+#: and a test_depend of package.xml (optional at run time), never a requirement of the core
+OPTIONAL = {module for _, module, _, _ in extras.FEATURES.values()}
+
+
+def package_imports() -> set[str]:
+    """What the package imports: its import statements, and the optional features' modules,
+    which it imports through extras.need."""
+    return imports((ROOT / "frictionga_ros").rglob("*.py")) | OPTIONAL
+
+
 def test_every_import_of_the_package_has_its_rosdep_key_and_its_requirement():
-    run = imports((ROOT / "frictionga_ros").rglob("*.py"))
+    run = package_imports()
     unknown = run - set(KEYS)
     assert not unknown, f"imports without a key in this test's table: {unknown}"
     dep = depends()
-    missing = {KEYS[m][0] for m in run} - dep["exec_depend"]
+    missing = {KEYS[m][0] for m in run - OPTIONAL} - dep["exec_depend"]
     assert not missing, f"package.xml lacks exec_depend {missing}"
-    install, _ = requirements()
-    pypi = {KEYS[m][1] for m in run if KEYS[m][1]}
+    optional = {KEYS[m][0] for m in run & OPTIONAL}
+    assert optional <= dep["test_depend"] and not optional & dep["exec_depend"], optional
+    install, extra = requirements()
+    pypi = {KEYS[m][1] for m in run - OPTIONAL if KEYS[m][1]}
     assert pypi <= install, f"setup.py install_requires lacks {pypi - install}"
+    opt = {KEYS[m][1] for m in run & OPTIONAL}
+    assert opt <= extra and not opt & install, opt
 
 
 def test_every_import_of_the_tests_and_benchmarks_is_declared_for_testing():
@@ -93,9 +110,8 @@ def test_every_import_of_the_tests_and_benchmarks_is_declared_for_testing():
 
 
 def test_nothing_is_declared_that_nothing_imports():
-    everything = imports(list((ROOT / "frictionga_ros").rglob("*.py"))
-                         + list((ROOT / "test").glob("*.py"))
-                         + list((ROOT / "benchmarks").glob("*.py")))
+    everything = package_imports() | imports(list((ROOT / "test").glob("*.py"))
+                                             + list((ROOT / "benchmarks").glob("*.py")))
     keys = {KEYS[m][0] for m in everything}
     dep = depends()
     assert dep["exec_depend"] | dep["test_depend"] == keys
@@ -107,4 +123,4 @@ def test_ros_wheels_are_an_extra_not_a_requirement():
     install, extras = requirements()
     assert not [r for r in install if r.startswith("ros-")]
     assert "ros-jazzy-rclpy" in extras
-    assert "[ros,test]" in (ROOT / "scripts" / "env.sh").read_text()
+    assert "FRICTIONGA_EXTRAS=ros,test,all" in (ROOT / "scripts" / "test.sh").read_text()

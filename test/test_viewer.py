@@ -19,7 +19,7 @@ from frictionga_ros import topics
 from frictionga_ros.analysis import runner
 from frictionga_ros.bagfile import custom_data
 from frictionga_ros.core import params
-from frictionga_ros.foxglove_client import Client
+from benchmarks.foxglove_client import Client
 from frictionga_ros.procs import executable
 
 from conftest import RUN_LIMIT, differing, run_case_env, truth_differs, wait_for

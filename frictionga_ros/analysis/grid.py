@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from ..core import params
+from ..core.extras import need
 from . import summary
 from .store import FIT, FORMAT, HISTORY, METRICS, Store, StoreError, row, run_id  # noqa: F401
 
@@ -295,13 +296,9 @@ class _sigint_deferred:
 
 def connect(address: str, timeout: float = 10.0):
     """A distributed.Client of the scheduler at ``address``, or one error naming it."""
+    client_of = need("dask").Client
     try:
-        from distributed import Client
-    except ImportError:
-        raise params.ParameterError("--scheduler needs dask[distributed] (pip install "
-                               "'dask[distributed]')") from None
-    try:
-        return Client(address, timeout=timeout, set_as_default=False)
+        return client_of(address, timeout=timeout, set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
         raise params.ParameterError(f"--scheduler {address}: cannot reach a Dask scheduler there "
                                f"within {timeout:.0f} s ({type(exc).__name__}: {exc})") from None
@@ -329,6 +326,7 @@ def run_grid(grid: Grid, out: Path, workers: int = 0, scheduler: str | None = No
     if workers < 0:
         raise params.ParameterError(f"--workers {workers}: must be 0 (every core) or more")
     runs = list(grid.runs())  # every run validated before anything is written
+    need("parquet")
     ids = [run_id(d) for d in runs]
     client = connect(scheduler) if scheduler else None
     store = Store(out)

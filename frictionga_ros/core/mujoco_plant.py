@@ -43,21 +43,16 @@ import numpy as np
 from numba import carray
 
 from . import _mjc
+from .extras import need
 from ._jit import jit, record, record_array
 from ._mjc import ccall, doubles, ints
 from .description import END, TIP_RADIUS, mjcf
 from .model import jacobian, surface_joint_state, task_state
-from .params import ParameterError
 from .plant import Commanded, Measurement, NoiseStream, SafetyStop, initial_x1, plant_record
 
 
 def _mujoco():
-    try:
-        import mujoco
-    except ImportError:
-        raise ParameterError("parameter 'engine' = 'mujoco' needs the mujoco package "
-                             "(pip install mujoco)") from None
-    return mujoco
+    return need("mujoco")
 
 
 # slots of the kernels' address table (MujocoPlant._table): the model, the data, the C

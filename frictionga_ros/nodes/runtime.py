@@ -24,6 +24,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 
+from .. import topics
 from ..core import params
 from .watchdog import watchdog
 
@@ -318,11 +319,36 @@ def _way_out(status: int, refs: dict) -> None:
         rclpy.shutdown()
 
 
+def usage(name: str, doc: str) -> str:
+    """A node's --help: what it is (its module docstring's first paragraph), how to start it,
+    the topics it publishes and takes, and the parameters it declares."""
+    lines = [f"usage: {name} [-h] [--ros-args [-p NAME:=VALUE ...] [--params-file FILE] "
+             f"[-r __ns:=/NS] ...]", "", doc.strip().split("\n\n")[0], "",
+             f"ros2 run frictionga_ros {name} --ros-args --params-file config/case1.yaml"]
+    pubs = [t for t in topics.TABLE if name in t.publisher or t.publisher == "every node"]
+    subs = [t for t in topics.TABLE if name in t.subscribers]
+    for what, rows in (("publishes", pubs), ("subscribes", subs)):
+        if rows:
+            lines += ["", f"{what}:"] + [f"  {t.default}  ({t.type})" for t in rows]
+    lines += ["", "parameters (-p NAME:=VALUE; every row: frictionga params):"]
+    for spec in params.rows(name):
+        lines.append(f"  {spec.name} = {spec.default!r}: {spec.description} "
+                     f"({spec.accepts()})")
+    return "\n".join(lines)
+
+
 def run(factory: Callable, argv: list[str] | None = None) -> int:
     """A node's process: init, spin until the node finishes or a signal arrives, flush,
     shut down; the exit status."""
     argv = sys.argv if argv is None else argv
     name = getattr(factory, "node_name", "node")
+    ours = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+    if "-h" in ours or "--help" in ours:
+        try:
+            print(usage(name, sys.modules[factory.__module__].__doc__ or ""), flush=True)
+        except BrokenPipeError:  # `plant --help | head`: the reader has what it wanted
+            sys.stdout = None
+        return 0
     _PROCESS["name"] = name
     status = _start_process(name, argv)
     if status:

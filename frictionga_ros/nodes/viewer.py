@@ -31,14 +31,14 @@ from __future__ import annotations
 import json
 import os
 import struct
+import sys
 from functools import cache
 
-import foxglove
-from foxglove.websocket import Capability
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.typesys import Stores, get_typestore
 
 from .. import cdr, topics
+from ..core.extras import MissingExtra, need
 from . import base
 from . import messages as msg
 from .derived import Derived, robot_of
@@ -54,10 +54,10 @@ def type_store():
     return get_typestore(Stores.ROS2_JAZZY)
 
 
-def schema(row: topics.Topic) -> foxglove.Schema:
+def schema(row: topics.Topic):
     """The row's ros2msg schema: its definition with those it uses (as MCAP's ros2msg)."""
     text, _ = type_store().generate_msgdef(row.type, ros_version=2)
-    return foxglove.Schema(name=row.type, encoding="ros2msg", data=text.encode())
+    return need("live").Schema(name=row.type, encoding="ros2msg", data=text.encode())
 
 
 class Listener:
@@ -103,6 +103,7 @@ class ViewerNode(base.GraphNode):
         self.kept: dict[str, dict[bytes, int]] = {t.name: {} for t in topics.TABLE
                                                   if t.qos == "latched"}
         self.resend: set[str] = set()  # channel topics a client subscribed to since last tick
+        foxglove = need("live")
         self.channels = {row.name: foxglove.Channel(self.topic_name(row), schema=schema(row),
                                                     message_encoding="cdr")
                          for row in topics.TABLE}
@@ -111,7 +112,8 @@ class ViewerNode(base.GraphNode):
         try:
             self.server = foxglove.start_server(
                 name=f"frictionga_ros {self.fqn}", host=self.p.host, port=self.p.port,
-                capabilities=[Capability.Time], message_backlog_size=self.p.client_backlog,
+                capabilities=[foxglove.websocket.Capability.Time],
+                message_backlog_size=self.p.client_backlog,
                 server_listener=self.listener)
         except RuntimeError as exc:  # foxglove-sdk's FoxgloveError
             why = str(exc).removeprefix("FoxgloveError: ")
@@ -207,5 +209,10 @@ NICE = 19
 
 
 def main(argv=None) -> None:
+    try:
+        need("live")
+    except MissingExtra as exc:
+        print(f"viewer: error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
     os.nice(NICE - os.nice(0))  # every thread started from here on (DDS, the server) too
     raise SystemExit(run(ViewerNode, argv))
