@@ -189,7 +189,18 @@ class Vector3StampedCoder(WrenchStampedCoder):
         prefix = _prefix(frame_id)
         pad = (-(8 + len(prefix))) % 8
         self._st = struct.Struct(f"<iI{len(prefix)}s{pad}x3d")
-        self.prefix = prefix
+        self.prefix, self.frame_id = prefix, frame_id
+
+    def decode(self, data) -> tuple:
+        """(sec, nanosec, frame_id, vector (x, y, z), ()): one unpack when the frame_id is
+        this coder's, else read field by field (CdrError)."""
+        if len(data) == 4 + self._st.size and bytes(data[:4]) == HEADER and \
+                data[12:12 + len(self.prefix)] == self.prefix:
+            v = self._st.unpack_from(data, 4)
+            return v[0], v[1], self.frame_id, v[3:6], ()
+        r = _Reader(data, "Vector3Stamped")
+        sec, nsec = r.stamp()
+        return sec, nsec, r.string(), r.f64s(3), ()
 
     def encode(self, ns: int, vector) -> bytes:  # type: ignore[override]
         return HEADER + self._st.pack(ns // 1_000_000_000, ns % 1_000_000_000, self.prefix,
@@ -276,6 +287,18 @@ def _read_wrench_stamped(data) -> tuple:
     return sec, nsec, frame, r.f64s(3), r.f64s(3)
 
 
+def float64_multi_array(data) -> tuple[float, ...]:
+    """The data of a std_msgs/Float64MultiArray (its layout read and passed over)."""
+    r = _Reader(data, "Float64MultiArray")
+    n = r.u32()
+    if n > 64:
+        raise CdrError(f"a Float64MultiArray of {n} dimensions (at most 64 read)")
+    for _ in range(n):
+        r.string(), r.u32(), r.u32()
+    r.u32()
+    return r.f64_sequence(limit=1 << 16)
+
+
 def check(type_name: str, data) -> None:
     """Decode ``data`` whole as the ROS type ``type_name`` of a per-sample stream (JointState,
     WrenchStamped, Vector3Stamped, Clock, Float64MultiArray); CdrError names what is wrong.
@@ -290,13 +313,7 @@ def check(type_name: str, data) -> None:
     elif type_name == "rosgraph_msgs/msg/Clock":
         r.stamp()
     elif type_name == "std_msgs/msg/Float64MultiArray":
-        n = r.u32()
-        if n > 64:
-            raise CdrError(f"a Float64MultiArray of {n} dimensions (at most 64 read)")
-        for _ in range(n):
-            r.string(), r.u32(), r.u32()
-        r.u32()
-        r.f64_sequence(limit=1 << 16)
+        float64_multi_array(data)
     else:
         raise CdrError(f"no decoder for {type_name}")
 

@@ -17,14 +17,16 @@ FORBIDDEN = ("rclpy", "rosbags", "mcap", "matplotlib", "subprocess")
 
 
 @pytest.mark.graph
-@pytest.mark.parametrize("module", CORE)
-def test_a_core_module_imports_no_ros_bags_plots_or_processes(module):
-    code = (f"import sys; import frictionga_ros.core.{module}; "
-            f"print(sorted(m for m in sys.modules if m.split('.')[0] in {FORBIDDEN!r}))")
+def test_no_core_module_imports_ros_bags_plots_or_processes():
+    """Every core module imported in one fresh interpreter: none of them, nor anything they
+    import, loads a forbidden module (one interpreter for all: what any of them pulls in
+    would be in this one's sys.modules; test_layers names the importer from the sources)."""
+    code = ("import sys; " + "; ".join(f"import frictionga_ros.core.{m}" for m in CORE)
+            + f"; print(sorted(m for m in sys.modules if m.split('.')[0] in {FORBIDDEN!r}))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "[]", f"frictionga_ros.core.{module} pulls in {out.stdout}"
+    assert out.stdout.strip() == "[]", f"the core pulls in {out.stdout}"
 
 
 def _literals(path: Path):

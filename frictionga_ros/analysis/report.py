@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import topics
+from .. import cdr, topics
 from ..bagfile import BagError, metadata
 from ..core import params
 from ..core.model import robot_record
@@ -43,10 +43,10 @@ class Recording:
         return len(self.t) - 1
 
 
-def _sample(msg, dt: float) -> int:
-    """The sample k a ground-truth message's stamp names (core.truth: t = k * dt)."""
+def _sample(ns: int, dt: float) -> int:
+    """The sample k a message's stamp (ns) names (core.truth: t = k * dt)."""
     try:
-        return sample_index(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, dt)
+        return sample_index(ns, dt)
     except ValueError as exc:
         raise BagError(f"a ground-truth message's stamp names no sample: {exc}") from None
 
@@ -56,27 +56,24 @@ def read(path: str | Path, incomplete: bool = False, commands: bool = False) -> 
     ``incomplete``, what an incomplete one holds, marked so). ``commands``: also which
     samples the controller commanded (``commanded``, for a replay)."""
     path = Path(path)
-    reader = _open(path)
-    try:
-        custom = metadata(path).get("custom_data") or {}
-        if not isinstance(custom, dict):
-            raise BagError(f"{path}: custom_data in metadata.yaml is not a mapping")
-        names = topics.recorded_names(custom)  # row -> the name the bag holds it under
-        recorded = _run_parameters(path, custom, {c.topic for c in reader.connections}, names)
-        complete = custom.get("frictionga.complete") == "true"
-        if not complete and not incomplete:
-            why = custom.get("frictionga.stopped") or "the run or its recorder stopped early"
-            raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: {why}); "
-                           f"refusing to analyse it (--incomplete reads what it holds)")
-        data = _analysed_messages(path, reader, names, commands)
-    finally:
-        reader.close()
+    files = _open(path)
+    custom = metadata(path).get("custom_data") or {}
+    if not isinstance(custom, dict):
+        raise BagError(f"{path}: custom_data in metadata.yaml is not a mapping")
+    names = topics.recorded_names(custom)  # row -> the name the bag holds it under
+    recorded = _run_parameters(path, custom, _channels(path, files), names)
+    complete = custom.get("frictionga.complete") == "true"
+    if not complete and not incomplete:
+        why = custom.get("frictionga.stopped") or "the run or its recorder stopped early"
+        raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: {why}); "
+                       f"refusing to analyse it (--incomplete reads what it holds)")
+    data = _analysed_messages(path, files, names, commands)
     return _recording(recorded, complete, custom, data)
 
 
-def _open(path: Path):
-    """rosbags' reader of the bag folder, opened; BagError for a folder that is not one."""
-    from rosbags.highlevel import AnyReader
+def _open(path: Path) -> list[Path]:
+    """The storage files of a bag folder (its metadata.yaml's); BagError for a folder that
+    is not a bag."""
     if not path.is_dir():
         raise BagError(f"{path} is not a rosbag2 bag folder")
     if not (path / "metadata.yaml").is_file():
@@ -84,13 +81,47 @@ def _open(path: Path):
         raise BagError(f"{path} has no metadata.yaml" + (
             f": the recording ({', '.join(found)}) is INCOMPLETE, its writer did not close it; "
             f"'frictionga reindex {path}' makes it readable" if found else ": not a rosbag2 bag"))
+    info = metadata(path)
+    files = [path / str(f) for f in info.get("relative_file_paths") or []]
+    if info.get("storage_identifier", "mcap") != "mcap" or not files or not all(
+            f.is_file() and f.suffix == ".mcap" for f in files):
+        raise BagError(f"{path} cannot be read as a rosbag2 bag: its storage files "
+                       f"({', '.join(f.name for f in files) or 'none'}) are not all MCAP files "
+                       f"of the folder")
+    return files
+
+
+def _damaged(path: Path, exc: Exception) -> BagError:
+    return BagError(f"{path} cannot be read as a rosbag2 bag: its storage file is damaged or "
+                    f"truncated ({type(exc).__name__}: {exc})")
+
+
+def _channels(path: Path, files: list[Path]) -> set[str]:
+    """The topics the bag's storage files declare."""
+    from mcap.reader import make_reader
+    out = set()
     try:
-        reader = AnyReader([path])
-        reader.open()
-    except Exception as exc:  # noqa: BLE001 - rosbags raises several types
-        raise BagError(f"{path} cannot be read as a rosbag2 bag: its storage file is damaged or "
-                       f"truncated ({exc})") from None
-    return reader
+        for f in files:
+            with open(f, "rb") as stream:
+                summary = make_reader(stream).get_summary()
+                if summary is None:
+                    raise ValueError("no summary (an unclosed file)")
+                out |= {c.topic for c in summary.channels.values()}
+    except Exception as exc:  # noqa: BLE001 - the mcap reader raises several types
+        raise _damaged(path, exc) from None
+    return out
+
+
+def _raw_messages(path: Path, files: list[Path], wanted: set[str]):
+    """(topic, CDR bytes) of every message of the ``wanted`` topics, in log-time order."""
+    from mcap.reader import make_reader
+    try:
+        for f in files:
+            with open(f, "rb") as stream:
+                for _, channel, message in make_reader(stream).iter_messages(topics=wanted):
+                    yield channel.topic, message.data
+    except Exception as exc:  # noqa: BLE001
+        raise _damaged(path, exc) from None
 
 
 def _run_parameters(path: Path, custom: dict, recorded_topics: set, names: dict):
@@ -118,20 +149,51 @@ def _json_of(custom: dict, key: str, default: str):
         return None
 
 
-def _analysed_messages(path: Path, reader, names: dict, commands: bool = False) -> dict[str, list]:
-    """What the analysis reads, by topic-table row: the true trajectory, the learner's
-    windows, the compensation applied, the commands' delays (and, ``commands``, the
-    commands)."""
+# how the analysis reads each row it takes, with the project's CDR coders (cdr.py): (stamp
+# ns, the values it uses)
+def _joint_state(raw):
+    sec, nsec, _, _, pos, vel, _ = cdr.JOINT_STATE.decode(raw)
+    return sec * 1_000_000_000 + nsec, (pos[0], pos[1], vel[0], vel[1])
+
+
+def _wrench(raw):
+    sec, nsec, _, force, _ = cdr.WRENCH.decode(raw)
+    return sec * 1_000_000_000 + nsec, force
+
+
+def _vector(raw):
+    sec, nsec, _, vector, _ = cdr.VECTOR3.decode(raw)
+    return sec * 1_000_000_000 + nsec, vector
+
+
+def _stamp(raw):
+    return cdr.stamp_ns(raw), ()
+
+
+def _best(raw):
+    return 0, cdr.float64_multi_array(raw)
+
+
+DECODE = {topics.TRUE_JOINT_STATES.name: _joint_state, topics.TRUE_WRENCH.name: _wrench,
+          topics.BEST.name: _best, topics.COMPENSATION.name: _wrench,
+          topics.LOOP_DELAY.name: _vector, topics.JOINT_COMMAND.name: _stamp}
+
+
+def _analysed_messages(path: Path, files: list[Path], names: dict,
+                       commands: bool = False) -> dict[str, list]:
+    """What the analysis reads, by topic-table row, as (stamp ns, values): the true
+    trajectory, the learner's windows, the compensation applied, the commands' delays (and,
+    ``commands``, the commands)."""
     rows = {names[t.name]: t.name for t in (topics.TRUE_JOINT_STATES, topics.TRUE_WRENCH,
                                             topics.BEST, topics.COMPENSATION,
                                             topics.LOOP_DELAY)
             + ((topics.JOINT_COMMAND,) if commands else ())}
     data: dict[str, list] = {name: [] for name in rows.values()}
-    conns = [c for c in reader.connections if c.topic in rows]
     try:
-        for conn, _ts, raw in reader.messages(connections=conns):
-            data[rows[conn.topic]].append(reader.deserialize(raw, conn.msgtype))
-    except Exception as exc:  # noqa: BLE001
+        for topic, raw in _raw_messages(path, files, set(rows)):
+            row = rows[topic]
+            data[row].append(DECODE[row](raw))
+    except (cdr.CdrError, ValueError, KeyError) as exc:
         raise BagError(f"{path}: a message cannot be read ({exc}); the bag is damaged") from None
     if not data[topics.TRUE_JOINT_STATES.name]:
         raise BagError(f"{path} holds no samples")
@@ -151,35 +213,33 @@ def _recording(recorded, complete: bool, custom: dict, data: dict) -> Recording:
     gt = data[topics.TRUE_JOINT_STATES.name][:n]  # an incomplete bag may end between the two
     gw = data[topics.TRUE_WRENCH.name][:n]
     dt = float(recorded.dt)
-    t = np.array([_sample(m, dt) for m in gt], dtype=np.int64) * dt
-    x1, v = task_path([(m.position[0], m.position[1], m.velocity[0], m.velocity[1]) for m in gt],
-                      robot)
+    t = np.array([_sample(ns, dt) for ns, _ in gt], dtype=np.int64) * dt
+    x1, v = task_path([q for _, q in gt], robot)
     # fitness -1: the learner has none (every learner but the GAs)
-    gens = [{"gen": int(m.data[0]), "mu": float(m.data[1]), "sigma": float(m.data[2]),
-             "fitness": float(m.data[3]) if m.data[3] >= 0.0 else float("nan")}
-            for m in data[topics.BEST.name]]
+    gens = [{"gen": int(d[0]), "mu": float(d[1]), "sigma": float(d[2]),
+             "fitness": float(d[3]) if d[3] >= 0.0 else float("nan")}
+            for _, d in data[topics.BEST.name] if len(d) == 4]
     return Recording(
         params=recorded.as_dict(), complete=complete, t=t, x1=x1,
-        f_n=np.array([m.wrench.force.y for m in gw]), generations=gens,
+        f_n=np.array([f[1] for _, f in gw]), generations=gens,
         deviations={k: n for k, n in deviations.items() if k != "unconfirmed"},
-        v=v, f_t=np.array([m.wrench.force.x for m in gw]), versions=made_by,
-        u=_per_sample(data[topics.COMPENSATION.name], n, dt, lambda m: m.wrench.force.x),
-        delays=(_per_sample(data[topics.LOOP_DELAY.name], n, dt, lambda m: m.vector.x)
+        v=v, f_t=np.array([f[0] for _, f in gw]), versions=made_by,
+        u=_per_sample(data[topics.COMPENSATION.name], n, dt, 0),
+        delays=(_per_sample(data[topics.LOOP_DELAY.name], n, dt, 0)
                 if data[topics.LOOP_DELAY.name] else None),
-        commanded=(np.isfinite(_per_sample(data[topics.JOINT_COMMAND.name], n, dt,
-                                           lambda m: 0.0))
+        commanded=(np.isfinite(_per_sample(data[topics.JOINT_COMMAND.name], n, dt, None))
                    if topics.JOINT_COMMAND.name in data else None))
 
 
-def _per_sample(msgs, n: int, dt: float, value) -> np.ndarray:
-    """``value`` of each message by its sample, over samples 0..n-1 (u of
-    /friction_compensation, the delay of /plant/loop_delay); nan where the bag has none
-    (sample S, a command that never arrived, or an incomplete bag)."""
+def _per_sample(msgs, n: int, dt: float, field: int | None) -> np.ndarray:
+    """Value ``field`` (None: 0) of each (stamp ns, values) by its sample, over samples
+    0..n-1 (u of /friction_compensation, the delay of /plant/loop_delay); nan where the bag
+    has none (sample S, a command that never arrived, or an incomplete bag)."""
     out = np.full(n, np.nan)
-    for m in msgs:
-        k = _sample(m, dt)
+    for ns, values in msgs:
+        k = _sample(ns, dt)
         if 0 <= k < n:
-            out[k] = value(m)
+            out[k] = 0.0 if field is None else values[field]
     return out
 
 
@@ -199,17 +259,25 @@ def figures(rec: Recording, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     x1d = desired_path(rec.t, p["x1d_amplitude"], p["x1d_omega"])[0]
     title = f"{p['case']} (seed {p['seed']}): mu = {p['mu']}, sigma = {p['sigma']} N s/m"
-    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     ax[0].plot(rec.t, rec.x1, label="x1 (true)")
     ax[0].plot(rec.t, x1d, "k--", label="x1d (eq 23)")
     ax[0].set_ylabel("x1 [m]")
     ax[0].legend(loc="upper right")
     ax[0].set_title(title + " - tracking (cf. Figs 5-6)")
-    ax[1].plot(rec.t[1:], np.abs(rec.f_n[1:]), label="|f_n| (true)")
-    ax[1].axhline(p["f_n_desired"], color="k", ls="--", label="desired |f_n^d| (eq 24)")
-    ax[1].set_ylabel("normal force [N]")
-    ax[1].set_xlabel("t [s]")
+    # the error itself: where the compensation works, x1 and x1d lie on top of each other
+    ax[1].plot(rec.t, (rec.x1 - x1d) * 1e3, lw=0.8, label="x1 - x1d (true)")
+    learned = p["population"] * p["generations"] * p["dt"]
+    if rec.t[-1] > learned:
+        ax[1].axvspan(learned, rec.t[-1], color="0.9", label="holding (after the learning "
+                                                                "period, eq 20)")
+    ax[1].set_ylabel("position error [mm]")
     ax[1].legend(loc="upper right")
+    ax[2].plot(rec.t[1:], np.abs(rec.f_n[1:]), label="|f_n| (true)")
+    ax[2].axhline(p["f_n_desired"], color="k", ls="--", label="desired |f_n^d| (eq 24)")
+    ax[2].set_ylabel("normal force [N]")
+    ax[2].set_xlabel("t [s]")
+    ax[2].legend(loc="upper right")
     fig.tight_layout()
     paths = [out / "tracking.png"]
     fig.savefig(paths[0], dpi=110)
