@@ -74,10 +74,10 @@ def _profile_env(env: dict) -> dict:
     return dict(env, FASTRTPS_DEFAULT_PROFILES_FILE=str(params.config_dir() / "fastdds_loopback.xml"))
 
 
-def _run_case(samples: int, env: dict, out: Path) -> float:
-    """Wall s of a whole ``scripts/run_case.sh case1`` (set-up check, the recorded graph with
-    the transport profile run_case.sh gives it, the report from the bag): the
-    "whole recorded run"."""
+def _run_case(samples: int, env: dict, out: Path) -> tuple[float, float]:
+    """(wall s of a whole ``scripts/run_case.sh case1`` (set-up check, the recorded graph
+    with the transport profile run_case.sh gives it, the report from the bag): the "whole
+    recorded run"; s from the graph's end to the report written, as the launcher says)"""
     import subprocess
     script = Path(__file__).resolve().parents[1] / "scripts" / "run_case.sh"
     t0 = time.monotonic()
@@ -87,7 +87,8 @@ def _run_case(samples: int, env: dict, out: Path) -> float:
     whole = time.monotonic() - t0
     if done.returncode:
         raise RuntimeError(f"run_case.sh failed ({done.returncode}):\n{done.stderr[-2000:]}")
-    return whole
+    report = re.search(r"report written ([\d.]+) s after the graph ended", done.stderr)
+    return whole, float(report.group(1)) if report else float("nan")
 
 
 def main(args) -> int:
@@ -104,7 +105,7 @@ def main(args) -> int:
             rec, start_rec, ready_rec, rec_whole = _graph(samples, env, Path(tmp) / executor,
                                                           record=True)
             rows.append((executor, ring, graph, rec))
-            whole_rc = _run_case(samples, env, Path(tmp) / executor / "run_case")
+            whole_rc, report = _run_case(samples, env, Path(tmp) / executor / "run_case")
             # the ring again with run_case.sh's profile file (its heartbeats end the
             # processes' final wait for acknowledgements sooner, as they do the graph's)
             _, ring_whole_rc = _ring(samples, _profile_env(env), Path(tmp) / executor,
@@ -124,11 +125,13 @@ def main(args) -> int:
                   f"the report not included)\n"
                   f"  run_case.sh case1, whole (its transport profile, the recorded graph, the "
                   f"report): {whole_rc:.2f} s, {whole_rc / ring_whole:.2f} x the ring's whole "
-                  f"processes (goal: 1.25), {whole_rc / ring_whole_rc:.2f} x those of a ring "
+                  f"processes (goal: 1.15), {whole_rc / ring_whole_rc:.2f} x those of a ring "
                   f"with run_case.sh's profile file ({ring_whole_rc:.2f} s)\n"
                   f"  start-up (process start to sample 0 in the plant; slowest peer ready): "
                   f"{start:.2f} s ({ready:.2f} s), with the recorder {start_rec:.2f} s "
-                  f"({ready_rec:.2f} s)", flush=True)
+                  f"({ready_rec:.2f} s) (goal: 1.0 s)\n"
+                  f"  the report, from the graph's end to summary and figures written: "
+                  f"{report:.2f} s (goal: 1.0 s)", flush=True)
     return 0
 
 

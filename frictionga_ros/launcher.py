@@ -11,6 +11,7 @@ import os
 import re
 import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -109,7 +110,10 @@ class Run:
         lost learner even lets the run go on, degraded). The viewer is not waited for."""
         ended: set[str] = set()
         graph = {n: p for n, p in self.procs.procs.items() if n in GRAPH}
+        preload = threading.Thread(target=self.preload, name="preload", daemon=True)
         while len(ended) < len(graph):
+            if not preload.ident and self.started():
+                preload.start()
             for name, p in graph.items():
                 if name in ended or p.poll() is None:
                     continue
@@ -124,6 +128,23 @@ class Run:
                 self.timed_out()
                 return
             time.sleep(0.05)
+
+    def started(self) -> bool:
+        """Whether the plant has sent sample 0 (its log says so)."""
+        try:
+            return "sample 0 " in self.procs.log("plant")
+        except OSError:
+            return False
+
+    @staticmethod
+    def preload() -> None:
+        """The report's modules imported while the graph runs, once every node has started
+        (the plant sent sample 0): they took 0.8 s after it otherwise, and before sample 0
+        they would slow the nodes' own start."""
+        from .analysis import report  # noqa: F401
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot  # noqa: F401
 
     def timed_out(self) -> None:
         """Every node still running writes its Python stacks to its log (SIGUSR1), is named
@@ -327,12 +348,13 @@ def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
         run.report_failure()
         return 1
     run.say(f"graph finished in {wall:.3f} s; reporting from the bag")
-    # imported here, after the run: matplotlib and the bag reader take 0.8 s to import
-    # (measured), which would delay every node's start
-    from .analysis import report
+    t_report = time.monotonic()
+    from .analysis import report  # imported already while the graph ran (Run.preload)
     try:
-        return report.main(argparse.Namespace(bag=str(run.out / "bag"), out=str(run.out),
-                                              wall=round(wall, 3)))
+        status = report.main(argparse.Namespace(bag=str(run.out / "bag"), out=str(run.out),
+                                                wall=round(wall, 3)))
     except params.ParameterError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
+    run.say(f"report written {time.monotonic() - t_report:.2f} s after the graph ended")
+    return status

@@ -4,8 +4,9 @@ player, the report and the tests (ROS-free: types are interface names, QoS a kin
 Sample k is stamped k * dt exactly (integer nanoseconds) and every message that answers
 sample k carries that stamp; ``stamped`` topics begin with that stamp (a header or, for
 /clock, the time itself). ``count`` says how many messages a complete run of S samples
-carries: ``S+1`` (samples 0..S), ``S`` (0..S-1), ``windows`` (one per learner window), or
-``per node`` (latched, one per node). Adding a topic is one row here (and its row in the
+carries: ``S+1`` (samples 0..S), ``S`` (0..S-1), ``S delayed`` (0..S-1 in a run with a loop
+delay, none without), ``windows`` (one per learner window), or ``per node`` (latched, one
+per node). Adding a topic is one row here (and its row in the
 README's topic table, which a test compares with this one).
 
 Names are relative (ROS 2 name resolution): under ``-r __ns:=/arm`` the plant publishes
@@ -40,7 +41,7 @@ class Topic:
     @property
     def per_sample(self) -> bool:
         """A lock-step stream: counted by samples or windows, one publisher (the row's)."""
-        return self.count in ("S+1", "S", "windows")
+        return self.count in ("S+1", "S", "windows", "S delayed")
 
     @property
     def default(self) -> str:
@@ -53,6 +54,8 @@ class Topic:
             return p.samples + 1
         if self.count == "S":
             return p.samples
+        if self.count == "S delayed":  # only a run with a loop delay carries it
+            return p.samples if delayed(p) else 0
         if self.count == "windows":
             return min(p.generations, p.samples // p.population) if p.compensation == "learner" \
                 else 0
@@ -80,7 +83,7 @@ TRUE_WRENCH = Topic("ground_truth/contact_wrench", "geometry_msgs/msg/WrenchStam
 # each command's arrival at the plant (core/delay.py): x = its loop delay in s, y = the sample
 # it arrives in, stamped with the command's sample k
 LOOP_DELAY = Topic("plant/loop_delay", "geometry_msgs/msg/Vector3Stamped", "plant",
-                   ("recorder",), "stream", True, "S")
+                   ("recorder",), "stream", True, "S delayed")
 PARAMETERS = Topic("frictionga/parameters", "std_msgs/msg/String", "every node", ("recorder",),
                    "latched", False, "per node")
 READY = Topic("frictionga/ready", "std_msgs/msg/String", "learner, controller, recorder",
@@ -118,6 +121,13 @@ WRITTEN = tuple(t for t in TABLE if t.source == "bag")
 COUNTED = tuple(t for t in RECORDED if t.per_sample)
 #: what the recorder waits for a publisher of before it opens the bag
 REQUIRED = COUNTED + (PARAMETERS,)
+
+
+def delayed(p) -> bool:
+    """Whether a run's commands have a loop delay (simulated, or free running): only then does
+    the plant publish their arrivals (/plant/loop_delay); without, every one is 0."""
+    return bool(getattr(p, "loop_delay", 0.0) or getattr(p, "loop_delay_jitter", 0.0)
+                or getattr(p, "loop_delay_trace", "") or getattr(p, "free_running", False))
 
 
 def row(name: str) -> Topic | None:

@@ -8,6 +8,7 @@ DIR/figures/{tracking,learning}.png (like the paper's Figs 5-11).
 from __future__ import annotations
 
 import json
+import struct
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -112,15 +113,38 @@ def _channels(path: Path, files: list[Path]) -> set[str]:
     return out
 
 
+_RECORD = struct.Struct("<BQ")  # an MCAP record's opcode and length
+_MESSAGE = 0x05  # a Message record: channel id (u16), sequence, log and publish time, data
+
+
 def _raw_messages(path: Path, files: list[Path], wanted: set[str]):
-    """(topic, CDR bytes) of every message of the ``wanted`` topics, in log-time order."""
+    """(topic, CDR bytes) of every message of the ``wanted`` topics, in the order they were
+    written. The chunks are found and decompressed by the mcap library; their records are
+    walked here (the library parses every record of a chunk into an object, 2 us each, for a
+    bag that holds three times more than the analysis reads)."""
     from mcap.reader import make_reader
+    from mcap.records import Chunk
+    from mcap.stream_reader import get_chunk_data_stream
+    from mcap.data_stream import ReadDataStream
     try:
         for f in files:
             with open(f, "rb") as stream:
-                for _, channel, message in make_reader(stream).iter_messages(topics=wanted):
-                    yield channel.topic, message.data
-    except Exception as exc:  # noqa: BLE001
+                summary = make_reader(stream).get_summary()
+                ids = {i: c.topic for i, c in summary.channels.items() if c.topic in wanted}
+                for index in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+                    stream.seek(index.chunk_start_offset + 1 + 8)
+                    data_stream, n = get_chunk_data_stream(Chunk.read(ReadDataStream(stream)))
+                    data = data_stream.read(n)
+                    i = 0
+                    while i < n:
+                        op, length = _RECORD.unpack_from(data, i)
+                        body = i + 9
+                        if op == _MESSAGE:
+                            topic = ids.get(data[body] | data[body + 1] << 8)
+                            if topic is not None:
+                                yield topic, data[body + 22:body + length]
+                        i = body + length
+    except Exception as exc:  # noqa: BLE001 - the mcap library and a damaged file raise many
         raise _damaged(path, exc) from None
 
 
@@ -226,7 +250,8 @@ def _recording(recorded, complete: bool, custom: dict, data: dict) -> Recording:
         v=v, f_t=np.array([f[0] for _, f in gw]), versions=made_by,
         u=_per_sample(data[topics.COMPENSATION.name], n, dt, 0),
         delays=(_per_sample(data[topics.LOOP_DELAY.name], n, dt, 0)
-                if data[topics.LOOP_DELAY.name] else None),
+                if data[topics.LOOP_DELAY.name] else
+                np.zeros(n) if not topics.delayed(recorded) else None),
         commanded=(np.isfinite(_per_sample(data[topics.JOINT_COMMAND.name], n, dt, None))
                    if topics.JOINT_COMMAND.name in data else None))
 
@@ -278,7 +303,7 @@ def figures(rec: Recording, out: Path) -> list[Path]:
     ax[2].set_ylabel("normal force [N]")
     ax[2].set_xlabel("t [s]")
     ax[2].legend(loc="upper right")
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.11, right=0.97, top=0.95, bottom=0.07, hspace=0.12)
     paths = [out / "tracking.png"]
     fig.savefig(paths[0], dpi=110)
     plt.close(fig)
@@ -297,7 +322,7 @@ def figures(rec: Recording, out: Path) -> list[Path]:
         ax[2].set_xlabel("generation")
         ax[2].set_ylim(0, 1.05)
         ax[2].legend(loc="lower right")
-        fig.tight_layout()
+        fig.subplots_adjust(left=0.11, right=0.97, top=0.94, bottom=0.08, hspace=0.12)
         paths.append(out / "learning.png")
         fig.savefig(paths[-1], dpi=110)
         plt.close(fig)

@@ -69,15 +69,19 @@ class Commanded:
         self.schedule.put(k, arrival_ns, tau1, tau2)
         return arrival_ns - k * self.step_ns
 
+    def held(self) -> tuple[float, float]:
+        """Without delay: the command of sample k, held over the whole of it (recorded)."""
+        if self._next is None:
+            raise ValueError(f"no command for sample {self.k}")
+        self.record.append((self.k, 0, self.k))
+        held, self._next = self._next, None
+        return held
+
     def parts(self) -> np.ndarray:
         """The torques over sample k, rows (duration ns, tau1, tau2) in time order (one row
         of the whole sample without delay); what became of the commands goes to the record."""
         if self.schedule is None:
-            if self._next is None:
-                raise ValueError(f"no command for sample {self.k}")
-            self.record.append((self.k, 0, self.k))
-            tau1, tau2 = self._next
-            self._next = None
+            tau1, tau2 = self.held()
             return np.array([[float(self.step_ns), tau1, tau2]])
         parts = self.schedule.segments(self.k)
         self.record.extend(self.schedule.record)

@@ -329,13 +329,14 @@ class Plant(Commanded):
         SafetyStop, never another exception; nothing of the step is applied then."""
         p = self.p
         xi = self._noise(self.k + 1)
-        seg = self.parts()
         z = self.z
+        held = self.held() if self.schedule is None and not self.lugre else None
+        seg = self.parts() if held is None else None
         try:
-            if len(seg) == 1 and not self.lugre:  # one torque over the sample: one call
-                state = advance(self.x1, self.v, seg[0, 1], seg[0, 2], self.dt, self.substeps,
+            if held is not None:  # the paper's loop: one torque over the sample, one call
+                state = advance(self.x1, self.v, held[0], held[1], self.dt, self.substeps,
                                 xi[0], xi[1], xi[2], self.arm)
-                mean = (seg[0, 1], seg[0, 2])
+                mean = held
             else:
                 x1, v, z, f_t, f_n, m1, m2 = integrate_segments(
                     self.x1, self.v, self.z, seg, len(seg), self.dt, self.step_ns,

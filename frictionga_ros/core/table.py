@@ -120,12 +120,12 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     Spec("loop_delay", 0.0, "loop delay tau in s: the torque computed from the measurement at "
        "t_k acts on the plant from t_k + tau on (the plant's step split at the arrival); 0: "
        "the paper's loop, the command acting over its own sample", 0.0, 1.0,
-       takes=LOCK_STEP),
+       takes=RUN),
     Spec("loop_delay_jitter", 0.0, "each command's delay is loop_delay plus this (s) times a "
-       "uniform draw on [0, 1) (seeded: generator [seed, 3])", 0.0, 1.0, takes=LOCK_STEP),
+       "uniform draw on [0, 1) (seeded: generator [seed, 3])", 0.0, 1.0, takes=RUN),
     Spec("loop_delay_trace", "", "plant: a file of one delay per command in s, one a line (nan: "
        "never arrives), instead of loop_delay and its jitter (a free-running run's, replayed: "
-       "frictionga replay); empty: none", takes=PLANT),
+       "frictionga replay); empty: none", takes=("plant", "recorder")),
     Spec("max_normal_force", 200.0, "the plant stops the run when |f_n| exceeds this, in N", 0.0,
        1e6, lo_open=True, takes=PLANT),
     Spec("max_torque", 1000.0, "the plant's own joint torque limit in N m: a command beyond it "

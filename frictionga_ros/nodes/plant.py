@@ -73,7 +73,8 @@ class PlantNode(base.GraphNode):
         super().__init__()
         self.free = self.p.free_running
         self.plant = make_plant(self.p, free=self.free)
-        self.pub_delay = self.publisher(topics.LOOP_DELAY)
+        self.pub_delay = self.publisher(topics.LOOP_DELAY)  # only with a loop delay
+        self.delayed = topics.delayed(self.p)
         self.last_command = -1  # the newest command's sample (free running)
         self.lock = threading.Lock()  # free running: the clock thread's or a callback's turn
         self.clock = threading.Thread(target=self.clock_loop, name="plant clock", daemon=True)
@@ -238,7 +239,7 @@ class PlantNode(base.GraphNode):
             delay = self.plant.command(k, tau1, tau2, arrival_ns)
         except core.SafetyStop as exc:
             raise base.NodeExit(3, f"safety stop: {exc}") from None
-        if delay >= 0:
+        if delay >= 0 and self.delayed:
             self.pub_delay.publish(msg.encode_loop_delay(k, self.dt, delay))
             self.delays.append(delay)
 
