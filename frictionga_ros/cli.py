@@ -31,8 +31,8 @@ def cmd_sim(args) -> int:
     out = _prepare_out(args.out)
     run = runner.run(p)
     s = run.summary()
-    summary.write(out / "summary.json", s)
     run.save_trace(out / "trace.npz")
+    summary.write(out / "summary.json", s)  # last: the run's output is whole once it is there
     print(summary.describe(s))
     print(f"wrote {out / 'summary.json'} and {out / 'trace.npz'}")
     return 0
@@ -284,9 +284,20 @@ def main(argv: list[str] | None = None) -> int:
     except params.ParameterError as exc:
         print(f"frictionga: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # an output that cannot be written: a missing or read-only place, a full disk
+        print(f"frictionga: error: {cannot_write(exc)}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("frictionga: interrupted", file=sys.stderr)
         return 130
+
+
+def cannot_write(exc: OSError) -> str:
+    """One line for an OSError of a command's output: where, why. What a run writes last
+    (summary.json, compare.json, a sweep's part) is whole or absent, so nothing half-written
+    is left that a later run would trust."""
+    where = exc.filename or "the output"
+    return f"cannot write {where}: {exc.strerror or exc} ({type(exc).__name__})"
 
 
 if __name__ == "__main__":

@@ -268,10 +268,16 @@ def test_a_ctrl_c_during_a_part_write_is_held_until_the_part_is_whole(tmp_path):
     store = grid.Store(tmp_path / "s")
     store.open(g)
     rows = grid.run_task([next(g.runs())])
-    with pytest.raises(KeyboardInterrupt):
-        with grid._sigint_deferred():
-            os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(0.05)  # the handler runs here, in the main thread
-            store.append(rows)
-    assert len(store.parts()) == 1 and not list(store.dir.glob(".tmp-*"))
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    # Python's own SIGINT handler for the test, whatever the suite was started with (a
+    # background job ignores SIGINT), and the handler found before restored after it
+    found = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with grid._sigint_deferred():
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.05)  # the handler runs here, in the main thread
+                store.append(rows)
+        assert len(store.parts()) == 1 and not list(store.dir.glob(".tmp-*"))
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # as it found it
+    finally:
+        signal.signal(signal.SIGINT, found)

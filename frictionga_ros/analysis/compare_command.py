@@ -47,13 +47,14 @@ def main(args) -> int:
     else:
         todo = law_tasks(groups, laws, extra) if laws else [
             (g, c, o, m, v, {**e, **extra}) for g, c, o, m, v, e in tasks(groups)]
+    out.mkdir(parents=True, exist_ok=True)  # a place that cannot be written fails before the runs
     t0 = time.perf_counter()
     rows = run_compare(todo, args.workers, progress=not getattr(args, "no_progress", False))
     wall = time.perf_counter() - t0
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "compare.json").write_text(json.dumps({"wall_s": wall, "cores": os.cpu_count(),
-                                                  "laws": list(laws), "set": extra,
-                                                  "rows": rows}, indent=1) + "\n")
+    tmp = out / ".compare.json.tmp"  # compare.json whole or not at all
+    tmp.write_text(json.dumps({"wall_s": wall, "cores": os.cpu_count(), "laws": list(laws),
+                               "set": extra, "rows": rows}, indent=1) + "\n")
+    tmp.replace(out / "compare.json")
     if delays or trace:
         dt = params.load_case("case1", extra).dt
         md = delay_compare.markdown(rows, dt, wall)

@@ -351,8 +351,8 @@ def main(args) -> int:
         s["deviations"] = rec.deviations  # e.g. samples run degraded
         s["comparable"] = False
     figs = figures(rec, out / "figures")
-    summary.write(out / "summary.json", s)
     (out / "summary.md").write_text(markdown(s, figs, out))
+    summary.write(out / "summary.json", s)  # last: a report is whole once it is there
     print(summary.describe(s))
     if rec.deviations:
         print(f"NOT COMPARABLE with an undisturbed run: the run deviated from the lock-step "

@@ -208,4 +208,12 @@ def describe(s: dict[str, Any]) -> str:
 
 
 def write(path: str | Path, s: dict[str, Any]) -> None:
-    Path(path).write_text(json.dumps(s, indent=2, allow_nan=True) + "\n")
+    """summary.json, whole or not at all (written beside, then renamed): what a later run
+    or a reader trusts as a finished report. Write it after everything else of a run."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        tmp.write_text(json.dumps(s, indent=2, allow_nan=True) + "\n")
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)

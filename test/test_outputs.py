@@ -1,0 +1,50 @@
+"""An output that cannot be written (a folder under a file, a full disk) is one line and exit
+status 2 for every command that writes, and what is left is never a finished report."""
+import resource
+import subprocess
+import sys
+
+import pytest
+
+from frictionga_ros.cli import main
+
+
+@pytest.mark.parametrize("argv", [
+    ["sim", "--case", "case1", "--set", "duration=0.1", "--out", "OUT"],
+    ["sweep", "table-iv", "--out", "OUT", "--no-progress", "--mu", "0.5"],
+    ["compare", "--out", "OUT", "--group", "cases"],
+    ["results", "RUNDIR", "--out", "OUT/results.md"],
+])
+def test_an_output_under_a_file_is_one_line_and_exit_2(tmp_path, capsys, argv):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    out = blocker / "out"
+    argv = [str(out) if a == "OUT" else str(out) + "/results.md" if a == "OUT/results.md"
+            else str(tmp_path) if a == "RUNDIR" else a for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("frictionga: error: cannot write"), err
+    assert "a_file" in err
+
+
+@pytest.mark.graph
+def test_a_report_on_a_full_disk_is_one_line_and_leaves_no_summary(tmp_path, case1_run):
+    """ulimit -f: the figures cannot be written; no summary.json (what marks a report whole)
+    is left, so the same command with room afterwards writes the report."""
+    out = tmp_path / "report"
+
+    def small_files():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+
+    proc = subprocess.run([sys.executable, "-m", "frictionga_ros.cli", "report",
+                           str(case1_run / "bag"), "--out", str(out)], capture_output=True,
+                          text=True, timeout=120, preexec_fn=small_files)
+    assert proc.returncode == 2, proc.stderr
+    err = proc.stderr.strip()
+    assert len(err.splitlines()) == 1 and "File too large" in err, err
+    assert not (out / "summary.json").exists()
+    again = subprocess.run([sys.executable, "-m", "frictionga_ros.cli", "report",
+                            str(case1_run / "bag"), "--out", str(out)], capture_output=True,
+                           text=True, timeout=120)
+    assert again.returncode == 0, again.stderr
+    assert (out / "summary.json").is_file()
