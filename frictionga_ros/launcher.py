@@ -349,6 +349,15 @@ def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
         return 1
     run.say(f"graph finished in {wall:.3f} s; reporting from the bag")
     t_report = time.monotonic()
+
+    def stopped(signum, _frame):  # the bag is whole: the report alone is to be made again
+        run.say(f"stopped by {signal.Signals(signum).name} while reporting; the bag "
+                f"{run.out / 'bag'} is whole: 'frictionga report {run.out / 'bag'} --out "
+                f"{run.out} --force' makes the report")
+        os._exit(128 + signum)
+
+    for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(s, stopped)
     from .analysis import report  # imported already while the graph ran (Run.preload)
     try:
         status = report.main(argparse.Namespace(bag=str(run.out / "bag"), out=str(run.out),

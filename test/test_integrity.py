@@ -32,7 +32,7 @@ from frictionga_ros import topics
 from frictionga_ros.nodes import messages as msg
 row, payload, period, seconds = topics.row(sys.argv[1]), json.loads(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
 rclpy.init()
-node = Node("forger")
+node = Node(sys.argv[5])
 pub = node.create_publisher(msg.type_of(row), row.name, msg.qos(row))
 if isinstance(payload, str):
     m = String(data=payload)
@@ -52,8 +52,10 @@ rclpy.shutdown()
 """
 
 
-def forger(topic: str, payload, period: float = 0.0, seconds: float = 120.0) -> list[str]:
-    return [sys.executable, "-c", FORGER, topic, json.dumps(payload), str(period), str(seconds)]
+def forger(topic: str, payload, period: float = 0.0, seconds: float = 120.0,
+           name: str = "forger") -> list[str]:
+    return [sys.executable, "-c", FORGER, topic, json.dumps(payload), str(period), str(seconds),
+            name]
 
 
 def run_beside(tmp_path, cmds, *node_args, first=True, timeout=240):
@@ -158,6 +160,50 @@ def test_the_run_parameters_are_the_graph_plants_own():
     run = params.run_from_nodes(forged, base)
     assert (run["mu"], run["sigma"]) == (0.5, 1.0)
     assert params.run_from_nodes(forged, base, "/zz")["mu"] == 0.9  # the /zz graph's own plant
+
+
+# 1b. forged end-of-run statements ----------------------------------------------------------
+
+def forged_counts(samples: int) -> list[dict]:
+    """The statements of the attack: the three lock-step nodes' whole runs of ``samples``
+    samples, the plant's as from /plant."""
+    n = samples
+    return [{"node": "/plant", "complete": True,
+             "published": {"joint_states": n + 1, "contact_wrench": n + 1, "clock": n + 1,
+                           "ground_truth/joint_states": n + 1,
+                           "ground_truth/contact_wrench": n + 1, "plant/loop_delay": 0},
+             "deviations": {}},
+            {"node": "/controller", "complete": True, "published": {"joint_command": n},
+             "deviations": {}},
+            {"node": "/learner", "complete": True,
+             "published": {"friction_compensation": n, "learner/candidate": n,
+                           "learner/best": n // 100}, "deviations": {}}]
+
+
+@pytest.mark.parametrize("name,first", [("plant", True), ("plant", False), ("player", True)])
+@pytest.mark.graph
+def test_forged_end_of_run_counts_do_not_shorten_a_run(tmp_path, name, first):
+    """A stranger named plant (or player) states a 1,000-sample run before the graph starts
+    or while it runs, for a run of 3,000: the run ends with its own numbers, or stops with a
+    clear error, or says it is not comparable; never a shorter run passed off as whole."""
+    cmds = [forger("frictionga/counts", json.dumps(s), name=name) for s in forged_counts(1000)]
+    proc, _ = run_beside(tmp_path, cmds, "-p", "duration:=6.0", first=first)
+    out = tmp_path / "run"
+    assert "Traceback" not in proc.stderr
+    if proc.returncode != 0:
+        assert re.search(r"two different end-of-run statements|publishes on|FAILED: node",
+                         proc.stderr), proc.stderr + node_logs(out)
+        assert not (out / "summary.json").exists()
+        return
+    from frictionga_ros.analysis import runner
+    from frictionga_ros.core import params
+    s = json.loads((out / "summary.json").read_text())
+    assert s["samples"] == 3000, proc.stdout
+    ref = runner.run(params.load_case("case1", {"seed": 0, "duration": 6.0})).summary()
+    if s.get("comparable") is False:
+        assert s["deviations"], s
+    else:
+        assert differing(s, ref) == []
 
 
 # 2. forged diagnostics ----------------------------------------------------------------------

@@ -273,31 +273,84 @@ def test_the_recorder_expects_what_a_node_that_ran_its_whole_run_states_it_publi
         assert RecorderNode.expected_now(rec) == {**expected, **want}, stated
 
 
+def _recorder_state(rejected: list, free: bool = False):
+    """What completeness.counts_of reads of a recorder, for a 6 s run of case 1."""
+    from types import SimpleNamespace
+
+    from frictionga_ros import topics
+    from frictionga_ros.core import params
+    from frictionga_ros.nodes.recorder import RecorderNode
+    from frictionga_ros.nodes.runtime import NodeExit
+    p = params.load_case("case1", {"duration": 6.0, "free_running": free}, node="recorder")
+    rec = SimpleNamespace(lock_step={"/plant": "plant", "/learner": "learner",
+                                     "/controller": "controller"}, stated={}, p=p,
+                          expected=topics.expected_counts(p), _expected_now=None, began=False,
+                          completed_at=None, inconsistent=0,
+                          names={t.name: t.default for t in topics.TABLE},
+                          reject=lambda row, why: rejected.append(why),
+                          fatal=lambda status, why: NodeExit(status, why))
+    rec.impossible = lambda node, stated: RecorderNode.impossible(rec, node, stated)
+    return rec
+
+
+def _counts(**body):
+    import json
+
+    from rclpy.serialization import serialize_message
+
+    from frictionga_ros.nodes import messages as msg
+    return serialize_message(msg.String(data=json.dumps(body)))
+
+
 def test_the_recorder_takes_final_counts_only_of_the_graphs_lock_step_nodes():
     """completeness.counts_of: a statement naming a node that is not one of the graph's
     lock-step nodes, or with counts that are not whole numbers, is not taken (and not
     recorded): only the three nodes' own statements decide completeness."""
-    import json
-    from types import SimpleNamespace
-
     from frictionga_ros import topics
-    from frictionga_ros.nodes import messages as msg
     from frictionga_ros.nodes.recorder import RecorderNode
-    from rclpy.serialization import serialize_message
     rejected = []
-    rec = SimpleNamespace(lock_step={"/plant": "plant", "/learner": "learner"}, stated={},
-                          _expected_now=None, began=False, completed_at=None,
-                          reject=lambda row, why: rejected.append(why))
-
-    def counts(**body):
-        return serialize_message(msg.String(data=json.dumps(body)))
+    rec = _recorder_state(rejected)
     good = {"node": "/learner", "complete": True, "published": {topics.BEST.name: 29},
             "deviations": {"skipped_samples": 873}}
-    assert RecorderNode.counts_of(rec, counts(**good))
+    assert RecorderNode.counts_of(rec, _counts(**good))
     assert rec.stated["/learner"]["published"] == {topics.BEST.name: 29}
     for bad in ({**good, "node": "/zz/learner"}, {**good, "node": "/recorder"},
                 {**good, "published": {topics.BEST.name: -1}}, {**good, "published": {topics.BEST.name: 2.5}},
                 {**good, "complete": "yes"}, {"node": "/plant"}):
-        assert not RecorderNode.counts_of(rec, counts(**bad)), bad
+        assert not RecorderNode.counts_of(rec, _counts(**bad)), bad
     assert len(rejected) == 6 and all(w.startswith("not recorded") for w in rejected), rejected
     assert list(rec.stated) == ["/learner"]
+
+
+def test_an_end_of_run_statement_no_node_of_the_run_can_make_is_not_taken():
+    """The attack of a stranger named plant: its statement of a shorter run, of counts beyond
+    the run's, or a controller's shortfall without a deviation, is not taken (the bag waits
+    for the run's own, and counts it as a deviation); a second, different statement for one
+    node stops the recorder (status 4); free running, a controller may publish fewer."""
+    import pytest
+
+    from frictionga_ros import topics
+    from frictionga_ros.nodes.recorder import RecorderNode
+    from frictionga_ros.nodes.runtime import NodeExit
+    rejected = []
+    rec = _recorder_state(rejected)
+    s = rec.p.samples  # 3,000
+    plant = {row: n for row, n in rec.expected.items()
+             if topics.BY_NAME[row].publisher == "plant"}
+    whole = {"node": "/plant", "complete": True, "published": plant, "deviations": {}}
+    for bad in ({**whole, "published": {**plant, topics.JOINT_STATES.name: 1000}},  # shorter
+                {**whole, "published": {**plant, topics.CLOCK.name: s + 2}},  # beyond
+                {**whole, "published": {**plant, topics.JOINT_COMMAND.name: s}},  # not its row
+                {"node": "/controller", "complete": True,
+                 "published": {topics.JOINT_COMMAND.name: 100}, "deviations": {}}):
+        assert not RecorderNode.counts_of(rec, _counts(**bad)), bad
+    assert rec.inconsistent == 4 and all("cannot be true" in w for w in rejected), rejected
+    assert RecorderNode.counts_of(rec, _counts(**whole))
+    assert RecorderNode.counts_of(rec, _counts(**whole))  # the same statement again: taken
+    with pytest.raises(NodeExit) as stop:
+        RecorderNode.counts_of(rec, _counts(**{**whole, "deviations": {"x": 1}}))
+    assert stop.value.status == 4 and "two different end-of-run statements" in str(stop.value)
+    free = _recorder_state([], free=True)
+    assert RecorderNode.counts_of(free, _counts(
+        node="/controller", complete=True, published={topics.JOINT_COMMAND.name: 2500},
+        deviations={}))

@@ -69,6 +69,13 @@ def read(path: str | Path, incomplete: bool = False, commands: bool = False) -> 
         raise BagError(f"{path} is INCOMPLETE (frictionga.complete is not true: {why}); "
                        f"refusing to analyse it (--incomplete reads what it holds)")
     data = _analysed_messages(path, files, names, commands)
+    held = len(data[topics.TRUE_JOINT_STATES.name])
+    if complete and held < recorded.samples + 1:  # the mark is not what the bag holds
+        if not incomplete:
+            raise BagError(f"{path} is marked complete but holds {held} of its run's "
+                           f"{recorded.samples + 1} samples: not a whole run; refusing to "
+                           f"analyse it (--incomplete reads what it holds)")
+        complete = False
     return _recording(recorded, complete, custom, data)
 
 

@@ -16,6 +16,7 @@ from rclpy.serialization import deserialize_message
 
 from .. import cdr, topics
 from . import messages as msg
+from .guard import ADVICE
 from .status import DEVIATIONS
 
 
@@ -37,11 +38,51 @@ class Completeness:
         except (ValueError, KeyError, TypeError) as exc:
             self.reject(topics.COUNTS, f"not recorded: {exc}")
             return False
+        why = self.impossible(node, stated)
+        if why:
+            self.inconsistent += 1
+            self.reject(topics.COUNTS, f"not taken: the end-of-run statement of {node} cannot "
+                                       f"be true of this run ({why})")
+            return False
+        earlier = self.stated.get(node)
+        if earlier is not None and earlier != stated:
+            raise self.fatal(4, f"two different end-of-run statements for {node} on "
+                                f"{self.names[topics.COUNTS.name]}: {json.dumps(earlier)} and "
+                                f"{json.dumps(stated)}; a second node of that name is "
+                                f"there, {ADVICE}; the bag is not complete")
         self.stated[node] = stated
         self._expected_now = None
         if self.began and self.completed_at is None and self.complete():
             self.completed_at = time.monotonic()
         return True
+
+    def impossible(self, node: str, stated: dict) -> str:
+        """Why ``node``'s statement cannot be true of this run ("" if it can): its counts
+        against the run's length, which the nodes' vetted parameter sets give
+        (topics.expected_counts). A node states only its own streams, never more messages
+        than a whole run carries; the plant, which publishes every sample, all of its
+        per-sample streams whole (its command arrivals excepted: some may never arrive); a
+        lock-step controller or learner that ran its whole run but published fewer says why
+        in its deviations (a free-running one skips samples by design)."""
+        role = self.lock_step[node]
+        own = {row: n for row, n in self.expected.items()
+               if topics.BY_NAME[row].publisher == role}
+        for row, n in stated["published"].items():
+            if row not in own:
+                return f"it counts {row}, which the {role} does not publish"
+            if n > own[row]:
+                return f"{n} messages on {row}, more than the run's {own[row]}"
+        if not stated["complete"]:
+            return ""
+        short = sorted(row for row, n in own.items() if stated["published"].get(row, 0) < n
+                       and topics.BY_NAME[row].count not in ("windows", "S delayed"))
+        if short and role == "plant":
+            return (f"a whole run of the plant publishes {', '.join(f'{own[r]} on {r}' for r in short)}"
+                    f"; it states {', '.join(str(stated['published'].get(r, 0)) for r in short)}")
+        if short and not self.p.free_running and not any(stated.get("deviations", {}).values()):
+            return (f"fewer messages than a whole run on {', '.join(short)} and no deviation "
+                    f"that says why")
+        return ""
 
     def diagnostics_of(self, data: bytes) -> None:
         """A /diagnostics message: the plant's sample (the recorder's lag is measured
@@ -70,6 +111,8 @@ class Completeness:
             out["not_recorded"] = dropped  # topic -> messages that were not the graph's
         if self.undecodable:
             out.setdefault("recorder", {})["undecodable_messages"] = self.undecodable
+        if self.inconsistent:  # statements no node of this run could make: someone else's
+            out.setdefault("recorder", {})["impossible_statements"] = self.inconsistent
         missing = set(self.lock_step) - set(self.stated)
         if self.complete() and missing:
             out["unconfirmed"] = {"final_counts_missing": len(missing)}

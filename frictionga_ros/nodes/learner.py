@@ -124,7 +124,10 @@ class LearnerNode(LockStepNode):
         after which this learner stops waiting for measurements (the module docstring)."""
         try:
             stated = json.loads(m.data)
-            ended = stated["node"] == self.peer_name("plant") and stated["complete"] is True
+            # the plant's whole run: every sample published (a statement of fewer is not
+            # one the plant of this run can make: a stranger's, not an end)
+            ended = (stated["node"] == self.peer_name("plant") and stated["complete"] is True
+                     and stated["published"][topics.JOINT_STATES.name] == self.samples + 1)
         except (ValueError, KeyError, TypeError):
             return  # not a statement (the recorder says what it did not record)
         if ended and self.plant_ended is None:

@@ -42,6 +42,7 @@ class PlayerNode(base.GraphNode):
 
     def __init__(self):
         super().__init__()
+        self.heard = False  # a subscriber matched a played topic while it played
         from rosbags.highlevel import AnyReader
         path = Path(self.p.bag)
         if not self.p.bag:
@@ -127,8 +128,10 @@ class PlayerNode(base.GraphNode):
             if self.make_clock:
                 self.pubs[topics.CLOCK.name].publish(msg.Clock(clock=msg.Time(sec=ts // 10**9,
                                                                      nanosec=ts % 10**9)))
-            self.pubs[self.row_of[conn.topic]].publish(bytes(raw))
+            pub = self.pubs[self.row_of[conn.topic]]
+            pub.publish(bytes(raw))
             self.sent += 1
+            self.heard = self.heard or pub.get_subscription_count() > 0
             budget -= 1
             if self.sent % (msg.DEPTH // 2) == 0:  # never outrun a subscriber's history
                 for pub in self.pubs.values():
@@ -139,8 +142,13 @@ class PlayerNode(base.GraphNode):
                 self.rewind()
         if self.pending is None and self.status is None:
             flush(self.pubs.values(), timeout=10.0)
-            self.finish(0, f"played {self.sent} messages of "
-                           f"{', '.join(self.topic_name(topics.BY_NAME[t]) for t in self.topics)}")
+            played = ', '.join(self.topic_name(topics.BY_NAME[t]) for t in self.topics)
+            if not self.heard:  # wait_for_subscribers 0 and nobody came: say so, not "played"
+                self.get_logger().warning(
+                    f"no subscriber matched any played topic while the bag played: its "
+                    f"{self.sent} messages reached nobody (-p wait_for_subscribers:=1 waits "
+                    f"for one)")
+            self.finish(0, f"played {self.sent} messages of {played}")
 
     def on_exit(self) -> None:
         self.reader.close()

@@ -115,6 +115,7 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         self.pending: dict[str, list[tuple[topics.Topic, bytes, float]]] = {}  # row -> in order
         self.dropped: dict[str, int] = {}  # row -> messages not recorded: not the graph's
         self.undecodable = 0
+        self.inconsistent = 0  # end-of-run statements that could not be true (Completeness)
         self.sources = {t.name: {"gids": set(), "graph": set(), "foreign": set(), "total": 0}
                         for t in self.VETTED}
 
