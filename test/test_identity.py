@@ -151,7 +151,10 @@ def test_two_graphs_in_one_domain_and_namespace_stop_with_a_clear_error(tmp_path
             from frictionga_ros.core import params
             s = json.loads((tmp_path / n / "summary.json").read_text())
             ref = runner.run(params.load_case("case1", {"seed": 0, "duration": float(LONG_RUN)})).summary()
-            assert s["generations"] == ref["generations"] and "deviations" not in s, err
+            # its numbers the clean run's; a latched message of the other graph's nodes that
+            # reached its recorder first is not recorded, and the run says so
+            assert s["generations"] == ref["generations"], err
+            assert set(s.get("deviations", {})) <= {"not_recorded"}, s["deviations"]
 
 
 def _udp_addresses(pid: int) -> set[str]:

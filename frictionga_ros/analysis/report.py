@@ -158,7 +158,9 @@ def _raw_messages(path: Path, files: list[Path], wanted: set[str]):
 def _run_parameters(path: Path, custom: dict, recorded_topics: set, names: dict):
     """The run's validated parameters (the plant's set in custom_data); BagError for a bag
     that is not the graph's recording or lacks them."""
-    missing = [names[t.name] for t in topics.COUNTED if names[t.name] not in recorded_topics]
+    # (the arrivals of a delayed run's commands: bags before them have no such topic)
+    missing = [names[t.name] for t in topics.COUNTED if names[t.name] not in recorded_topics
+               and t is not topics.LOOP_DELAY]
     if missing:
         raise BagError(f"{path} is not a recording of the frictionga graph: missing topics "
                        + ", ".join(missing))
