@@ -51,6 +51,8 @@ def check_run(case: str, seed: str | None, extra: list[str], live: bool = False)
             key, raw = item.split(":=", 1)
             if key == "use_sim_time":
                 continue
+            if key.startswith("qos_overrides."):
+                raise params.ParameterError(params.qos_override_message(key))
             if key not in params.SPECS:
                 raise params.ParameterError(params.unknown_message(key))
             try:

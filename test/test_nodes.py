@@ -112,6 +112,10 @@ def run_node(node, *args, timeout=60):
     ("plant", ["-p", "mu:=abc"], "parameter 'mu' = 'abc' is not accepted"),
     ("recorder", ["-p", "dt:=0.0"], "parameter 'dt' = 0.0 is not accepted"),
     ("plant", ["--params-file", "/nonexistent/case9.yaml"], "case9.yaml"),
+    # a QoS override, by hand as through run_case.sh (test_outputs): the topic table's QoS
+    ("plant", ["-p", "qos_overrides./joint_states.publisher.reliability:=best_effort"],
+     "parameter 'qos_overrides./joint_states.publisher.reliability' is not accepted: the "
+     "graph's QoS is its topic table's"),
 ])
 @pytest.mark.graph
 def test_bad_parameters_stop_the_node_with_a_clear_error(node, args, words):

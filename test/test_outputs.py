@@ -48,3 +48,20 @@ def test_a_report_on_a_full_disk_is_one_line_and_leaves_no_summary(tmp_path, cas
                            text=True, timeout=120)
     assert again.returncode == 0, again.stderr
     assert (out / "summary.json").is_file()
+
+
+@pytest.mark.parametrize("sets,words", [
+    (["-p", "compensation_cap:=nan"], "parameter 'compensation_cap' = 'nan' is not accepted"),
+    (["-p", "loop_delay:=2.0"], "parameter 'loop_delay' = 2.0 is not accepted"),
+    (["-p", "qos_overrides./joint_states.publisher.reliability:=best_effort"],
+     "the graph's QoS is its topic table's"),
+])
+def test_run_case_checks_every_p_value_before_any_node_starts(tmp_path, capsys, sets, words):
+    """frictionga run (run_case.sh) refuses a bad -p value as a parameter file's: one line,
+    exit 2, and no node started (no logs)."""
+    from frictionga_ros import launcher
+    out = tmp_path / "run"
+    assert launcher.main(["case1", str(out), "--", *sets]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and words in err, err
+    assert not (out / "logs").exists()

@@ -271,6 +271,15 @@ for _node in (None,) + NODES:  # every Params class exists at import, so pickles
     params_class(_node)
 
 
+def qos_override_message(name: str) -> str:
+    """Why a ``qos_overrides.*`` parameter is refused, by hand and through the launcher alike:
+    the graph's QoS is its topic table's."""
+    return (f"parameter '{name}' is not accepted: the graph's QoS is its topic table's "
+            f"(frictionga_ros/topics.py: RELIABLE lock-step streams, whose every sample the "
+            f"lock-step and the recorder need; a best-effort or shallower one would lose "
+            f"samples), not overridable")
+
+
 def unknown_message(*names: str) -> str:
     """What a refusal of names that are not parameters of the graph says: each name, the
     closest known names, where the list is."""

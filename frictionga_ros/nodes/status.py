@@ -53,8 +53,10 @@ class Parameters:
         rclpy's own (a misspelt ``-p durration:=2.0``, say) stops the node, naming it and the
         closest known names, as a parameter file with that name is refused."""
         known = set(params.SPECS) | set(self._parameters)
-        unknown = sorted(n for n in self._parameter_overrides
-                         if n not in known and not n.startswith("qos_overrides."))
+        qos = sorted(n for n in self._parameter_overrides if n.startswith("qos_overrides."))
+        if qos:
+            raise self.fatal(2, params.qos_override_message(qos[0]))
+        unknown = sorted(n for n in self._parameter_overrides if n not in known)
         if unknown:
             raise self.fatal(2, params.unknown_message(*unknown))
 
