@@ -32,6 +32,22 @@ def test_a_command_acts_exactly_d_samples_later():
     assert plant.in_flight() == [(7, 3 * STEP), (8, 3 * STEP), (9, 3 * STEP)]
 
 
+def test_the_mujoco_plant_holds_each_command_from_its_arrival():
+    """MuJoCo's step is fixed: a command takes effect at the MuJoCo step nearest its arrival
+    (with 4 a sample, a delay of 1.5 samples splits each sample in halves)."""
+    from frictionga_ros.core.mujoco_plant import MujocoPlant
+    whole = MujocoPlant(case(engine="mujoco", loop_delay=2 * DT))
+    half = MujocoPlant(case(engine="mujoco", loop_delay=1.5 * DT, mujoco_substeps=4,
+                            mujoco_timeconst=0.02))
+    for j in range(8):
+        whole.step(*torques(j))
+        half.step(*torques(j))
+        assert whole.tau == ((0.0, 0.0) if j < 2 else torques(j - 2)), j
+        if j >= 2:  # half a sample of command j - 2, then half of j - 1
+            mean = tuple(0.5 * (a + b) for a, b in zip(torques(j - 2), torques(j - 1)))
+            assert half.tau == pytest.approx(mean, abs=1e-12), j
+
+
 def test_a_fractional_delay_splits_the_sample_into_two_half_steps():
     p = case(loop_delay=0.5 * DT, substeps=4)
     plant = Plant(p)
