@@ -5,11 +5,12 @@ With a loop delay tau (core/delay.py) the torque computed from the measurement a
 from t_k + tau on, when the arm has moved on. The predictor (O. J. M. Smith 1957, in the
 state-predictor form that suits the double integrator the linearised loop is) computes the
 torque for the state expected at t_k + tau instead: from the measured (x1, x1dot) it
-integrates the commanded task acceleration a = x1d_ddot - g_v edot - g_e e (eqs 6-7: what
-the arm does when the model is right and u cancels the friction) of each command in flight
-over the time it will act, assuming each acts from its own t_i + tau on. The torque is then
-eqs 6-7 at the predicted state and at t_k + tau. Model error, noise and friction not
-cancelled make the prediction err; the measured state corrects it one delay later.
+integrates the controller's own model of the arm on the surface (eq 4: M_t, T_t and its
+(1 + h_error) H_t, the friction taken as cancelled by u) under each command in flight, over
+the time it will act, assuming each acts from its own t_i + tau on (:func:`predict`). The
+torque is then eqs 6-7 at the predicted state and at t_k + tau. Model error, noise and
+friction not cancelled make the prediction err; the measured state corrects it one delay
+later.
 """
 from __future__ import annotations
 

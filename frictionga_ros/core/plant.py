@@ -8,7 +8,9 @@ recovers the joint state by inverse kinematics. Eqs 4-5 give, for a held joint t
 
 with f_t the friction of section 3.1, which depends on |f_n| and so on x1ddot itself:
 :func:`surface_acceleration` solves the pair exactly. The torque is held constant over each
-sample (zero-order hold) and the state is advanced by ``substeps`` RK4 steps.
+sample (zero-order hold) and the state is advanced by ``substeps`` RK4 steps; under a loop
+delay (core/delay.py) each command is held from its arrival, and a sample in which one
+arrives is integrated in parts (:func:`integrate_segments`).
 """
 from __future__ import annotations
 
