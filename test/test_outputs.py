@@ -65,3 +65,42 @@ def test_run_case_checks_every_p_value_before_any_node_starts(tmp_path, capsys, 
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and words in err, err
     assert not (out / "logs").exists()
+
+
+@pytest.mark.graph
+def test_a_message_no_stream_of_the_graph_can_carry_makes_the_report_warn(tmp_path, case1_run,
+                                                                         capsys):
+    """A bag with a 1 MiB message added on /joint_command (the recorder writes only messages
+    that decode, so it is not the run's): the report still reports, and says the run is not
+    comparable, naming the topic."""
+    import shutil
+
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    bag = tmp_path / "bag"
+    shutil.copytree(case1_run / "bag", bag)
+    (src,) = bag.glob("*.mcap")
+    copy = tmp_path / "copy.mcap"
+    with open(src, "rb") as f, open(copy, "wb") as g:
+        reader, writer = make_reader(f), Writer(g)
+        writer.start()
+        ids, schemas = {}, {}
+        for schema, channel, message in reader.iter_messages():
+            if schema.id not in schemas:
+                schemas[schema.id] = writer.register_schema(schema.name, schema.encoding,
+                                                            schema.data)
+            if channel.id not in ids:
+                ids[channel.id] = writer.register_channel(channel.topic,
+                                                          channel.message_encoding,
+                                                          schemas[schema.id], channel.metadata)
+            writer.add_message(ids[channel.id], message.log_time, message.data,
+                               message.publish_time)
+            if channel.topic == "/joint_command" and message.log_time == 2_000_000:
+                writer.add_message(ids[channel.id], message.log_time, b"\0" * (1 << 20),
+                                   message.publish_time)
+        writer.finish()
+    shutil.move(copy, src)
+    assert main(["report", str(bag), "--out", str(tmp_path / "report")]) == 0
+    out = capsys.readouterr().out
+    assert "NOT COMPARABLE" in out and "undecodable_in_bag" in out, out

@@ -122,13 +122,17 @@ def _channels(path: Path, files: list[Path]) -> set[str]:
 
 _RECORD = struct.Struct("<BQ")  # an MCAP record's opcode and length
 _MESSAGE = 0x05  # a Message record: channel id (u16), sequence, log and publish time, data
+#: bytes no message of a per-sample stream reaches (the largest, /tf, is some 300): one beyond
+#: it cannot be the graph's, and is counted as not decodable
+PER_SAMPLE_MAX = 1 << 16
 
 
-def _raw_messages(path: Path, files: list[Path], wanted: set[str]):
+def _raw_messages(path: Path, files: list[Path], wanted: set[str], checked=(), bad=None):
     """(topic, CDR bytes) of every message of the ``wanted`` topics, in the order they were
-    written. The chunks are found and decompressed by the mcap library; their records are
-    walked here (the library parses every record of a chunk into an object, 2 us each, for a
-    bag that holds three times more than the analysis reads)."""
+    written; the messages of the ``checked`` topics larger than PER_SAMPLE_MAX are counted in
+    ``bad`` (topic -> n). The chunks are found and decompressed by the mcap library; their
+    records are walked here (the library parses every record of a chunk into an object, 2 us
+    each, for a bag that holds three times more than the analysis reads)."""
     from mcap.reader import make_reader
     from mcap.records import Chunk
     from mcap.stream_reader import get_chunk_data_stream
@@ -138,6 +142,7 @@ def _raw_messages(path: Path, files: list[Path], wanted: set[str]):
             with open(f, "rb") as stream:
                 summary = make_reader(stream).get_summary()
                 ids = {i: c.topic for i, c in summary.channels.items() if c.topic in wanted}
+                sizes = {i: c.topic for i, c in summary.channels.items() if c.topic in checked}
                 for index in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
                     stream.seek(index.chunk_start_offset + 1 + 8)
                     data_stream, n = get_chunk_data_stream(Chunk.read(ReadDataStream(stream)))
@@ -147,9 +152,12 @@ def _raw_messages(path: Path, files: list[Path], wanted: set[str]):
                         op, length = _RECORD.unpack_from(data, i)
                         body = i + 9
                         if op == _MESSAGE:
-                            topic = ids.get(data[body] | data[body + 1] << 8)
+                            channel = data[body] | data[body + 1] << 8
+                            topic = ids.get(channel)
                             if topic is not None:
                                 yield topic, data[body + 22:body + length]
+                            elif length - 22 > PER_SAMPLE_MAX and channel in sizes:
+                                bad[sizes[channel]] = bad.get(sizes[channel], 0) + 1
                         i = body + length
     except Exception as exc:  # noqa: BLE001 - the mcap library and a damaged file raise many
         raise _damaged(path, exc) from None
@@ -222,14 +230,17 @@ def _analysed_messages(path: Path, files: list[Path], names: dict,
                                             topics.LOOP_DELAY)
             + ((topics.JOINT_COMMAND,) if commands else ())}
     data: dict[str, list] = {name: [] for name in rows.values()}
+    checked = {names[t.name] for t in topics.TABLE if t.per_sample} - set(rows)
+    bad: dict[str, int] = {}
     try:
-        for topic, raw in _raw_messages(path, files, set(rows)):
+        for topic, raw in _raw_messages(path, files, set(rows), checked, bad):
             row = rows[topic]
             data[row].append(DECODE[row](raw))
     except (cdr.CdrError, ValueError, KeyError) as exc:
         raise BagError(f"{path}: a message cannot be read ({exc}); the bag is damaged") from None
     if not data[topics.TRUE_JOINT_STATES.name]:
         raise BagError(f"{path} holds no samples")
+    data["undecodable"] = bad
     return data
 
 
@@ -238,6 +249,8 @@ def _recording(recorded, complete: bool, custom: dict, data: dict) -> Recording:
     deviations = _json_of(custom, "frictionga.deviations", "{}")
     if not isinstance(deviations, dict):
         deviations = {"unreadable": {"frictionga.deviations": 1}}
+    if data.get("undecodable"):  # not the recorder's: it writes only messages that decode
+        deviations = {**deviations, "undecodable_in_bag": dict(data["undecodable"])}
     made_by = _json_of(custom, "frictionga.versions", "null")
     if not (isinstance(made_by, dict) and all(isinstance(v, str) for v in made_by.values())):
         made_by = {"unrecorded": "the bag does not say which versions recorded it"}
