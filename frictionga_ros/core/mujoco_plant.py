@@ -45,7 +45,7 @@ from numba import carray
 from . import _mjc
 from .extras import need
 from ._jit import jit, record, record_array
-from ._mjc import ccall, doubles, ints
+from ._ccall import ccall, doubles, ints
 from .description import END, TIP_RADIUS, mjcf
 from .model import jacobian, surface_joint_state, task_state
 from .plant import Commanded, Measurement, NoiseStream, SafetyStop, initial_x1, plant_record

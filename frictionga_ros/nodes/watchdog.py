@@ -25,12 +25,9 @@ import time
 import numpy as np
 from numba import carray, cfunc, config, types
 
-from ..core._mjc import (  # calls of C addresses from numba (one intrinsic)
-    _pointer_to,
-    ccall,
-)
+from ..core._ccall import ccall, pointer_to  # calls of C addresses from numba
 
-_int64s = _pointer_to(types.int64, ctypes.c_int64)
+_int64s = pointer_to(types.int64, ctypes.c_int64)
 #: slots of the buffer the thread reads: the addresses of libc's usleep, clock_gettime,
 #: write and _exit; the deadline (CLOCK_MONOTONIC ns, 0: disarmed), the exit status, the
 #: line's address and length; a struct timespec (seconds, nanoseconds) clock_gettime fills
