@@ -180,8 +180,11 @@ def test_a_delayed_lock_step_graph_with_jitter_equals_the_library(tmp_path):
 @pytest.mark.graph
 def test_a_free_running_graph_replays_in_process_as_recorded(tmp_path):
     out = tmp_path / "run"
+    # (a learner starved for compensation_timeout would make the controller run degraded,
+    # which no bag records the u of: the replay would then say so instead)
     proc = run_case(["recommended", out, "0", "--", "-p", "free_running:=true", "-p",
-                     "assumed_delay:=0.002", "-p", "duration:=2.0"])
+                     "assumed_delay:=0.002", "-p", "duration:=2.0", "-p",
+                     "compensation_timeout:=30.0"])
     assert proc.returncode == 0, proc.stdout + proc.stderr + node_logs(out)
     s = json.loads((out / "summary.json").read_text())
     assert s["loop_delay"]["commands"] > 0 and s["loop_delay"]["p50"] > 0.0
