@@ -85,7 +85,7 @@ class ResidualObserver(RLS):
             prev, u_prev = self._last
             valid, phi1, phi2, y = self.sample(prev, u_prev, now)
             if self.static and learning:
-                self.update_with(valid, phi1, phi2, y)
+                self.learn(prev, now, valid, phi1, phi2, y)
             if isfinite(y) and len(self._static) >= self.lag + 1 + (self.share > 0.0):
                 acting = self._static[-1 - self.lag]
                 if self.share > 0.0:

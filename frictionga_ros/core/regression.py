@@ -78,6 +78,20 @@ class _Regression(EstimatingLearner):
         # the learner's model of H is the nominal one (the controller's error of case 4 unknown)
         self.ctrl = record_array(control_record(p, h_error=0.0))
         self.measured = p.learner_torque == "measured"
+        self.iv = p.regression_instruments == "reference"
+
+    def instrument(self, prev, now) -> tuple[bool, float, float, float]:
+        """(ok, z1, z2, zbar) of the instruments of the sample from ``prev`` to ``now``
+        (regression_instruments reference): the regressor of the reference motion, z =
+        (|f_n^d| sgn(zbar), zbar) with zbar the mean of x1d_dot at both ends (eq 23), which
+        the measurement noise does not touch; ``ok`` when the reference moves at least
+        regression_v_min at both ends, the same way (a gate the noise does not decide)."""
+        p = self.p
+        vd0 = desired_motion(prev.t, p.x1d_amplitude, p.x1d_omega)[1]
+        vd1 = desired_motion(now.t, p.x1d_amplitude, p.x1d_omega)[1]
+        zbar = 0.5 * (vd0 + vd1)
+        ok = abs(vd0) >= p.regression_v_min and abs(vd1) >= p.regression_v_min and vd0 * vd1 > 0.0
+        return ok, p.f_n_desired * (1.0 if zbar > 0.0 else -1.0), zbar, zbar
 
     def warm_up(self) -> None:
         super().warm_up()
@@ -109,10 +123,40 @@ class RLS(_Regression):
         super().__init__(p)
         self.lam = float(p.rls_forgetting)
         self.P = [float(p.rls_p0), 0.0, float(p.rls_p0)]  # P11, P12, P22
+        self.Piv = [float(p.rls_p0), 0.0, 0.0, float(p.rls_p0)]  # P11, P12, P21, P22 (IV)
         self.theta = (0.0, 0.0)
 
     def update(self, k, prev, u, now) -> None:
-        self.update_with(*self.sample(prev, u, now))
+        self.learn(prev, now, *self.sample(prev, u, now))
+
+    def learn(self, prev, now, valid: bool, phi1: float, phi2: float, y: float) -> None:
+        """One regression sample into the estimate: least squares (:meth:`update_with`), or,
+        with regression_instruments reference, instrumental variables (:meth:`update_iv`),
+        gated on the reference's motion and a measured velocity of its sign."""
+        if not self.iv:
+            return self.update_with(valid, phi1, phi2, y)
+        ok, z1, z2, zbar = self.instrument(prev, now)
+        if ok and phi2 * zbar > 0.0:
+            self.update_iv(phi1, phi2, y, z1, z2)
+
+    def update_iv(self, phi1: float, phi2: float, y: float, z1: float, z2: float) -> None:
+        """The instrumental-variable RLS step (IDIM-IV's recursive form; Gautier, Janot and
+        Vandanjon) with the instruments z: K = P z / (lambda + phi' P z), theta += K (y -
+        phi' theta), P = (P - K phi' P) / lambda. Least squares on a regressor with noise in
+        it (the measured velocity and its sign) is biased toward a smaller viscous
+        coefficient; with z uncorrelated with the noise and correlated with phi the
+        estimate is not. P is not symmetric: all four entries are kept."""
+        p11, p12, p21, p22 = self.Piv
+        lam = self.lam
+        g1, g2 = p11 * z1 + p12 * z2, p21 * z1 + p22 * z2  # P z
+        den = lam + phi1 * g1 + phi2 * g2
+        k1, k2 = g1 / den, g2 / den
+        h1, h2 = phi1 * p11 + phi2 * p21, phi1 * p12 + phi2 * p22  # phi' P
+        th1, th2 = self.theta
+        err = y - (th1 * phi1 + th2 * phi2)
+        self.theta = (th1 + k1 * err, th2 + k2 * err)
+        self.Piv = [(p11 - k1 * h1) / lam, (p12 - k1 * h2) / lam, (p21 - k2 * h1) / lam,
+                    (p22 - k2 * h2) / lam]
 
     def update_with(self, valid: bool, phi1: float, phi2: float, y: float) -> None:
         """The RLS step on one regression sample (skipped unless ``valid``)."""
@@ -214,14 +258,22 @@ class ExtendedRLS(_Regression):
 
     def update(self, k, prev, u, now) -> None:
         valid, phi1, phi2, y = self.sample(prev, u, now)
-        if not valid:
+        xd = 0.5 * (self.law_x1d(prev.t) + self.law_x1d(now.t))
+        if self.iv:  # instruments: the regressors of the reference (x1d, x1d_dot, |f_n^d|)
+            ok, _, _, zbar = self.instrument(prev, now)
+            if not (ok and phi2 * zbar > 0.0):
+                return
+            z = self.regressors(self.p.f_n_desired, zbar, xd)
+        elif not valid:
             return
-        x = 0.5 * (prev.obs[E] + now.obs[E]) + 0.5 * (self.law_x1d(prev.t) + self.law_x1d(now.t))
+        x = 0.5 * (prev.obs[E] + now.obs[E]) + xd
         phi = self.regressors(now.f_n, phi2, x)
-        g = self.P @ phi
+        if not self.iv:
+            z = phi
+        g = self.P @ z  # least squares (z = phi) or instrumental variables, as RLS.update_iv
         gain = g / (self.lam + phi @ g)
         self.full = self.full + gain * (y - phi @ self.full)
-        self.P = (self.P - np.outer(gain, g)) / self.lam
+        self.P = (self.P - np.outer(gain, phi @ self.P if self.iv else g)) / self.lam
         self.theta = (float(self.full[0]), float(self.full[1]))
 
     def law_x1d(self, t: float) -> float:

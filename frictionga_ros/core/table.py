@@ -207,6 +207,11 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     Spec("regression_v_min", 0.01, "rls, ga_regression: samples whose measured |x1dot| at either "
        "end is below this (m/s), or whose velocity changes sign, are left out of the friction "
        "regression (stick, breakaway)", 0.0, 10.0, takes=LEARNER),
+    Spec("regression_instruments", "none", "rls, rls_dob, rls_extended: none (least squares on "
+       "the measured regressor, biased under noise in the velocity it holds) or reference "
+       "(instrumental variables: the reference motion's regressor, |f_n^d| sgn(x1d_dot) and "
+       "x1d_dot, which the noise does not touch; samples gated on the reference's speed)",
+       choices=("none", "reference"), takes=LEARNER),
     Spec("rls_forgetting", 1.0, "rls: forgetting factor lambda per regression sample (1: none)",
        0.5, 1.0, takes=LEARNER),
     Spec("rls_p0", 100.0, "rls: initial covariance P(0) = p0 I of the estimate (mu_e, sigma_e)",
