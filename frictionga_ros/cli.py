@@ -234,6 +234,12 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--delay-trace", metavar="FILE",
                       help="with --law: also every run with FILE's per-command delays "
                            "(loop_delay_trace; frictionga replay --trace writes one)")
+    cmp_.add_argument("--noise", action="append", metavar="LEVEL[,LEVEL...]",
+                      help="the regression learners (least squares and instruments) x these "
+                           "noise levels: paper, 10x, 30x, absolute, sensors, or all "
+                           "(Delta mu, Delta sigma, interval coverage, tracking)")
+    cmp_.add_argument("--seeds", type=int, metavar="N",
+                      help="with --noise: seeds 1..N of each of Table IV's pairs (default 5)")
     cmp_.add_argument("--no-progress", action="store_true", help="no progress bar")
     cmp_.set_defaults(func=cmd_compare)
 

@@ -7,7 +7,7 @@ from frictionga_ros.cli import main
 
 def test_every_case_file_loads_and_uses_known_names():
     assert set(params.case_names()) == {"case1", "case2", "case3", "case4", "case5",
-                                   "no_compensation", "recommended"}
+                                   "no_compensation", "recommended", "sensors"}
     for name in params.case_names():
         raw = params.read_params_file(params.config_dir() / f"{name}.yaml")
         assert set(raw) == {"/**"} and set(raw["/**"]) <= set(params.SPECS)
@@ -17,7 +17,7 @@ def test_every_case_file_loads_and_uses_known_names():
     assert params.load_case("case4").h_error == 0.01
     # the paper's cases keep the paper's law; the recommended one is kept apart
     assert all(params.load_case(c).compensation_law == "measured" for c in params.case_names()
-               if c != "recommended")
+               if c not in ("recommended", "sensors"))
     rec = params.load_case("recommended")
     assert (rec.learner, rec.compensation_law, rec.duration) == ("rls_dob", "desired", 20.0)
 

@@ -12,7 +12,7 @@ from conftest import case
 SUMMARY_KEYS = {"case", "seed", "mu", "sigma", "samples", "generations", "delta_mu",
                 "delta_sigma", "position_error_max", "position_error_rms", "force_error_max",
                 "force_error_rms", "wall_s", "params", "static_fit", "delta_mu_fit",
-                "delta_sigma_fit", "versions", "tracking", "loop_delay"}
+                "delta_sigma_fit", "versions", "tracking", "loop_delay", "estimate"}
 
 
 def test_case1_runs_its_fifty_generations(tmp_path, capsys):

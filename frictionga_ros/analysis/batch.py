@@ -16,6 +16,7 @@ import numpy as np
 from ..core._jit import jit
 from ..core.compensation import CompensationLaw
 from ..core.controller import Controller, computed_torque, control_record, saturate
+from ..core.sensors import Sensors
 from ..core.delay import LoopDelay, dt_ns, schedule_put, schedule_segments
 from ..core.friction import compensation
 from ..core.ga import SimpleGA
@@ -116,11 +117,12 @@ SHARED = ("population", "generations", "dt", "substeps", "duration", "compensati
 def batchable(p) -> bool:
     """Whether the batch engine runs ``p``: a learning period (duration 0) of the paper's GA
     on the native plant, without LuGre friction (whose bristle state the batch has not), under
-    the paper's compensation law without safeguards, and the controller without its
-    predictor (any loop delay)."""
+    the paper's compensation law without safeguards, the controller without its predictor
+    (any loop delay) and no sensor model beside case 2's noise (core/sensors.py)."""
     return (p.duration == 0.0 and p.compensation == "learner" and p.learner == "ga"
             and p.engine == "native" and p.friction_model != "lugre"
-            and CompensationLaw(p).plain and Controller(p).predictor is None)
+            and CompensationLaw(p).plain and Controller(p).predictor is None
+            and not Sensors(p).active)
 
 
 def batch_key(p) -> tuple:

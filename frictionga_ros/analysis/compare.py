@@ -79,6 +79,9 @@ def method_overrides(method: str) -> tuple[dict, bool]:
         return {"compensation": "none", "friction_model": "none"}, False
     if method == "true":
         return {"compensation": "learner"}, False
+    if method.endswith("+iv"):  # a regression learner with instruments (noise_compare.py)
+        return {"compensation": "learner", "learner": method[:-3],
+                "regression_instruments": "reference"}, False
     return {"compensation": "learner", "learner": method}, False
 
 
@@ -113,6 +116,10 @@ def metrics(run, p) -> dict:
         else math.nan,
         "force_rms_learn": rms(force[1:n_learn + 1]), "force_rms_hold": rms(force[hold]),
         "windows": [[g["gen"], g["mu"], g["sigma"]] for g in h],
+        "se_mu": s["estimate"].get("se_mu", math.nan),
+        "se_sigma": s["estimate"].get("se_sigma", math.nan),
+        "covers_mu": s["estimate"].get("covers", {}).get("mu"),
+        "covers_sigma": s["estimate"].get("covers", {}).get("sigma"),
     }
 
 

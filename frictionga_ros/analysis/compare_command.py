@@ -1,6 +1,6 @@
 """``frictionga compare --out DIR``: the command: its arguments checked, the runs
-(compare.py, delay_compare.py), then compare.json, compare.md and the figures
-(compare_pages.py, delay_compare.py)."""
+(compare.py, delay_compare.py, noise_compare.py), then compare.json, compare.md and the
+figures (compare_pages.py, delay_compare.py, noise_compare.py)."""
 from __future__ import annotations
 
 import json
@@ -10,12 +10,13 @@ from pathlib import Path
 
 from ..core import delay as core_delay
 from ..core import params
-from . import delay_compare
+from . import delay_compare, noise_compare
 from .compare import law_tasks, run_compare, tasks
 from .compare_pages import figures, law_markdown, markdown, reversal_figure
 
 
-def main(args) -> int:
+def _checked(args) -> tuple:
+    """(groups, laws, extra, out, delays, trace) of the arguments, each checked."""
     groups = tuple(args.group) if args.group else None
     known = ("table_iv", "cases", "noise_f_n", "ratio", "ablation", "plants")
     for g in groups or ():
@@ -42,7 +43,16 @@ def main(args) -> int:
         raise params.ParameterError("--delay compares learners x laws x delays: give --law")
     if trace:
         core_delay.read_trace(trace)  # checked before anything runs
-    if delays or trace:
+    return groups, laws, extra, out, delays, trace
+
+
+def main(args) -> int:
+    groups, laws, extra, out, delays, trace = _checked(args)
+    noise = noise_compare.levels_of(getattr(args, "noise", None), delays or trace or laws
+                                    or groups)
+    if noise:
+        todo = noise_compare.tasks(noise, extra, seeds=getattr(args, "seeds", None) or 5)
+    elif delays or trace:
         todo = delay_compare.tasks(groups, laws, extra, delays, trace)
     else:
         todo = law_tasks(groups, laws, extra) if laws else [
@@ -55,6 +65,8 @@ def main(args) -> int:
     tmp.write_text(json.dumps({"wall_s": wall, "cores": os.cpu_count(), "laws": list(laws),
                                "set": extra, "rows": rows}, indent=1) + "\n")
     tmp.replace(out / "compare.json")
+    if noise:
+        return noise_compare.write(out, rows, wall)
     if delays or trace:
         dt = params.load_case("case1", extra).dt
         md = delay_compare.markdown(rows, dt, wall)

@@ -17,6 +17,7 @@ import numpy as np
 from .. import cdr, topics
 from ..bagfile import BagError, metadata
 from ..core import params
+from ..core.ga import Best
 from ..core.model import robot_record
 from ..core.params import ParameterError, validate
 from ..core.truth import desired_path, sample_index, task_path
@@ -261,10 +262,12 @@ def _recording(recorded, complete: bool, custom: dict, data: dict) -> Recording:
     dt = float(recorded.dt)
     t = np.array([_sample(ns, dt) for ns, _ in gt], dtype=np.int64) * dt
     x1, v = task_path([q for _, q in gt], robot)
-    # fitness -1: the learner has none (every learner but the GAs)
-    gens = [{"gen": int(d[0]), "mu": float(d[1]), "sigma": float(d[2]),
-             "fitness": float(d[3]) if d[3] >= 0.0 else float("nan")}
-            for _, d in data[topics.BEST.name] if len(d) == 4]
+    # fitness -1: the learner has none (every learner but the GAs); the standard errors (a
+    # bag of an older version has none) as the in-process run's history has them
+    gens = [Best(int(d[0]), float(d[1]), float(d[2]),
+                 float(d[3]) if d[3] >= 0.0 else float("nan"),
+                 *((float(d[4]), float(d[5])) if len(d) == 6 else ())).as_dict()
+            for _, d in data[topics.BEST.name] if len(d) in (4, 6)]
     return Recording(
         params=recorded.as_dict(), complete=complete, t=t, x1=x1,
         f_n=np.array([f[1] for _, f in gw]), generations=gens,

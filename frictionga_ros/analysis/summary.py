@@ -7,13 +7,15 @@ best-fit individual of each generation), delta_mu, delta_sigma (Table IV: mean o
 1..S, the forces that follow a controller command), wall_s, params, static_fit ({mu, sigma,
 rms, samples}: the best fit of eq 12 to the plant's true friction over the run),
 delta_mu_fit, delta_sigma_fit (Table IV's deviation from that fit instead of the truth),
-versions ({package: version} of what computed the run: :data:`frictionga_ros.bagfile.VERSIONED`) and the tracking
-measures of :func:`tracking` (``tracking``: {name: value}).
+versions ({package: version} of what computed the run: :data:`frictionga_ros.bagfile.VERSIONED`), the tracking
+measures of :func:`tracking` (``tracking``: {name: value}) and the final estimate with its
+interval (:func:`estimate`).
 """
 from __future__ import annotations
 
 import json
 import math
+from statistics import NormalDist
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -147,7 +149,30 @@ def summarize(params: dict[str, Any], generations: list[dict], x1: np.ndarray, x
         "tracking": (tracking(params, x1, x1d, x1d_dot, v, u)
                      if v is not None and x1d_dot is not None else {}),
         "loop_delay": loop_delay(delays, samples, float(params["dt"])),
+        "estimate": estimate(params, generations),
     }
+
+
+def estimate(params: dict[str, Any], generations: list[dict]) -> dict[str, Any]:
+    """summary.json's ``estimate``: the last window's (mu_e, sigma_e) with, where the learner
+    states them (core/uncertainty.py), the standard errors se_mu, se_sigma, the intervals at
+    ``level`` (interval_level) and whether each covers the true value ({} without windows)."""
+    if not generations:
+        return {}
+    last = generations[-1]
+    out: dict[str, Any] = {"window": last["gen"], "mu": last["mu"], "sigma": last["sigma"]}
+    se_mu, se_sigma = last.get("se_mu", math.nan), last.get("se_sigma", math.nan)
+    if not (math.isfinite(se_mu) and math.isfinite(se_sigma)):
+        return out
+    level = float(params.get("interval_level", 0.95))
+    z = NormalDist().inv_cdf(0.5 + 0.5 * level)
+    mu_i = [last["mu"] - z * se_mu, last["mu"] + z * se_mu]
+    sigma_i = [last["sigma"] - z * se_sigma, last["sigma"] + z * se_sigma]
+    out.update({"se_mu": se_mu, "se_sigma": se_sigma, "level": level, "mu_interval": mu_i,
+                "sigma_interval": sigma_i,
+                "covers": {"mu": bool(mu_i[0] <= params["mu"] <= mu_i[1]),
+                           "sigma": bool(sigma_i[0] <= params["sigma"] <= sigma_i[1])}})
+    return out
 
 
 def loop_delay(delays, samples: int, dt: float) -> dict[str, Any]:
@@ -173,7 +198,7 @@ def stopped(params: dict[str, Any], sample: int, why: str, wall_s: float) -> dic
             "stop_reason": why, "static_fit": {"mu": nan, "sigma": nan, "rms": nan,
                                                "samples": 0},
             "delta_mu_fit": nan, "delta_sigma_fit": nan, "versions": versions(),
-            "tracking": {}, "loop_delay": {}}
+            "tracking": {}, "loop_delay": {}, "estimate": {}}
 
 
 def describe(s: dict[str, Any]) -> str:
@@ -188,6 +213,12 @@ def describe(s: dict[str, Any]) -> str:
                      if fit == fit else f"estimate of window {last['gen']}: {est}")
         lines.append(f"Table IV deviation (last 10 generations): delta_mu = {s['delta_mu']:.4f}  "
                      f"delta_sigma = {s['delta_sigma']:.4f}")
+        e = s.get("estimate") or {}
+        if "mu_interval" in e:
+            lines.append(f"{e['level'] * 100:g} % intervals: mu {e['mu_interval'][0]:.4f} .. "
+                         f"{e['mu_interval'][1]:.4f}  sigma {e['sigma_interval'][0]:.4f} .. "
+                         f"{e['sigma_interval'][1]:.4f}  (se {e['se_mu']:.2g}, "
+                         f"{e['se_sigma']:.2g})")
     lines.append(f"position error |x1 - x1d|: max {s['position_error_max'] * 1e3:.3f} mm  "
                  f"rms {s['position_error_rms'] * 1e3:.3f} mm")
     lines.append(f"force error ||f_n| - f_n^d|: max {s['force_error_max']:.3f} N  "

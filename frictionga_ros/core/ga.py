@@ -20,14 +20,21 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Best:
-    """The best-fit individual of one generation (gen counts from 1)."""
+    """The best-fit individual of one generation (gen counts from 1); a learner that states
+    its estimate's uncertainty (core/uncertainty.py) gives the standard errors se_mu, se_sigma
+    of mu and sigma (nan: none stated)."""
     gen: int
     mu: float
     sigma: float
     fitness: float
+    se_mu: float = float("nan")
+    se_sigma: float = float("nan")
 
     def as_dict(self) -> dict:
-        return {"gen": self.gen, "mu": self.mu, "sigma": self.sigma, "fitness": self.fitness}
+        out = {"gen": self.gen, "mu": self.mu, "sigma": self.sigma, "fitness": self.fitness}
+        if self.se_mu == self.se_mu or self.se_sigma == self.se_sigma:  # either stated
+            out["se_mu"], out["se_sigma"] = self.se_mu, self.se_sigma
+        return out
 
 
 def decode(bits: np.ndarray, lo: float, hi: float) -> np.ndarray:

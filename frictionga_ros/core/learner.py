@@ -155,10 +155,15 @@ class EstimatingLearner(FrictionLearner):
         """The (mu_e, sigma_e) applied now."""
         return self.project(*self.theta)
 
+    def standard_errors(self) -> tuple[float, float]:
+        """(se_mu, se_sigma) of the estimate, for a learner that states them; else nan."""
+        return float("nan"), float("nan")
+
     def close_window(self, gen: int) -> Best:
-        """The estimate of window ``gen`` (from 1), appended to the history."""
+        """The estimate of window ``gen`` (from 1) with its standard errors, appended to the
+        history."""
         mu_e, sigma_e = self.estimate()
-        self.history.append(Best(gen, mu_e, sigma_e, float("nan")))
+        self.history.append(Best(gen, mu_e, sigma_e, float("nan"), *self.standard_errors()))
         return self.history[-1]
 
     def seen(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,

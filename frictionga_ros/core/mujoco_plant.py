@@ -49,6 +49,7 @@ from ._ccall import ccall, doubles, ints
 from .description import END, TIP_RADIUS, mjcf
 from .model import jacobian, surface_joint_state, task_state
 from .plant import Commanded, Measurement, NoiseStream, SafetyStop, initial_x1, plant_record
+from .sensors import Sensors
 
 
 def _mujoco():
@@ -196,6 +197,7 @@ class MujocoPlant(Commanded):
         d.qvel[:] = 0.0
         mj.mj_forward(self.model, d)
         self.init_commands(p, free)
+        self.sensors = Sensors(p) if Sensors(p).active else None
         self._observe()
 
     # -- the state -------------------------------------------------------------------------
@@ -203,11 +205,14 @@ class MujocoPlant(Commanded):
     def _observe(self) -> None:
         """The true state and the measurement of sample k from the data as it is."""
         xi = self._noise(self.k)
-        self._set(_observe(self._table, self.sigma, xi[0], xi[1], xi[2], self.arm))
+        self._set(_observe(self._table, self.sigma, xi[0], xi[1], xi[2], self.arm), self.k)
 
-    def _set(self, out) -> None:
+    def _set(self, out, k: int) -> None:
+        """The true state and the measurement of sample k (through the sensors, if any)."""
         self.x1, self.x2, self.v, self.vz, self.f_n, self.f_t = out[:6]
         self._seen = out[6:11]
+        if self.sensors is not None:
+            self._seen = self.sensors.sense(self._seen, self.true_joint_state(), k * self.dt)
 
     def true_joint_state(self) -> tuple[float, float, float, float]:
         q1, q2 = self.data.qpos.tolist()
@@ -281,7 +286,7 @@ class MujocoPlant(Commanded):
             self.mj.mj_forward(self.model, self.data)
             self._observe()
             raise SafetyStop(bad + ": stopped")
-        self._set(out)
+        self._set(out, self.k + 1)
         if len(seg) == 1:
             self.tau = (float(seg[0, 1]), float(seg[0, 2]))
         else:

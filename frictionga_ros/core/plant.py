@@ -22,6 +22,7 @@ import numpy as np
 from ._jit import jit, record, record_array
 from .commanded import Commanded, SafetyStop  # noqa: F401 - SafetyStop: the plant's error
 from .delay import LoopDelay, Schedule, dt_ns
+from .sensors import Sensors
 from .friction import FRICTION, friction_record, lugre_force, lugre_zdot, sliding_parts
 from .model import (
     ROBOT,
@@ -310,6 +311,7 @@ class Plant(Commanded):
             _, self.f_t, self.f_n = surface_acceleration(self.x1, self.v, 0.0, 0.0, self.arm,
                                                          self.arm)
         self.init_commands(p, free)
+        self.sensors = Sensors(p) if Sensors(p).active else None
 
     def true_joint_state(self) -> tuple[float, float, float, float]:
         """The joint state of the true (x1, v), without noise: (q1, q2, qd1, qd2)."""
@@ -321,6 +323,8 @@ class Plant(Commanded):
         if self._seen is None:
             xi = self._noise(self.k)
             self._seen = measurement(self.x1, self.v, self.f_n, xi[0], xi[1], xi[2], self.arm)
+            if self.sensors is not None:
+                self._seen = self.sensors.sense(self._seen, self.true_joint_state(), self.t)
         q1, q2, qd1, qd2, f_n = self._seen
         return Measurement(self.k, self.t, q1, q2, qd1, qd2, f_n, *self.tau)
 
@@ -330,6 +334,8 @@ class Plant(Commanded):
         max_normal_force, |v| > max_speed, x1 out of reach) or a failed integration is a
         SafetyStop, never another exception; nothing of the step is applied then."""
         p = self.p
+        if self.sensors is not None and self._seen is None:
+            self.measure()  # the sensors see every sample, sample 0 too
         xi = self._noise(self.k + 1)
         z = self.z
         held = self.held() if self.schedule is None and not self.lugre else None
@@ -364,3 +370,5 @@ class Plant(Commanded):
         self.x1, self.v, self.f_t, self.f_n, self.z = x1, v, f_t, f_n, z
         self._seen = tuple(state[4:])
         self.k += 1
+        if self.sensors is not None:
+            self._seen = self.sensors.sense(self._seen, self.true_joint_state(), self.t)

@@ -36,6 +36,7 @@ from .ga import Best, SimpleGA
 from .learner import X1DOT, E, EstimatingLearner
 from .model import cartesian_force, constrained_terms, task_state
 from .task import desired_motion
+from .uncertainty import Sandwich
 
 
 @jit
@@ -79,6 +80,7 @@ class _Regression(EstimatingLearner):
         self.ctrl = record_array(control_record(p, h_error=0.0))
         self.measured = p.learner_torque == "measured"
         self.iv = p.regression_instruments == "reference"
+        self.sandwich = None  # the estimate's covariance (core/uncertainty.py), if stated
 
     def instrument(self, prev, now) -> tuple[bool, float, float, float]:
         """(ok, z1, z2, zbar) of the instruments of the sample from ``prev`` to ``now``
@@ -97,6 +99,19 @@ class _Regression(EstimatingLearner):
         super().warm_up()
         friction_sample(0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, -10.0, self.dt, 0.01,
                         self.ctrl, 0.0, 0.0, self.measured)
+        if self.sandwich is not None:
+            self.sandwich.warm_up()
+
+    def standard_errors(self) -> tuple[float, float]:
+        """(se_mu, se_sigma) of the sandwich at the current estimate (nan before
+        uncertainty.MIN_SAMPLES regression samples)."""
+        if self.sandwich is None:
+            return float("nan"), float("nan")
+        return self.sandwich.standard_errors(self.coefficients())
+
+    def coefficients(self):
+        """Every coefficient the regression estimates (theta of the sandwich)."""
+        return self.theta
 
     def sample(self, prev, u: float, now):
         """The regression sample from ``prev`` to ``now`` (Seen), u(k) applied at prev; the
@@ -117,11 +132,13 @@ class RLS(_Regression):
         K = P phi / (lambda + phi' P phi),  theta += K (y - phi' theta),
         P = (P - K phi' P) / lambda,        P(0) = rls_p0 I, theta(0) = (0, 0).
 
-    The applied estimate is theta clipped to the search box."""
+    The applied estimate is theta clipped to the search box; its standard errors are the
+    sandwich's of every sample taken (core/uncertainty.py), instruments z or phi itself."""
 
     def __init__(self, p):
         super().__init__(p)
         self.lam = float(p.rls_forgetting)
+        self.sandwich = Sandwich(2, self.lam, p.interval_level)
         self.P = [float(p.rls_p0), 0.0, float(p.rls_p0)]  # P11, P12, P22
         self.Piv = [float(p.rls_p0), 0.0, 0.0, float(p.rls_p0)]  # P11, P12, P21, P22 (IV)
         self.theta = (0.0, 0.0)
@@ -138,6 +155,8 @@ class RLS(_Regression):
         ok, z1, z2, zbar = self.instrument(prev, now)
         if ok and phi2 * zbar > 0.0:
             self.update_iv(phi1, phi2, y, z1, z2)
+        else:
+            self.sandwich.skip()
 
     def update_iv(self, phi1: float, phi2: float, y: float, z1: float, z2: float) -> None:
         """The instrumental-variable RLS step (IDIM-IV's recursive form; Gautier, Janot and
@@ -157,10 +176,12 @@ class RLS(_Regression):
         self.theta = (th1 + k1 * err, th2 + k2 * err)
         self.Piv = [(p11 - k1 * h1) / lam, (p12 - k1 * h2) / lam, (p21 - k2 * h1) / lam,
                     (p22 - k2 * h2) / lam]
+        self.sandwich.add((z1, z2), (phi1, phi2), y)
 
     def update_with(self, valid: bool, phi1: float, phi2: float, y: float) -> None:
         """The RLS step on one regression sample (skipped unless ``valid``)."""
         if not valid:
+            self.sandwich.skip()
             return
         p11, p12, p22 = self.P
         lam = self.lam
@@ -171,6 +192,7 @@ class RLS(_Regression):
         err = y - (th1 * phi1 + th2 * phi2)
         self.theta = (th1 + k1 * err, th2 + k2 * err)
         self.P = [(p11 - k1 * g1) / lam, (p12 - k1 * g2) / lam, (p22 - k2 * g2) / lam]
+        self.sandwich.add((phi1, phi2), (phi1, phi2), y)
 
 
 class RegressionGA(_Regression):
@@ -247,6 +269,7 @@ class ExtendedRLS(_Regression):
         self.k_x = 2.0 * np.pi / float(p.extended_wavelength)
         self.P = np.eye(7) * float(p.rls_p0)
         self.full = np.zeros(7)
+        self.sandwich = Sandwich(7, self.lam, p.interval_level)
         self.theta = (0.0, 0.0)
 
     def regressors(self, f_n: float, v: float, x: float) -> np.ndarray:
@@ -262,9 +285,11 @@ class ExtendedRLS(_Regression):
         if self.iv:  # instruments: the regressors of the reference (x1d, x1d_dot, |f_n^d|)
             ok, _, _, zbar = self.instrument(prev, now)
             if not (ok and phi2 * zbar > 0.0):
+                self.sandwich.skip()
                 return
             z = self.regressors(self.p.f_n_desired, zbar, xd)
         elif not valid:
+            self.sandwich.skip()
             return
         x = 0.5 * (prev.obs[E] + now.obs[E]) + xd
         phi = self.regressors(now.f_n, phi2, x)
@@ -275,6 +300,10 @@ class ExtendedRLS(_Regression):
         self.full = self.full + gain * (y - phi @ self.full)
         self.P = (self.P - np.outer(gain, phi @ self.P if self.iv else g)) / self.lam
         self.theta = (float(self.full[0]), float(self.full[1]))
+        self.sandwich.add(z, phi, y)
+
+    def coefficients(self):
+        return self.full
 
     def law_x1d(self, t: float) -> float:
         """x1d at t (eq 23), m: with the error e of the observation, the measured x1 = e + x1d."""

@@ -126,6 +126,17 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     Spec("loop_delay_trace", "", "plant: a file of one delay per command in s, one a line (nan: "
        "never arrives), instead of loop_delay and its jitter (a free-running run's, replayed: "
        "frictionga replay); empty: none", takes=("plant", "recorder")),
+    # a robot's sensors beside case 2's noise (core/sensors.py), each off by default
+    Spec("encoder_counts", 0, "plant: joint encoders of this many counts per revolution: the "
+       "measured joint angles rounded to a count, the joint velocities their difference over "
+       "the sample (filtered: encoder_velocity_cutoff), instead of case 2's x1 and x1dot "
+       "noise; 0: none", 0, 2**31 - 1, takes=PLANT),
+    Spec("encoder_velocity_cutoff", 0.0, "plant: bandwidth in Hz of the first-order low-pass on "
+       "the encoders' differenced velocity; 0: the raw difference", 0.0, 250.0, takes=PLANT),
+    Spec("f_n_bias", 0.0, "plant: bias of the force sensor, N, added to the measured normal "
+       "force", -100.0, 100.0, takes=PLANT),
+    Spec("f_n_drift", 0.0, "plant: slow drift of the force sensor's bias, N/s (f_n_bias + "
+       "f_n_drift t)", -10.0, 10.0, takes=PLANT),
     Spec("max_normal_force", 200.0, "the plant stops the run when |f_n| exceeds this, in N", 0.0,
        1e6, lo_open=True, takes=PLANT),
     Spec("max_torque", 1000.0, "the plant's own joint torque limit in N m: a command beyond it "
@@ -216,6 +227,9 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        0.5, 1.0, takes=LEARNER),
     Spec("rls_p0", 100.0, "rls: initial covariance P(0) = p0 I of the estimate (mu_e, sigma_e)",
        0.0, 1e12, lo_open=True, takes=LEARNER),
+    Spec("interval_level", 0.95, "rls, rls_dob, rls_extended: level of the stated "
+       "interval mu_e +- z se_mu, sigma_e +- z se_sigma (summary.json's estimate)", 0.5, 0.999,
+       takes=LEARNER),
     Spec("rga_selection", "tournament", "ga_regression: selection of parents, tournament (of two) "
        "or roulette (fitness-proportional, as the paper's GA)", choices=SELECTIONS,
        takes=LEARNER),

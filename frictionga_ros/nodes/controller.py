@@ -102,7 +102,7 @@ class ControllerNode(LockStepNode):
             self.advance()  # the learner's timeout may start now
 
     def on_best(self, m) -> None:
-        if len(m.data) == 4 and all(abs(x) < 1e6 for x in m.data):
+        if len(m.data) in (4, 6) and all(abs(x) < 1e6 for x in m.data[:4]):
             self.best = (float(m.data[1]), float(m.data[2]))
 
     def fallback_u(self, k, q1, q2, qd1, qd2) -> float:

@@ -166,7 +166,8 @@ class LearnerNode(LockStepNode):
             if out.generation is not None:
                 g = out.generation
                 self.pub_best.publish(msg.best(g.gen, g.mu, g.sigma,
-                                              -1.0 if math.isnan(g.fitness) else g.fitness))
+                                              -1.0 if math.isnan(g.fitness) else g.fitness,
+                                              g.se_mu, g.se_sigma))
             if k >= self.samples:
                 self.finish(0, "learning complete: " + self.estimate())
                 return

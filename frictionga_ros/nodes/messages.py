@@ -22,7 +22,7 @@ from ..core import description
 
 JOINTS = list(description.JOINTS)
 SURFACE_FRAME = description.SURFACE
-BEST_LABEL = "gen,mu_e,sigma_e,fitness"
+BEST_LABEL = "gen,mu_e,sigma_e,fitness,se_mu,se_sigma"
 
 # Lock-step traffic: reliable, and deep enough that a subscriber lagging by up to DEPTH
 # samples (the recorder, say) still receives every message.
@@ -210,10 +210,14 @@ def encode_tf(k: int, dt: float, transforms) -> bytes:
     return cdr.tf_message(k * dt_ns(dt), transforms)
 
 
-def best(gen: int, mu: float, sigma: float, fitness: float) -> Float64MultiArray:
+def best(gen: int, mu: float, sigma: float, fitness: float, se_mu: float = float("nan"),
+         se_sigma: float = float("nan")) -> Float64MultiArray:
+    """/learner/best: a window's estimate (BEST_LABEL), fitness -1 and the standard errors
+    NaN where the learner has none."""
     msg = Float64MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label=BEST_LABEL, size=4, stride=4)]
-    msg.data = [float(gen), float(mu), float(sigma), float(fitness)]
+    msg.layout.dim = [MultiArrayDimension(label=BEST_LABEL, size=6, stride=6)]
+    msg.data = [float(gen), float(mu), float(sigma), float(fitness), float(se_mu),
+                float(se_sigma)]
     return msg
 
 
