@@ -1,10 +1,13 @@
 """The sensor model (core/sensors.py) on hand-made inputs: encoder counts, the differenced
-and filtered velocity, the force sensor's bias and drift; off, the paper's measurement."""
+and filtered velocity, the force sensor's bias and drift; off, the paper's measurement;
+through the graph (the sensors case, with the instruments and the intervals) the in-process
+run."""
+import json
 import math
 
 import numpy as np
 import pytest
-from conftest import case
+from conftest import case, differing, node_logs, run_case
 
 from frictionga_ros.analysis import runner
 from frictionga_ros.core.plant import Plant
@@ -65,3 +68,17 @@ def test_bad_sensor_values_are_refused_by_name(name, value):
     from frictionga_ros.core import params
     with pytest.raises(params.ParameterError, match=f"'{name}'"):
         params.validate({name: value})
+
+
+@pytest.mark.graph
+def test_the_sensors_case_through_the_graph_equals_the_in_process_run(tmp_path):
+    """Encoders, the force sensor's bias and drift, rls_dob with instruments and its stated
+    intervals: summary.json from the bag is the in-process run's, bit for bit."""
+    out = tmp_path / "sensors"
+    proc = run_case(["sensors", out, "0", "--", "-p", "duration:=3.0"])
+    assert proc.returncode == 0, proc.stdout + proc.stderr + node_logs(out)
+    s = json.loads((out / "summary.json").read_text())
+    lib = runner.run(case("sensors", seed=0, duration=3.0)).summary()
+    assert differing(s, lib) == []
+    assert len(s["generations"]) == 15 and s["params"]["encoder_counts"] == 262144
+    assert math.isfinite(s["estimate"]["se_sigma"]) and "sigma_interval" in s["estimate"]
