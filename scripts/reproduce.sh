@@ -8,7 +8,8 @@
 # learners), every learner against the native plant, LuGre friction and MuJoCo (frictionga
 # sweep plants), every learner under every law on every plant beside its frictionless run
 # (frictionga compare --group plants), a free-running graph and every learner x law x loop delay
-# (frictionga compare --delay, with that graph's delays as one more column), then
+# (frictionga compare --delay, with that graph's delays as one more column), the regression
+# learners under five sensor noise levels (frictionga compare --noise all), then
 # docs/results.md from those outputs.
 #
 #   scripts/reproduce.sh [OUTDIR]      (default runs/reproduce; it must not exist yet)
@@ -59,4 +60,6 @@ frictionga replay "$out/free_running/bag" --trace "$out/free_running/delays.txt"
 frictionga compare --out "$out/delay" --group cases --law measured,desired --delay 0,0.5,1,2,3,5,10 \
   --delay-trace "$out/free_running/delays.txt" --set predictor=smith --set learner_torque=measured \
   --no-progress 2>/dev/null | grep -E "runs in" | sed 's/^/      /' >&2
+echo "Sensor noise: the regression learners x five noise levels (frictionga compare --noise all)" >&2
+frictionga compare --out "$out/noise" --noise all --no-progress 2>/dev/null | grep -E "runs in" | sed 's/^/      /' >&2
 frictionga results "$out" --out docs/results.md

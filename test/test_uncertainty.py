@@ -106,3 +106,33 @@ def test_interval_level_out_of_range_is_refused_by_name():
     for bad in (0.2, 1.0, "x"):
         with pytest.raises(params.ParameterError, match="interval_level"):
             params.load_case("recommended", {"interval_level": bad})
+
+
+def test_compare_noise_makes_its_runs_and_refuses_what_it_does_not_know(tmp_path):
+    from frictionga_ros.analysis import noise_compare
+    from frictionga_ros.cli import main
+    todo = noise_compare.tasks(("10x", "sensors"), {}, seeds=2)
+    assert len(todo) == 2 * 10 * 2 * (1 + len(noise_compare.LEARNERS))
+    first = next(t for t in todo if t[4] == "10x" and t[3] == "rls")
+    assert first[1] == "recommended" and first[5]["noise_x1dot"] == 0.05
+    assert first[5]["regression_instruments"] == "none"
+    assert {t[1] for t in todo if t[4] == "sensors"} == {"sensors"}
+    with pytest.raises(params.ParameterError, match="--noise 'loud'"):
+        noise_compare.levels_of(["10x,loud"])
+    assert main(["compare", "--noise", "paper", "--law", "desired", "--out",
+                 str(tmp_path / "x")]) == 2
+
+
+def test_compare_noise_tables_count_what_the_rows_say():
+    from frictionga_ros.analysis import noise_compare
+    base = {"variant": "10x", "mu": 0.5, "sigma": 1.0, "seed": 1}
+    rows = [{**base, "method": "frictionless", "pos_rms_hold": 1e-4},
+            {**base, "method": "rls+iv", "delta_mu": 0.001, "delta_sigma": 0.05,
+             "covers_mu": True, "covers_sigma": False, "pos_rms_hold": 1.1e-4},
+            {**base, "seed": 2, "method": "rls+iv", "delta_mu": 0.01, "delta_sigma": 0.5,
+             "covers_mu": None, "covers_sigma": None, "pos_rms_hold": 1e-4}]
+    c = noise_compare.cells(rows)[("rls+iv", "10x")]
+    assert (c["runs"], c["within_mu"], c["within_sigma"], c["stated"]) == (2, 1, 1, 1)
+    assert c["ratio"] == [pytest.approx(1.1)]  # seed 2 has no frictionless run
+    md = noise_compare.markdown(rows)
+    assert "| rls+iv | 1, 1 of 2" in md and "μ 100 %, σ 0 %" in md
