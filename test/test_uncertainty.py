@@ -136,3 +136,21 @@ def test_compare_noise_tables_count_what_the_rows_say():
     assert c["ratio"] == [pytest.approx(1.1)]  # seed 2 has no frictionless run
     md = noise_compare.markdown(rows)
     assert "| rls+iv | 1, 1 of 2" in md and "μ 100 %, σ 0 %" in md
+
+
+def test_sim_writes_the_estimate_and_its_interval(tmp_path):
+    """The issue's command: case 2 at 10x its noise, rls by instruments, the desired law."""
+    import json
+
+    from frictionga_ros.cli import main
+    out = tmp_path / "sim"
+    assert main(["sim", "--case", "case2", "--set", "learner=rls", "--set",
+                 "regression_instruments=reference", "--set", "noise_x1=0.01", "--set",
+                 "noise_x1dot=0.05", "--set", "noise_f_n=0.01", "--set",
+                 "compensation_law=desired", "--set", "duration=20", "--out", str(out)]) == 0
+    e = json.loads((out / "summary.json").read_text())["estimate"]
+    assert e["window"] == 50 and e["level"] == 0.95
+    assert e["mu_interval"][0] < e["mu"] < e["mu_interval"][1]
+    assert e["sigma_interval"][1] - e["sigma_interval"][0] == pytest.approx(
+        2 * 1.959964 * e["se_sigma"])
+    assert set(e["covers"]) == {"mu", "sigma"}
