@@ -32,7 +32,7 @@ def test_colcon_build_installs_the_ros2_run_layout(tmp_path):
     configs = {p.name for p in (prefix / "share/frictionga_ros/config").iterdir()}
     assert configs == {f"{c}.yaml" for c in
                        ("case1", "case2", "case3", "case4", "case5", "no_compensation",
-                        "recommended")} \
+                        "recommended", "sensors")} \
         | {"frictionga_arm.urdf", "foxglove_layout.json", "fastdds_loopback.xml",
            "fastdds_writers.xml"}
     share = prefix / "share/frictionga_ros/config"

@@ -180,7 +180,8 @@ def forged_counts(samples: int) -> list[dict]:
                            "learner/best": n // 100}, "deviations": {}}]
 
 
-@pytest.mark.parametrize("name,first", [("plant", True), ("plant", False), ("player", True)])
+@pytest.mark.parametrize("name,first", [("plant", True), ("plant", False), ("player", True),
+                                        ("player", False)])
 @pytest.mark.graph
 def test_forged_end_of_run_counts_do_not_shorten_a_run(tmp_path, name, first):
     """A stranger named plant (or player) states a 1,000-sample run before the graph starts
@@ -238,14 +239,17 @@ def test_forged_diagnostics_are_not_recorded_and_make_the_run_not_comparable(tmp
 # 3. foreign publishers of the per-sample streams ---------------------------------------------
 
 @pytest.mark.graph
-def test_a_foreign_joint_states_publisher_there_first_gets_nothing_into_the_bag(tmp_path):
+@pytest.mark.parametrize("name", ["forger", "player"])
+def test_a_foreign_joint_states_publisher_there_first_gets_nothing_into_the_bag(tmp_path, name):
+    """A stranger publishing /joint_states before the graph starts, as /forger or as /player
+    (a graph node only in a run that plays a bag, and this one plays none)."""
     garbage = {"raw": (b"\x00\x01\x00\x00" + bytes(range(56))).hex()}  # 60 bytes, no JointState
-    proc, _ = run_beside(tmp_path, [forger("joint_states", garbage, period=0.01)],
+    proc, _ = run_beside(tmp_path, [forger("joint_states", garbage, period=0.01, name=name)],
                          "-p", "duration:=4.0")
     out = tmp_path / "run"
     assert proc.returncode != 0, proc.stderr + node_logs(out)
     assert re.search(r"(a publisher of /joint_states that is not the graph's /plant appeared "
-                     r"\(node /forger\)|a second publisher of /joint_states appeared)",
+                     rf"\(node /{name}\)|a second publisher of /joint_states appeared)",
                      proc.stderr), proc.stderr + node_logs(out)
     assert not (out / "summary.json").exists()
     assert_no_complete_bag(out)

@@ -100,6 +100,9 @@ def test_best_message_carries_the_standard_errors():
     m = messages.best(3, 0.5, 2.0, -1.0, 0.01, 0.1)
     assert list(m.data) == [3.0, 0.5, 2.0, -1.0, 0.01, 0.1]
     assert m.layout.dim[0].label == "gen,mu_e,sigma_e,fitness,se_mu,se_sigma"
+    plain = messages.best(3, 0.5, 2.0, 0.9)  # the GA: no standard errors, the four as before
+    assert list(plain.data) == [3.0, 0.5, 2.0, 0.9]
+    assert plain.layout.dim[0].label == "gen,mu_e,sigma_e,fitness"
 
 
 def test_interval_level_out_of_range_is_refused_by_name():

@@ -1,6 +1,6 @@
 """One publisher per lock-step stream, and it is the graph's: the node the topic table names
-(``topic.publisher`` in this node's namespace), or the player there, which stands in for the
-nodes whose bag it plays. A publisher of any other node (a foreign node there before the
+(``topic.publisher`` in this node's namespace), or, in a run that plays a bag (no plant in the
+graph), the player there, which stands in for the nodes whose bag it plays. A publisher of any other node (a foreign node there before the
 graph or after it, a second graph in this ROS domain and namespace), or a second one, stops
 the node before any of its messages is taken (its matched event comes first), unless the
 stream had begun and then been silent for REPLACE_AFTER seconds and the new publisher is the
@@ -28,9 +28,13 @@ class SinglePublisherGuard:
     #: wall seconds a stream must have been silent (once begun) for a new publisher of it to
     #: count as the replacement of a lost one (a restarted learner), not as a second one
     REPLACE_AFTER = 0.5
+    #: wall seconds between two looks for the plant (plays_a_bag)
+    LIVE_CHECK = 0.2
 
     def init_guard(self) -> None:
         self.intruded = False  # a second or foreign publisher of a stream appeared
+        self._live = False  # the plant of this namespace is (or was) in the graph
+        self._live_checked = -1e9
         # per stream: accepted and departed endpoint GIDs, GIDs once identified as the
         # graph's, the wall time of the last message; streams whose publisher is identified
         # (confirmed), a replacement not identified yet (withheld), streams watched (suspects)
@@ -42,20 +46,39 @@ class SinglePublisherGuard:
         self.withheld: set[str] = set()
         self.suspects: dict = {}
 
+    def plays_a_bag(self) -> bool:
+        """Whether this run plays a bag, so that the player stands in for the graph's nodes:
+        never for the plant, the controller and the learner (they run the loop; a played bag
+        does not answer it), and for the others (recorder, viewer) not while the plant of
+        their namespace is (or was) in the graph: in a live run a node named player is a
+        stranger."""
+        if self._live or self.node_name in GRAPH_NODES[:3]:
+            self._live = True
+            return False
+        now = time.monotonic()
+        if now - self._live_checked >= self.LIVE_CHECK:  # a graph query, not every message
+            self._live_checked = now
+            plant = self.peer_name("plant")
+            self._live = any(f"{ns.rstrip('/')}/{n}" == plant
+                             for n, ns in self.get_node_names_and_namespaces())
+        return not self._live
+
     def graph_nodes(self) -> set[str]:
         """The fully qualified names of the graph's nodes in this node's namespace (and any
-        ``wait_for`` names), the player among them: the only nodes whose messages the graph
-        takes."""
-        names = set(GRAPH_NODES)
+        ``wait_for`` names), the player among them in a run that plays a bag: the only nodes
+        whose messages the graph takes."""
+        names = set(GRAPH_NODES) if self.plays_a_bag() else set(GRAPH_NODES) - {"player"}
         names |= {n.strip() for n in getattr(self.p, "wait_for", "").split(",") if n.strip()}
         return {self.peer_name(n) for n in names} | {self.fqn}
 
     def owners(self, topic: topics.Topic) -> set[str]:
         """The nodes whose messages on ``topic`` the graph takes: the row's publisher in this
-        namespace and the player there; for a row every node publishes, every graph node."""
+        namespace, and the player there in a run that plays a bag; for a row every node
+        publishes, every graph node."""
         if topic.publisher not in GRAPH_NODES[:4]:
             return self.graph_nodes()
-        return {self.peer_name(topic.publisher), self.peer_name("player")}
+        mine = {self.peer_name(topic.publisher)}
+        return mine | {self.peer_name("player")} if self.plays_a_bag() else mine
 
     def publishers_of(self, topic: topics.Topic) -> dict[bytes, str]:
         """Endpoint GID -> fully qualified node name of every publisher of the row now ('' for

@@ -23,6 +23,7 @@ from ..core import description
 JOINTS = list(description.JOINTS)
 SURFACE_FRAME = description.SURFACE
 BEST_LABEL = "gen,mu_e,sigma_e,fitness,se_mu,se_sigma"
+BEST_LABEL_PLAIN = "gen,mu_e,sigma_e,fitness"
 
 # Lock-step traffic: reliable, and deep enough that a subscriber lagging by up to DEPTH
 # samples (the recorder, say) still receives every message.
@@ -212,12 +213,16 @@ def encode_tf(k: int, dt: float, transforms) -> bytes:
 
 def best(gen: int, mu: float, sigma: float, fitness: float, se_mu: float = float("nan"),
          se_sigma: float = float("nan")) -> Float64MultiArray:
-    """/learner/best: a window's estimate (BEST_LABEL), fitness -1 and the standard errors
-    NaN where the learner has none."""
+    """/learner/best: a window's estimate, [gen, mu_e, sigma_e, fitness] (fitness -1: none),
+    and the standard errors [se_mu, se_sigma] after them for a learner that states them
+    (BEST_LABEL; a learner without, the GAs, sends the four of BEST_LABEL_PLAIN)."""
     msg = Float64MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label=BEST_LABEL, size=6, stride=6)]
-    msg.data = [float(gen), float(mu), float(sigma), float(fitness), float(se_mu),
-                float(se_sigma)]
+    data = [float(gen), float(mu), float(sigma), float(fitness)]
+    if se_mu == se_mu or se_sigma == se_sigma:  # either stated (not NaN)
+        data += [float(se_mu), float(se_sigma)]
+    label = BEST_LABEL if len(data) == 6 else BEST_LABEL_PLAIN
+    msg.layout.dim = [MultiArrayDimension(label=label, size=len(data), stride=len(data))]
+    msg.data = data
     return msg
 
 
