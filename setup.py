@@ -43,7 +43,7 @@ setup(
                   "dask[distributed]>=2024.1"],  # sweeps on a cluster (the `dask` command)
         "live": ["foxglove-sdk>=0.30"],  # the viewer's Foxglove WebSocket server
         "all": ["frictionga_ros[mujoco,sweep,live]"],  # every feature
-        "test": ["pytest>=8", "hypothesis>=6", "mcap-ros2-support>=0.5",
+        "test": ["pytest>=8", "pytest-xdist>=3", "hypothesis>=6", "mcap-ros2-support>=0.5",
                  "urdf-parser-py>=0.0.4", "colcon-common-extensions", "setuptools",
                  "websockets>=12"],  # benchmarks/foxglove_client.py: a Foxglove client
     },

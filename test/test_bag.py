@@ -29,8 +29,12 @@ def test_player_republishes_a_recorded_run(ros, case1_run, tmp_path):
     wanted = ["/joint_states", "/learner/best"]
     node = Node("player_listener")
     got = {t: [] for t in wanted}
+    # KEEP_ALL: a reader that falls behind (the machine busy) keeps every sample rather than
+    # replace the oldest of a full history
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    keep_all = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL)
     for t in wanted:
-        node.create_subscription(msg.type_of(topics.row(t)), t, got[t].append, msg.STREAM_QOS)
+        node.create_subscription(msg.type_of(topics.row(t)), t, got[t].append, keep_all)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     env_dom = ros.domain

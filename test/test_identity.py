@@ -179,11 +179,32 @@ def _udp_addresses(pid: int) -> set[str]:
     return out
 
 
+def _shm_files(pid: int) -> set[str]:
+    """The Fast DDS files in /dev/shm a process maps or holds open (the shared-memory
+    transport's segments and port files: what a killed node would leave behind; lttng's
+    wait files, which every process of this user shares, are not Fast DDS's)."""
+    held = set()
+    with open(f"/proc/{pid}/maps") as f:
+        held |= {line.split()[-1] for line in f if "/dev/shm/fastrtps" in line
+                 or "/dev/shm/sem.fastrtps" in line}
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        try:
+            target = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except OSError:
+            continue
+        if "fastrtps" in target and target.startswith("/dev/shm/"):
+            held.add(target)
+    return held
+
+
 @pytest.mark.graph
 def test_run_case_binds_fast_dds_to_the_loopback_and_leaves_nothing_in_dev_shm(tmp_path):
+    """Each node's sockets are on the loopback, and no node maps or holds a file in /dev/shm
+    (looked at in each node's /proc, so that another process on the machine using shared
+    memory meanwhile, a test beside this one, does not count)."""
     import time
-    shm_before = set(os.listdir("/dev/shm"))
     out = tmp_path / "run"
+    shm: dict[str, set] = {}
     proc = subprocess.Popen([RUN_CASE, "case1", str(out), "0", "--", "-p", "duration:=3.0",
                              "-p", "real_time_factor:=1.0"], env=run_case_env(),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -199,8 +220,10 @@ def test_run_case_binds_fast_dds_to_the_loopback_and_leaves_nothing_in_dev_shm(t
                         name, pid = line.split()
                         try:
                             addrs = _udp_addresses(int(pid))
+                            held = _shm_files(int(pid))
                         except OSError:
                             continue
+                        shm.setdefault(name, set()).update(held)
                         if addrs:
                             seen[name] = addrs
             time.sleep(0.2)
@@ -214,5 +237,4 @@ def test_run_case_binds_fast_dds_to_the_loopback_and_leaves_nothing_in_dev_shm(t
     for name, addrs in seen.items():
         # the loopback, and the discovery multicast group joined on it
         assert addrs <= {"127.0.0.1", "239.255.0.1"}, (name, addrs)
-    new = {f for f in set(os.listdir("/dev/shm")) - shm_before if "fastrtps" in f}
-    assert not new, new
+    assert set(shm) >= set(seen) and not any(shm.values()), shm
