@@ -9,9 +9,9 @@ is A^-1 sum z e, so Cov(theta) = A^-1 Omega A^-T with Omega = Var(sum z e).
 Omega is not the textbook sum z z' e^2 (nor a kernel (Newey-West) or block estimate of it):
 y of eq 14 holds the acceleration, the difference of two measured velocities over one sample,
 so the residual is mostly a differenced noise, e(k) = d(k+1) - d(k) + eta(k), whose sum
-telescopes. Those estimates then see a large e^2 and miss the cancellation: on 50 Table IV
-runs of rls_dob with instruments they stated standard errors 3 to 10 times the spread of the
-errors. Here the residual is modelled as that: d white of variance s_d^2, eta white of
+telescopes. Those estimates then see a large e^2 and miss the cancellation: on Table IV's
+runs of rls_dob with instruments they stated standard errors 2 to 30 times the spread of the
+errors (docs/learners.md). Here the residual is modelled as that: d white of variance s_d^2, eta white of
 variance s_eta^2, both estimated from the residual's autocovariances at the current theta,
 
     gamma_0 = mean e(k)^2 = 2 s_d^2 + s_eta^2,   gamma_1 = mean e(k) e(k-1) = -s_d^2,
