@@ -153,6 +153,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--incomplete", action="store_true",
                      help="read an incomplete bag (a stopped run, a reindexed bag) as far as it "
                           "goes; the summary says complete: false")
+    rep.add_argument("--no-figures", action="store_true",
+                     help="summary.json and summary.md only, no figures")
     rep.add_argument("--wall", type=float, default=float("nan"),
                      help="wall time of the run in s, for summary.json (run_case.sh passes it)")
     rep.set_defaults(func=cmd_report)

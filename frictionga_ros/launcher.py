@@ -99,9 +99,10 @@ def first_error(log: Path) -> str:
 class Run:
     """One run of the graph: start, wait, name what failed, clean up."""
 
-    def __init__(self, prog: str, out: Path, limit: float, procs: Procs):
+    def __init__(self, prog: str, out: Path, limit: float, procs: Procs, figures: bool = True):
         self.prog, self.out, self.limit, self.procs = prog, out, limit, procs
         self.failed, self.failed_rc = "", 0
+        self.figures = figures  # the report draws its figures (--no-figures: not)
 
     def say(self, text: str) -> None:
         print(f"{self.prog}: {text}", file=sys.stderr, flush=True)
@@ -138,12 +139,14 @@ class Run:
         except OSError:
             return False
 
-    @staticmethod
-    def preload() -> None:
+    def preload(self) -> None:
         """The report's modules imported while the graph runs, once every node has started
         (the plant sent sample 0): they took 0.8 s after it otherwise, and before sample 0
-        they would slow the nodes' own start."""
+        they would slow the nodes' own start; the plotting library only if the report
+        draws."""
         from .analysis import report  # noqa: F401
+        if not self.figures:
+            return
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot  # noqa: F401
@@ -201,6 +204,7 @@ def split_ros_args(argv: list[str]) -> tuple[list[str], list[str]]:
 def parse_run(prog: str, argv: list[str]) -> argparse.Namespace:
     ap = argparse.ArgumentParser(
         prog=prog, usage=f"{prog} [-h] [--namespace NS] [--live [--live-port N] [--live-wait S]] "
+                         f"[--no-figures] "
                          f"CASE OUTDIR [SEED] [-- ROS_ARGS...]",
         description="Run one case through the node graph without ROS 2 launch: "
         "recorder, learner, controller and plant as separate processes, then the report "
@@ -213,6 +217,8 @@ def parse_run(prog: str, argv: list[str]) -> argparse.Namespace:
                     help="run every node under NS (-r __ns:=NS): topics /NS/joint_states, ..., "
                          "nodes /NS/plant, ...; graphs in different namespaces share a domain")
     add_live(ap)
+    ap.add_argument("--no-figures", action="store_true",
+                    help="the report without figures: summary.json and summary.md only")
     ap.add_argument("case", metavar="CASE",
                     help="a case of config/ (case1 ... case5, no_compensation) or a parameter file")
     ap.add_argument("out", metavar="OUTDIR", help="the run's folder (its bag must not exist)")
@@ -340,7 +346,8 @@ def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
         print(f"{prog}: {exc}", file=sys.stderr)
         return exc.status
     limit = float(os.environ.get("FRICTIONGA_RUN_TIMEOUT") or 120 + samples // 50)
-    run = Run(prog, Path(args.out), limit, Procs(Path(args.out) / "logs", env, own_domain=False))
+    run = Run(prog, Path(args.out), limit, Procs(Path(args.out) / "logs", env, own_domain=False),
+              figures=not args.no_figures)
     try:
         wall = run_graph(run, args, case_file, domain)
     except LaunchError as exc:  # the viewer did not start: no node of the graph did
@@ -363,7 +370,8 @@ def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
     from .analysis import report  # imported already while the graph ran (Run.preload)
     try:
         status = report.main(argparse.Namespace(bag=str(run.out / "bag"), out=str(run.out),
-                                                wall=round(wall, 3)))
+                                                wall=round(wall, 3),
+                                                no_figures=args.no_figures))
     except params.ParameterError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2

@@ -16,5 +16,5 @@ done
 # FRICTIONGA_TEST_WORKERS=N sets it (0: one process, as plain pytest)
 workers=${FRICTIONGA_TEST_WORKERS:-$(n=$(nproc); echo $(( n > 4 ? 4 : (n < 2 ? 2 : n) )))}
 xdist=()
-[ "$workers" = 0 ] || xdist=(-n "$workers" --dist worksteal)
+[ "$workers" = 0 ] || xdist=(-n "$workers" --dist loadgroup)  # test/conftest.py: SHARED_RUNS
 exec python -m pytest -q test "${xdist[@]}" "${args[@]}"

@@ -17,11 +17,30 @@ from frictionga_ros.procs import Domain
 GRAPH_FIXTURES = {"case1_run", "ros"}
 
 
+#: fixtures that start a graph once for several tests: under pytest-xdist (scripts/test.sh,
+#: --dist loadgroup) the tests that share one go to one worker, so that it starts once
+SHARED_RUNS = ("case1_run", "live")
+
+
+#: the modules whose tests take longest (a scratch install, Dask clusters, killed and paused
+#: nodes, the live view), run first: in parallel workers the short ones then fill the end,
+#: rather than one long test running alone while the other worker idles
+FIRST = ("test_extras.py", "test_grid.py", "test_faults.py", "test_viewer.py", "test_bag.py",
+         "test_integrity.py")
+
+
 def pytest_collection_modifyitems(items):
     quick = os.environ.get("FRICTIONGA_QUICK") == "1"  # scripts/test.sh --quick
+    # a stable sort: each module's tests stay together and in their order
+    items.sort(key=lambda item: FIRST.index(item.path.name) if item.path.name in FIRST
+               else len(FIRST))
     for item in items:
-        if GRAPH_FIXTURES & set(getattr(item, "fixturenames", ())):
+        names = set(getattr(item, "fixturenames", ()))
+        if GRAPH_FIXTURES & names:
             item.add_marker(pytest.mark.graph)
+        for shared in SHARED_RUNS:
+            if shared in names:
+                item.add_marker(pytest.mark.xdist_group(shared))
         if quick and item.get_closest_marker("slow"):
             item.add_marker(pytest.mark.skip(reason="slow: scripts/test.sh --quick skips it"))
 
@@ -109,7 +128,7 @@ def case1_run(tmp_path_factory):
     """scripts/run_case.sh case1 OUT 0, as a user runs it: the graph with the recorder, and
     the report from the bag. Shared by every test that looks at a recorded run."""
     out = tmp_path_factory.mktemp("graph") / "case1"
-    proc = run_case(["case1", str(out), "0"])
+    proc = run_case(["case1", str(out), "0"], figures=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr + node_logs(out)
     return out
 
@@ -120,11 +139,14 @@ def case1_run(tmp_path_factory):
 RUN_LIMIT = 240
 
 
-def run_case(args, timeout=RUN_LIMIT + 60, env=None, **kw):
-    """scripts/run_case.sh ARGS, its output captured, bounded by its own time limit."""
+def run_case(args, timeout=RUN_LIMIT + 60, env=None, figures=False, **kw):
+    """scripts/run_case.sh ARGS, its output captured, bounded by its own time limit; with
+    --no-figures unless ``figures`` (the figures cost a second of a run and are checked on
+    case1_run's)."""
     env = dict(run_case_env() if env is None else env)
     env.setdefault("FRICTIONGA_RUN_TIMEOUT", str(RUN_LIMIT))
-    return subprocess.run([str(ROOT / "scripts" / "run_case.sh"), *map(str, args)],
+    flags = [] if figures else ["--no-figures"]
+    return subprocess.run([str(ROOT / "scripts" / "run_case.sh"), *flags, *map(str, args)],
                           capture_output=True, text=True, timeout=timeout, env=env, **kw)
 
 

@@ -86,6 +86,18 @@ def test_run_case_writes_figures_and_summaries(case1_run):
     assert "run complete: 5000 samples" in (case1_run / "logs" / "plant.log").read_text()
 
 
+def test_a_report_without_figures_has_the_same_summary(case1_run, tmp_path, capsys):
+    """--no-figures (frictionga report, and frictionga run / run_case.sh, which the other
+    graph tests use): summary.json and summary.md, no figures, the same numbers."""
+    from frictionga_ros.cli import main
+    out = tmp_path / "plain"
+    assert main(["report", str(case1_run / "bag"), "--out", str(out), "--no-figures"]) == 0
+    assert "(no figures)" in capsys.readouterr().out
+    assert not (out / "figures").exists() and "![" not in (out / "summary.md").read_text()
+    assert differing(json.loads((out / "summary.json").read_text()),
+                     json.loads((case1_run / "summary.json").read_text())) == []
+
+
 def test_report_refuses_to_overwrite_nothing_on_bad_bags(tmp_path, case1_run):
     from frictionga_ros.cli import main
     out = tmp_path / "rep"

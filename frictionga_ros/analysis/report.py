@@ -375,7 +375,8 @@ def main(args) -> int:
     if rec.deviations:
         s["deviations"] = rec.deviations  # e.g. samples run degraded
         s["comparable"] = False
-    figs = figures(rec, out / "figures")
+    out.mkdir(parents=True, exist_ok=True)
+    figs = [] if getattr(args, "no_figures", False) else figures(rec, out / "figures")
     (out / "summary.md").write_text(markdown(s, figs, out))
     summary.write(out / "summary.json", s)  # last: a report is whole once it is there
     print(summary.describe(s))
@@ -386,5 +387,6 @@ def main(args) -> int:
         print(f"INCOMPLETE: {args.bag} is not a complete run ({rec.samples} samples); its "
               f"numbers are not comparable with a complete run's")
     print(f"wrote {out / 'summary.json'}, {out / 'summary.md'} and "
-          + ", ".join(str(f) for f in figs))
+          + ", ".join(str(f) for f in figs) if figs else
+          f"wrote {out / 'summary.json'} and {out / 'summary.md'} (no figures)")
     return 0
