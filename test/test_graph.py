@@ -92,7 +92,7 @@ def test_a_report_without_figures_has_the_same_summary(case1_run, tmp_path, caps
     from frictionga_ros.cli import main
     out = tmp_path / "plain"
     assert main(["report", str(case1_run / "bag"), "--out", str(out), "--no-figures"]) == 0
-    assert "(no figures)" in capsys.readouterr().out
+    assert "and no figures" in capsys.readouterr().out
     assert not (out / "figures").exists() and "![" not in (out / "summary.md").read_text()
     assert differing(json.loads((out / "summary.json").read_text()),
                      json.loads((case1_run / "summary.json").read_text())) == []

@@ -80,7 +80,10 @@ def test_no_covariance_before_enough_samples_and_none_of_a_singular_record():
     assert s.covariance((0.0, 0.0)) is None
     s.add((1.0, 1.0), (1.0, 1.0), 1.0)  # phi always (1, 1): A singular
     assert s.standard_errors((0.0, 0.0)) == pytest.approx((math.nan, math.nan), nan_ok=True)
-    assert s.interval(1.0, math.nan) == pytest.approx((math.nan, math.nan), nan_ok=True)
+    assert uncertainty.interval(1.0, math.nan, 0.95) == pytest.approx((math.nan, math.nan),
+                                                                      nan_ok=True)
+    assert uncertainty.interval(1.0, 0.5, 0.95) == pytest.approx((1.0 - 0.98, 1.0 + 0.98),
+                                                                 abs=1e-3)
 
 
 def test_summary_states_the_estimate_and_its_interval():

@@ -122,7 +122,7 @@ def batchable(p) -> bool:
     return (p.duration == 0.0 and p.compensation == "learner" and p.learner == "ga"
             and p.engine == "native" and p.friction_model != "lugre"
             and CompensationLaw(p).plain and Controller(p).predictor is None
-            and not Sensors(p).active)
+            and Sensors.of(p) is None)
 
 
 def batch_key(p) -> tuple:

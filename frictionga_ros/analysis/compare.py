@@ -51,13 +51,15 @@ ABLATION = {"roulette selection": {"rga_selection": "roulette"},
 GOAL = {"delta_mu": 0.005, "delta_sigma": 0.1}
 
 
+def table_iv_runs(seeds: int = 5) -> list[dict]:
+    """Table IV's runs: mu = 0.1 ... 1.0, sigma = 2 mu, seeds 1..``seeds`` (overrides)."""
+    return [{"mu": round(0.1 * i, 1), "sigma": round(0.2 * i, 10), "seed": seed}
+            for i in range(1, 11) for seed in range(1, seeds + 1)]
+
+
 def scenarios() -> list[tuple[str, str, dict]]:
     """(group, case, overrides) of every run of the comparison, without the method."""
-    out = []
-    for i in range(1, 11):
-        mu = round(0.1 * i, 1)
-        for seed in range(1, 6):
-            out.append(("table_iv", "case1", {"mu": mu, "sigma": round(2 * mu, 10), "seed": seed}))
+    out = [("table_iv", "case1", over) for over in table_iv_runs()]
     for c in ("case1", "case2", "case3", "case4", "case5"):
         out.append(("cases", c, {"seed": 0}))
     for fn in (0.001, 0.01):

@@ -17,20 +17,27 @@ from pathlib import Path
 import numpy as np
 
 from ..core import params
+from .compare import GOAL, table_iv_runs
 
-#: the noise levels: (case file, overrides); "paper" is case 2's noise
-LEVELS: dict[str, tuple[str, dict]] = {
-    "paper": ("recommended", {"noise_x1": 0.001, "noise_x1dot": 0.005, "noise_f_n": 0.001}),
-    "10x": ("recommended", {"noise_x1": 0.01, "noise_x1dot": 0.05, "noise_f_n": 0.01}),
-    "30x": ("recommended", {"noise_x1": 0.03, "noise_x1dot": 0.15, "noise_f_n": 0.03}),
-    "absolute": ("recommended", {"noise_x1": 1e-5, "noise_x1dot": 0.005, "noise_f_n": 0.1,
-                                 "noise_relative": False}),
-    "sensors": ("sensors", {}),
-}
+#: the noise levels: paper (case 2's noise), 10 and 30 times it, the issue's absolute noise
+#: of a real sensor, and the sensors case
+LEVELS = ("paper", "10x", "30x", "absolute", "sensors")
+NOISE = ("noise_x1", "noise_x1dot", "noise_f_n")
+ABSOLUTE = {"noise_x1": 1e-5, "noise_x1dot": 0.005, "noise_f_n": 0.1, "noise_relative": False}
 LEARNERS = ("rls", "rls+iv", "rls_dob", "rls_dob+iv", "rls_extended", "rls_extended+iv")
-GOAL = {"delta_mu": 0.005, "delta_sigma": 0.1}
 GOAL_30X = {"delta_mu": 0.01, "delta_sigma": 0.2}
-TRACKING_GOAL = 1.2  # hold rms of the recommended configuration over the frictionless plant's
+
+
+def level(name: str) -> tuple[str, dict]:
+    """(case file, overrides) of a level: the recommended configuration with case 2's noise
+    amplitudes (config/case2.yaml) times 1, 10 or 30, or with ABSOLUTE; the sensors case."""
+    if name == "sensors":
+        return "sensors", {}
+    if name == "absolute":
+        return "recommended", dict(ABSOLUTE)
+    case2 = params.load_case("case2")
+    scale = {"paper": 1, "10x": 10, "30x": 30}[name]
+    return "recommended", {k: round(scale * getattr(case2, k), 12) for k in NOISE}
 
 
 def levels_of(arg: list[str] | None, others=None) -> tuple[str, ...]:
@@ -41,7 +48,7 @@ def levels_of(arg: list[str] | None, others=None) -> tuple[str, ...]:
         raise params.ParameterError("--noise compares the regression learners x noise levels on "
                                     "their own: not with --law, --delay or --group")
     if "all" in names:
-        return tuple(LEVELS)
+        return LEVELS
     for n in names:
         if n not in LEVELS:
             raise params.ParameterError(f"--noise {n!r}: the levels are {', '.join(LEVELS)}, all")
@@ -52,16 +59,13 @@ def tasks(levels: tuple[str, ...], extra: dict, learners: tuple[str, ...] = LEAR
           seeds: int = 5) -> list[tuple]:
     """compare._one's tasks: (group, case, overrides, method, level, extra)."""
     out = []
-    for level in levels:
-        case, noise = LEVELS[level]
-        for i in range(1, 11):
-            mu = round(0.1 * i, 1)
-            for seed in range(1, seeds + 1):
-                over = {"mu": mu, "sigma": round(2 * mu, 10), "seed": seed}
-                out.append(("noise", case, over, "frictionless", level, {**noise, **extra}))
-                for m in learners:
-                    iv = {} if m.endswith("+iv") else {"regression_instruments": "none"}
-                    out.append(("noise", case, over, m, level, {**noise, **iv, **extra}))
+    for name in levels:
+        case, noise = level(name)
+        for over in table_iv_runs(seeds):
+            out.append(("noise", case, over, "frictionless", name, {**noise, **extra}))
+            for m in learners:
+                iv = {} if m.endswith("+iv") else {"regression_instruments": "none"}
+                out.append(("noise", case, over, m, name, {**noise, **iv, **extra}))
     return out
 
 
@@ -93,8 +97,8 @@ def cells(rows: list[dict]) -> dict[tuple[str, str], dict]:
         base = ref.get(_key(r))
         if base is not None:
             c["ratio"].append(r["pos_rms_hold"] / base["pos_rms_hold"])
-    for (method, level), c in out.items():
-        goal = GOAL_30X if level == "30x" else GOAL
+    for (_, name), c in out.items():
+        goal = GOAL_30X if name == "30x" else GOAL
         c["within_mu"] = int(sum(d <= goal["delta_mu"] for d in c["dmu"]))
         c["within_sigma"] = int(sum(d <= goal["delta_sigma"] for d in c["dsigma"]))
     return out

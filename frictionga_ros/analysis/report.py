@@ -386,7 +386,6 @@ def main(args) -> int:
     if not rec.complete:
         print(f"INCOMPLETE: {args.bag} is not a complete run ({rec.samples} samples); its "
               f"numbers are not comparable with a complete run's")
-    print(f"wrote {out / 'summary.json'}, {out / 'summary.md'} and "
-          + ", ".join(str(f) for f in figs) if figs else
-          f"wrote {out / 'summary.json'} and {out / 'summary.md'} (no figures)")
+    written = ", ".join(str(f) for f in figs) if figs else "no figures"
+    print(f"wrote {out / 'summary.json'}, {out / 'summary.md'} and {written}")
     return 0

@@ -15,14 +15,13 @@ from __future__ import annotations
 
 import json
 import math
-from statistics import NormalDist
 from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
 
 from ..bagfile import VERSIONED, versions  # noqa: F401 - part of the schema's API
-from ..core import delay
+from ..core import delay, uncertainty
 
 TABLE_IV_GENERATIONS = 10
 
@@ -165,9 +164,8 @@ def estimate(params: dict[str, Any], generations: list[dict]) -> dict[str, Any]:
     if not (math.isfinite(se_mu) and math.isfinite(se_sigma)):
         return out
     level = float(params.get("interval_level", 0.95))
-    z = NormalDist().inv_cdf(0.5 + 0.5 * level)
-    mu_i = [last["mu"] - z * se_mu, last["mu"] + z * se_mu]
-    sigma_i = [last["sigma"] - z * se_sigma, last["sigma"] + z * se_sigma]
+    mu_i = list(uncertainty.interval(last["mu"], se_mu, level))
+    sigma_i = list(uncertainty.interval(last["sigma"], se_sigma, level))
     out.update({"se_mu": se_mu, "se_sigma": se_sigma, "level": level, "mu_interval": mu_i,
                 "sigma_interval": sigma_i,
                 "covers": {"mu": bool(mu_i[0] <= params["mu"] <= mu_i[1]),

@@ -197,7 +197,7 @@ class MujocoPlant(Commanded):
         d.qvel[:] = 0.0
         mj.mj_forward(self.model, d)
         self.init_commands(p, free)
-        self.sensors = Sensors(p) if Sensors(p).active else None
+        self.sensors = Sensors.of(p)
         self._observe()
 
     # -- the state -------------------------------------------------------------------------

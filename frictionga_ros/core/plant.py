@@ -311,7 +311,7 @@ class Plant(Commanded):
             _, self.f_t, self.f_n = surface_acceleration(self.x1, self.v, 0.0, 0.0, self.arm,
                                                          self.arm)
         self.init_commands(p, free)
-        self.sensors = Sensors(p) if Sensors(p).active else None
+        self.sensors = Sensors.of(p)
 
     def true_joint_state(self) -> tuple[float, float, float, float]:
         """The joint state of the true (x1, v), without noise: (q1, q2, qd1, qd2)."""

@@ -138,7 +138,7 @@ class RLS(_Regression):
     def __init__(self, p):
         super().__init__(p)
         self.lam = float(p.rls_forgetting)
-        self.sandwich = Sandwich(2, self.lam, p.interval_level)
+        self.sandwich = Sandwich(2, self.lam)
         self.P = [float(p.rls_p0), 0.0, float(p.rls_p0)]  # P11, P12, P22
         self.Piv = [float(p.rls_p0), 0.0, 0.0, float(p.rls_p0)]  # P11, P12, P21, P22 (IV)
         self.theta = (0.0, 0.0)
@@ -269,7 +269,7 @@ class ExtendedRLS(_Regression):
         self.k_x = 2.0 * np.pi / float(p.extended_wavelength)
         self.P = np.eye(7) * float(p.rls_p0)
         self.full = np.zeros(7)
-        self.sandwich = Sandwich(7, self.lam, p.interval_level)
+        self.sandwich = Sandwich(7, self.lam)
         self.theta = (0.0, 0.0)
 
     def regressors(self, f_n: float, v: float, x: float) -> np.ndarray:

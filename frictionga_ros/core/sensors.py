@@ -30,6 +30,13 @@ class Sensors:
         self._counted = None  # the joint angles counted at the previous sample, rad
         self._velocity = (0.0, 0.0)  # the filtered joint velocities, rad/s
 
+    @classmethod
+    def of(cls, p) -> Sensors | None:
+        """The sensors of a parameter set, or None where every one is off (the measurement
+        is then case 2's alone)."""
+        sensors = cls(p)
+        return sensors if sensors.active else None
+
     @property
     def encoders(self) -> bool:
         return self.counts > 0

@@ -89,7 +89,7 @@ class Sandwich:
     """The covariance of an n-parameter estimate under the module docstring's residual
     model, one regression sample at a time; :meth:`skip` for a sample not taken."""
 
-    def __init__(self, n: int, forgetting: float = 1.0, level: float = 0.95):
+    def __init__(self, n: int, forgetting: float = 1.0):
         self.n, self.lam = int(n), float(forgetting)
         nb = self.n + 1
         # A (n n), B0 (nb nb), B1 (nb nb), Zd (n n), Zz (n n), K, K1 (the pairs in B1)
@@ -97,7 +97,6 @@ class Sandwich:
         self.prev = np.zeros(nb + self.n)  # the previous sample's b and z
         self.taken = False  # whether the previous sample was taken
         self.count = 0
-        self.z_level = NormalDist().inv_cdf(0.5 + 0.5 * float(level))
 
     def add(self, z, phi, y: float) -> None:
         """A sample taken: its instruments z (phi itself for least squares), regressor phi
@@ -108,8 +107,7 @@ class Sandwich:
 
     def skip(self) -> None:
         """A sample not taken: the run of consecutive samples ends (its z jumps to 0)."""
-        if self.taken:
-            self.taken = False
+        self.taken = False
 
     def warm_up(self) -> None:
         """Compile the kernel for tuples and arrays, changing no state."""
@@ -160,8 +158,11 @@ class Sandwich:
             return (nan,) * first
         return tuple(sqrt(max(float(cov[i, i]), 0.0)) for i in range(first))
 
-    def interval(self, value: float, se: float) -> tuple[float, float]:
-        """The interval at the level of ``value`` +- z se (nan, nan where se is not stated)."""
-        if not isfinite(se):
-            return nan, nan
-        return value - self.z_level * se, value + self.z_level * se
+
+def interval(value: float, se: float, level: float) -> tuple[float, float]:
+    """The interval value +- z se at ``level`` (interval_level), z the normal quantile of
+    (1 + level) / 2; (nan, nan) where se is not stated."""
+    if not isfinite(se):
+        return nan, nan
+    z = NormalDist().inv_cdf(0.5 + 0.5 * float(level))
+    return value - z * se, value + z * se
