@@ -208,3 +208,31 @@ def wait_for(pred, timeout, what):
             return
         time.sleep(0.05)
     raise AssertionError(f"timed out waiting for {what}")
+
+
+def until_up(proc, timeout: float = 60.0, up: str = "intruder up") -> str:
+    """What a started helper process wrote to its stdout up to and including its line
+    ``up`` (Fast DDS may log a line of its own first, e.g. a shared-memory port it could not
+    lock), or up to its end or ``timeout`` s; the rest stays for its communicate()."""
+    import queue
+    import threading
+    lines: queue.Queue = queue.Queue()
+
+    def read():
+        for line in proc.stdout:
+            lines.put(line)
+            if up in line:
+                break
+        lines.put(None)
+    threading.Thread(target=read, daemon=True).start()
+    said, deadline = "", time.monotonic() + timeout
+    while True:
+        try:
+            line = lines.get(timeout=max(0.0, deadline - time.monotonic()))
+        except queue.Empty:
+            return said
+        if line is None:
+            return said
+        said += line
+        if up in line:
+            return said

@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from frictionga_ros.procs import Domain
-from conftest import ROOT, run_case_env
+from conftest import ROOT, run_case_env, until_up
 
 RUN_CASE = str(ROOT / "scripts" / "run_case.sh")
 FOREIGN = """
@@ -54,8 +54,8 @@ def run_with(tmp_path, extra_cmds, *node_args):
     try:
         for e, cmd in zip(extras, extra_cmds):
             if "-c" in cmd:  # the intruder: wait until its publisher exists (or it failed)
-                line = e.stdout.readline()
-                assert "intruder up" in line, line + e.stdout.read()
+                said = until_up(e)
+                assert "intruder up" in said, said
             else:  # a node: wait until its DDS participant is up (it holds UDP sockets); its
                 # endpoints follow (it logs nothing before its peers are there)
                 deadline = time.monotonic() + 60

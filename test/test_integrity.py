@@ -17,7 +17,7 @@ import yaml
 
 from frictionga_ros.procs import Domain, Procs, node_argv
 from conftest import (FSIZE, ROOT, differing, node_logs, run_case, run_case_env, statuses,
-                      wait_for)
+                      until_up, wait_for)
 
 RUN_CASE = str(ROOT / "scripts" / "run_case.sh")
 
@@ -72,8 +72,9 @@ def run_beside(tmp_path, cmds, *node_args, first=True, timeout=240):
             e = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                  text=True)
             extras.append(e)
-            line = e.stdout.readline()
-            assert "intruder up" in line, line + e.stdout.read()
+            said = until_up(e)
+            assert said.endswith("intruder up\n"), said
+    graph = None
     try:
         if first:
             start_all()
@@ -88,7 +89,7 @@ def run_beside(tmp_path, cmds, *node_args, first=True, timeout=240):
             start_all()
         stdout, stderr = graph.communicate(timeout=timeout)
     finally:
-        if graph.poll() is None:
+        if graph is not None and graph.poll() is None:
             graph.kill()
         for e in extras:
             e.kill()
