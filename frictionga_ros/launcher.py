@@ -96,6 +96,26 @@ def first_error(log: Path) -> str:
     return ""
 
 
+#: where a node was when its hang bound ended it (runtime.bound: the first of these functions
+#: in its stacks), and what that means
+HUNG_IN = (("_way_out", "its way out (closing its files) did not finish"),
+           ("_flush_at_exit", "its end-of-run flush did not finish"))
+
+
+def hung_phase(log: Path) -> str:
+    """What a node ended by its hang bound was doing: the phase its stacks (faulthandler's,
+    after "Timeout (...)!") are in."""
+    try:
+        text = log.read_text(errors="replace")
+    except OSError:
+        text = ""
+    stacks = text[text.rfind("Timeout ("):]  # no other thread of a node runs these
+    for function, what in HUNG_IN:
+        if f" in {function}\n" in stacks:
+            return what
+    return "its executor did not run"
+
+
 class Run:
     """One run of the graph: start, wait, name what failed, clean up."""
 
@@ -181,8 +201,9 @@ class Run:
             if self.failed_rc >= 128:
                 why = f"killed by signal {self.failed_rc - 128}" + (f"; {why}" if why else "")
             if why.startswith("Timeout ("):
-                why = (f"hung: its executor did not run for {why[len('Timeout ('):]} (its hang "
-                       f"guard; every thread's Python stack is in {logs / self.failed}.log)")
+                why = (f"hung: {hung_phase(logs / f'{self.failed}.log')} (ended after "
+                       f"{why[len('Timeout ('):].rstrip(')!')} by its hang bound; every thread's "
+                       f"Python stack is in {logs / self.failed}.log)")
             self.say(f"FAILED: node '{self.failed}' failed first (exit status {self.failed_rc}): "
                      f"{why or f'see {logs / self.failed}.log'}")
         for name in GRAPH:

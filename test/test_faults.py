@@ -318,62 +318,75 @@ def test_a_learner_stopped_longer_than_the_writers_history_ends_on_the_plants_st
 
 
 @pytest.mark.graph
-def test_the_watchdog_ends_a_process_whose_executor_stops_running():
+def test_the_hang_bound_ends_a_process_whose_executor_stops_running():
     """runtime.guard_the_run (HANG_LIMIT shortened to 1 s): a process whose heartbeat does not
-    move the watchdog's bound on in time (a hung executor: the CI run whose nodes never ended)
-    exits with status 1, every thread's stack and then one line on stderr."""
+    move the bound on in time (a hung executor: the CI run whose nodes never ended) exits with
+    status 1, "Timeout" and every thread's stack on stderr."""
     code = ("import time; from frictionga_ros.nodes import runtime; runtime.HANG_LIMIT = 1.0; "
-            "runtime._PROCESS['name'] = 'plant'; runtime.guard_the_run(); time.sleep(30)")
+            "runtime.guard_the_run(); time.sleep(30)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 1, proc.stderr
-    assert proc.stderr.startswith("Timeout (0:00:00.500000)!"), proc.stderr
-    assert "time.sleep(30)" in proc.stderr or 'File "<string>", line 1' in proc.stderr
-    assert proc.stderr.strip().splitlines()[-1] == (
-        "[plant] error: the executor did not run for 1 s (hung) (the stacks above); exiting "
-        "with status 1"), proc.stderr
+    assert proc.stderr.startswith("Timeout (0:00:01)!"), proc.stderr
+    assert 'File "<string>", line 1' in proc.stderr, proc.stderr
 
 
 @pytest.mark.graph
-def test_the_watchdog_ends_a_process_stuck_in_c_with_the_gil_held_with_the_status_set_last():
-    """nodes.watchdog: a C thread that ends the process with the status and line armed last,
-    even while the main thread is stuck in C holding the GIL (as a node was caught in rclpy's
-    destroy_node): a Python timer never fires there."""
-    code = ("import ctypes, threading; from frictionga_ros.nodes.watchdog import watchdog; "
-            "w = watchdog(); w.arm(0.6, 1, 'not this line'); w.arm(1.0, 7, 'the way out ended'); "
+def test_the_hang_bound_ends_a_process_stuck_in_c_with_the_gil_held():
+    """runtime.bound: faulthandler's C thread ends the process even while the main thread is
+    stuck in C holding the GIL (where no Python timer runs), at the bound set last."""
+    code = ("import ctypes, threading, time; from frictionga_ros.nodes import runtime; "
+            "runtime.bound(0.5); runtime.bound(1.5); t0 = time.monotonic(); "
             "threading.Timer(0.2, lambda: print('python timer', flush=True)).start(); "
             "ctypes.PyDLL(None).sleep(30)")  # PyDLL: the call keeps the GIL
+    t0 = time.monotonic()
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60)
-    assert proc.returncode == 7, proc.stderr
-    assert proc.stderr.strip().splitlines()[-1] == "the way out ended", proc.stderr
-    assert "not this line" not in proc.stderr
+    assert proc.returncode == 1, proc.stderr
+    assert proc.stderr.startswith("Timeout (0:00:01.500000)!"), proc.stderr
     assert "python timer" not in proc.stdout  # the GIL was held throughout
+    assert time.monotonic() - t0 < 25  # not the 30 s sleep
+
+
+WAY_OUT = ("import ctypes, sys; from frictionga_ros.nodes import runtime; "
+           "runtime.EXIT_GRACE = 2.0\n"
+           "class Node:\n"
+           "    def on_exit(self): {on_exit}\n"
+           "    def destroy_node(self): ctypes.PyDLL(None).sleep(30)\n"
+           "print('the run', flush=False)\n"
+           "runtime._way_out({status}, {{'node': Node()}})\n"
+           "print('after the way out')\n")
 
 
 @pytest.mark.graph
-@pytest.mark.parametrize("closed", [False, True])
-def test_a_hung_way_out_ends_with_the_runs_status_once_the_files_are_closed(closed):
-    """runtime._way_out (EXIT_GRACE shortened to 2 s, DESTROY_GRACE to 1 s) of a complete run
-    (status 0) whose node hangs in C, holding the GIL, in on_exit (before its files are closed:
-    status 1 after 2 s) or in destroy_node (after: status 0 after 1 s more, nothing is lost; as
-    Fast DDS's participant deletion hangs); the stacks and one line saying which."""
-    hang = "ctypes.PyDLL(None).sleep(30)"
-    code = ("import ctypes; from frictionga_ros.nodes import runtime; runtime.EXIT_GRACE = 2.0; "
-            "runtime.DESTROY_GRACE = 1.0; runtime._PROCESS['name'] = 'plant'\n"
-            "class Node:\n"
-            f"    def on_exit(self): {'pass' if closed else hang}\n"
-            f"    def destroy_node(self): {hang}\n"
-            "runtime._way_out(0, {'node': Node()})\n")
+@pytest.mark.parametrize("status", [0, 3])
+def test_the_way_out_closes_the_files_and_ends_with_the_runs_status(status):
+    """runtime._way_out: on_exit (the node's files), what was printed flushed, then the process
+    ends with the run's status; the node is never destroyed (rcl's node destruction is where
+    Fast DDS's participant deletion can spin for good: here it would hang 30 s)."""
+    code = WAY_OUT.format(on_exit="print('files closed')", status=status)
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60)
-    assert proc.returncode == (0 if closed else 1), proc.stderr
-    assert "Thread 0x" in proc.stderr and 'File "<string>", line' in proc.stderr  # stacks
-    last = proc.stderr.strip().splitlines()[-1]
-    within = "1 s of its files being closed" if closed else "2 s"
-    assert last.startswith("[plant] " + ("warning" if closed else "error") + ": the way out "
-                           f"did not finish within {within} (the stacks above)"), last
-    assert ("nothing of the run is lost" in last) == closed, last
+    assert proc.returncode == status, proc.stderr
+    assert proc.stdout == "the run\nfiles closed\n", proc.stdout
+    assert proc.stderr == ""
+
+
+@pytest.mark.graph
+def test_a_way_out_hung_before_the_files_are_closed_ends_with_status_1_and_the_stacks(tmp_path):
+    """runtime._way_out (EXIT_GRACE shortened to 2 s) whose node hangs in C, holding the GIL,
+    in on_exit: status 1 after 2 s, with the stacks; the launcher names the phase from them."""
+    from frictionga_ros.launcher import hung_phase
+    code = WAY_OUT.format(on_exit="ctypes.PyDLL(None).sleep(30)", status=0)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 1, proc.stderr
+    assert proc.stderr.startswith("Timeout (0:00:02)!") and " in on_exit\n" in proc.stderr
+    (tmp_path / "plant.log").write_text("[INFO] [1.0] [plant]: sample 0\n" + proc.stderr)
+    assert hung_phase(tmp_path / "plant.log") == "its way out (closing its files) did not finish"
+    (tmp_path / "plant.log").write_text("Timeout (0:02:00)!\nThread 0x1 (most recent call first):"
+                                        "\n  File \"x.py\", line 3 in _spin\n")
+    assert hung_phase(tmp_path / "plant.log") == "its executor did not run"
 
 
 @pytest.mark.graph

@@ -1,6 +1,5 @@
 """C functions called by address from numba kernels: :func:`ccall` and the pointer casts
-:data:`doubles` and :data:`ints` (used by the MuJoCo plant's kernels, _mjc.py, and by the
-process watchdog's thread, nodes/watchdog.py).
+:data:`doubles` and :data:`ints` (used by the MuJoCo plant's kernels, _mjc.py).
 
 :func:`ccall` calls an address with the C signature its arguments give (a pointer passed as a
 64-bit integer: the same register on the x86-64 and AArch64 C conventions). Nothing is baked

@@ -1,7 +1,13 @@
 """A node's process: what runs before rclpy starts (real-time scheduling, the transport
 profile, signals, dying with the parent), the spin loop until the node finishes or a signal
-arrives, the end-of-run flush, and the way out; all of it bounded by the process watchdog
-(nodes/watchdog.py, not the node's watchdog tick: a process never stays behind).
+arrives, the end-of-run flush, and the way out: the node's files closed, then ``os._exit``
+with the run's status. All of it is bounded (:func:`bound`): a process never stays behind.
+
+The way out does not destroy the node nor shut rclpy down: once the outputs are acknowledged
+(or said not to be) and the files are closed nothing of the run is left to lose, and rcl's node
+destruction is where Fast DDS 2.14's participant deletion can spin for good (about once in
+1,000 node exits, docs/faults.md). To its peers the process then ends as a killed one does,
+which the graph already tolerates (its endpoints go with the participant's lease).
 
 :func:`run` is the whole life of a node's process; each node's ``main`` is
 ``raise SystemExit(run(NodeClass, argv))``.
@@ -15,6 +21,7 @@ import os
 import signal
 import sys
 import time
+import traceback
 from typing import Callable
 
 import rclpy
@@ -26,23 +33,15 @@ from rclpy.signals import SignalHandlerOptions
 
 from .. import topics
 from ..core import params
-from .watchdog import watchdog
 
 #: wall seconds the executor may go without running the node's 1 Hz heartbeat before the
-#: process is taken as hung: every thread's Python stack goes to the log, and the process
-#: exits with status 1 (the watchdog, a C thread: it fires even when the executor is stuck in
-#: C with the GIL held); a node stopped (SIGSTOP) for longer than this exits as hung when it
-#: resumes.
+#: process is taken as hung (:func:`bound`: every thread's Python stack to the log, exit
+#: status 1, even when the executor is stuck in C with the GIL held); a node stopped
+#: (SIGSTOP) for longer than this exits as hung when it resumes.
 HANG_LIMIT = 120.0
-#: wall seconds the node's way out (closing its files, destroying the node, rcl shutdown,
-#: Python's teardown) may take before the watchdog ends the process anyway
+#: wall seconds the end-of-run flush may take beyond its own wait, and the way out (closing
+#: the node's files) in all, before the process is ended as hung
 EXIT_GRACE = 20.0
-#: wall seconds the rest of the way out may take once the node's files are closed (the
-#: watchdog then ends the process with the run's status: nothing is lost). destroy_node takes
-#: 20-70 ms (median) and at most 1.5 s with both cores overloaded (python -m benchmarks
-#: teardown); it can also never return: Fast DDS 2.14's participant deletion spins for good
-#: when a discovery callback is in flight (docs/faults.md), about once in 1,000 node exits
-DESTROY_GRACE = 5.0
 #: the Fast DDS profile a node loads for itself when the user gave none (config/)
 WRITER_PROFILE = "fastdds_writers.xml"
 PR_SET_PDEATHSIG = 1  # prctl(2)
@@ -146,22 +145,19 @@ def transport_profile() -> str:
     return str(path)
 
 
-_PROCESS = {"name": "node"}  # the node this process runs (run() sets it), for the lines
-
-
-def bound(seconds: float, status: int, what: str, when: str = "") -> None:
-    """The process ends ``seconds`` from now with ``status`` unless bound again before: its
-    stacks, then "[node] error: WHAT (the stacks above); exiting with status S (WHEN)"."""
-    tail = f" ({when})" if when else ""
-    watchdog().arm(seconds, status, f"[{_PROCESS['name']}] {'error' if status else 'warning'}: "
-                                    f"{what} (the stacks above); exiting with status "
-                                    f"{status}{tail}")
+def bound(seconds: float) -> None:
+    """The process ends ``seconds`` from now with status 1 unless bound again before:
+    faulthandler's own C thread writes "Timeout (H:MM:SS)!" and every thread's Python stack to
+    stderr (the node's log), then calls ``_exit(1)``. It needs no GIL, so it also ends a
+    process stuck in C holding it; where the stacks show which phase hung (the spin, the
+    flush, the way out), the launcher says so."""
+    faulthandler.dump_traceback_later(seconds, exit=True)
 
 
 def guard_the_run() -> None:
     """The heartbeat's bound: the executor runs again within HANG_LIMIT s, or the process
     exits 1 as hung."""
-    bound(HANG_LIMIT, 1, f"the executor did not run for {HANG_LIMIT:.0f} s (hung)")
+    bound(HANG_LIMIT)
 
 
 def _say(name: str, text: str) -> None:
@@ -203,7 +199,7 @@ def _catch_signals() -> dict:
 def _spin_up(node):
     """The node in its executor, its steady-clock timers (the watchdog also wakes the
     executor, so that a signal is seen when no message comes: the EventsExecutor's spin_once
-    has no timeout; the 1 Hz heartbeat), the process watchdog armed, start-up's objects frozen."""
+    has no timeout; the 1 Hz heartbeat), the hang bound armed, start-up's objects frozen."""
     executor = make_executor()
     executor.add_node(node)
     steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -246,8 +242,7 @@ def _flush_at_exit(node) -> None:
     node.publish_diagnostics()
     node.state_counts()
     wait = float(getattr(node.p, "command_timeout", 5.0)) + 5.0 if node.status == 0 else 1.0
-    bound(wait + EXIT_GRACE, 1, f"the end-of-run flush did not finish within "
-                                f"{wait + EXIT_GRACE:.0f} s")
+    bound(wait + EXIT_GRACE)
     if not flush(node.outputs() + [p for p in [node.diagnostics_publisher,
                                                node.counts_publisher] if p], timeout=wait) \
             and node.outputs() and node.status == 0:
@@ -288,35 +283,24 @@ def _fatal_exit(node, name: str, exc: NodeExit) -> int:
 
 
 def _way_out(status: int, refs: dict) -> None:
-    """Executor, files, node, rcl and Python's teardown, within EXIT_GRACE s in all (the
-    watchdog): with the run's status or 1 until the node's files are closed (on_exit); then
-    within DESTROY_GRACE s more with the run's status (a hang there loses nothing: all was
-    published, acknowledged or said not to be, and written; rcl's node destruction is where
-    Fast DDS's participant deletion can spin for good). The executor is shut down and dropped
-    first, while the node and the context live (rclpy's order; left to Python's teardown after
-    rclpy.shutdown, the EventsExecutor was seen to hang in an event handler's __exit__);
-    ``refs`` holds the last references to node and executor."""
-    end = time.monotonic() + EXIT_GRACE
-    what = f"the way out did not finish within {EXIT_GRACE:.0f} s"
-    bound(EXIT_GRACE, status or 1, what, "before its files were closed")
-    executor = refs.pop("executor", None)
-    if executor is not None:
-        try:
-            executor.shutdown(timeout_sec=EXIT_GRACE / 2)
-        except Exception:  # noqa: BLE001 - best effort on the way out
-            pass
-        del executor
+    """The node's files closed (on_exit), within EXIT_GRACE s, then the process ends with the
+    run's status (``os._exit``: no node destruction, no rclpy shutdown, no interpreter
+    teardown; the module docstring says why). ``refs`` holds the node and its executor."""
+    bound(EXIT_GRACE)
     node = refs.pop("node", None)
-    if node is not None:
-        try:
+    try:
+        if node is not None:
             node.on_exit()
-            bound(min(DESTROY_GRACE, max(0.0, end - time.monotonic())), status,
-                  f"the way out did not finish within {DESTROY_GRACE:g} s of its files being "
-                  f"closed", "nothing of the run is lost")
-        finally:
-            node.destroy_node()
-    if rclpy.ok():
-        rclpy.shutdown()
+    except Exception:  # noqa: BLE001 - a bug in on_exit: say where, fail the run
+        traceback.print_exc()
+        status = status or 1
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError, AttributeError):  # closed, or None (a broken pipe)
+                pass
+        os._exit(status)
 
 
 def usage(name: str, doc: str) -> str:
@@ -349,12 +333,11 @@ def run(factory: Callable, argv: list[str] | None = None) -> int:
         except BrokenPipeError:  # `plant --help | head`: the reader has what it wanted
             sys.stdout = None
         return 0
-    _PROCESS["name"] = name
     status = _start_process(name, argv)
     if status:
         return status
     stop = _catch_signals()
-    refs: dict = {}  # the node and its executor: _way_out drops them in order
+    refs: dict = {}  # the node and its executor
     try:
         refs["node"] = factory()
         refs["executor"] = _spin_up(refs["node"])
