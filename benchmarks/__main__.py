@@ -33,6 +33,10 @@ def parser() -> argparse.ArgumentParser:
                     help="wayout: where the caught stacks and the watchdog's logs go")
     ap.add_argument("--workers", type=int, default=4,
                     help="teardown: processes that make and destroy their nodes at once")
+    ap.add_argument("--way", choices=["exit", "destroy"], default="exit",
+                    help="teardown: how each process ends its node: exit (the nodes' way out: "
+                         "os._exit, the node not destroyed) or destroy (destroy_node, then "
+                         "rclpy.shutdown: the way out the nodes had, where Fast DDS can spin)")
     ap.add_argument("--free", action="store_true",
                     help="delay: the free-running graph (--repeat runs idle, as many with a "
                          "busy core) instead of the in-process goals")

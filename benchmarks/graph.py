@@ -151,7 +151,7 @@ def soak(args) -> int:
     nodes = ("plant", "learner", "controller", "recorder")
     with tempfile.TemporaryDirectory(prefix="frictionga-soak-") as tmp, \
             Procs(Path(tmp) / "logs") as procs:
-        start_graph(procs, cfg, *common, "idle_timeout:=10.0", bag=f"{tmp}/bag")
+        start_graph(procs, cfg, *common, "command_timeout:=10.0", bag=f"{tmp}/bag")
         seen, rows, last_wall = 0, [], 0.0
         print(f"soak: {minutes} simulated minutes, case 1 with the recorder", flush=True)
         print("minute  samples/s  " + "  ".join(f"{n:>10s} MB" for n in nodes), flush=True)
@@ -259,7 +259,7 @@ def realtime(args) -> int:
                      else "the default scheduler"), flush=True)
             steal0 = _steal()
             start_graph(procs, cfg, f"duration:={minutes * 60.0:.1f}", "progress_period:=60.0",
-                        "real_time_factor:=1.0", "idle_timeout:=10.0", bag=f"{tmp}/bag")
+                        "real_time_factor:=1.0", "command_timeout:=10.0", bag=f"{tmp}/bag")
             status = procs.wait(minutes * 60.0 * 1.5 + 120)
             steal = _steal() - steal0
             log = procs.log("plant")

@@ -1,5 +1,9 @@
-"""rcl's node destruction under discovery traffic, cycle after cycle: the reproducer of the
-hang in a node's way out (docs/faults.md).
+"""A node's way out under discovery traffic, cycle after cycle (docs/faults.md).
+
+``--way exit`` (the nodes' way out, nodes/runtime.py): each cycle ``--workers`` fresh
+processes make the node below, publish, and end with ``os._exit`` at the same instant; a
+process still there ``LIMIT`` s after it said it exits is caught. ``--way destroy``: the
+reproducer of the hang the nodes' earlier way out met in rcl's node destruction:
 
 ``--workers`` processes in one private domain each loop ``--repeat`` times: rclpy.init, a node
 with four publishers and four subscriptions on topics the others share (reliable, transient
@@ -28,7 +32,7 @@ PERIOD = 1.5  # s a cycle
 TOPICS = 4
 
 
-def worker(index: int, cycles: int, t0: float) -> None:
+def worker(index: int, cycles: int, t0: float, way: str = "destroy") -> None:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -52,6 +56,9 @@ def worker(index: int, cycles: int, t0: float) -> None:
             for p in pubs:
                 p.publish(msg)
             executor.spin_once(timeout_sec=0.002)
+        if way == "exit":  # runtime._way_out: nothing destroyed, the process ends
+            print(f"exiting {cycle} {time.monotonic():.6f}", flush=True)
+            os._exit(0)
         executor.shutdown()
         del executor
         print(f"destroying {cycle}", flush=True)
@@ -113,8 +120,50 @@ def catch(pid: int) -> list[str]:
     return lines
 
 
+def exits(workers: int, cycles: int) -> int:
+    """``--way exit``: each cycle, ``workers`` fresh processes in one domain publish and end
+    with os._exit together; (each process's time from "exiting" to its end, the ones stuck)."""
+    domain = Domain()
+    env = loopback_env(domain.env())
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    times, stuck, failed = [], [], 0
+    try:
+        for cycle in range(cycles):
+            t0 = time.time() + 2.0  # time to start (imports, rclpy)
+            procs = [subprocess.Popen([sys.executable, "-m", "benchmarks.teardown", str(i), "1",
+                                       repr(t0), "exit"], stdout=subprocess.PIPE, text=True,
+                                      env=env, cwd=root) for i in range(workers)]
+            for p in procs:
+                line = p.stdout.readline()  # "exiting 0 T" or "" (it failed first)
+                try:
+                    p.wait(timeout=LIMIT + 30)
+                except subprocess.TimeoutExpired:
+                    stuck.append((p.pid, catch(p.pid)))
+                    p.kill()
+                    p.wait()
+                    continue
+                ended = time.monotonic()
+                if not line.startswith("exiting") or p.returncode != 0:
+                    failed += 1
+                    continue
+                times.append(max(0.0, ended - float(line.split()[2])))
+    finally:
+        domain.release()
+    spread = (f"median {statistics.median(times) * 1e3:.0f} ms, max {max(times):.2f} s "
+              f"(from its line to the benchmark seeing it end)" if times else "none ended")
+    print(f"{len(times)} processes ended by os._exit ({workers} workers x {cycles} cycles at "
+          f"once): {spread}; {failed} failed; {len(stuck)} still there {LIMIT + 30:g} s after")
+    for pid, lines in stuck:
+        print(f"  worker pid {pid}:")
+        for line in lines:
+            print(f"    {line}")
+    return 1 if stuck or failed else 0
+
+
 def main(args) -> int:
     workers, cycles = args.workers, args.repeat
+    if getattr(args, "way", "destroy") == "exit":
+        return exits(workers, cycles)
     domain = Domain()
     env = loopback_env(domain.env())
     t0 = time.time() + 3.0
@@ -164,4 +213,4 @@ def main(args) -> int:
 
 
 if __name__ == "__main__":
-    worker(int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]))
+    worker(int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), *sys.argv[4:5])

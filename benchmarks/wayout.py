@@ -1,13 +1,13 @@
 """The way out of the nodes, run after run: ``--repeat`` rounds of ``--graphs`` whole
 ``scripts/run_case.sh case1`` runs at once (each in its own domain; ``--samples`` each, default
-the case's 5,000), each node's exit status and whether its watchdog ended it (its line in the
+the case's 5,000), each node's exit status and whether its hang bound ended it (its stacks in the
 node's log: a hung executor, flush or way out). Prints the counts and each round's wall time.
 
 ``--spy S``: a node still running S s after the first node of its graph ended is caught
 where it is: ``py-spy dump --native`` (the Python threads' stacks with their C frames; py-spy
 from PyPI, if there), ``gdb``'s backtrace of every thread (the DDS threads too; if gdb is on
 PATH) and each thread's kernel wait channel, into ``--keep DIR``/round<i>-g<j>-<node>.txt,
-before its watchdog ends it. That is how a hang in rcl's node teardown is seen from outside."""
+before its hang bound ends it. That is how a hang in rcl's node teardown is seen from outside."""
 from __future__ import annotations
 
 import os
@@ -22,8 +22,8 @@ from pathlib import Path
 
 from .teardown import gdb_threads
 
-#: the watchdog's lines (runtime.bound), as the node logs hold them
-FIRED = ("did not finish within", "the executor did not run for")
+#: the hang bound's header (nodes/runtime.py, bound: faulthandler's), as the node logs hold it
+FIRED = ("Timeout (",)
 NODES = ("plant", "controller", "learner", "recorder")
 
 
@@ -145,14 +145,14 @@ def main(args) -> int:
                 shutil.rmtree(run, ignore_errors=True)
     nodes = len(NODES) * args.graphs * args.repeat
     print(f"{args.repeat} rounds of {args.graphs} run_case.sh case1 at once ({nodes} node "
-          f"exits): {len(failed)} failed, the watchdog ended {len(fired)} node(s), "
+          f"exits): {len(failed)} failed, the hang bound ended {len(fired)} node(s), "
           f"{len(caught)} caught still running {args.spy:g} s after their graph's first "
           f"node ended; wall per round {min(walls):.1f}-{max(walls):.1f} s "
           f"(median {statistics.median(walls):.1f})")
     for i, j, code, line in failed:
         print(f"  round {i} graph {j}: exit {code}: {' '.join(line)}")
     for i, j, node in fired:
-        print(f"  round {i} graph {j}: the watchdog ended {node}")
+        print(f"  round {i} graph {j}: the hang bound ended {node}")
     for i, j, node in caught:
         print(f"  round {i} graph {j}: {node} caught" + (f" (in {keep})" if keep else ""))
     return 1 if failed or fired else 0

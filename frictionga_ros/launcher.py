@@ -18,6 +18,7 @@ from pathlib import Path
 import yaml
 
 from .core import extras, params
+from .liveness import RECOVERY
 from .procs import (
     GRAPH,
     Domain,
@@ -33,7 +34,6 @@ from .procs import (
 #: publisher that is not the graph's (4)
 ENDS_RUN = (3, 4)
 #: wall seconds the launcher waits for timed-out nodes to write their stacks to their logs
-STACKS_WAIT = 5.0
 NAMESPACE = re.compile(r"^/?[A-Za-z][A-Za-z0-9_]*(/[A-Za-z][A-Za-z0-9_]*)*$")
 
 
@@ -181,8 +181,9 @@ class Run:
         self.say(f"the run exceeded {self.limit:g} s (FRICTIONGA_RUN_TIMEOUT); still running: "
                  f"{' '.join(still)}; their Python stacks are in their logs; stopping every node")
         # the stacks are written by each node's own faulthandler thread ("Current thread 0x..."
-        # and "Thread 0x..." headers): wait until every log holds them (a node stuck hard may never write them: at most STACKS_WAIT s)
-        deadline = time.monotonic() + STACKS_WAIT
+        # and "Thread 0x..." headers): wait until every log holds them (a node stuck hard may
+        # never write them: at most liveness.RECOVERY s, as for a message in transit)
+        deadline = time.monotonic() + RECOVERY
         while time.monotonic() < deadline and not all(
                 "hread 0x" in self.procs.log(n) or self.procs.procs[n].poll() is not None
                 for n in still):
@@ -270,7 +271,6 @@ def add_live(ap: argparse.ArgumentParser, flag: bool = True) -> None:
 
 
 #: wall seconds the viewer has to start serving
-VIEWER_START = 30.0
 
 
 def start_viewer(say, procs: Procs, params_file: Path | None, args,
@@ -280,7 +280,7 @@ def start_viewer(say, procs: Procs, params_file: Path | None, args,
     it does not start."""
     procs.start("viewer", node_argv("viewer", params_file, f"port:={args.live_port}",
                                     ros_args=ros_args))
-    deadline = time.monotonic() + VIEWER_START
+    deadline = time.monotonic() + params.SPECS["startup_timeout"].default  # a node's start-up
     while not (m := re.search(r"serving (ws://\S+)", procs.log("viewer"))):
         if procs.procs["viewer"].poll() is not None or time.monotonic() > deadline:
             why = first_error(procs.logdir / "viewer.log") or "see its log"

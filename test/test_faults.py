@@ -240,8 +240,7 @@ def paused_run(tmp_path, victim: str, pause: float, duration: float):
     interrupted is resent on the writer's next heartbeat (Fast DDS: 3 s), so with the default
     5 s and a 3 s pause the plant once gave up 2 s after SIGCONT."""
     cfg = params.config_dir() / "case1.yaml"
-    args = ("progress_period:=0.5", f"duration:={duration}", "command_timeout:=10.0",
-            "idle_timeout:=10.0")
+    args = ("progress_period:=0.5", f"duration:={duration}", "command_timeout:=10.0")
     with Procs(tmp_path) as procs:
         start_graph(procs, cfg, *args, bag=tmp_path / "bag")
         wait_for(lambda: "sample 500 " in procs.log("plant"), 90, "the run to start")

@@ -3,9 +3,9 @@ at the top of a module or inside a function):
 
 - ``core`` (robot model, friction, plants, controller, learners, parameters) imports nothing
   of the project outside ``core``;
-- the shared modules ``topics``, ``cdr`` and ``bagfile`` (the topic table, the CDR coders,
-  bag metadata: what nodes, analysis, the tests and the benchmarks share) import only
-  ``core`` and each other;
+- the shared modules ``topics``, ``cdr``, ``bagfile`` and ``liveness`` (the topic table, the
+  CDR coders, bag metadata, the time limits: what nodes, analysis, the launcher, the tests and
+  the benchmarks share) import only ``core`` and each other;
 - ``nodes`` (rclpy) and ``analysis`` (the bag reader, reports, sweeps) never import each
   other; ``procs``, ``launcher`` and ``play`` (a launcher too) start nodes as processes and
   import no node module;
@@ -15,7 +15,7 @@ import ast
 from pathlib import Path
 
 PKG = Path(__file__).resolve().parent.parent / "frictionga_ros"
-SHARED = {"topics", "cdr", "bagfile"}
+SHARED = {"topics", "cdr", "bagfile", "liveness"}
 #: modules of another's layer: ``frictionga play`` is a launcher
 AS_LAYER = {"play": "launcher"}
 #: layer -> the layers it may import

@@ -126,3 +126,18 @@ def test_names_become_paths_and_markdown_only_sanitised():
     assert params.safe_name("../../etc") == "_.._etc" and "/" not in params.safe_name("a/b")
     assert params.safe_name("case1") == "case1" and params.safe_name("") == "_"
     assert params.safe_name("x` | <b>") == "x_____b_"
+
+
+def test_a_renamed_row_is_refused_naming_its_new_name_and_left_out_of_an_older_bag():
+    """idle_timeout (the recorder's give-up) is command_timeout now: given, it is refused
+    with the new name; recorded in an older bag's parameters, the report leaves it out."""
+    with pytest.raises(params.ParameterError, match=r"'idle_timeout' \(did you mean "
+                                                    r"command_timeout \(its new name\)\?\)"):
+        params.validate({"idle_timeout": 5.0})
+    import json
+    from frictionga_ros.analysis.report import _run_parameters
+    from frictionga_ros.topics import COUNTED
+    names = {t.name: t.name for t in COUNTED}
+    old = dict(params.validate({}).as_dict(), idle_timeout=5.0)
+    p = _run_parameters("bag", {"frictionga.params": json.dumps(old)}, set(names.values()), names)
+    assert p.mu == old["mu"] and "idle_timeout" not in p.as_dict()

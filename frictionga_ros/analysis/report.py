@@ -19,7 +19,7 @@ from ..bagfile import BagError, metadata
 from ..core import params
 from ..core.ga import Best
 from ..core.model import robot_record
-from ..core.params import ParameterError, validate
+from ..core.params import RENAMED, ParameterError, validate
 from ..core.truth import desired_path, sample_index, task_path
 from . import summary
 
@@ -180,7 +180,8 @@ def _run_parameters(path: Path, custom: dict, recorded_topics: set, names: dict)
     if senders is not None and plant not in senders.split(","):
         raise BagError(f"{path}: the plant's parameters are not in the bag (parameters "
                        f"from: {senders or 'no node'}), so its true friction is unknown")
-    return validate(json.loads(custom["frictionga.params"]))
+    recorded = json.loads(custom["frictionga.params"])
+    return validate({k: v for k, v in recorded.items() if k not in RENAMED})  # older bags
 
 
 def _json_of(custom: dict, key: str, default: str):

@@ -280,12 +280,18 @@ def qos_override_message(name: str) -> str:
             f"samples), not overridable")
 
 
+#: rows that were renamed: old name -> the row that does its work now (a value given under
+#: the old name is refused with the new one named; a bag's record of it is left out)
+RENAMED = {"idle_timeout": "command_timeout"}
+
+
 def unknown_message(*names: str) -> str:
     """What a refusal of names that are not parameters of the graph says: each name, the
-    closest known names, where the list is."""
+    closest known names (or the row it was renamed to), where the list is."""
     hints = []
     for name in names:
-        close = difflib.get_close_matches(name, sorted(SPECS), n=3, cutoff=0.75)
+        close = ([RENAMED[name] + " (its new name)"] if name in RENAMED else
+                 difflib.get_close_matches(name, sorted(SPECS), n=3, cutoff=0.75))
         hints.append(f"'{name}'" + (f" (did you mean {', '.join(close)}?)" if close else ""))
     return (f"unknown parameter {', '.join(hints)}: not a parameter of the graph "
             f"('frictionga params' lists them)")

@@ -255,10 +255,10 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
     Spec("startup_timeout", 30.0, "wall seconds a node waits for its peers at start (the plant: "
        "also for the nodes of wait_for) before it gives up", 0.1, 3600.0, takes=RUN + ("player",),
        node_only=True),
-    Spec("command_timeout", 5.0, "wall seconds a lock-step node waits for the next message of its "
-       "peers before it gives up (above the 2.5 s for which Fast DDS holds a publisher whose "
-       "reliable subscriber died, measured: docs/faults.md)", 0.01, 3600.0, takes=LOCK_STEP,
-       node_only=True),
+    Spec("command_timeout", 5.0, "wall seconds a node waits, once the run has begun, for the next "
+       "message of its peers before it gives up (the recorder then closes its bag as incomplete; "
+       "above the 2.5 s for which Fast DDS holds a publisher whose reliable subscriber died, "
+       "measured: docs/faults.md)", 0.01, 3600.0, takes=RUN, node_only=True),
     Spec("free_running", False, "plant, controller, learner: the loop as hardware runs it: the "
        "plant steps at the wall clock every dt and applies the newest command that has arrived "
        "(its arrival time splits the step), never waiting; the controller and the learner "
@@ -289,9 +289,6 @@ SPECS: dict[str, Spec] = {s.name: s for s in [
        node_only=True),
     Spec("path", "", "recorder: bag folder to create; empty: bags/<case>_<date-time>",
        takes=("recorder",), node_only=True),
-    Spec("idle_timeout", 5.0, "recorder: wall seconds without any message, once the run has begun, "
-       "after which the recording is closed as incomplete", 0.01, 3600.0, takes=("recorder",),
-       node_only=True),
     Spec("bag", "", "player: the rosbag2 folder to play", takes=("player",), node_only=True),
     Spec("rate", 1.0, "player: playback speed relative to the recorded simulated time; 0: as fast "
        "as possible", 0.0, 1000.0, takes=("player",), node_only=True),

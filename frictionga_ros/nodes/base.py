@@ -4,8 +4,9 @@
   node's /diagnostics;
 - :mod:`.handshake`: start-up, once the node's peers have matched;
 - :mod:`.guard`: one publisher per lock-step stream, and it is the graph's;
+- :mod:`.liveness`: what silence means and what follows (the node's watchdog asks it);
 - here: publishers and subscriptions of the topic table's rows, callbacks that turn an
-  exception into the node's finish, the wall-clock watchdog, rejected messages logged at most
+  exception into the node's finish, the watchdog tick, rejected messages logged at most
   once a second (rclpy's throttled logging);
 - :mod:`.runtime`: the process around the node (spin, signals, flush, a bounded way out).
 
@@ -24,6 +25,7 @@ from .. import topics
 from . import messages as msg
 from .guard import SinglePublisherGuard
 from .handshake import Handshake
+from ..liveness import Liveness, Silence
 from .runtime import NodeExit, guard_the_run
 from .status import Counts, Diagnostics, Parameters
 
@@ -33,8 +35,9 @@ LOG_CLOCK = Clock(clock_type=ClockType.STEADY_TIME)
 
 class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard, Node):
     """A node of the graph: its parameters in ``self.p``, its diagnostics, the handshake, the
-    single-publisher guard and the watchdog. Subclasses set ``node_name`` and override the
-    hooks (``start``, ``on_peers``, ``tick``, ``outputs``, ``on_stop``, ``on_exit``)."""
+    single-publisher guard, the watchdog tick and its liveness (``self.liveness``). Subclasses
+    set ``node_name`` and override the hooks (``start``, ``on_peers``, ``tick``, ``silences``,
+    ``on_resumed``, ``outputs``, ``on_stop``, ``on_exit``)."""
 
     node_name = "node"
     #: longest wait of the executor between ticks, s
@@ -42,9 +45,6 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard
     #: the loop goes on without this node (the recorder; the learner, the controller running
     #: degraded): its streams' histories are messages.CATCH_UP_DEPTH deep
     catches_up = False
-    #: a watchdog tick this late (s) means the node itself did not run (SIGSTOP, a starved
-    #: core): its peers' silence over that time says nothing about them
-    PAUSE = 0.5
 
     def __init__(self):
         # use_sim_time is the user's (rclpy's own parameter): no node reads its clock (stamps
@@ -59,11 +59,9 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard
         self.status: int | None = None  # set when the node has finished
         self.why = ""  # the line logged when it finishes
         self.reason = ""  # why the node stopped, when it failed
-        self.pauses = 0  # times the node itself did not run for PAUSE s
         self.rejected = 0
         self.log_clock = LOG_CLOCK  # of the throttled lines (a test gives its own)
-        self._last_progress = time.monotonic()
-        self._last_tick: float | None = None  # the watchdog's last tick
+        self.liveness = Liveness()
         self.init_guard()
         self.diagnostics_publisher = self.publisher(topics.DIAGNOSTICS) \
             if self.publishes_diagnostics else None
@@ -158,11 +156,17 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard
             self.status, self.why, self.reason = status, why, why
 
     def progress(self) -> None:
-        """The node's peers answered: reset the watchdog."""
-        self._last_progress = time.monotonic()
+        """The node's peers answered: its waits start again."""
+        self.liveness.progress()
 
     def waited(self) -> float:
-        return time.monotonic() - self._last_progress
+        return self.liveness.waited()
+
+    def stop(self, status: int, why: str):
+        """A Silence's consequence: the node stops with ``status`` and ``why``."""
+        def stop():
+            raise NodeExit(status, why)
+        return stop
 
     def heartbeat(self) -> None:
         """The 1 Hz steady timer: diagnostics, and the process watchdog's bound moved on
@@ -171,13 +175,13 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard
         self.publish_diagnostics()
 
     def watchdog(self) -> None:
-        """The steady-clock timer's callback: the start-up timeout, then the node's own."""
-        now = time.monotonic()
-        gap, self._last_tick = now - (self._last_tick or now), now
+        """The steady-clock timer's callback: the node's own pause, the guard's suspects,
+        start-up, the node's periodic work (``tick``), then whichever of its waits has run
+        out (``silences``; liveness.py has the policy)."""
+        gap = self.liveness.tick()
         if self.status is not None:
             return
-        if gap > self.PAUSE:
-            self.pauses += 1
+        if gap:
             self.get_logger().warning(f"this node did not run for {gap:.1f} s (paused or "
                                       f"starved); its timeouts start again")
             self.on_resumed(gap)
@@ -185,22 +189,30 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard
         if not self.started:
             self.check_peers()  # what discovery identified since the last event
         if not self.started:
-            if self.peers is not None and self.waited() > self.p.startup_timeout:
-                raise NodeExit(1, f"gave up after {self.p.startup_timeout:.0f} s waiting for "
-                                  + self.missing_peers())
+            if self.peers is not None:
+                self.liveness.expire([Silence(self.p.startup_timeout, self.gave_up_starting)])
             return
         self.tick()
+        if self.status is None:
+            self.liveness.expire(self.silences())
+
+    def gave_up_starting(self) -> None:
+        raise NodeExit(1, f"gave up after {self.p.startup_timeout:.0f} s waiting for "
+                          + self.missing_peers())
+
+    def silences(self) -> list[Silence]:
+        """What the started node waits for now, in the order they are judged (liveness.py)."""
+        return []
 
     def on_resumed(self, gap: float) -> None:
-        """The node ran again after ``gap`` s without running: what waited, waits afresh."""
-        self._last_progress = time.monotonic()
+        """The node ran again after ``gap`` s without running (its waits start again)."""
 
     def on_ahead(self, k: int) -> None:
         """An input of sample k arrived while sample next_k < k is not done; by default the
         node waits for next_k's other inputs (the lock-step)."""
 
     def tick(self) -> None:
-        """The node's watchdog once started; subclasses raise NodeExit on a timeout."""
+        """The started node's periodic work, at every watchdog tick."""
 
     def start(self) -> None:
         """Called once the node is in its executor: set ``peers`` (then checked at once and

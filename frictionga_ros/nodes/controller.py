@@ -25,8 +25,8 @@ from .. import topics
 from ..core import controller as core
 from ..core.compensation import CompensationLaw
 from ..core.model import task_state
-from . import base
 from . import messages as msg
+from ..liveness import RECOVERY, Silence
 from .lockstep import Inbox, LockStepNode
 from .runtime import run, sleep_until
 
@@ -34,7 +34,6 @@ from .runtime import run, sleep_until
 class ControllerNode(LockStepNode):
     node_name = "controller"
     states_counts = True
-    RESUME_GRACE = 3.0  # s beyond compensation_timeout after the controller itself was paused
 
     def __init__(self):
         super().__init__()
@@ -175,9 +174,9 @@ class ControllerNode(LockStepNode):
         from now (degraded mode is for a learner that is gone, not for a paused controller)."""
         super().on_resumed(gap)
         # plus the transport's recovery: a u whose delivery the pause interrupted comes on
-        # the learner's next heartbeat (Fast DDS: 3 s); seen 0.5 s after a resume. Also for a
-        # sample whose inputs are taken only after the resume (a CI run went degraded so)
-        self.grace_until = time.monotonic() + self.RESUME_GRACE
+        # the learner's next heartbeat; also for a sample whose inputs are taken only after
+        # the resume
+        self.grace_until = time.monotonic() + RECOVERY
         if self.since is not None:
             self.since = self.grace_until
 
@@ -193,29 +192,33 @@ class ControllerNode(LockStepNode):
                                       f"{self.degraded_samples} samples ran degraded")
         return level, message, values
 
-    def tick(self) -> None:
-        if self.status is not None or not self.started:
-            return
-        if self.since is not None and self.heard_learner and not self.degraded and \
-                time.monotonic() - self.since > self.p.compensation_timeout:
-            self.degraded = True
-            period = self.graph_period()
-            self.degraded_pace = (time.monotonic(), self.inbox.next_k, period)
-            est = (f"the last best-fit estimate mu_e = {self.best[0]:.4f}, sigma_e = "
-                   f"{self.best[1]:.4f}" if self.best != (0.0, 0.0) else "no compensation (u = 0)")
-            self.get_logger().error(
-                f"no {self.topic_name(topics.COMPENSATION)} for sample {self.inbox.next_k} within "
-                f"{self.p.compensation_timeout} s: the learner is lost; running degraded "
-                f"with {est}, at most at the graph's rate until then "
-                f"({1.0 / period if period else float('inf'):.0f} samples/s)")
-            self.advance()
+    def silences(self):
         first = self.answer is None  # before the first command the plant may wait for others
-        limit = getattr(self.p, "startup_timeout" if first else "command_timeout")
-        if self.waited() > limit:
-            missing = self.topic_name(topics.COMPENSATION if self.inbox.has("js") else topics.JOINT_STATES)
-            raise base.NodeExit(1, f"no {missing} for sample {self.inbox.next_k} within "
-                                   f"{limit} s: is the {'learner' if self.inbox.has('js') else 'plant'}"
-                                   f" running?")
+        limit = self.p.startup_timeout if first else self.p.command_timeout
+        learner = self.inbox.has("js")  # its joint state is in: waiting for the learner's u
+        missing = self.topic_name(topics.COMPENSATION if learner else topics.JOINT_STATES)
+        waits = [Silence(limit, self.stop(1, f"no {missing} for sample {self.inbox.next_k} "
+                                             f"within {limit} s: is the "
+                                             f"{'learner' if learner else 'plant'} running?"))]
+        if self.since is not None and self.heard_learner and not self.degraded:
+            waits.insert(0, Silence(self.p.compensation_timeout, self.go_degraded,
+                                    since=self.since))
+        return waits
+
+    def go_degraded(self) -> None:
+        """The learner is lost (no u within compensation_timeout): u from its last estimate,
+        at most at the graph's rate until then."""
+        self.degraded = True
+        period = self.graph_period()
+        self.degraded_pace = (time.monotonic(), self.inbox.next_k, period)
+        est = (f"the last best-fit estimate mu_e = {self.best[0]:.4f}, sigma_e = "
+               f"{self.best[1]:.4f}" if self.best != (0.0, 0.0) else "no compensation (u = 0)")
+        self.get_logger().error(
+            f"no {self.topic_name(topics.COMPENSATION)} for sample {self.inbox.next_k} within "
+            f"{self.p.compensation_timeout} s: the learner is lost; running degraded "
+            f"with {est}, at most at the graph's rate until then "
+            f"({1.0 / period if period else float('inf'):.0f} samples/s)")
+        self.advance()
 
 
 def main(argv=None) -> None:

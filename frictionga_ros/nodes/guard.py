@@ -3,7 +3,7 @@
 graph), the player there, which stands in for the nodes whose bag it plays. A publisher of any other node (a foreign node there before the
 graph or after it, a second graph in this ROS domain and namespace), or a second one, stops
 the node before any of its messages is taken (its matched event comes first), unless the
-stream had begun and then been silent for REPLACE_AFTER seconds and the new publisher is the
+stream had begun and then been silent for liveness.PAUSE seconds and the new publisher is the
 graph's node of that name: then the old one is lost (a killed node's endpoint lingers until
 its lease ends) and the new one replaces it.
 
@@ -15,6 +15,7 @@ from __future__ import annotations
 import time
 
 from .. import topics
+from ..liveness import PAUSE
 
 #: the graph's nodes, and the player (a played bag), by their names in a namespace
 GRAPH_NODES = ("plant", "controller", "learner", "recorder", "player")
@@ -27,7 +28,6 @@ class SinglePublisherGuard:
 
     #: wall seconds a stream must have been silent (once begun) for a new publisher of it to
     #: count as the replacement of a lost one (a restarted learner), not as a second one
-    REPLACE_AFTER = 0.5
     #: wall seconds between two looks for the plant (plays_a_bag)
     LIVE_CHECK = 0.2
 
@@ -130,13 +130,13 @@ class SinglePublisherGuard:
             self.suspects[topic.name] = (topic, sub)
 
     def _replaces_a_lost_one(self, topic, sub, live: dict, identified: set) -> bool:
-        """Whether a new publisher, after REPLACE_AFTER s of silence, is taken (or withheld
+        """Whether a new publisher, after liveness.PAUSE s of silence, is taken (or withheld
         until identified) as the replacement of the lost one."""
         known = self.known_publishers.setdefault(topic.name, set())
         last = self.last_message.get(topic.name)
         new = set(live) - known
         if not (known and len(new) == 1 and last is not None
-                and time.monotonic() - last >= self.REPLACE_AFTER):
+                and time.monotonic() - last >= PAUSE):
             return False
         (gid,) = new
         self.suspects[topic.name] = (topic, sub)

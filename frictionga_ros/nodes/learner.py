@@ -39,6 +39,7 @@ from .. import topics
 from ..core.registry import make_learner
 from . import base
 from . import messages as msg
+from ..liveness import PAUSE, Silence
 from .lockstep import Inbox, LockStepNode
 from .runtime import run
 
@@ -47,10 +48,6 @@ class LearnerNode(LockStepNode):
     node_name = "learner"
     states_counts = True
     catches_up = True
-    #: wall seconds without a measurement after the plant stated it ran its whole run before
-    #: this learner ends (what was on its way has come by then: the writers' heartbeat is
-    #: 0.1 s); the samples it did not take are counted, so an early end is never silent
-    AFTER_THE_END = 0.5
 
     def __init__(self):
         super().__init__()
@@ -190,25 +187,27 @@ class LearnerNode(LockStepNode):
                                       f"learner ({self.resyncs} resyncs)")
         return level, message, values
 
-    def tick(self) -> None:
-        if self.status is not None or not self.started:
-            return
-        wait = self.AFTER_THE_END
-        if self.plant_ended is not None and self.waited() > wait and \
-                time.monotonic() - self.plant_ended > wait:
-            return self.ended_without_it()
+    def silences(self):
         first = self.answer is None  # before the first answer the plant may wait for others
-        limit = getattr(self.p, "startup_timeout" if first else "command_timeout")
-        if self.waited() > limit:
-            box = self.inbox
-            have = [self.topic_name(t) for t, n in ((topics.JOINT_STATES, "js"), (topics.CONTACT_WRENCH, "fn"))
-                    if box.next_k is not None and box.next_k in box.items[n]]
-            raise base.NodeExit(1, f"no measurement ({self.topic_name(topics.JOINT_STATES)} and "
-                                   f"{self.topic_name(topics.CONTACT_WRENCH)}) for "
-                                   f"sample {box.next_k or 0} within {limit} s (have: "
-                                   f"{', '.join(have) or 'neither'}; matched publishers: "
-                                   f"{[s.get_publisher_count() for s in self.subs]}): is the "
-                                   f"plant running?")
+        waits = [Silence(self.p.startup_timeout if first else self.p.command_timeout,
+                         self.no_measurement)]
+        if self.plant_ended is not None:  # after the plant's whole-run statement: a pause
+            since = max(self.plant_ended, self.liveness.last_progress)
+            waits.insert(0, Silence(PAUSE, self.ended_without_it, since=since))
+        return waits
+
+    def no_measurement(self) -> None:
+        box = self.inbox
+        limit = self.p.startup_timeout if self.answer is None else self.p.command_timeout
+        have = [self.topic_name(t) for t, n in ((topics.JOINT_STATES, "js"),
+                                                (topics.CONTACT_WRENCH, "fn"))
+                if box.next_k is not None and box.next_k in box.items[n]]
+        raise base.NodeExit(1, f"no measurement ({self.topic_name(topics.JOINT_STATES)} and "
+                               f"{self.topic_name(topics.CONTACT_WRENCH)}) for "
+                               f"sample {box.next_k or 0} within {limit} s (have: "
+                               f"{', '.join(have) or 'neither'}; matched publishers: "
+                               f"{[s.get_publisher_count() for s in self.subs]}): is the "
+                               f"plant running?")
 
     def ended_without_it(self) -> None:
         """The plant ran its whole run and nothing came for this learner since: end, the
@@ -219,7 +218,7 @@ class LearnerNode(LockStepNode):
         self.skipped_samples += max(0, self.samples + 1 - first)
         self._resync_from = None
         self.finish(0, f"the run ended without this learner: the plant stated its run complete "
-                       f"and no measurement came for {self.AFTER_THE_END} s (samples "
+                       f"and no measurement came for {PAUSE} s (samples "
                        f"{first} to {self.samples} not taken; {self.skipped_samples} samples "
                        f"skipped in all); "
                        + self.estimate())

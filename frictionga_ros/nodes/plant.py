@@ -35,6 +35,7 @@ from ..core import plant as core
 from ..core.registry import make_plant
 from . import base
 from . import messages as msg
+from ..liveness import Silence
 from .runtime import process_age, run, sleep_until
 
 
@@ -277,17 +278,14 @@ class PlantNode(base.GraphNode):
                           max_lateness_ms=round(late.latest * 1e3, 3))
         return level, message, values
 
-    def tick(self) -> None:
-        limit = self.p.command_timeout
-        if self.free:
-            if time.monotonic() - self.commanded_at > limit:
-                raise base.NodeExit(3, f"safety stop: no {self.topic_name(topics.JOINT_COMMAND)}"
-                                       f" for {limit} s while free running (sample "
-                                       f"{self.plant.k}): is the controller running?")
-            return
-        if self.waited() > limit:
-            raise base.NodeExit(1, f"no {self.topic_name(topics.JOINT_COMMAND)} for sample {self.plant.k} within "
-                                   f"{limit} s: is the controller running?")
+    def silences(self):
+        limit, command = self.p.command_timeout, self.topic_name(topics.JOINT_COMMAND)
+        if self.free:  # the clock runs on: a silent controller is a safety stop
+            return [Silence(limit, self.stop(3, f"safety stop: no {command} for {limit} s while "
+                                                f"free running (sample {self.plant.k}): is the "
+                                                f"controller running?"), since=self.commanded_at)]
+        return [Silence(limit, self.stop(1, f"no {command} for sample {self.plant.k} within "
+                                            f"{limit} s: is the controller running?"))]
 
 
 def main(argv=None) -> None:

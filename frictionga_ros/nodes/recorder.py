@@ -47,6 +47,7 @@ from ..core import params
 from . import base, derived
 from . import messages as msg
 from .completeness import Completeness
+from ..liveness import RECOVERY, Silence
 from .runtime import run
 from .vetting import Vetting
 
@@ -70,7 +71,6 @@ def to_rosbags_qos(q) -> Qos:
 class RecorderNode(Vetting, Completeness, base.GraphNode):
     node_name = "recorder"
     catches_up = True
-    LINGER = 1.0  # s
 
     #: the recorder's CPU priority (Linux nice) beside a free-running graph, whose loop runs on
     #: the wall clock: where the cores are short the recorder waits (its history holds
@@ -101,8 +101,8 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         self.log_prefix = ns.replace("/", ".") + "." if ns else ""  # loggers of this namespace
         self.derived = derived.Derived(self.dt)  # tf and task topics pending to be written
         self.plant_sample = None  # the plant's sample in its latest diagnostics
-        # once complete, the recorder waits up to LINGER wall seconds for the final counts
-        # (and /rosout lines) of the graph's nodes
+        # once complete, the recorder waits up to liveness.RECOVERY wall seconds for the final
+        # counts (and /rosout lines) of the graph's nodes
         self.completed_at = None
         self.last_checkpoint = time.monotonic()
         self.broken = False  # a write failed: the bag is left as it is on disk
@@ -265,21 +265,34 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
                             f"checkpoint is kept: 'frictionga reindex {self.path}' makes it "
                             f"readable")
 
-    #: a run whose plant has not sent sample 0 this many times ``startup_timeout`` wall
-    #: seconds after the recorder was ready is given up (a plant that never starts)
-    FIRST_SAMPLE = 2.0
+    def silences(self):
+        if self.broken:
+            return []
+        waits = []
+        if not self.began and self.writer is not None:
+            # twice startup_timeout: the plant itself may wait startup_timeout for its peers
+            first = 2 * self.p.startup_timeout
+            waits.append(Silence(first, lambda: self.finish(
+                1, f"no sample came within {first:.0f} s of the recorder being ready: the "
+                   f"plant never started (or ended before sample 0); bag {self.path} closed "
+                   f"INCOMPLETE")))
+        if self.completed_at is not None:  # the nodes' final counts still to come
+            waits.append(Silence(RECOVERY, self.finish_complete, since=self.completed_at))
+        if self.began:
+            waits.append(Silence(self.p.command_timeout, lambda: self.finish(
+                1, f"no message for {self.p.command_timeout} s: bag {self.path} closed "
+                   f"INCOMPLETE, missing {self.missing()}")))
+        return waits
+
+    def finish_complete(self) -> None:
+        self.finish(0, f"bag complete: {self.path} ({sum(self.counts.values())} messages, "
+                       f"{self.duplicates} duplicates dropped)")
 
     def tick(self) -> None:
         if self.broken:
             return
         if self.pending:
             self.release_pending()
-        if self.status is None and not self.began and self.writer is not None and \
-                self.waited() > self.FIRST_SAMPLE * self.p.startup_timeout:
-            return self.finish(1, f"no sample came within "
-                                  f"{self.FIRST_SAMPLE * self.p.startup_timeout:.0f} s of the "
-                                  f"recorder being ready: the plant never started (or ended "
-                                  f"before sample 0); bag {self.path} closed INCOMPLETE")
         try:
             if self.writer is not None and self.derived:
                 self.write_derived()
@@ -288,14 +301,9 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
                 self.checkpoint()
         except OSError as exc:
             self.write_failed(exc)
-        if self.status is None and self.completed_at is not None and (
-                set(self.stated) >= set(self.lock_step) or
-                time.monotonic() - self.completed_at > self.LINGER):
-            self.finish(0, f"bag complete: {self.path} ({sum(self.counts.values())} messages, "
-                           f"{self.duplicates} duplicates dropped)")
-        if self.status is None and self.began and self.waited() > self.p.idle_timeout:
-            self.finish(1, f"no message for {self.p.idle_timeout} s: bag {self.path} closed "
-                           f"INCOMPLETE, missing {self.missing()}")
+        if self.status is None and self.completed_at is not None and \
+                set(self.stated) >= set(self.lock_step):
+            self.finish_complete()
 
     def on_exit(self) -> None:
         if self.writer is not None and self.broken:

@@ -33,15 +33,8 @@ from rclpy.signals import SignalHandlerOptions
 
 from .. import topics
 from ..core import params
+from ..liveness import EXIT_GRACE, HANG_LIMIT
 
-#: wall seconds the executor may go without running the node's 1 Hz heartbeat before the
-#: process is taken as hung (:func:`bound`: every thread's Python stack to the log, exit
-#: status 1, even when the executor is stuck in C with the GIL held); a node stopped
-#: (SIGSTOP) for longer than this exits as hung when it resumes.
-HANG_LIMIT = 120.0
-#: wall seconds the end-of-run flush may take beyond its own wait, and the way out (closing
-#: the node's files) in all, before the process is ended as hung
-EXIT_GRACE = 20.0
 #: the Fast DDS profile a node loads for itself when the user gave none (config/)
 WRITER_PROFILE = "fastdds_writers.xml"
 PR_SET_PDEATHSIG = 1  # prctl(2)
@@ -235,13 +228,14 @@ def _spin(node, executor, stop: dict) -> int:
 
 def _flush_at_exit(node) -> None:
     """The final diagnostics and counts first (the recorder waits for the counts), then every
-    output acknowledged: at the end of a run as long as a lagging recorder may take to catch up (its
-    own give-up: idle_timeout), after a failure or a signal briefly. The flush has its own
-    bound: a node that hangs there writes its stacks and exits 1 after the wait and
-    EXIT_GRACE, not after HANG_LIMIT."""
+    output acknowledged: at the end of a run twice ``command_timeout`` (a lagging recorder gives
+    up after one, and may be that far behind), after a failure or a signal briefly. The flush
+    has its own bound: a node that hangs there writes its stacks and exits 1 after the wait
+    and EXIT_GRACE, not after HANG_LIMIT."""
     node.publish_diagnostics()
     node.state_counts()
-    wait = float(getattr(node.p, "command_timeout", 5.0)) + 5.0 if node.status == 0 else 1.0
+    timeout = getattr(node.p, "command_timeout", params.SPECS["command_timeout"].default)
+    wait = 2.0 * float(timeout) if node.status == 0 else 1.0
     bound(wait + EXIT_GRACE)
     if not flush(node.outputs() + [p for p in [node.diagnostics_publisher,
                                                node.counts_publisher] if p], timeout=wait) \

@@ -145,7 +145,7 @@ class Diagnostics:
         state = ("finished" if self.status is not None else
                  "running" if self.started else "waiting for its peers")
         values = {"state": state, "sample": self.current_sample(),
-                  "rejected_messages": self.rejected, "pauses": self.pauses,
+                  "rejected_messages": self.rejected, "pauses": self.liveness.pauses,
                   "replaced_publishers": sum(len(d) for d in self.departed.values())}
         if not self.started and self.peers is not None and self.status is None:
             values["waiting_for"] = self.missing_peers()

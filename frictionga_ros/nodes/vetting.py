@@ -22,15 +22,13 @@ class Vetting:
     #: taken only while every publisher of the row is one of the graph's nodes
     VETTED = (topics.PARAMETERS, topics.COUNTS, topics.DIAGNOSTICS, topics.ROBOT_DESCRIPTION)
 
-    #: wall seconds a message waits in ``pending`` for discovery to identify its publisher
-    PENDING_WAIT = 5.0
-
     def keep_pending(self, row: topics.Topic, data: bytes, since: float | None) -> None:
         """Keep a message until discovery identifies its publisher's node (``tick`` hands it
-        back), at most PENDING_WAIT wall seconds; then it is dropped as not the graph's."""
+        back), at most ``command_timeout`` wall seconds (a peer's longest silence); then it is
+        dropped as not the graph's."""
         since = time.monotonic() if since is None else since
         pending = self.pending.setdefault(row.name, [])
-        if time.monotonic() - since > self.PENDING_WAIT or len(pending) >= 4 * msg.DEPTH:
+        if time.monotonic() - since > self.p.command_timeout or len(pending) >= 4 * msg.DEPTH:
             return self.drop(row, "its publisher's node was never identified")
         pending.append((row, bytes(data), since))
 

@@ -1,0 +1,90 @@
+"""What silence means, for every node of the graph, decided here: the liveness policy.
+
+A node says what it waits for now (``silences()``: a list of :class:`Silence`, each a limit in
+wall seconds from a moment, and what follows when nothing came by then); its watchdog tick
+(nodes/base.py, GraphNode.watchdog, every ``spin_timeout``) asks :class:`Liveness` which has
+run out, and the first that has decides. The time limits of the node layer and the launcher
+are these, each named once (docs/faults.md has the same table):
+
+| limit | value | situation | what follows |
+|---|---|---|---|
+| ``startup_timeout`` (parameter) | 30 s | before the first sample: the node's peers (nodes/handshake.py) | status 1, naming the peers missing; the recorder waits twice as long for sample 0 (the plant may wait that long for its peers first) |
+| ``command_timeout`` (parameter) | 5 s | a peer silent during the run (each node's own ``silences()``) | status 1 naming the peer; the free-running plant's safety stop (status 3); the recorder closes its bag incomplete (status 1); the recorder's vetting drops a message whose publisher was not identified within it; the end-of-run flush waits up to twice it |
+| ``compensation_timeout`` (parameter) | 0.5 s | the controller: the learner silent | degraded mode (u from the learner's last estimate) |
+| :data:`PAUSE` | 0.5 s | a watchdog tick this late: the node itself did not run (SIGSTOP, a starved core) | every wait starts again; a lock-step stream silent this long may be taken over by a new publisher (nodes/guard.py); after the plant stated its whole run, a learner that got nothing for this long ends |
+| :data:`RECOVERY` | 3 s | what a pause interrupted in transit comes on the writer's next heartbeat | the controller gives the learner this long more after its own pause; the recorder waits this long after completion for the nodes' final counts; the launcher this long for the stacks it asked for |
+| :data:`HANG_LIMIT` | 120 s | the executor does not run (nodes/runtime.py, guard_the_run) | the stacks, status 1 |
+| :data:`EXIT_GRACE` | 20 s | the end-of-run flush (beyond its wait) and the way out (nodes/runtime.py) | the stacks, status 1 |
+| ``FRICTIONGA_RUN_TIMEOUT`` (launcher) | 120 s + 20 ms a sample | a whole run | every node's stacks, then every node stopped |
+
+DDS tells a node of its peers through matched events (nodes/handshake.py, nodes/guard.py),
+not through this clock: a peer's silence is what a clock decides. This module is ROS-free
+(the launcher imports it too).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from collections.abc import Callable
+
+#: wall seconds: a watchdog tick this much later than due means the node itself did not run
+PAUSE = 0.5
+#: wall seconds the transport may take to deliver again what a pause interrupted: a reliable
+#: writer resends on its next heartbeat (Fast DDS's default period 3 s; the project's profile
+#: sets 0.1 s, a user's may not)
+RECOVERY = 3.0
+#: wall seconds the executor may go without running the node's 1 Hz heartbeat before the
+#: process is taken as hung (nodes/runtime.py, bound: every thread's Python stack to the log, status 1,
+#: even when the executor is stuck in C with the GIL held); a node stopped (SIGSTOP) for longer
+#: than this exits as hung when it resumes
+HANG_LIMIT = 120.0
+#: wall seconds the end-of-run flush may take beyond its own wait, and the way out (closing
+#: the node's files) in all, before the process is ended as hung
+EXIT_GRACE = 20.0
+
+
+@dataclass
+class Silence:
+    """A wait of a node: nothing came for ``limit`` wall seconds since ``since`` (monotonic;
+    None: the node's last progress), then ``then()`` (which may raise runtime.NodeExit)."""
+
+    limit: float
+    then: Callable[[], None]
+    since: float | None = None
+
+
+class Liveness:
+    """A node's clock of silence: its last progress (a peer answered), its watchdog's last
+    tick (its own pauses), and which of its waits has run out."""
+
+    def __init__(self):
+        self.last_progress = time.monotonic()
+        self.last_tick: float | None = None
+        self.pauses = 0
+
+    def progress(self) -> None:
+        """A peer answered: the waits from the last progress start again."""
+        self.last_progress = time.monotonic()
+
+    def waited(self) -> float:
+        """Wall seconds since the last progress."""
+        return time.monotonic() - self.last_progress
+
+    def tick(self) -> float:
+        """The watchdog's tick: 0, or how long the node did not run (a gap over PAUSE), after
+        which every wait starts again."""
+        now = time.monotonic()
+        gap, self.last_tick = now - (self.last_tick or now), now
+        if gap <= PAUSE:
+            return 0.0
+        self.pauses += 1
+        self.last_progress = now
+        return gap
+
+    def expire(self, silences: list[Silence]) -> None:
+        """The first of ``silences`` whose limit has passed: its consequence."""
+        now = time.monotonic()
+        for s in silences:
+            if now - (self.last_progress if s.since is None else s.since) > s.limit:
+                s.then()
+                return
