@@ -13,7 +13,7 @@ from pathlib import Path
 
 from frictionga_ros.core import params
 
-from frictionga_ros.procs import Procs, start_graph
+from frictionga_ros.launch.procs import Procs, start_graph
 
 TIMEOUT = 120.0
 

@@ -16,8 +16,8 @@ from types import SimpleNamespace
 from frictionga_ros import topics
 from frictionga_ros.core import params
 from benchmarks.foxglove_client import Client
-from frictionga_ros.launcher import start_viewer
-from frictionga_ros.procs import Domain, Procs, loopback_env, start_graph
+from frictionga_ros.launch.launcher import start_viewer
+from frictionga_ros.launch.procs import Domain, Procs, loopback_env, start_graph
 
 TIMEOUT = 300.0
 KINDS = ("no view", "view, no client", "view + reading client")

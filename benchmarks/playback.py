@@ -40,7 +40,7 @@ def _env(extra: dict) -> dict:
 
 def play(bag: Path, rate: float, extra: dict, logdir: Path) -> dict:
     from frictionga_ros import topics
-    from frictionga_ros.procs import Procs, executable
+    from frictionga_ros.launch.procs import Procs, executable
     played = f"{topics.JOINT_STATES.name},{topics.CLOCK.name}"
     with Procs(logdir, _env(extra)) as procs:
         procs.start("listener", [sys.executable, str(ROOT / "benchmarks" / "listener.py"),
@@ -57,7 +57,7 @@ def play(bag: Path, rate: float, extra: dict, logdir: Path) -> dict:
 
 def by_hand(extra: dict, logdir: Path) -> tuple[float, str]:
     from frictionga_ros.core import params
-    from frictionga_ros.procs import Procs, start_graph
+    from frictionga_ros.launch.procs import Procs, start_graph
     with Procs(logdir, _env(extra)) as procs:
         t0 = time.monotonic()
         start_graph(procs, params.config_dir() / "case1.yaml", bag=logdir / "bag")

@@ -12,7 +12,7 @@ from frictionga_ros.core import params
 from frictionga_ros.analysis.paper import MUS
 from frictionga_ros.analysis.sweep import table_iv_grid
 
-from frictionga_ros.procs import DaskCluster
+from frictionga_ros.analysis.cluster import DaskCluster
 
 #: the 5,000-run grid: Table IV's pairs x 5 mutation probabilities x seeds 1-100, with a
 #: population of 20 (1,000 samples a run)

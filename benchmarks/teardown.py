@@ -25,7 +25,7 @@ import subprocess
 import sys
 import time
 
-from frictionga_ros.procs import Domain, loopback_env
+from frictionga_ros.launch.procs import Domain, loopback_env
 
 LIMIT = 5.0  # s in destroy_node before a worker is taken as stuck
 PERIOD = 1.5  # s a cycle

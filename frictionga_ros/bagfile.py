@@ -14,13 +14,13 @@ import yaml
 from mcap.writer import CompressionType, Writer
 from rosbags.rosbag2.metadata import dump_qos_v9
 
-from .core.params import ParameterError
+from .core.params import InputError
 
 #: the packages whose versions a recording and a summary state: what their numbers depend on
 VERSIONED = ("frictionga_ros", "numpy", "numba", "llvmlite", "mujoco", "rclpy")
 
 
-class BagError(ParameterError):
+class BagError(InputError):
     """A path that is not a complete bag of this graph; the message says what is missing."""
 
 

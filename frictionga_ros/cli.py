@@ -281,15 +281,15 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["run"]:  # its own parser (its options, its --help)
-        from . import launcher
+        from .launch import launcher
         return launcher.main(argv[1:])
     if argv[:1] == ["play"]:
-        from . import play
+        from .launch import play
         return play.main(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except params.ParameterError as exc:
+    except params.InputError as exc:  # a bad parameter, bag or store
         print(f"frictionga: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:  # an output that cannot be written: a missing or read-only place, a full disk

@@ -10,7 +10,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 from frictionga_ros.core import params
-from frictionga_ros.procs import Domain
+from frictionga_ros.launch.procs import Domain
 
 
 #: fixtures that start the graph or rclpy: a test that uses one is a graph test

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 import yaml
 
+from frictionga_ros.bagfile import BagError
 from frictionga_ros.core import params
 from frictionga_ros.cli import main
-from frictionga_ros.procs import Procs, node_argv, start_graph
+from frictionga_ros.launch.procs import Procs, node_argv, start_graph
 from conftest import statuses, wait_for
 
 
@@ -90,7 +91,7 @@ def test_sigint_to_the_recorder_leaves_a_readable_bag(tmp_path):
     assert 0 < counts["/joint_states"] < 5001
     assert all(by_topic.get(t, 0) == n for t, n in counts.items())
     assert len(bag_messages(bag, ["/joint_states"])) == counts["/joint_states"]
-    with pytest.raises(params.ParameterError, match="INCOMPLETE"):
+    with pytest.raises(BagError, match="INCOMPLETE"):
         from frictionga_ros.analysis import report
         report.read(bag)
 
@@ -156,7 +157,7 @@ def test_a_plain_subscriber_gets_every_joint_state_at_the_recorded_pace_without_
     import json
     import os
     import sys
-    from frictionga_ros.procs import executable
+    from frictionga_ros.launch.procs import executable
     env = {k: v for k, v in os.environ.items()
            if k not in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")}
     listener = Path(__file__).resolve().parent.parent / "benchmarks" / "listener.py"
@@ -181,7 +182,7 @@ def _play(case1_run, tmp_path, want, *settings, stop_after=False, timeout=90):
     oldest: 3,790 and 3,941 of 4,001 in 2 of 4 runs here; see the player's docstring.)"""
     import json
     import sys
-    from frictionga_ros.procs import executable
+    from frictionga_ros.launch.procs import executable
     listener = Path(__file__).resolve().parent.parent / "benchmarks" / "listener.py"
     with Procs(tmp_path) as procs:
         procs.start("listener", [sys.executable, str(listener), "/joint_states", str(want),
@@ -217,7 +218,7 @@ def test_a_bag_re_recorded_from_its_playback_reports_the_original_numbers(case1_
     it does with the graph) into a recorder of its own, then `frictionga
     report` on the new bag: every number of summary.json equal to the original run's."""
     import json
-    from frictionga_ros.procs import executable
+    from frictionga_ros.launch.procs import executable
     from conftest import differing
     bag = tmp_path / "again"
     with Procs(tmp_path / "logs") as procs:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from frictionga_ros.procs import Domain
+from frictionga_ros.launch.procs import Domain
 
 ROOT = Path(__file__).resolve().parent.parent
 NODES = ("plant", "controller", "learner", "recorder", "player", "frictionga")

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from frictionga_ros import launcher
+from frictionga_ros.launch import launcher
 from frictionga_ros.cli import main
 from frictionga_ros.core import extras
 

@@ -15,7 +15,7 @@ import yaml
 from frictionga_ros.core import params
 from frictionga_ros.analysis import runner
 from frictionga_ros.core.plant import SafetyStop
-from frictionga_ros.procs import Procs, node_argv, start_graph
+from frictionga_ros.launch.procs import Procs, node_argv, start_graph
 
 from conftest import FSIZE, ROOT, case, node_logs, run_case_env, statuses, wait_for
 
@@ -375,7 +375,7 @@ def test_the_way_out_closes_the_files_and_ends_with_the_runs_status(status):
 def test_a_way_out_hung_before_the_files_are_closed_ends_with_status_1_and_the_stacks(tmp_path):
     """runtime._way_out (EXIT_GRACE shortened to 2 s) whose node hangs in C, holding the GIL,
     in on_exit: status 1 after 2 s, with the stacks; the launcher names the phase from them."""
-    from frictionga_ros.launcher import hung_phase
+    from frictionga_ros.launch.launcher import hung_phase
     code = WAY_OUT.format(on_exit="ctypes.PyDLL(None).sleep(30)", status=0)
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60)

@@ -160,7 +160,7 @@ def test_the_bag_carries_the_robot_its_tf_diagnostics_and_log(case1_run):
 def test_two_graphs_in_one_domain_under_two_namespaces_each_equal_to_the_library(tmp_path):
     """scripts/run_case.sh --namespace /a and --namespace /b at once in one ROS domain, with
     different seeds: each graph's result is its own in-process run's, bit for bit."""
-    from frictionga_ros.procs import Domain
+    from frictionga_ros.launch.procs import Domain
     dom = Domain()
     env = dom.env(dict(os.environ))
     runs = {}

@@ -15,7 +15,7 @@ from frictionga_ros.analysis import batch, grid, runner
 from frictionga_ros.cli import main
 from frictionga_ros.core import params
 
-from frictionga_ros.procs import DaskCluster
+from frictionga_ros.analysis.cluster import DaskCluster
 from conftest import case, wait_for
 
 FRICTIONGA = [sys.executable, "-m", "frictionga_ros.cli"]

@@ -11,7 +11,7 @@ import time
 import pytest
 import yaml
 
-from frictionga_ros.procs import Domain
+from frictionga_ros.launch.procs import Domain
 from conftest import ROOT, run_case_env, until_up
 
 RUN_CASE = str(ROOT / "scripts" / "run_case.sh")

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from frictionga_ros.procs import Domain, Procs, node_argv
+from frictionga_ros.launch.procs import Domain, Procs, node_argv
 from conftest import (FSIZE, ROOT, differing, node_logs, run_case, run_case_env, statuses,
                       until_up, wait_for)
 
@@ -412,7 +412,7 @@ def test_a_misspelt_parameter_on_the_command_line_is_refused(tmp_path):
                                    "params' lists them)"), proc.stderr
     assert not (tmp_path / "run").exists()  # refused before any node started
     # a node started by hand (ros2 run) refuses it too
-    from frictionga_ros.procs import executable
+    from frictionga_ros.launch.procs import executable
     node = subprocess.run([executable("plant"), "--ros-args", "-p", "durration:=2.0"],
                           capture_output=True, text=True, timeout=60, env=Domain().env())
     assert node.returncode == 2, node.stdout + node.stderr
@@ -430,7 +430,7 @@ def test_a_seed_that_is_not_a_number_is_named(tmp_path):
 # 8. clear errors, nothing left behind -----------------------------------------------------------
 
 def test_reindex_on_a_full_disk_is_one_line_and_leaves_nothing_behind(tmp_path, case1_run):
-    from frictionga_ros.procs import executable
+    from frictionga_ros.launch.procs import executable
     bag = tmp_path / "bag"
     shutil.copytree(case1_run / "bag", bag)
     (bag / "metadata.yaml").unlink()  # as a killed recorder leaves it

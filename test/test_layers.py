@@ -7,8 +7,8 @@ at the top of a module or inside a function):
   CDR coders, bag metadata, the time limits: what nodes, analysis, the launcher, the tests and
   the benchmarks share) import only ``core`` and each other;
 - ``nodes`` (rclpy) and ``analysis`` (the bag reader, reports, sweeps) never import each
-  other; ``procs``, ``launcher`` and ``play`` (a launcher too) start nodes as processes and
-  import no node module;
+  other; ``launch/``'s ``procs``, ``launcher`` and ``play`` (a launcher too) start nodes as
+  processes and import no node module;
 - only ``nodes`` imports ROS; no module imports itself through others (no cycle).
 """
 import ast
@@ -44,6 +44,8 @@ def layer(module: str) -> str:
     parts = module.split(".")
     if len(parts) == 1:
         return "package"
+    if parts[1] == "launch":  # procs, launcher, play (a launcher too); the package itself
+        return AS_LAYER.get(parts[2], parts[2]) if len(parts) > 2 else "package"
     top = AS_LAYER.get(parts[1], parts[1])
     return "shared" if top in SHARED else top
 
@@ -146,8 +148,8 @@ LAZY = {
     "frictionga_ros.analysis": "the cli and the launcher load a command's module when it runs "
                                "(the report: 1.0 s with matplotlib)",
     "frictionga_ros.core": "the cli's urdf command",
-    "frictionga_ros.launcher": "the cli's run command",
-    "frictionga_ros.play": "the cli's play command",
+    "frictionga_ros.launch.launcher": "the cli's run command",
+    "frictionga_ros.launch.play": "the cli's play command",
 }
 
 

@@ -8,7 +8,7 @@ import pytest
 
 from frictionga_ros import cdr
 from frictionga_ros.nodes import messages as msg
-from frictionga_ros.procs import Domain, executable
+from frictionga_ros.launch.procs import Domain, executable
 
 DT = 0.002
 NAN = float("nan")
@@ -180,7 +180,7 @@ def test_learner_and_controller_never_receive_the_plants_friction_or_noise(ros, 
     does, although the case file (case 2) sets mu, sigma and every noise amplitude."""
     from rcl_interfaces.srv import GetParameters, ListParameters
     from rclpy.node import Node
-    from frictionga_ros.procs import Procs, node_argv
+    from frictionga_ros.launch.procs import Procs, node_argv
     from frictionga_ros.core import params
     hidden = {"mu", "sigma", "friction_model", "stribeck_c1", "stribeck_c2", "stribeck_c3",
               "position_variation", "position_wavelength", "noise_x1", "noise_x1dot",

@@ -59,7 +59,7 @@ def test_a_report_on_a_full_disk_is_one_line_and_leaves_no_summary(tmp_path, cas
 def test_run_case_checks_every_p_value_before_any_node_starts(tmp_path, capsys, sets, words):
     """frictionga run (run_case.sh) refuses a bad -p value as a parameter file's: one line,
     exit 2, and no node started (no logs)."""
-    from frictionga_ros import launcher
+    from frictionga_ros.launch import launcher
     out = tmp_path / "run"
     assert launcher.main(["case1", str(out), "--", *sets]) == 2
     err = capsys.readouterr().err.strip()

@@ -141,3 +141,14 @@ def test_a_renamed_row_is_refused_naming_its_new_name_and_left_out_of_an_older_b
     old = dict(params.validate({}).as_dict(), idle_timeout=5.0)
     p = _run_parameters("bag", {"frictionga.params": json.dumps(old)}, set(names.values()), names)
     assert p.mu == old["mu"] and "idle_timeout" not in p.as_dict()
+
+
+def test_bad_input_has_one_base_and_a_bag_or_store_error_is_not_a_parameter_error():
+    """InputError is what every command turns into one line and exit 2; a bad bag or a sweep
+    store is not a bad parameter."""
+    from frictionga_ros.analysis.store import StoreError
+    from frictionga_ros.bagfile import BagError
+    for error in (params.ParameterError, BagError, StoreError):
+        assert issubclass(error, params.InputError)
+    assert not issubclass(BagError, params.ParameterError)
+    assert not issubclass(StoreError, params.ParameterError)

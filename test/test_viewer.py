@@ -20,7 +20,7 @@ from frictionga_ros.analysis import runner
 from frictionga_ros.bagfile import custom_data
 from frictionga_ros.core import params
 from benchmarks.foxglove_client import Client
-from frictionga_ros.procs import executable
+from frictionga_ros.launch.procs import executable
 
 from conftest import RUN_LIMIT, differing, run_case_env, truth_differs, wait_for
 

@@ -21,7 +21,7 @@ METRICS = ("delta_mu", "delta_sigma", "position_error_max", "position_error_rms"
 FIT = ("mu", "sigma", "rms")
 HISTORY = ("gen_mu", "gen_sigma", "gen_fitness")  # best-fit individual of each generation
 
-class StoreError(params.ParameterError):
+class StoreError(params.InputError):
     """A store that is not this grid's whole and only: one line, naming the file."""
 
 

@@ -19,7 +19,7 @@ import yaml
 PACKAGE = "frictionga_ros"
 
 
-from .spec import ParameterError, Spec  # noqa: F401 - the table's API, here as before
+from .spec import InputError, ParameterError, Spec  # noqa: F401 - the table's API, here as before
 from .table import (  # noqa: F401 - the table's API, here as before
     COMPENSATIONS,
     ENGINES,

@@ -1,6 +1,6 @@
 """A row of the parameter table: its name, default (whose type is the row's type), range or
-choices, description and the nodes that take it; and the error every bad value, name or
-case file raises."""
+choices, description and the nodes that take it; the base of every error of bad input
+(InputError) and the one every bad value, name or case file raises (ParameterError)."""
 from __future__ import annotations
 
 import math
@@ -8,7 +8,12 @@ from dataclasses import dataclass
 from typing import Any
 
 
-class ParameterError(ValueError):
+class InputError(ValueError):
+    """Input the project cannot use (a parameter, a case file, a bag, a sweep's store): the
+    message says what is wrong; the commands print it as one line and exit with status 2."""
+
+
+class ParameterError(InputError):
     """A parameter value, name or case file that the project does not accept."""
 
 

@@ -1,6 +1,6 @@
 """``frictionga run CASE OUTDIR``: the node graph started without ROS 2 launch, as
 ``scripts/run_case.sh`` runs it: the case checked before any node starts, a private ROS
-domain and the loopback transport profile (:mod:`frictionga_ros.procs`), the nodes in the
+domain and the loopback transport profile (:mod:`frictionga_ros.launch.procs`), the nodes in the
 graph's start order, waiting with a time limit, the node that failed named with its log's
 first error, every process ended, then the report from the bag. No ROS import.
 """
@@ -17,8 +17,8 @@ from pathlib import Path
 
 import yaml
 
-from .core import extras, params
-from .liveness import RECOVERY
+from ..core import extras, params
+from ..liveness import RECOVERY
 from .procs import (
     GRAPH,
     Domain,
@@ -164,7 +164,7 @@ class Run:
         (the plant sent sample 0): they took 0.8 s after it otherwise, and before sample 0
         they would slow the nodes' own start; the plotting library only if the report
         draws."""
-        from .analysis import report  # noqa: F401
+        from ..analysis import report  # noqa: F401
         if not self.figures:
             return
         import matplotlib
@@ -388,12 +388,12 @@ def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
 
     for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(s, stopped)
-    from .analysis import report  # imported already while the graph ran (Run.preload)
+    from ..analysis import report  # imported already while the graph ran (Run.preload)
     try:
         status = report.main(argparse.Namespace(bag=str(run.out / "bag"), out=str(run.out),
                                                 wall=round(wall, 3),
                                                 no_figures=args.no_figures))
-    except params.ParameterError as exc:
+    except params.InputError as exc:  # the bag cannot be reported
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
     run.say(f"report written {time.monotonic() - t_report:.2f} s after the graph ended")

@@ -1,7 +1,7 @@
 """Node processes without ROS 2 launch: a private ROS domain (a lock file per domain id, so
 that runs on one machine never share one), the transport profile, the graph's start order,
-logs, cleanup (no process left behind), and a local Dask cluster for the sweeps' tests. Used
-by ``frictionga run`` (:mod:`frictionga_ros.launcher`), the tests and the benchmarks. No ROS
+logs, cleanup (no process left behind). Used
+by ``frictionga run`` (:mod:`frictionga_ros.launch.launcher`), the tests and the benchmarks. No ROS
 import: the nodes are processes.
 """
 from __future__ import annotations
@@ -11,13 +11,12 @@ import os
 import random
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-from .core import params
+from ..core import params
 
 #: ROS domain ids the lock files hand out (1..200; 0 is ROS's default, left to the user)
 DOMAINS = range(1, 201)
@@ -203,68 +202,3 @@ def start_graph(procs: Procs, params_file: str | Path, *args: str, bag: str | Pa
     for node in GRAPH[1:]:
         procs.start(learner if node == "learner" else node,
                     node_argv(node, params_file, *args, ros_args=ros_args))
-
-
-class DaskCluster:
-    """A Dask cluster on 127.0.0.1 as a user starts one: ``dask scheduler`` and ``workers``
-    ``dask worker`` processes (one thread each, no nanny: a killed worker stays dead), on a
-    free port; logs in ``logdir``. A context manager: every process killed on exit."""
-
-    def __init__(self, workers: int, logdir: str | Path):
-        with socket.socket() as s:
-            s.bind(("127.0.0.1", 0))
-            port = s.getsockname()[1]
-        self.address = f"tcp://127.0.0.1:{port}"
-        self.dask = str(Path(sys.executable).parent / "dask")
-        self.logdir = Path(logdir)
-        self.procs: dict[str, subprocess.Popen] = {}
-        self._logs = []
-        self._start("scheduler", ["scheduler", "--host", "127.0.0.1", "--port", str(port),
-                                  "--no-dashboard"])
-        for i in range(1, workers + 1):
-            self._start(f"w{i}", ["worker", self.address, "--name", f"w{i}", "--nthreads", "1",
-                                  "--no-nanny", "--no-dashboard", "--host", "127.0.0.1"])
-        self.workers = workers
-
-    def _start(self, name: str, args: list[str]) -> None:
-        self.logdir.mkdir(parents=True, exist_ok=True)
-        log = open(self.logdir / f"dask-{name}.log", "w")
-        self._logs.append(log)
-        self.procs[name] = subprocess.Popen([self.dask, *args], stdout=log,
-                                            stderr=subprocess.STDOUT, start_new_session=True)
-
-    def wait(self, timeout: float = 120.0) -> "DaskCluster":
-        """Until every worker has registered with the scheduler."""
-        from .analysis.grid import (
-            connect,  # dask is imported only where a cluster is used
-        )
-        client = connect(self.address, timeout=timeout)
-        try:
-            client.wait_for_workers(self.workers, timeout=timeout)
-        finally:
-            client.close()
-        return self
-
-    def kill(self, name: str) -> int:
-        """SIGKILL one process (a worker: w1, w2, ...); its exit status."""
-        p = self.procs[name]
-        os.killpg(p.pid, signal.SIGKILL)
-        return p.wait(timeout=30)
-
-    def close(self) -> None:
-        for p in self.procs.values():
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGKILL)
-            p.wait(timeout=30)
-        for log in self._logs:
-            log.close()
-
-    def __enter__(self) -> "DaskCluster":
-        try:
-            return self.wait()
-        except BaseException:
-            self.close()
-            raise
-
-    def __exit__(self, *exc) -> None:
-        self.close()

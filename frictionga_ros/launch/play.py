@@ -1,7 +1,7 @@
 """``frictionga play BAG``: a recorded run into the live view, as ``frictionga run --live``
 shows a run going: the viewer (nodes/viewer.py) started first, then the player
 (nodes/player.py) at the recorded pace times ``--rate``, in a private ROS domain with the
-loopback transport profile (:mod:`frictionga_ros.procs`), both ended when the bag has been
+loopback transport profile (:mod:`frictionga_ros.launch.procs`), both ended when the bag has been
 played (or at SIGINT). No ROS import: the nodes are processes.
 """
 from __future__ import annotations
@@ -14,8 +14,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from .bagfile import BagError, metadata
-from .core.extras import MissingExtra, need
+from ..bagfile import BagError, metadata
+from ..core.extras import MissingExtra, need
 from .launcher import add_live, first_error, run_env, split_ros_args, start_viewer
 from .procs import LaunchError, Procs, exit_status, node_argv, yaml_string
 
