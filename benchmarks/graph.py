@@ -196,7 +196,7 @@ def _steal() -> float:
 
 BARE = """
 import os, sys, time
-from frictionga_ros.nodes.runtime import sleep_until  # the paced plant's own sleep
+from frictionga_ros.nodes.process import sleep_until  # the paced plant's own sleep
 from frictionga_ros.nodes.plant import Lateness  # and bookkeeping
 minutes, fifo = float(sys.argv[1]), int(sys.argv[2])
 if fifo:

@@ -14,8 +14,8 @@ import time
 import rclpy
 from rclpy.node import Node
 
-from frictionga_ros.nodes import runtime
 from frictionga_ros.nodes import messages as msg
+from frictionga_ros.nodes import process
 
 from . import objects
 
@@ -68,7 +68,7 @@ def main() -> int:
     role, samples = sys.argv[1], int(sys.argv[2])
     rclpy.init()
     node = Ring(role, samples, raw="raw" in sys.argv[3:])
-    ex = runtime.make_executor()
+    ex = process.make_executor()
     ex.add_node(node)
     if role == "a":
         while node.pub.get_subscription_count() < 1 or node.count_publishers("/ring/c") < 1:

@@ -27,8 +27,8 @@ import rclpy
 from rclpy.node import Node
 
 from frictionga_ros import topics
-from frictionga_ros.nodes import runtime
 from frictionga_ros.nodes import messages as msg
+from frictionga_ros.nodes import process
 
 from . import objects
 
@@ -122,7 +122,7 @@ def main() -> int:
     sink, raw = "sink" in sys.argv[3:], "raw" in sys.argv[3:]
     rclpy.init()
     node = Skeleton(role, samples, raw)
-    ex = runtime.make_executor()
+    ex = process.make_executor()
     ex.add_node(node)
     if role == "plant":
         want = {JS: 2 + sink, WRENCH: 2 + sink}

@@ -128,7 +128,7 @@ def test_bad_parameters_stop_the_node_with_a_clear_error(node, args, words):
 @pytest.mark.graph
 @pytest.mark.parametrize("value", ["abc", "0", "99"])
 def test_a_bad_real_time_priority_stops_the_node_with_a_clear_error(value):
-    """FRICTIONGA_SCHED_FIFO (runtime.real_time_scheduling) out of 1-98: exit 2, one line."""
+    """FRICTIONGA_SCHED_FIFO (process.real_time_scheduling) out of 1-98: exit 2, one line."""
     import os
     proc = subprocess.run([executable("plant")], capture_output=True, text=True, timeout=60,
                           env=dict(os.environ, FRICTIONGA_SCHED_FIFO=value))

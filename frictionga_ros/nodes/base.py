@@ -22,10 +22,10 @@ from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallba
 from rclpy.node import Node
 
 from .. import topics
+from ..liveness import Liveness, Silence
 from . import messages as msg
 from .guard import SinglePublisherGuard
 from .handshake import Handshake
-from ..liveness import Liveness, Silence
 from .runtime import NodeExit, guard_the_run
 from .status import Counts, Diagnostics, Parameters
 

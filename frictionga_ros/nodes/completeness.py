@@ -15,6 +15,7 @@ import time
 from rclpy.serialization import deserialize_message
 
 from .. import cdr, topics
+from ..core import params
 from . import messages as msg
 from .guard import ADVICE
 from .status import DEVIATIONS
@@ -137,3 +138,29 @@ class Completeness:
     def missing(self) -> str:
         return ", ".join(f"{t} {self.counts[t]}/{n}" for t, n in self.expected_now().items()
                          if self.counts[t] < n)
+
+    def run_parameters(self) -> dict:
+        """The run's parameters: each row as the node that takes it declared it (the plant's
+        mu is the truth, not the recorder's), the recorder's own where no node sent it."""
+        return params.run_from_nodes(self.node_params, self.p.as_dict(), self.get_namespace())
+
+    def closing_record(self) -> dict[str, str]:
+        """The bag's custom data at its close: the run's parameters and the nodes they came
+        from, whether it is complete, why it stopped (a failure or a signal), its deviations,
+        who sent what was not recorded."""
+        try:
+            run = self.run_parameters()
+        except params.ParameterError as exc:  # a node sent values the table refuses
+            self.get_logger().error(f"the nodes' parameters do not make a run: {exc}")
+            run = params.validate(self.p.as_dict()).as_dict()
+        record = {"frictionga.params": json.dumps(run),
+                  "frictionga.parameters_from": ",".join(sorted(self.node_params)),
+                  "frictionga.complete": str(self.complete() and not self.status).lower()}
+        if self.status != 0 and self.reason:  # a failure, or a signal (status None)
+            record["frictionga.stopped"] = self.reason
+        record["frictionga.deviations"] = json.dumps(self.deviations(), sort_keys=True)
+        foreign = {self.names[k]: sorted(v["foreign"]) for k, v in self.sources.items()
+                   if v["foreign"]}
+        if foreign:
+            record["frictionga.foreign_publishers"] = json.dumps(foreign, sort_keys=True)
+        return record

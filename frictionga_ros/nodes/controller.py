@@ -25,10 +25,11 @@ from .. import topics
 from ..core import controller as core
 from ..core.compensation import CompensationLaw
 from ..core.model import task_state
-from . import messages as msg
 from ..liveness import RECOVERY, Silence
+from . import messages as msg
 from .lockstep import Inbox, LockStepNode
-from .runtime import run, sleep_until
+from .process import sleep_until
+from .runtime import run
 
 
 class ControllerNode(LockStepNode):

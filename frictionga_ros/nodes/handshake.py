@@ -11,7 +11,7 @@ from typing import Callable
 from std_msgs.msg import String
 
 from .. import topics
-from .runtime import process_age
+from .process import process_age
 
 
 class Handshake:

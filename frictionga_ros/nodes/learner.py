@@ -37,9 +37,9 @@ import time
 
 from .. import topics
 from ..core.registry import make_learner
+from ..liveness import PAUSE, Silence
 from . import base
 from . import messages as msg
-from ..liveness import PAUSE, Silence
 from .lockstep import Inbox, LockStepNode
 from .runtime import run
 

@@ -13,6 +13,14 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rcl_interfaces.msg import Log
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
@@ -49,6 +57,10 @@ DIAGNOSTICS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
 # rcl's /rosout publishers: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST(1000)
 ROSOUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                         depth=1000, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# the live view's subscriptions: best effort, so that no publisher of the graph ever waits
+# for the viewer (nodes/viewer.py)
+VIEW_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST,
+                      depth=DEPTH, durability=DurabilityPolicy.VOLATILE)
 _QOS = {"stream": STREAM_QOS, "latched": LATCHED_QOS, "status": DIAGNOSTICS_QOS,
         "rosout": ROSOUT_QOS}
 try:  # not among the ROS 2 wheels on PyPI; present on a ROS install
@@ -74,6 +86,22 @@ def type_of(topic: topics.Topic):
             raise ImportError("tf2_msgs is not installed")
         return TFMessage
     return _TYPES[topic.type]
+
+
+def _time(d) -> QosTime:
+    return QosTime(sec=int(d.nanoseconds // 1_000_000_000), nsec=int(d.nanoseconds % 1_000_000_000))
+
+
+def to_rosbags_qos(q) -> Qos:
+    """An rclpy QoSProfile as rosbags' Qos (a bag's offered_qos_profiles)."""
+    return Qos(
+        history=QosHistory(int(q.history)), depth=int(q.depth),
+        reliability=QosReliability(int(q.reliability)),
+        durability=QosDurability(int(q.durability)),
+        deadline=_time(q.deadline), lifespan=_time(q.lifespan),
+        liveliness=QosLiveliness(int(q.liveliness)),
+        liveliness_lease_duration=_time(q.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(q.avoid_ros_namespace_conventions))
 
 
 class MessageError(ValueError):

@@ -33,10 +33,11 @@ from .. import topics
 from ..core import description
 from ..core import plant as core
 from ..core.registry import make_plant
+from ..liveness import Silence
 from . import base
 from . import messages as msg
-from ..liveness import Silence
-from .runtime import process_age, run, sleep_until
+from .process import process_age, sleep_until
+from .runtime import run
 
 
 class Lateness:

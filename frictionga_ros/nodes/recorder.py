@@ -1,13 +1,12 @@
 """recorder: writes every topic of the graph to a rosbag2 bag (metadata version 9, MCAP, CDR).
 
-Raw subscriptions hand over the CDR bytes exactly as rosbag2 stores them; the bag writer
-(:class:`frictionga_ros.bagfile.BagWriter`, over the mcap library) writes them with the type
-definitions and the publishers' real offered QoS. Every message is
-logged at its simulated time (its stamp; the latest /clock for unstamped ones). Duplicates
-(samples the plant sent again) are dropped by stamp. No message is lost: the recorder
-announces itself ready (/frictionga/ready) once every subscription has matched its
-publisher, and the plant waits for that before sample 0; all traffic is RELIABLE with a history of
-messages.DEPTH samples, so the recorder may lag that far behind without losing any.
+Raw subscriptions hand over the CDR bytes as rosbag2 stores them; the bag writer
+(frictionga_ros.bagfile.BagWriter, over the mcap library) writes them with the type definitions
+and the publishers' offered QoS, each at its simulated time (its stamp; the latest /clock for
+unstamped ones), duplicates (samples the plant sent again) dropped by stamp. No message is
+lost: the plant waits for the recorder's ready (/frictionga/ready, once every subscription
+matched) before sample 0, and the recorder's reliable histories hold messages.CATCH_UP_DEPTH
+samples, so it may lag that far behind.
 
 Names are resolved as rclpy resolves them (the recorder's namespace and remaps: give it the
 same ``-r __ns:=`` and remaps as the graph) and recorded as resolved. Besides the graph's
@@ -31,41 +30,17 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from rosbags.interfaces import (
-    Qos,
-    QosDurability,
-    QosHistory,
-    QosLiveliness,
-    QosReliability,
-    QosTime,
-)
 from rosbags.typesys import Stores, get_typestore
 
 from .. import cdr, topics
 from ..bagfile import BagWriter, versions
 from ..core import params
+from ..liveness import RECOVERY, Silence
 from . import base, derived
 from . import messages as msg
 from .completeness import Completeness
-from ..liveness import RECOVERY, Silence
 from .runtime import run
 from .vetting import Vetting
-
-
-def _time(d) -> QosTime:
-    return QosTime(sec=int(d.nanoseconds // 1_000_000_000), nsec=int(d.nanoseconds % 1_000_000_000))
-
-
-def to_rosbags_qos(q) -> Qos:
-    """An rclpy QoSProfile as rosbags' Qos (for offered_qos_profiles)."""
-    return Qos(
-        history=QosHistory(int(q.history)), depth=int(q.depth),
-        reliability=QosReliability(int(q.reliability)),
-        durability=QosDurability(int(q.durability)),
-        deadline=_time(q.deadline), lifespan=_time(q.lifespan),
-        liveliness=QosLiveliness(int(q.liveliness)),
-        liveliness_lease_duration=_time(q.liveliness_lease_duration),
-        avoid_ros_namespace_conventions=bool(q.avoid_ros_namespace_conventions))
 
 
 class RecorderNode(Vetting, Completeness, base.GraphNode):
@@ -156,9 +131,9 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         self.conn = {}
         for topic in topics.RECORDED + topics.WRITTEN:
             name = self.names[topic.name]
-            offered = ([to_rosbags_qos(i.qos_profile)
+            offered = ([msg.to_rosbags_qos(i.qos_profile)
                         for i in self.get_publishers_info_by_topic(name)]
-                       if topic.source == "topic" else [to_rosbags_qos(msg.qos(topic))])
+                       if topic.source == "topic" else [msg.to_rosbags_qos(msg.qos(topic))])
             self.conn[topic.name] = self.writer.add_connection(
                 name, topic.type, typestore=store, serialization_format="cdr",
                 offered_qos_profiles=offered)
@@ -217,17 +192,13 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
             if self.complete() and self.completed_at is None:
                 self.completed_at = time.monotonic()  # now the nodes' last words (tick)
 
-    def robot(self):
-        """The run's geometry and task (the plant's l1, l2, surface_x2, the controller's
-        x1d_amplitude, x1d_omega, f_n_desired: the truth), or None before their parameters
-        came."""
-        return derived.robot_of(self.node_params.get(self.peer_name("controller"), {}),
-                                self.node_params.get(self.peer_name("plant"), {}))
-
     def write_derived(self) -> None:
         """The derived topics of what was recorded since the last call (nodes/derived.py),
-        once the run's geometry is known."""
-        for row, ns, data in self.derived.take(self.robot()):
+        once the run's geometry and task (the plant's l1, l2, surface_x2, the controller's
+        x1d_amplitude, x1d_omega, f_n_desired) came with their parameters."""
+        robot = derived.robot_of(self.node_params.get(self.peer_name("controller"), {}),
+                                 self.node_params.get(self.peer_name("plant"), {}))
+        for row, ns, data in self.derived.take(robot):
             self.writer.write(self.conn[row.name], ns, data)
             self.counts[row.name] += 1
 
@@ -242,11 +213,6 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         if self.plant_sample is not None:
             values["lag_samples"] = max(0, self.plant_sample - self.current_sample())
         return level, message, values
-
-    def run_parameters(self) -> dict:
-        """The run's parameters: each row as the node that takes it declared it (the plant's
-        mu is the truth, not the recorder's), the recorder's own where no node sent it."""
-        return params.run_from_nodes(self.node_params, self.p.as_dict(), self.get_namespace())
 
     #: wall seconds between checkpoints: the pending MCAP chunk written out and the file
     #: flushed, so that a recorder killed (SIGKILL, a full disk) loses at most this much;
@@ -322,25 +288,8 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
     def close_bag(self) -> None:
         if self.writer is not None:
             self.write_derived()
-            try:
-                run = self.run_parameters()
-            except params.ParameterError as exc:  # a node sent values the table refuses
-                self.get_logger().error(f"the nodes' parameters do not make a run: {exc}")
-                run = params.validate(self.p.as_dict()).as_dict()
-            self.writer.set_custom_data("frictionga.params", json.dumps(run))
-            self.writer.set_custom_data("frictionga.parameters_from",
-                                        ",".join(sorted(self.node_params)))
-            self.writer.set_custom_data("frictionga.complete",
-                                        str(self.complete() and not self.status).lower())
-            if self.status != 0 and self.reason:  # a failure, or a signal (status None)
-                self.writer.set_custom_data("frictionga.stopped", self.reason)
-            self.writer.set_custom_data("frictionga.deviations",
-                                        json.dumps(self.deviations(), sort_keys=True))
-            foreign = {self.names[k]: sorted(v["foreign"]) for k, v in self.sources.items()
-                       if v["foreign"]}
-            if foreign:  # who sent what was not recorded
-                self.writer.set_custom_data("frictionga.foreign_publishers",
-                                            json.dumps(foreign, sort_keys=True))
+            for key, value in self.closing_record().items():
+                self.writer.set_custom_data(key, value)
             self.writer.close()
             self.writer = None
 

@@ -14,7 +14,6 @@ which the graph already tolerates (its endpoints go with the participant's lease
 """
 from __future__ import annotations
 
-import ctypes
 import faulthandler
 import gc
 import os
@@ -27,18 +26,18 @@ from typing import Callable
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.experimental import EventsExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
 from .. import topics
 from ..core import params
 from ..liveness import EXIT_GRACE, HANG_LIMIT
-
-#: the Fast DDS profile a node loads for itself when the user gave none (config/)
-WRITER_PROFILE = "fastdds_writers.xml"
-PR_SET_PDEATHSIG = 1  # prctl(2)
-_IMPORTED = time.monotonic()
+from .process import (
+    die_with_parent,
+    make_executor,
+    real_time_scheduling,
+    transport_profile,
+)
 
 
 class NodeExit(Exception):
@@ -47,95 +46,6 @@ class NodeExit(Exception):
     def __init__(self, status: int, why: str):
         super().__init__(why)
         self.status = status
-
-
-def process_age() -> float:
-    """Wall seconds since this process started (Linux: from /proc; elsewhere since this
-    module was imported)."""
-    try:
-        start = int(open("/proc/self/stat").read().rsplit(")", 1)[1].split()[19])
-        uptime = float(open("/proc/uptime").read().split()[0])
-        return uptime - start / os.sysconf("SC_CLK_TCK")
-    except (OSError, ValueError, IndexError):
-        return time.monotonic() - _IMPORTED
-
-
-def sleep_until(due: float) -> float:
-    """Sleep until the monotonic time ``due`` (s); how long that was ahead (negative: late)."""
-    delay = due - time.monotonic()
-    if delay > 0.0:
-        time.sleep(delay)
-    return delay
-
-
-def make_executor():
-    """rclpy's EventsExecutor (measured: about twice the lock-step rate of the
-    SingleThreadedExecutor at half the CPU, docs/benchmarks.md); FRICTIONGA_EXECUTOR=single
-    selects the SingleThreadedExecutor."""
-    if os.environ.get("FRICTIONGA_EXECUTOR", "events") == "single":
-        return SingleThreadedExecutor()
-    return EventsExecutor()
-
-
-def die_with_parent() -> None:
-    """With FRICTIONGA_DIE_WITH_PARENT=1 (the launcher sets it), a SIGTERM when the process
-    that started the node dies, however it dies (SIGKILL included): no node outlives its
-    run. Linux only (prctl PR_SET_PDEATHSIG); elsewhere nothing."""
-    if os.environ.get("FRICTIONGA_DIE_WITH_PARENT") != "1" or not sys.platform.startswith("linux"):
-        return
-    parent = os.getppid()
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
-    except (OSError, AttributeError):
-        return
-    if os.getppid() != parent:  # the parent died before the request took effect
-        signal.raise_signal(signal.SIGTERM)
-
-
-def real_time_scheduling(name: str) -> None:
-    """``FRICTIONGA_SCHED_FIFO=P`` (1-98): the lock-step nodes (plant, controller, learner;
-    not the recorder, which is outside the lock-step and must not take their cores) run under
-    Linux's SCHED_FIFO at priority P, set before rclpy starts its threads (they inherit it).
-    Needs CAP_SYS_NICE (root) or an rtprio limit (ulimit -r). ValueError says what is wrong."""
-    raw = os.environ.get("FRICTIONGA_SCHED_FIFO", "").strip()
-    if not raw or name == "recorder":
-        return
-    try:
-        prio = int(raw)
-    except ValueError:
-        prio = 0
-    if not 1 <= prio <= 98:
-        raise ValueError(f"FRICTIONGA_SCHED_FIFO={raw!r}: a SCHED_FIFO priority 1-98 is "
-                         f"expected (unset: the default scheduler)")
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
-    except (OSError, AttributeError) as exc:
-        raise ValueError(f"FRICTIONGA_SCHED_FIFO={prio}: cannot run under SCHED_FIFO "
-                         f"({getattr(exc, 'strerror', None) or exc}): it needs CAP_SYS_NICE "
-                         f"(root) or an rtprio limit (ulimit -r {prio})") from None
-
-
-def transport_profile() -> str:
-    """Point Fast DDS at config/fastdds_writers.xml (writers' heartbeat 100 ms) unless a
-    profile is set already (FASTRTPS_DEFAULT_PROFILES_FILE or FASTDDS_DEFAULT_PROFILES_FILE,
-    as the launcher sets its own), another RMW is chosen, or FRICTIONGA_TRANSPORT_PROFILE=none;
-    before rclpy.init, which is when Fast DDS reads it. Returns the profile in force ("" for
-    Fast DDS's defaults)."""
-    env = os.environ
-    given = env.get("FASTRTPS_DEFAULT_PROFILES_FILE") or env.get("FASTDDS_DEFAULT_PROFILES_FILE")
-    if given:
-        return given
-    if env.get("FRICTIONGA_TRANSPORT_PROFILE", "").lower() == "none" or \
-            env.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") != "rmw_fastrtps_cpp":
-        return ""
-    try:
-        path = params.config_dir() / WRITER_PROFILE
-    except params.ParameterError:
-        return ""
-    if not path.is_file():
-        return ""
-    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(path)
-    return str(path)
 
 
 def bound(seconds: float) -> None:

@@ -34,7 +34,6 @@ import struct
 import sys
 from functools import cache
 
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.typesys import Stores, get_typestore
 
 from .. import cdr, topics
@@ -43,10 +42,6 @@ from . import base
 from . import messages as msg
 from .derived import Derived, robot_of
 from .runtime import run
-
-#: what the viewer subscribes with: best effort (nobody waits for it), the graph's depth
-VIEW_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST,
-                      depth=msg.DEPTH, durability=DurabilityPolicy.VOLATILE)
 
 
 @cache
@@ -132,7 +127,7 @@ class ViewerNode(base.GraphNode):
     def subscribe(self, row: topics.Topic):
         return self.create_subscription(
             msg.type_of(row), row.name, self.guarded(lambda data: self.on_message(row, data)),
-            msg.LATCHED_QOS if row.qos == "latched" else VIEW_QOS, raw=True)
+            msg.LATCHED_QOS if row.qos == "latched" else msg.VIEW_QOS, raw=True)
 
     def follow_clients(self) -> None:
         """Subscribe the streams, the diagnostics and the log while a client is connected,
