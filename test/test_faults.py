@@ -158,8 +158,7 @@ def test_the_graph_stops_on_the_normal_force_limit(tmp_path):
     out = tmp_path / "run"
     proc = start_run(out, "-p", "mu_max:=100.0", "-p", "sigma_max:=100.0")
     try:
-        # (a CI run once hung here for 120 s: a node stopped by SIGTERM did not exit; the way
-        # out is bounded by the process watchdog, 20 s, which logs the stacks)
+        # every node's way out is bounded (runtime: EXIT_GRACE, with the stacks in its log)
         _, stderr = proc.communicate(timeout=200)
     finally:
         if proc.poll() is None:
@@ -237,8 +236,8 @@ def paused_run(tmp_path, victim: str, pause: float, duration: float):
     """(exit statuses, logs) of a case-1 graph run of ``duration`` s whose ``victim`` gets
     SIGSTOP at sample 500 and SIGCONT ``pause`` wall seconds later. Every timeout is longer
     than the pause and the transport's recovery after it: a message whose sending the pause
-    interrupted is resent on the writer's next heartbeat (Fast DDS: 3 s), so with the default
-    5 s and a 3 s pause the plant once gave up 2 s after SIGCONT."""
+    interrupted is resent on the writer's next heartbeat (Fast DDS: 3 s), so a pause of p s
+    needs timeouts above p + 3 s."""
     cfg = params.config_dir() / "case1.yaml"
     args = ("progress_period:=0.5", f"duration:={duration}", "command_timeout:=10.0")
     with Procs(tmp_path) as procs:
@@ -277,8 +276,8 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_
         assert s["generations"] == lib.history and "deviations" not in s
     if victim == "learner":
         # the controller ran degraded while the learner was stopped, no faster than the graph
-        # had run (unpaced, plant and controller alone outran the recorder by more than its
-        # history in a fresh-clone CI run: bag INCOMPLETE); the learner, run again, resyncs
+        # had run (unpaced, plant and controller alone outrun the recorder by more than its
+        # history); the learner, run again, resyncs
         # (the loop went on without it) and answers to the end, or, where the degraded loop
         # reached the end first, ends on the plant's statement. Either way every node exits
         # 0, the bag is complete, and the deviation is in it and in the summary
@@ -304,8 +303,8 @@ def learner_left_behind(status, logs, s, tmp_path) -> None:
 def test_a_learner_stopped_longer_than_the_writers_history_ends_on_the_plants_statement(tmp_path):
     """SIGSTOP to the learner 1 s into a 10 s run, SIGCONT 6 s later: the degraded loop sends
     more samples than the writers keep (messages.DEPTH), which the stopped learner never
-    took; in a fresh-clone CI run none came any more after SIGCONT and the learner gave up
-    (exit 1, bag incomplete). Run again, the learner either resyncs and answers to the end,
+    took, so none may come after SIGCONT. Run again, the learner either resyncs and answers
+    to the end,
     or ends on the plant's final counts (it ran its whole run) with the samples it never took
     counted as skipped: every node exits 0, the bag is complete and not comparable."""
     from frictionga_ros.cli import main
@@ -319,7 +318,7 @@ def test_a_learner_stopped_longer_than_the_writers_history_ends_on_the_plants_st
 @pytest.mark.graph
 def test_the_hang_bound_ends_a_process_whose_executor_stops_running():
     """runtime.guard_the_run (HANG_LIMIT shortened to 1 s): a process whose heartbeat does not
-    move the bound on in time (a hung executor: the CI run whose nodes never ended) exits with
+    move the bound on in time (a hung executor) exits with
     status 1, "Timeout" and every thread's stack on stderr."""
     code = ("import time; from frictionga_ros.nodes import runtime; runtime.HANG_LIMIT = 1.0; "
             "runtime.guard_the_run(); time.sleep(30)")

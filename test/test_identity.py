@@ -36,10 +36,9 @@ rclpy.shutdown()
 
 # Simulated seconds of the runs an intruder must stop: a stopped run ends at once, and a run
 # long enough that discovery (which may take seconds under load: DDS repeats its
-# announcements) surely identifies the intruder while it goes on. With 4 s, a graph that
-# runs 2,000 samples in under 2 s was seen to finish before a duplicate learner's publisher
-# was discovered (nothing of it taken then: a DDS reader takes nothing from an undiscovered
-# writer, but the test is about the stop).
+# announcements) surely identifies the intruder while it goes on: a graph may run 2,000
+# samples in under 2 s, before a duplicate's publisher is discovered (nothing of it is taken
+# then: a DDS reader takes nothing from an undiscovered writer, but the test is about the stop).
 LONG_RUN = "30.0"
 
 
@@ -132,12 +131,11 @@ def test_two_graphs_in_one_domain_and_namespace_stop_with_a_clear_error(tmp_path
                 p.kill()
         dom.release()
     # the graph whose node sees the other's publisher first stops; the other one stops too,
-    # unless the first was gone before it had discovered it (seen in a suite run: one graph
-    # stopped 2 s before the other's slow start-up, 6 s, was done): that one then ran alone,
-    # and its result must be the clean run's. Or that one took the first one's samples
-    # before discovery had shown it both publishers of a stream (both nodes are /plant), then
-    # found its own plant behind them (a fresh-clone CI run: its controller at sample 153,
-    # its plant at 0): it fails, with no summary and no complete bag, never a result
+    # unless the first was gone before it had discovered it (a slow start-up): that one then
+    # ran alone, and its result must be the clean run's. Or that one took the first one's
+    # samples before discovery had shown it both publishers of a stream (both nodes are
+    # /plant), then found its own plant behind them: it fails, with no summary and no
+    # complete bag, never a result
     stopped = [p.returncode != 0 for p in procs]
     assert any(stopped), [err for _, err in outs]
     assert any("a second publisher of" in err for _, err in outs), [err for _, err in outs]

@@ -293,8 +293,8 @@ def test_a_foreign_node_does_not_replace_a_paused_learner(tmp_path):
         status = procs.wait(60, ["controller", "plant", "recorder"])
         logs = {n: procs.log(n) for n in ("controller", "plant", "recorder", "learner")}
     assert status["controller"] == 4, statuses(status, {"controller": 4}, tmp_path)
-    # named once discovery has identified it; stopped before that too (a CI run stopped on
-    # "(a node not identified yet), /learner")
+    # named once discovery has identified it; or stopped before that, as "a node not
+    # identified yet"
     assert re.search(r"a (second )?publisher of /friction_compensation .*appeared.*"
                      r"(/forger|a node not identified yet)", logs["controller"]), logs["controller"]
     assert "replaces its lost publisher" not in logs["controller"], logs["controller"]
@@ -379,8 +379,8 @@ def test_the_recorder_gives_up_when_the_plant_dies_before_sample_0(tmp_path):
     from frictionga_ros.core import params
     cfg = params.config_dir() / "case1.yaml"
     # startup_timeout also bounds the nodes' own start-up (the recorder gives up when the
-    # learner's publishers have not matched by then): 8 s, not less, for a loaded machine (a
-    # fresh-clone CI run saw the learner not up within 3 s)
+    # learner's publishers have not matched by then): 8 s, not less, for a loaded machine,
+    # where a node's start-up takes more than 3 s
     args = ("duration:=4.0", "startup_timeout:=8.0")
     with Procs(tmp_path) as procs:
         procs.start("recorder", node_argv("recorder", cfg, *args, f"path:={tmp_path / 'bag'}",

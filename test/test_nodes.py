@@ -229,7 +229,7 @@ def call(node, client, request, timeout, resend=2.0):
     """The answered future of a service call, the request sent again every ``resend`` s until
     one is answered: a server can take a request before its response writer has matched the
     client's reader, and a response sent then is lost (rmw_fastrtps; the client's
-    wait_for_service does not wait for that match). A CI run lost one here."""
+    wait_for_service does not wait for that match)."""
     import time
     from rclpy.executors import SingleThreadedExecutor
     ex = SingleThreadedExecutor()

@@ -11,7 +11,7 @@ measured normal force; it logs this once, and goes back to the learner's u as so
 learner answers again (a restarted learner starts a fresh search). Degraded, it commands no
 faster than the graph ran with the learner (its mean period from the first command to the
 learner's silence): plant and controller alone would run several times faster, and outrun the
-recorder by more than its history (messages.DEPTH samples; seen in a fresh-clone CI run).
+recorder by more than its history (messages.DEPTH samples).
 
 Free running (``free_running``) it answers the newest joint state: the older ones waiting
 are skipped (``skipped_measurements``), and it commands as soon as that sample's u is in
