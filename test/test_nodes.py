@@ -287,7 +287,7 @@ def _recorder_state(rejected: list, free: bool = False):
     from frictionga_ros.nodes.runtime import NodeExit
     p = params.load_case("case1", {"duration": 6.0, "free_running": free}, node="recorder")
     rec = SimpleNamespace(lock_step={"/plant": "plant", "/learner": "learner",
-                                     "/controller": "controller"}, stated={}, p=p,
+                                     "/controller": "controller"}, stated={}, parameters=p,
                           expected=topics.expected_counts(p), _expected_now=None, began=False,
                           completed_at=None, inconsistent=0,
                           names={t.name: t.default for t in topics.TABLE},
@@ -338,7 +338,7 @@ def test_an_end_of_run_statement_no_node_of_the_run_can_make_is_not_taken():
     from frictionga_ros.nodes.runtime import NodeExit
     rejected = []
     rec = _recorder_state(rejected)
-    s = rec.p.samples  # 3,000
+    s = rec.parameters.samples  # 3,000
     plant = {row: n for row, n in rec.expected.items()
              if topics.BY_NAME[row].publisher == "plant"}
     whole = {"node": "/plant", "complete": True, "published": plant, "deviations": {}}

@@ -34,10 +34,11 @@ LOG_CLOCK = Clock(clock_type=ClockType.STEADY_TIME)
 
 
 class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard, Node):
-    """A node of the graph: its parameters in ``self.p``, its diagnostics, the handshake, the
-    single-publisher guard, the watchdog tick and its liveness (``self.liveness``). Subclasses
-    set ``node_name`` and override the hooks (``start``, ``on_peers``, ``tick``, ``silences``,
-    ``on_resumed``, ``outputs``, ``on_stop``, ``on_exit``)."""
+    """A node of the graph: its parameters in ``self.parameters``, its diagnostics, the
+    handshake, the single-publisher guard, the watchdog tick and its liveness
+    (``self.liveness``). Subclasses set ``node_name`` and override the hooks (``start``,
+    ``on_peers``, ``tick``, ``silences``, ``on_resumed``, ``outputs``, ``on_stop``,
+    ``on_exit``)."""
 
     node_name = "node"
     #: longest wait of the executor between ticks, s
@@ -53,9 +54,9 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard
         self.fqn = self.get_fully_qualified_name()
         self.streams: dict = {}  # row -> its Counted publisher (Counts)
         self.counts_publisher = None
-        self.p = self.declare_rows()
-        self.dt = getattr(self.p, "dt", None)
-        self.samples = self.p.samples if self.dt else 0
+        self.parameters = self.declare_rows()
+        self.dt = getattr(self.parameters, "dt", None)
+        self.samples = self.parameters.samples if self.dt else 0
         self.status: int | None = None  # set when the node has finished
         self.why = ""  # the line logged when it finishes
         self.reason = ""  # why the node stopped, when it failed
@@ -190,14 +191,15 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard
             self.check_peers()  # what discovery identified since the last event
         if not self.started:
             if self.peers is not None:
-                self.liveness.expire([Silence(self.p.startup_timeout, self.gave_up_starting)])
+                self.liveness.expire([Silence(self.parameters.startup_timeout,
+                                              self.gave_up_starting)])
             return
         self.tick()
         if self.status is None:
             self.liveness.expire(self.silences())
 
     def gave_up_starting(self) -> None:
-        raise NodeExit(1, f"gave up after {self.p.startup_timeout:.0f} s waiting for "
+        raise NodeExit(1, f"gave up after {self.parameters.startup_timeout:.0f} s waiting for "
                           + self.missing_peers())
 
     def silences(self) -> list[Silence]:

@@ -80,7 +80,8 @@ class Completeness:
         if short and role == "plant":
             return (f"a whole run of the plant publishes {', '.join(f'{own[r]} on {r}' for r in short)}"
                     f"; it states {', '.join(str(stated['published'].get(r, 0)) for r in short)}")
-        if short and not self.p.free_running and not any(stated.get("deviations", {}).values()):
+        if short and not self.parameters.free_running and \
+                not any(stated.get("deviations", {}).values()):
             return (f"fewer messages than a whole run on {', '.join(short)} and no deviation "
                     f"that says why")
         return ""
@@ -142,7 +143,8 @@ class Completeness:
     def run_parameters(self) -> dict:
         """The run's parameters: each row as the node that takes it declared it (the plant's
         mu is the truth, not the recorder's), the recorder's own where no node sent it."""
-        return params.run_from_nodes(self.node_params, self.p.as_dict(), self.get_namespace())
+        return params.run_from_nodes(self.node_params, self.parameters.as_dict(),
+                                     self.get_namespace())
 
     def closing_record(self) -> dict[str, str]:
         """The bag's custom data at its close: the run's parameters and the nodes they came
@@ -152,7 +154,7 @@ class Completeness:
             run = self.run_parameters()
         except params.ParameterError as exc:  # a node sent values the table refuses
             self.get_logger().error(f"the nodes' parameters do not make a run: {exc}")
-            run = params.validate(self.p.as_dict()).as_dict()
+            run = params.validate(self.parameters.as_dict()).as_dict()
         record = {"frictionga.params": json.dumps(run),
                   "frictionga.parameters_from": ",".join(sorted(self.node_params)),
                   "frictionga.complete": str(self.complete() and not self.status).lower()}

@@ -38,19 +38,19 @@ class ControllerNode(LockStepNode):
 
     def __init__(self):
         super().__init__()
-        self.controller = core.Controller(self.p)
+        self.controller = core.Controller(self.parameters)
         self.pub = self.publisher(topics.JOINT_COMMAND)
         self.answer_pub = self.pub
-        self.free = self.p.free_running
-        self.inbox = Inbox(("js", "u", "fn"), free=self.free)
+        self.free = self.parameters.free_running
+        self.inbox = Inbox(("joint_state", "compensation", "normal_force"), free=self.free)
         self.skipped_measurements = 0  # free running: joint states a newer one made stale
         self.last_commanded: int | None = None
         self.degraded = False
         self.degraded_samples = 0  # samples commanded with the fallback u
         self.best = (0.0, 0.0)  # the learner's latest best-fit (mu_e, sigma_e)
-        self.law = CompensationLaw(self.p)  # the learner's law, for the degraded mode
+        self.law = CompensationLaw(self.parameters)  # the learner's law, for the degraded mode
         self.law.warm_up()
-        self.f_n = -self.p.f_n_desired
+        self.f_n = -self.parameters.f_n_desired
         self.since = None  # wall time since which next_k's joint state waits for u
         self.grace_until = 0.0  # after the controller's own pause: no timeout before this
         self.heard_learner = False  # degraded mode only for a learner once heard and then lost
@@ -61,13 +61,13 @@ class ControllerNode(LockStepNode):
         self.sub_fn = self.subscription(topics.CONTACT_WRENCH, self.on_wrench, raw=True)
         self.subscription(topics.BEST, self.on_best)
         self.inputs = [self.sub_js, self.sub_u, self.sub_fn]
-        core.warm_up(self.p)  # compile (or load) every kernel now, not in the lock-step
+        core.warm_up(self.parameters)  # compile (or load) every kernel now, not in the lock-step
 
     def start(self) -> None:
-        rec = self.recorded()
-        self.peers = ([(f"{1 + rec} subscribers of {self.topic_name(topics.JOINT_COMMAND)} (the plant"
-                      f"{', the recorder' if rec else ''})",
-                     lambda: self.pub.get_subscription_count() >= 1 + rec),
+        recorders = self.recorded()
+        self.peers = ([(f"{1 + recorders} subscribers of {self.topic_name(topics.JOINT_COMMAND)} (the plant"
+                      f"{', the recorder' if recorders else ''})",
+                     lambda: self.pub.get_subscription_count() >= 1 + recorders),
                     (f"the publisher of {self.topic_name(topics.JOINT_STATES)} (the plant)",
                      lambda: self.sub_js.get_publisher_count() >= 1),
                     (f"the publisher of {self.topic_name(topics.COMPENSATION)} (the learner)",
@@ -86,7 +86,7 @@ class ControllerNode(LockStepNode):
                                       f"compensation from the next sample on")
         if k < self.inbox.next_k:
             return  # late: already commanded without it (free running: a newer sample came)
-        why = self.inbox.put("u", k, u)
+        why = self.inbox.put("compensation", k, u)
         if why:
             return self.reject(topics.COMPENSATION, why)
         if not self.free or self.drain():
@@ -97,7 +97,7 @@ class ControllerNode(LockStepNode):
             k, f_n = msg.read_wrench(m, self.dt)
         except msg.MessageError as exc:
             return self.reject(topics.CONTACT_WRENCH, str(exc))
-        self.inbox.put("fn", k, f_n)
+        self.inbox.put("normal_force", k, f_n)
         if self.since is None and (not self.free or self.drain()):
             self.advance()  # the learner's timeout may start now
 
@@ -108,24 +108,24 @@ class ControllerNode(LockStepNode):
     def fallback_u(self, k, q1, q2, qd1, qd2) -> float:
         """u from the last best-fit estimate and the measured normal force under the run's
         compensation law (degraded mode)."""
-        if self.inbox.has("fn"):
-            self.f_n = self.inbox.take("fn")
+        if self.inbox.has("normal_force"):
+            self.f_n = self.inbox.take("normal_force")
         v = task_state(q1, q2, qd1, qd2, self.controller.robot)[2]
-        return self.law(self.best[0], self.best[1], self.f_n, v, k * self.p.dt)
+        return self.law(self.best[0], self.best[1], self.f_n, v, k * self.parameters.dt)
 
     def advance(self) -> None:
         box = self.inbox
         if self.free and self.started:
-            box.jump("js")
-        while self.started and self.status is None and box.has("js"):
+            box.jump("joint_state")
+        while self.started and self.status is None and box.has("joint_state"):
             k = box.next_k
             if k >= self.samples:
                 self.finish(0, f"run complete: {k} commands, {self.controller.saturations} "
                                f"saturated, {self.rejected} messages rejected")
                 return
-            q1, q2, qd1, qd2 = box.items["js"][k][:4]
-            if box.has("u") and not self.degraded:
-                u = box.take("u")
+            q1, q2, qd1, qd2 = box.items["joint_state"][k][:4]
+            if box.has("compensation") and not self.degraded:
+                u = box.take("compensation")
             elif self.degraded:
                 u = self.fallback_u(k, q1, q2, qd1, qd2)
                 self.degraded_samples += 1
@@ -135,7 +135,7 @@ class ControllerNode(LockStepNode):
                 # the learner's time runs from when it has all it needs (this sample's joint
                 # state and normal force, seen here too): a plant paused between the two
                 # messages does not make the learner look lost
-                if self.since is None and box.has("fn"):
+                if self.since is None and box.has("normal_force"):
                     self.since = max(time.monotonic(), self.grace_until)
                 return  # wait for the learner (tick() decides when to stop waiting)
             self.since = None
@@ -195,14 +195,14 @@ class ControllerNode(LockStepNode):
 
     def silences(self):
         first = self.answer is None  # before the first command the plant may wait for others
-        limit = self.p.startup_timeout if first else self.p.command_timeout
-        learner = self.inbox.has("js")  # its joint state is in: waiting for the learner's u
+        limit = self.parameters.startup_timeout if first else self.parameters.command_timeout
+        learner = self.inbox.has("joint_state")  # the joint state is in: the learner's u is due
         missing = self.topic_name(topics.COMPENSATION if learner else topics.JOINT_STATES)
         waits = [Silence(limit, self.stop(1, f"no {missing} for sample {self.inbox.next_k} "
                                              f"within {limit} s: is the "
                                              f"{'learner' if learner else 'plant'} running?"))]
         if self.since is not None and self.heard_learner and not self.degraded:
-            waits.insert(0, Silence(self.p.compensation_timeout, self.go_degraded,
+            waits.insert(0, Silence(self.parameters.compensation_timeout, self.go_degraded,
                                     since=self.since))
         return waits
 
@@ -216,7 +216,7 @@ class ControllerNode(LockStepNode):
                f"{self.best[1]:.4f}" if self.best != (0.0, 0.0) else "no compensation (u = 0)")
         self.get_logger().error(
             f"no {self.topic_name(topics.COMPENSATION)} for sample {self.inbox.next_k} within "
-            f"{self.p.compensation_timeout} s: the learner is lost; running degraded "
+            f"{self.parameters.compensation_timeout} s: the learner is lost; running degraded "
             f"with {est}, at most at the graph's rate until then "
             f"({1.0 / period if period else float('inf'):.0f} samples/s)")
         self.advance()

@@ -68,7 +68,8 @@ class SinglePublisherGuard:
         ``wait_for`` names), the player among them in a run that plays a bag: the only nodes
         whose messages the graph takes."""
         names = set(GRAPH_NODES) if self.plays_a_bag() else set(GRAPH_NODES) - {"player"}
-        names |= {n.strip() for n in getattr(self.p, "wait_for", "").split(",") if n.strip()}
+        wait_for = getattr(self.parameters, "wait_for", "")
+        names |= {n.strip() for n in wait_for.split(",") if n.strip()}
         return {self.peer_name(n) for n in names} | {self.fqn}
 
     def owners(self, topic: topics.Topic) -> set[str]:

@@ -40,14 +40,14 @@ class Handshake:
     def recorded(self) -> int:
         """1 when a recorder is part of the run (``wait_for``), so that it must subscribe each
         of this node's topics before the node starts; else 0."""
-        return int("recorder" in [n.strip() for n in self.p.wait_for.split(",")])
+        return int("recorder" in [n.strip() for n in self.parameters.wait_for.split(",")])
 
     def viewer_peers(self) -> list[tuple[str, Callable[[], bool]]]:
         """With ``wait_for_viewer``: the viewer's subscription of every lock-step stream this
         node publishes, as one peer (discovery matched the viewer late otherwise: 1.2 s after
         sample 0 was measured, and the view missed the run's first 400-800 samples); else
         none."""
-        if not self.p.wait_for_viewer:
+        if not self.parameters.wait_for_viewer:
             return []
         viewer = self.peer_name("viewer")
         names = [self.topic_name(t) for t in topics.TABLE

@@ -51,14 +51,14 @@ class LearnerNode(LockStepNode):
 
     def __init__(self):
         super().__init__()
-        self.learner = make_learner(self.p)
+        self.learner = make_learner(self.parameters)
         self.pub_u = self.publisher(topics.COMPENSATION)
         self.pub_cand = self.publisher(topics.CANDIDATE)
         self.pub_best = self.publisher(topics.BEST)
         self.answer_pub = self.pub_u
         self.learner.warm_up()  # compile (or load) its kernels before the lock-step starts
-        self.free = self.p.free_running
-        self.inbox = Inbox(("js", "fn"), next_k=None, free=self.free)
+        self.free = self.parameters.free_running
+        self.inbox = Inbox(("joint_state", "normal_force"), next_k=None, free=self.free)
         self.skipped_samples = 0  # samples the loop went on without this learner's answer
         self.skipped_measurements = 0  # free running: measurements a newer one made stale
         self.last_answered: int | None = None
@@ -72,13 +72,13 @@ class LearnerNode(LockStepNode):
 
     def start(self) -> None:
         js, fn = self.subs
-        rec = self.recorded()
-        self.peers = ([(f"{1 + rec} subscribers of {self.topic_name(topics.COMPENSATION)} (the controller"
-                      f"{', the recorder' if rec else ''})",
-                     lambda: self.pub_u.get_subscription_count() >= 1 + rec),
-                    (f"{rec} subscribers of {self.topic_name(topics.CANDIDATE)} and {1 + rec} of {self.topic_name(topics.BEST)}",
-                     lambda: self.pub_cand.get_subscription_count() >= rec
-                     and self.pub_best.get_subscription_count() >= 1 + rec),
+        recorders = self.recorded()
+        self.peers = ([(f"{1 + recorders} subscribers of {self.topic_name(topics.COMPENSATION)} (the controller"
+                      f"{', the recorder' if recorders else ''})",
+                     lambda: self.pub_u.get_subscription_count() >= 1 + recorders),
+                    (f"{recorders} subscribers of {self.topic_name(topics.CANDIDATE)} and {1 + recorders} of {self.topic_name(topics.BEST)}",
+                     lambda: self.pub_cand.get_subscription_count() >= recorders
+                     and self.pub_best.get_subscription_count() >= 1 + recorders),
                     (f"the publisher of {self.topic_name(topics.JOINT_STATES)} (the plant)",
                      lambda: js.get_publisher_count() >= 1),
                     (f"the publisher of {self.topic_name(topics.CONTACT_WRENCH)} (the plant)",
@@ -92,7 +92,7 @@ class LearnerNode(LockStepNode):
             return self.reject(topics.CONTACT_WRENCH, str(exc))
         if self.inbox.next_k is not None and k > self.inbox.next_k and not self.free:
             self.on_ahead(k)
-        why = self.inbox.put("fn", k, f_n)
+        why = self.inbox.put("normal_force", k, f_n)
         if why and not (self.inbox.next_k is not None and (k == self.inbox.next_k - 1 or self.free)):
             return self.reject(topics.CONTACT_WRENCH, why)
         if not self.free or self.drain():
@@ -133,15 +133,15 @@ class LearnerNode(LockStepNode):
     def estimate(self) -> str:
         best = self.learner.best
         model = self.learner.describe_model()
-        return (f"{self.p.learner}: estimate of window {best.gen}: mu_e = {best.mu:.4f}, "
+        return (f"{self.parameters.learner}: estimate of window {best.gen}: mu_e = {best.mu:.4f}, "
                 f"sigma_e = {best.sigma:.4f}" if best else "no compensation") + (
                     f"; model: {model}" if model else "")
 
     def advance(self) -> None:
         box = self.inbox
         if self.free and self.started:
-            box.jump("js", "fn")
-        while self.started and self.status is None and box.has("js", "fn"):
+            box.jump("joint_state", "normal_force")
+        while self.started and self.status is None and box.has("joint_state", "normal_force"):
             k = box.next_k
             if self._resync_from is not None:
                 self.skipped_samples += k - self._resync_from
@@ -150,8 +150,8 @@ class LearnerNode(LockStepNode):
                 self.skipped_measurements += k - self.last_answered - 1
                 self.learner.resync()
             self.last_answered = k
-            q1, q2, qd1, qd2, tau1, tau2 = box.take("js")
-            f_n = box.take("fn")
+            q1, q2, qd1, qd2, tau1, tau2 = box.take("joint_state")
+            f_n = box.take("normal_force")
             try:
                 out = self.learner.step(k, k * self.dt, q1, q2, qd1, qd2, f_n, (tau1, tau2))
             except ValueError as exc:  # a measurement the learner cannot use
@@ -189,8 +189,8 @@ class LearnerNode(LockStepNode):
 
     def silences(self):
         first = self.answer is None  # before the first answer the plant may wait for others
-        waits = [Silence(self.p.startup_timeout if first else self.p.command_timeout,
-                         self.no_measurement)]
+        p = self.parameters
+        waits = [Silence(p.startup_timeout if first else p.command_timeout, self.no_measurement)]
         if self.plant_ended is not None:  # after the plant's whole-run statement: a pause
             since = max(self.plant_ended, self.liveness.last_progress)
             waits.insert(0, Silence(PAUSE, self.ended_without_it, since=since))
@@ -198,9 +198,10 @@ class LearnerNode(LockStepNode):
 
     def no_measurement(self) -> None:
         box = self.inbox
-        limit = self.p.startup_timeout if self.answer is None else self.p.command_timeout
-        have = [self.topic_name(t) for t, n in ((topics.JOINT_STATES, "js"),
-                                                (topics.CONTACT_WRENCH, "fn"))
+        p = self.parameters
+        limit = p.startup_timeout if self.answer is None else p.command_timeout
+        have = [self.topic_name(t) for t, n in ((topics.JOINT_STATES, "joint_state"),
+                                                (topics.CONTACT_WRENCH, "normal_force"))
                 if box.next_k is not None and box.next_k in box.items[n]]
         raise base.NodeExit(1, f"no measurement ({self.topic_name(topics.JOINT_STATES)} and "
                                f"{self.topic_name(topics.CONTACT_WRENCH)}) for "

@@ -118,13 +118,13 @@ class LockStepNode(GraphNode):
             k, *state = msg.read_joint_state(m, self.dt)
         except msg.MessageError as exc:
             return self.reject(topics.JOINT_STATES, str(exc))
-        nk = self.inbox.next_k
-        if nk is not None and k == nk - 1 and self.answer is not None:
+        next_k = self.inbox.next_k
+        if next_k is not None and k == next_k - 1 and self.answer is not None:
             self.answer_pub.repeat(self.answer)  # the plant sent k again: answer it again
             return
-        if nk is not None and k > nk and not self.inbox.free:
+        if next_k is not None and k > next_k and not self.inbox.free:
             self.on_ahead(k)
-        why = self.inbox.put("js", k, tuple(state))
+        why = self.inbox.put("joint_state", k, tuple(state))
         if why:
             return self.reject(topics.JOINT_STATES, why)
         if not self.inbox.free or self.drain():

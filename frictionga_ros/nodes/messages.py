@@ -158,7 +158,7 @@ def _joint_arrays(names, arrays: dict, fields: tuple[str, ...], what: str) -> li
 def _joint_state_fields(data) -> tuple:
     """(sec, nanosec, names, {position, velocity, effort}) of a JointState's CDR bytes."""
     try:
-        sec, nsec, _, names, pos, vel, eff = _JS.decode(data)
+        sec, nsec, _, names, pos, vel, eff = cdr.JOINT_STATE.decode(data)
     except cdr.CdrError as exc:
         raise MessageError(str(exc)) from None
     return sec, nsec, names, {"position": pos, "velocity": vel, "effort": eff}
@@ -187,7 +187,7 @@ def read_joint_command(data, dt: float):
 def read_wrench(data, dt: float, field: str = "y"):
     """(k, force.<field>) of a WrenchStamped's CDR bytes, in the surface frame."""
     try:
-        sec, nsec, frame, force, _ = _WRENCH.decode(data)
+        sec, nsec, frame, force, _ = cdr.WRENCH.decode(data)
     except cdr.CdrError as exc:
         raise MessageError(str(exc)) from None
     if frame != SURFACE_FRAME:
@@ -199,22 +199,21 @@ def read_wrench(data, dt: float, field: str = "y"):
 
 # The lock-step streams as the nodes publish them: CDR bytes from the graph's coders (the
 # same bytes rclpy would serialize, no message object per sample; cdr.py says why)
-_JS, _WRENCH, _VECTOR = cdr.JOINT_STATE, cdr.WRENCH, cdr.VECTOR3
 
 
 def encode_joint_state(k: int, dt: float, q, qd, effort) -> bytes:
     """A JointState stamped with sample k: the joints' positions, velocities, efforts."""
-    return _JS.encode(k * dt_ns(dt), q, qd, effort)
+    return cdr.JOINT_STATE.encode(k * dt_ns(dt), q, qd, effort)
 
 
 def encode_joint_command(k: int, dt: float, tau1: float, tau2: float) -> bytes:
     """A JointState stamped with sample k carrying the torques as its effort (N m)."""
-    return _JS.encode(k * dt_ns(dt), (), (), (tau1, tau2))
+    return cdr.JOINT_STATE.encode(k * dt_ns(dt), (), (), (tau1, tau2))
 
 
 def encode_wrench(k: int, dt: float, fx: float, fy: float) -> bytes:
     """A WrenchStamped in the surface frame stamped with sample k: force (fx, fy, 0) N."""
-    return _WRENCH.encode(k * dt_ns(dt), (fx, fy, 0.0))
+    return cdr.WRENCH.encode(k * dt_ns(dt), (fx, fy, 0.0))
 
 
 def encode_clock(k: int, dt: float) -> bytes:
@@ -224,14 +223,15 @@ def encode_clock(k: int, dt: float) -> bytes:
 
 def encode_candidate(k: int, dt: float, mu_e: float, sigma_e: float, fitness: float) -> bytes:
     """A Vector3Stamped stamped with sample k: (mu_e, sigma_e, fitness)."""
-    return _VECTOR.encode(k * dt_ns(dt), (mu_e, sigma_e, fitness))
+    return cdr.VECTOR3.encode(k * dt_ns(dt), (mu_e, sigma_e, fitness))
 
 
 def encode_loop_delay(k: int, dt: float, delay_ns: int) -> bytes:
     """A Vector3Stamped stamped with command k's sample: (its loop delay in s, the sample its
     arrival falls in, 0)."""
     step = dt_ns(dt)
-    return _VECTOR.encode(k * step, (delay_ns * 1e-9, float((k * step + delay_ns) // step), 0.0))
+    arrival = float((k * step + delay_ns) // step)
+    return cdr.VECTOR3.encode(k * step, (delay_ns * 1e-9, arrival, 0.0))
 
 
 def encode_tf(k: int, dt: float, transforms) -> bytes:
@@ -244,14 +244,14 @@ def best(gen: int, mu: float, sigma: float, fitness: float, se_mu: float = float
     """/learner/best: a window's estimate, [gen, mu_e, sigma_e, fitness] (fitness -1: none),
     and the standard errors [se_mu, se_sigma] after them for a learner that states them
     (BEST_LABEL; a learner without, the GAs, sends the four of BEST_LABEL_PLAIN)."""
-    msg = Float64MultiArray()
+    best = Float64MultiArray()
     data = [float(gen), float(mu), float(sigma), float(fitness)]
     if se_mu == se_mu or se_sigma == se_sigma:  # either stated (not NaN)
         data += [float(se_mu), float(se_sigma)]
     label = BEST_LABEL if len(data) == 6 else BEST_LABEL_PLAIN
-    msg.layout.dim = [MultiArrayDimension(label=label, size=len(data), stride=len(data))]
-    msg.data = data
-    return msg
+    best.layout.dim = [MultiArrayDimension(label=label, size=len(data), stride=len(data))]
+    best.data = data
+    return best
 
 
 DIAGNOSTIC_LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN,

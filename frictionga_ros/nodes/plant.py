@@ -73,10 +73,10 @@ class PlantNode(base.GraphNode):
 
     def __init__(self):
         super().__init__()
-        self.free = self.p.free_running
-        self.plant = make_plant(self.p, free=self.free)
+        self.free = self.parameters.free_running
+        self.plant = make_plant(self.parameters, free=self.free)
         self.pub_delay = self.publisher(topics.LOOP_DELAY)  # only with a loop delay
-        self.delayed = topics.delayed(self.p)
+        self.delayed = topics.delayed(self.parameters)
         self.last_command = -1  # the newest command's sample (free running)
         self.lock = threading.Lock()  # free running: the clock thread's or a callback's turn
         self.clock = threading.Thread(target=self.clock_loop, name="plant clock", daemon=True)
@@ -92,15 +92,16 @@ class PlantNode(base.GraphNode):
         self.subscription(topics.READY, self.on_ready)
         # the arm for 3D tools: its URDF latched, as robot_state_publisher would
         self.pub_description = self.publisher(topics.ROBOT_DESCRIPTION)
-        self.pub_description.publish(String(data=description.urdf(self.p)))
+        self.pub_description.publish(String(data=description.urdf(self.parameters)))
         self.tf = msg.TFMessage is not None  # live TF where tf2_msgs is installed
         if self.tf:
             self.pub_tf = self.publisher(topics.TF)
             self.pub_tf_static = self.publisher(topics.TF_STATIC)
-            self.pub_tf_static.publish(msg.encode_tf(0, self.dt,
-                                                      description.static_transforms(self.p)))
-        core.warm_up(self.p)  # compile (or load) the kernels, so that no sample waits for them
-        self.pace = 0.0 if self.free else self.p.real_time_factor  # free: the wall clock's own
+            static = description.static_transforms(self.parameters)
+            self.pub_tf_static.publish(msg.encode_tf(0, self.dt, static))
+        core.warm_up(self.parameters)  # compile (or load) the kernels: no sample waits for them
+        # free running: the wall clock's own pace
+        self.pace = 0.0 if self.free else self.parameters.real_time_factor
         self.duplicates = 0
         self.lateness = Lateness(self.dt if self.free else
                                  self.dt / self.pace if self.pace > 0.0 else 0.0)
@@ -117,7 +118,8 @@ class PlantNode(base.GraphNode):
         return self.peers_ready & set(self.publishers_of(topics.READY).values())
 
     def start(self) -> None:
-        peers = [self.peer_name(n.strip()) for n in self.p.wait_for.split(",") if n.strip()]
+        wait_for = self.parameters.wait_for.split(",")
+        peers = [self.peer_name(n.strip()) for n in wait_for if n.strip()]
         n = len(peers)
         self.peers = ([
             (f"{', '.join(peers)} to be ready", lambda: self.ready_peers() >= set(peers)),
@@ -167,7 +169,7 @@ class PlantNode(base.GraphNode):
         if self.pace > 0.0:
             delay = sleep_until(self.t0 + k * dt / self.pace)
             self.lateness.record(k, -delay)
-        every = max(1, int(round(self.p.progress_period / dt)))
+        every = max(1, int(round(self.parameters.progress_period / dt)))
         if k and k % every == 0:
             self.get_logger().info(f"sample {k} (t = {k * dt:.1f} s) at "
                                    f"{time.monotonic() - self.t0:.2f} s wall")
@@ -182,7 +184,7 @@ class PlantNode(base.GraphNode):
         self.pub_true_wrench.publish(msg.encode_wrench(k, dt, plant.f_t, plant.f_n))
         if self.tf:
             self.pub_tf.publish(msg.encode_tf(k, dt, description.link_transforms(
-                m.q1, m.q2, self.p)))
+                m.q1, m.q2, self.parameters)))
         if k >= self.samples:
             self.finish(0, f"run complete: {self.samples} samples "
                            f"({self.samples * dt:.1f} s simulated) in "
@@ -231,7 +233,7 @@ class PlantNode(base.GraphNode):
             return
         self.last_command, self.commanded_at = k, time.monotonic()
         arrival = time.monotonic_ns() - self.t0_ns
-        if self.p.free_running_apply == "cycle":  # from the next sample's start on
+        if self.parameters.free_running_apply == "cycle":  # from the next sample's start on
             arrival = -(-arrival // self.plant.step_ns) * self.plant.step_ns
         self.give(k, tau1, tau2, arrival)
 
@@ -280,7 +282,7 @@ class PlantNode(base.GraphNode):
         return level, message, values
 
     def silences(self):
-        limit, command = self.p.command_timeout, self.topic_name(topics.JOINT_COMMAND)
+        limit, command = self.parameters.command_timeout, self.topic_name(topics.JOINT_COMMAND)
         if self.free:  # the clock runs on: a silent controller is a safety stop
             return [Silence(limit, self.stop(3, f"safety stop: no {command} for {limit} s while "
                                                 f"free running (sample {self.plant.k}): is the "

@@ -44,8 +44,8 @@ class PlayerNode(base.GraphNode):
         super().__init__()
         self.heard = False  # a subscriber matched a played topic while it played
         from rosbags.highlevel import AnyReader
-        path = Path(self.p.bag)
-        if not self.p.bag:
+        path = Path(self.parameters.bag)
+        if not self.parameters.bag:
             raise base.NodeExit(2, "parameter 'bag' is empty: name the bag folder to play")
         try:
             metadata(path)
@@ -62,7 +62,7 @@ class PlayerNode(base.GraphNode):
         by_row = {t.name: names[t.name] for t in topics.RECORDED}
         conns = {c.topic: c for c in self.reader.connections}
         recorded = {row: conns[name] for row, name in by_row.items() if name in conns}
-        asked = [t.strip() for t in self.p.topics.split(",") if t.strip()]
+        asked = [t.strip() for t in self.parameters.topics.split(",") if t.strip()]
         unknown = [t for t in asked if topics.row(t) is None]
         wanted = [topics.row(t).name for t in asked if topics.row(t) is not None] or \
             [t.name for t in topics.RECORDED if t.name in recorded and t is not topics.ROSOUT]
@@ -80,8 +80,9 @@ class PlayerNode(base.GraphNode):
         self.connections = [recorded[t] for t in wanted]
         self.sent = 0
         self.rewind()
-        if self.reader.start_time + round(self.p.start_offset * 1e9) > self.reader.end_time:
-            raise base.NodeExit(2, f"parameter 'start_offset' = {self.p.start_offset} s: "
+        offset = round(self.parameters.start_offset * 1e9)
+        if self.reader.start_time + offset > self.reader.end_time:
+            raise base.NodeExit(2, f"parameter 'start_offset' = {self.parameters.start_offset} s: "
                                    f"nothing of {path} is left to play after it")
 
     def rewind(self) -> None:
@@ -89,7 +90,7 @@ class PlayerNode(base.GraphNode):
         time plus start_offset seconds, after the latched rows' messages recorded before it
         (the nodes' parameters, the robot description: the state a subscriber of a run going
         has, as a late joiner gets them)."""
-        start = self.reader.start_time + round(self.p.start_offset * 1e9)
+        start = self.reader.start_time + round(self.parameters.start_offset * 1e9)
         latched = [c for c in self.connections if topics.BY_NAME[self.row_of[c.topic]].qos
                    == "latched"]
         before = self.reader.messages(connections=latched, stop=start) \
@@ -109,8 +110,8 @@ class PlayerNode(base.GraphNode):
         # wait_for_all_topics: every played topic matched before the first message (a
         # recorder of the playback: a topic matched late would miss its first messages,
         # VOLATILE, and the recorder close incomplete); else the first topic only
-        n = self.p.wait_for_subscribers
-        waited = self.topics if self.p.wait_for_all_topics else self.topics[:1]
+        n = self.parameters.wait_for_subscribers
+        waited = self.topics if self.parameters.wait_for_all_topics else self.topics[:1]
         self.peers = [(f"{n} subscribers of {self.topic_name(topics.BY_NAME[t])}",
                        lambda pub=self.pubs[t]: pub.get_subscription_count() >= n)
                       for t in waited]
@@ -119,7 +120,7 @@ class PlayerNode(base.GraphNode):
         self.t_wall0 = time.monotonic()
 
     def tick(self) -> None:
-        rate = self.p.rate
+        rate = self.parameters.rate
         budget = 200  # messages per tick, so that signals are seen
         while self.pending is not None and budget:
             conn, ts, raw = self.pending
@@ -137,7 +138,7 @@ class PlayerNode(base.GraphNode):
                 for pub in self.pubs.values():
                     pub.wait_for_all_acked(Duration(seconds=10))
             self.pending = next(self.stream, None)
-            if self.pending is None and self.p.loop:
+            if self.pending is None and self.parameters.loop:
                 flush(self.pubs.values(), timeout=10.0)
                 self.rewind()
         if self.pending is None and self.status is None:

@@ -54,15 +54,16 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
 
     def __init__(self):
         super().__init__()
-        if self.p.free_running and os.nice(0) < self.FREE_NICE:
+        if self.parameters.free_running and os.nice(0) < self.FREE_NICE:
             os.nice(self.FREE_NICE - os.nice(0))
         # the case name becomes a path component only through safe_name ('../..' stays here)
-        path = self.p.path or f"bags/{params.safe_name(self.p.case)}_{datetime.now():%Y%m%d_%H%M%S}"
+        case = params.safe_name(self.parameters.case)
+        path = self.parameters.path or f"bags/{case}_{datetime.now():%Y%m%d_%H%M%S}"
         self.path = Path(path)
         if self.path.exists():
             raise base.NodeExit(2, f"parameter 'path': {self.path} exists already; the recorder "
                                    f"never overwrites a bag")
-        self.expected = topics.expected_counts(self.p)
+        self.expected = topics.expected_counts(self.parameters)
         self.counts = {t.name: 0 for t in topics.RECORDED + topics.WRITTEN}
         self.last_stamp = {t.name: -1 for t in topics.RECORDED}
         self.duplicates = 0
@@ -120,7 +121,7 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         self.path.parent.mkdir(parents=True, exist_ok=True)
         store = get_typestore(Stores.ROS2_JAZZY)
         self.writer = BagWriter(self.path)
-        self.writer.set_custom_data("frictionga.samples", str(self.p.samples))
+        self.writer.set_custom_data("frictionga.samples", str(self.parameters.samples))
         self.writer.set_custom_data("frictionga.complete", "false")
         self.writer.set_custom_data("frictionga.topics", json.dumps(
             {t.name: self.names[t.name] for t in topics.RECORDED + topics.WRITTEN}))
@@ -237,7 +238,7 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         waits = []
         if not self.began and self.writer is not None:
             # twice startup_timeout: the plant itself may wait startup_timeout for its peers
-            first = 2 * self.p.startup_timeout
+            first = 2 * self.parameters.startup_timeout
             waits.append(Silence(first, lambda: self.finish(
                 1, f"no sample came within {first:.0f} s of the recorder being ready: the "
                    f"plant never started (or ended before sample 0); bag {self.path} closed "
@@ -245,8 +246,8 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         if self.completed_at is not None:  # the nodes' final counts still to come
             waits.append(Silence(RECOVERY, self.finish_complete, since=self.completed_at))
         if self.began:
-            waits.append(Silence(self.p.command_timeout, lambda: self.finish(
-                1, f"no message for {self.p.command_timeout} s: bag {self.path} closed "
+            waits.append(Silence(self.parameters.command_timeout, lambda: self.finish(
+                1, f"no message for {self.parameters.command_timeout} s: bag {self.path} closed "
                    f"INCOMPLETE, missing {self.missing()}")))
         return waits
 

@@ -144,7 +144,7 @@ def _flush_at_exit(node) -> None:
     and EXIT_GRACE, not after HANG_LIMIT."""
     node.publish_diagnostics()
     node.state_counts()
-    timeout = getattr(node.p, "command_timeout", params.SPECS["command_timeout"].default)
+    timeout = getattr(node.parameters, "command_timeout", params.SPECS["command_timeout"].default)
     wait = 2.0 * float(timeout) if node.status == 0 else 1.0
     bound(wait + EXIT_GRACE)
     if not flush(node.outputs() + [p for p in [node.diagnostics_publisher,

@@ -26,7 +26,7 @@ def descriptor(spec: params.Spec) -> ParameterDescriptor:
 
 
 class Parameters:
-    """A node's parameters (a mixin of GraphNode): ``self.p``, frozen and validated."""
+    """A node's parameters (a mixin of GraphNode): ``self.parameters``, frozen and validated."""
 
     #: publish the parameters (every node of the run; not the player)
     publishes_parameters = True
@@ -67,7 +67,7 @@ class Parameters:
         if self.publishes_parameters:
             self.parameters_publisher = self.publisher(topics.PARAMETERS)
             self.parameters_publisher.publish(String(data=json.dumps(
-                {"node": self.fqn, "params": self.p.as_dict()})))
+                {"node": self.fqn, "params": self.parameters.as_dict()})))
 
 
 #: what, in a node's state, makes a run deviate from the lock-step (and so not comparable with

@@ -28,7 +28,8 @@ class Vetting:
         dropped as not the graph's."""
         since = time.monotonic() if since is None else since
         pending = self.pending.setdefault(row.name, [])
-        if time.monotonic() - since > self.p.command_timeout or len(pending) >= 4 * msg.DEPTH:
+        if time.monotonic() - since > self.parameters.command_timeout or \
+                len(pending) >= 4 * msg.DEPTH:
             return self.drop(row, "its publisher's node was never identified")
         pending.append((row, bytes(data), since))
 
@@ -98,7 +99,7 @@ class Vetting:
         if node not in self.graph_nodes():
             self.drop(topics.PARAMETERS, f"a parameter set for {node}, not a node of the graph")
             return False
-        if node == self.fqn and values != self.p.as_dict():
+        if node == self.fqn and values != self.parameters.as_dict():
             return False  # the recorder's own set is its own (a played bag has its recorder's)
         if node in self.node_params:
             if self.node_params[node] != values:

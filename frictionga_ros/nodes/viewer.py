@@ -104,21 +104,21 @@ class ViewerNode(base.GraphNode):
                          for row in topics.TABLE}
         self.row_of = {ch.topic(): name for name, ch in self.channels.items()}
         self.listener = Listener(self)
+        host, port = self.parameters.host, self.parameters.port
         try:
             self.server = foxglove.start_server(
-                name=f"frictionga_ros {self.fqn}", host=self.p.host, port=self.p.port,
+                name=f"frictionga_ros {self.fqn}", host=host, port=port,
                 capabilities=[foxglove.websocket.Capability.Time],
-                message_backlog_size=self.p.client_backlog,
+                message_backlog_size=self.parameters.client_backlog,
                 server_listener=self.listener)
         except RuntimeError as exc:  # foxglove-sdk's FoxgloveError
             why = str(exc).removeprefix("FoxgloveError: ")
-            raise self.fatal(2, f"parameter 'port' = {self.p.port}: cannot serve on "
-                                f"{self.p.host}:{self.p.port}: {why} (another port: -p port:=N; "
-                                f"0 for a free one)") from None
+            raise self.fatal(2, f"parameter 'port' = {port}: cannot serve on {host}:{port}: "
+                                f"{why} (another port: -p port:=N; 0 for a free one)") from None
         self.latched = [self.subscribe(row) for row in topics.TABLE
                         if row.source == "topic" and row.qos == "latched"]
         self.subs: list = []  # the other rows', while a client is connected
-        self.get_logger().info(f"serving ws://{self.p.host}:{self.server.port} ({len(self.channels)}"
+        self.get_logger().info(f"serving ws://{host}:{self.server.port} ({len(self.channels)}"
                                f" channels; Foxglove: Open connection -> Foxglove WebSocket)")
 
     def start(self) -> None:
