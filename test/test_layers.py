@@ -181,3 +181,63 @@ def test_imports_sit_at_the_top_unless_a_measured_cost_says_otherwise():
              if not any(t == k or t.startswith(k + ".") for k in LAZY)]
     assert not wrong, "\n".join(sorted(wrong))
     assert function_imports()  # the check reads the lazy imports there are
+
+
+#: the mixins a graph node is put together from (nodes/base.py, nodes/recorder.py)
+MIXINS = {"status": ("Parameters", "Counts", "Diagnostics"), "handshake": ("Handshake",),
+          "guard": ("SinglePublisherGuard",), "vetting": ("Vetting",),
+          "completeness": ("Completeness",)}
+
+
+def _self_attributes(tree) -> tuple[set[str], set[str]]:
+    """(every self.X used, every self.X assigned) in ``tree``."""
+    used, written = set(), set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
+                and node.value.id == "self":
+            used.add(node.attr)
+            if isinstance(node.ctx, ast.Store):
+                written.add(node.attr)
+    return used, written
+
+
+def test_each_mixin_of_a_node_uses_only_what_it_declares():
+    """A mixin of a graph node touches its own methods and state, GraphNode's own
+    (nodes/base.py), rclpy's Node, and what its class body declares (an annotation naming
+    the sibling or node that provides it); nothing a sibling happens to set."""
+    import rclpy.node
+    rclpy_tree = ast.parse(Path(rclpy.node.__file__).read_text())
+    allowed = set(dir(rclpy.node.Node)) | _self_attributes(rclpy_tree)[1]
+    base = next(n for n in ast.parse((PKG / "nodes" / "base.py").read_text()).body
+                if isinstance(n, ast.ClassDef) and n.name == "GraphNode")
+    allowed |= {n.name for n in base.body if isinstance(n, ast.FunctionDef)}
+    allowed |= {t.id for n in base.body if isinstance(n, ast.Assign) for t in n.targets
+                if isinstance(t, ast.Name)}
+    allowed |= _self_attributes(base)[1]
+    undeclared = []
+    for module, names in MIXINS.items():
+        tree = ast.parse((PKG / "nodes" / f"{module}.py").read_text())
+        for cls in (n for n in tree.body if isinstance(n, ast.ClassDef) and n.name in names):
+            own = {n.name for n in cls.body if isinstance(n, ast.FunctionDef)}
+            own |= {t.id for n in cls.body if isinstance(n, ast.Assign) for t in n.targets
+                    if isinstance(t, ast.Name)}
+            declared = {n.target.id for n in cls.body if isinstance(n, ast.AnnAssign)}
+            used, written = _self_attributes(cls)
+            undeclared += [f"{module}.{cls.name}: self.{a}"
+                           for a in sorted(used - own - declared - written - allowed)]
+    assert not undeclared, "\n".join(undeclared)
+
+
+def test_no_node_method_is_shadowed_by_an_attribute_of_graphnode():
+    """A method of a node class named as an attribute GraphNode.__init__ sets would be
+    replaced by that attribute on every instance (a handler named ``parameters`` by the
+    node's ``self.parameters``)."""
+    base = next(n for n in ast.parse((PKG / "nodes" / "base.py").read_text()).body
+                if isinstance(n, ast.ClassDef) and n.name == "GraphNode")
+    attributes = _self_attributes(base)[1]
+    shadowed = []
+    for f in (PKG / "nodes").glob("*.py"):
+        for cls in (n for n in ast.parse(f.read_text()).body if isinstance(n, ast.ClassDef)):
+            shadowed += [f"{f.name}: {cls.name}.{m.name}" for m in cls.body
+                         if isinstance(m, ast.FunctionDef) and m.name in attributes]
+    assert not shadowed, shadowed

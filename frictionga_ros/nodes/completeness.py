@@ -22,7 +22,25 @@ from .status import DEVIATIONS
 
 
 class Completeness:
-    """The recorder's completeness and deviations (a mixin of RecorderNode)."""
+    """The recorder's completeness and deviations (a mixin of RecorderNode). Besides rclpy's Node and GraphNode's own (base.py), it uses only what is declared here."""
+
+    # the recorder's (RecorderNode.__init__, on_message)
+    began: bool  # sample 0 was recorded
+    counts: dict[str, int]  # row -> messages recorded
+    expected: dict[str, int]  # row -> what a whole run carries (topics.expected_counts)
+    lock_step: dict[str, str]  # fully qualified name -> plant, controller or learner
+    graph: list[str]  # the lock-step nodes' diagnostics names
+    names: dict[str, str]  # row -> its name as resolved
+    node_params: dict[str, dict]  # fully qualified node name -> its parameters
+    undecodable: int  # messages that did not decode
+    # Vetting's
+    sources: dict[str, dict]
+    dropped: dict[str, int]
+
+    def init_completeness(self) -> None:
+        self.stated: dict[str, dict] = {}  # node -> its final counts
+        self._expected_now: dict[str, int] | None = None  # expected_now(), until a statement
+        self.inconsistent = 0  # end-of-run statements that could not be true
 
     def counts_of(self, data: bytes) -> bool:
         """A /frictionga/counts message (JSON) of one of the graph's lock-step nodes: kept

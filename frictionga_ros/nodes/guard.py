@@ -13,6 +13,7 @@ not say which publisher sent them); one whose node is not identified yet is watc
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 from .. import topics
 from ..liveness import PAUSE
@@ -24,10 +25,10 @@ ADVICE = "give each graph its own ROS_DOMAIN_ID or --namespace"
 
 
 class SinglePublisherGuard:
-    """The single-publisher guard (a mixin of GraphNode)."""
+    """The single-publisher guard (a mixin of GraphNode). Besides rclpy's Node and GraphNode's own (base.py), it uses only what is declared here."""
 
-    #: wall seconds a stream must have been silent (once begun) for a new publisher of it to
-    #: count as the replacement of a lost one (a restarted learner), not as a second one
+    peer_name: Callable[[str], str]  # Handshake
+
     #: wall seconds between two looks for the plant (plays_a_bag)
     LIVE_CHECK = 0.2
 

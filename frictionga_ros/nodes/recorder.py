@@ -84,16 +84,9 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         self.broken = False  # a write failed: the bag is left as it is on disk
         self.lock_step = {self.peer_name(n): n for n in ("plant", "controller", "learner")}
         self.graph = [f"frictionga_ros: {n}" for n in self.lock_step]  # their diagnostics
-        self.stated: dict[str, dict] = {}  # node -> its final counts (Completeness)
-        self._expected_now: dict[str, int] | None = None  # expected_now(), until a statement
-        # what is recorded comes from the graph's own nodes only: messages whose publisher is
-        # not identified yet wait in ``pending``; those of other nodes are dropped and counted
-        self.pending: dict[str, list[tuple[topics.Topic, bytes, float]]] = {}  # row -> in order
-        self.dropped: dict[str, int] = {}  # row -> messages not recorded: not the graph's
-        self.undecodable = 0
-        self.inconsistent = 0  # end-of-run statements that could not be true (Completeness)
-        self.sources = {t.name: {"gids": set(), "graph": set(), "foreign": set(), "total": 0}
-                        for t in self.VETTED}
+        self.undecodable = 0  # messages that do not decode (not recorded)
+        self.init_vetting()
+        self.init_completeness()
 
     def start(self) -> None:
         self.subs = {t.name: self.subscription(t, (lambda data, t=t: self.on_message(t, data)),

@@ -7,6 +7,7 @@ their run, how many messages they published on each stream, latched on /friction
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterException
@@ -26,7 +27,10 @@ def descriptor(spec: params.Spec) -> ParameterDescriptor:
 
 
 class Parameters:
-    """A node's parameters (a mixin of GraphNode): ``self.parameters``, frozen and validated."""
+    """A node's parameters (a mixin of GraphNode): ``self.parameters``, frozen and validated.
+    Besides rclpy's Node and GraphNode's own (base.py), it uses only what is declared here."""
+
+    states_counts: bool  # Counts
 
     #: publish the parameters (every node of the run; not the player)
     publishes_parameters = True
@@ -101,7 +105,9 @@ class Counted:
 class Counts:
     """A lock-step node's final counts (a mixin of GraphNode): every stream of the topic
     table it publishes is counted (:class:`Counted`), and :meth:`state_counts`, at the end of
-    the run, publishes them latched with the node's deviations."""
+    the run, publishes them latched with the node's deviations. Besides rclpy's Node and GraphNode's own (base.py), it uses only what is declared here."""
+
+    diagnostic_status: Callable[[], tuple[str, str, dict]]  # Diagnostics
 
     #: state the counts at the end of the run (the lock-step nodes: plant, controller, learner)
     states_counts = False
@@ -127,7 +133,12 @@ class Counts:
 
 class Diagnostics:
     """A node's /diagnostics status (a mixin of GraphNode), published by the 1 Hz heartbeat
-    and once more at exit."""
+    and once more at exit. Besides rclpy's Node and GraphNode's own (base.py), it uses only what is declared here."""
+
+    started: bool  # Handshake
+    peers: list | None  # Handshake
+    missing_peers: Callable[[], str]  # Handshake
+    departed: dict[str, set]  # SinglePublisherGuard: the publishers replaced, per stream
 
     #: /diagnostics, about once a second of wall time (a steady timer started by run())
     diagnostics_period = 1.0

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 
 from rclpy.serialization import deserialize_message
 
@@ -16,7 +17,26 @@ from . import messages as msg
 
 
 class Vetting:
-    """What the recorder takes as the run's (a mixin of RecorderNode)."""
+    """What the recorder takes as the run's (a mixin of RecorderNode). Besides rclpy's Node and GraphNode's own (base.py), it uses only what is declared here."""
+
+    # the recorder's (RecorderNode.__init__, on_message)
+    names: dict[str, str]  # row -> its name as resolved
+    node_params: dict[str, dict]  # fully qualified node name -> its parameters
+    log_prefix: str  # the loggers of the recorder's namespace
+    on_message: Callable[..., None]  # a message of a row, as it came or handed back
+    # SinglePublisherGuard's
+    graph_nodes: Callable[[], set[str]]
+    owners: Callable[[topics.Topic], set[str]]
+    publishers_of: Callable[[topics.Topic], dict[bytes, str]]
+
+    def init_vetting(self) -> None:
+        """What is recorded comes from the graph's own nodes only: messages whose publisher
+        is not identified yet wait in ``pending``; those of other nodes are dropped and
+        counted; ``sources`` follows each vetted row's publishers."""
+        self.pending: dict[str, list[tuple[topics.Topic, bytes, float]]] = {}  # row -> in order
+        self.dropped: dict[str, int] = {}  # row -> messages not recorded: not the graph's
+        self.sources = {t.name: {"gids": set(), "graph": set(), "foreign": set(), "total": 0}
+                        for t in self.VETTED}
 
     #: rows of several publishers or of one that is not a lock-step stream, each message
     #: taken only while every publisher of the row is one of the graph's nodes

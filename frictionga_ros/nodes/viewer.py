@@ -152,7 +152,7 @@ class ViewerNode(base.GraphNode):
             ns = self.now_ns
         self.log(row, ns, bytes(data))
         if row is topics.PARAMETERS:
-            self.parameters(data)
+            self.on_parameters(data)
         elif self.derived is not None:
             self.derived.recorded(row, ns, data)
 
@@ -163,7 +163,7 @@ class ViewerNode(base.GraphNode):
         if kept is not None and len(kept) < 64:  # one a node, a few nodes
             kept.setdefault(data, ns)
 
-    def parameters(self, data: bytes) -> None:
+    def on_parameters(self, data: bytes) -> None:
         """Keep the plant's and the controller's parameter sets (the run's geometry and task,
         and dt), as the graph's nodes or a player of their bag publish them."""
         try:
