@@ -120,6 +120,14 @@ def catch(pid: int) -> list[str]:
     return lines
 
 
+def say_stuck(stuck: list) -> None:
+    """What each stuck worker was doing (catch's lines)."""
+    for pid, lines in stuck:
+        print(f"  worker pid {pid}:")
+        for line in lines:
+            print(f"    {line}")
+
+
 def exits(workers: int, cycles: int) -> int:
     """``--way exit``: each cycle, ``workers`` fresh processes in one domain publish and end
     with os._exit together; (each process's time from "exiting" to its end, the ones stuck)."""
@@ -153,10 +161,7 @@ def exits(workers: int, cycles: int) -> int:
               f"(from its line to the benchmark seeing it end)" if times else "none ended")
     print(f"{len(times)} processes ended by os._exit ({workers} workers x {cycles} cycles at "
           f"once): {spread}; {failed} failed; {len(stuck)} still there {LIMIT + 30:g} s after")
-    for pid, lines in stuck:
-        print(f"  worker pid {pid}:")
-        for line in lines:
-            print(f"    {line}")
+    say_stuck(stuck)
     return 1 if stuck or failed else 0
 
 
@@ -205,10 +210,7 @@ def main(args) -> int:
               if times else "none returned")
     print(f"{len(times)} destroy_node calls returned ({workers} workers x {cycles} cycles at "
           f"once): {spread}; {len(stuck)} stuck in destroy_node for more than {LIMIT:g} s")
-    for pid, lines in stuck:
-        print(f"  worker pid {pid}:")
-        for line in lines:
-            print(f"    {line}")
+    say_stuck(stuck)
     return 1 if stuck else 0
 
 
