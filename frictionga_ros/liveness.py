@@ -3,19 +3,9 @@
 A node says what it waits for now (``silences()``: a list of :class:`Silence`, each a limit in
 wall seconds from a moment, and what follows when nothing came by then); its watchdog tick
 (nodes/base.py, GraphNode.watchdog, every ``spin_timeout``) asks :class:`Liveness` which has
-run out, and the first that has decides. The time limits of the node layer and the launcher
-are these, each named once (docs/faults.md has the same table):
-
-| limit | value | situation | what follows |
-|---|---|---|---|
-| ``startup_timeout`` (parameter) | 30 s | before the first sample: the node's peers (nodes/handshake.py) | status 1, naming the peers missing; the recorder waits twice as long for sample 0 (the plant may wait that long for its peers first) |
-| ``command_timeout`` (parameter) | 5 s | a peer silent during the run (each node's own ``silences()``) | status 1 naming the peer; the free-running plant's safety stop (status 3); the recorder closes its bag incomplete (status 1); the recorder's vetting drops a message whose publisher was not identified within it; the end-of-run flush waits up to twice it |
-| ``compensation_timeout`` (parameter) | 0.5 s | the controller: the learner silent | degraded mode (u from the learner's last estimate) |
-| :data:`PAUSE` | 0.5 s | a watchdog tick this late: the node itself did not run (SIGSTOP, a starved core) | every wait starts again; a lock-step stream silent this long may be taken over by a new publisher (nodes/guard.py); after the plant stated its whole run, a learner that got nothing for this long ends |
-| :data:`RECOVERY` | 3 s | what a pause interrupted in transit comes on the writer's next heartbeat | the controller gives the learner this long more after its own pause; the recorder waits this long after completion for the nodes' final counts; the launcher this long for the stacks it asked for |
-| :data:`HANG_LIMIT` | 120 s | the executor does not run (nodes/runtime.py, guard_the_run) | the stacks, status 1 |
-| :data:`EXIT_GRACE` | 20 s | the end-of-run flush (beyond its wait) and the way out (nodes/runtime.py) | the stacks, status 1 |
-| ``FRICTIONGA_RUN_TIMEOUT`` (launcher) | 120 s + 20 ms a sample | a whole run | every node's stacks, then every node stopped |
+run out, and the first that has decides. Each time limit of the node layer and the launcher
+is named once, here or in the parameter table; docs/faults.md ("Time limits") has them in one
+table, with the situation each decides and what follows.
 
 DDS tells a node of its peers through matched events (nodes/handshake.py, nodes/guard.py),
 not through this clock: a peer's silence is what a clock decides. This module is ROS-free
@@ -24,8 +14,8 @@ not through this clock: a peer's silence is what a clock decides. This module is
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from collections.abc import Callable
+from dataclasses import dataclass
 
 #: wall seconds: a watchdog tick this much later than due means the node itself did not run
 PAUSE = 0.5

@@ -334,16 +334,15 @@ def test_the_hang_bound_ends_a_process_stuck_in_c_with_the_gil_held():
     """runtime.bound: faulthandler's C thread ends the process even while the main thread is
     stuck in C holding the GIL (where no Python timer runs), at the bound set last."""
     code = ("import ctypes, threading, time; from frictionga_ros.nodes import runtime; "
-            "runtime.bound(0.5); runtime.bound(1.5); t0 = time.monotonic(); "
+            "runtime.bound(0.5); runtime.bound(1.5); "
             "threading.Timer(0.2, lambda: print('python timer', flush=True)).start(); "
             "ctypes.PyDLL(None).sleep(30)")  # PyDLL: the call keeps the GIL
-    t0 = time.monotonic()
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60)
+    # status 1 and the bound's header: the bound ended it (the sleep's end would be status 0)
     assert proc.returncode == 1, proc.stderr
     assert proc.stderr.startswith("Timeout (0:00:01.500000)!"), proc.stderr
     assert "python timer" not in proc.stdout  # the GIL was held throughout
-    assert time.monotonic() - t0 < 25  # not the 30 s sleep
 
 
 WAY_OUT = ("import ctypes, sys; from frictionga_ros.nodes import runtime; "

@@ -194,8 +194,7 @@ class ControllerNode(LockStepNode):
         return level, message, values
 
     def silences(self):
-        first = self.answer is None  # before the first command the plant may wait for others
-        limit = self.parameters.startup_timeout if first else self.parameters.command_timeout
+        limit = self.peer_limit()
         learner = self.inbox.has("joint_state")  # the joint state is in: the learner's u is due
         missing = self.topic_name(topics.COMPENSATION if learner else topics.JOINT_STATES)
         waits = [Silence(limit, self.stop(1, f"no {missing} for sample {self.inbox.next_k} "

@@ -188,9 +188,7 @@ class LearnerNode(LockStepNode):
         return level, message, values
 
     def silences(self):
-        first = self.answer is None  # before the first answer the plant may wait for others
-        p = self.parameters
-        waits = [Silence(p.startup_timeout if first else p.command_timeout, self.no_measurement)]
+        waits = [Silence(self.peer_limit(), self.no_measurement)]
         if self.plant_ended is not None:  # after the plant's whole-run statement: a pause
             since = max(self.plant_ended, self.liveness.last_progress)
             waits.insert(0, Silence(PAUSE, self.ended_without_it, since=since))
@@ -198,8 +196,7 @@ class LearnerNode(LockStepNode):
 
     def no_measurement(self) -> None:
         box = self.inbox
-        p = self.parameters
-        limit = p.startup_timeout if self.answer is None else p.command_timeout
+        limit = self.peer_limit()
         have = [self.topic_name(t) for t, n in ((topics.JOINT_STATES, "joint_state"),
                                                 (topics.CONTACT_WRENCH, "normal_force"))
                 if box.next_k is not None and box.next_k in box.items[n]]

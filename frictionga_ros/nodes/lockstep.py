@@ -87,6 +87,13 @@ class LockStepNode(GraphNode):
     def current_sample(self) -> int:
         return self.inbox.next_k or 0
 
+    def peer_limit(self) -> float:
+        """How long the node waits for its peers' next message: ``startup_timeout`` before its
+        first answer (the plant may still be waiting for other nodes), then
+        ``command_timeout``."""
+        p = self.parameters
+        return p.startup_timeout if self.answer is None else p.command_timeout
+
     def on_peers(self) -> None:
         """Say so to the plant, handle what already came."""
         self.ready()
