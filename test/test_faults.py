@@ -354,6 +354,26 @@ WAY_OUT = ("import ctypes, sys; from frictionga_ros.nodes import runtime; "
            "runtime._way_out({status}, {{'node': Node()}})\n"
            "print('after the way out')\n")
 
+def test_the_way_out_waits_the_heartbeat_period_of_the_profile_in_force(tmp_path):
+    """How long a node outlives its last message (two heartbeats) is read from the Fast DDS
+    profile in force: the shipped profiles' 100 ms, Fast DDS's own 3 s where none is in force,
+    the file is unreadable or sets no default writer's period."""
+    from frictionga_ros.nodes.process import DDS_HEARTBEAT, heartbeat_period
+    assert heartbeat_period(str(ROOT / "config" / "fastdds_writers.xml")) == 0.1
+    assert heartbeat_period(str(ROOT / "config" / "fastdds_loopback.xml")) == 0.1
+    other = tmp_path / "other.xml"
+    other.write_text('<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">'
+                     '<data_writer profile_name="w" is_default_profile="true"><times>'
+                     '<heartbeatPeriod><sec>1</sec><nanosec>500000000</nanosec>'
+                     '</heartbeatPeriod></times></data_writer></profiles>')
+    assert heartbeat_period(str(other)) == 1.5
+    (tmp_path / "bad.xml").write_text("<profiles")
+    assert DDS_HEARTBEAT == 3.0
+    for none in ("", str(tmp_path / "missing.xml"), str(tmp_path / "bad.xml"),
+                 str(ROOT / "package.xml")):
+        assert heartbeat_period(none) == DDS_HEARTBEAT, none
+
+
 
 @pytest.mark.graph
 @pytest.mark.parametrize("status", [0, 3])

@@ -32,6 +32,16 @@ def test_graph_equals_the_library_bit_for_bit(case1_run):
     assert truth_differs(case1_run / "bag", lib.trace) == []
 
 
+def test_every_node_s_last_messages_were_acknowledged_before_any_peer_left(case1_run):
+    """Each node waits at the end until its subscribers acknowledged what it published; a
+    peer that left without acknowledging would keep it waiting until its flush's time ran out
+    and it logged so. Every peer outlives its last message by two heartbeats (runtime's way
+    out), so no node of a whole run logs it."""
+    logs = {log.stem: log.read_text() for log in (case1_run / "logs").glob("*.log")}
+    assert set(logs) == {"plant", "controller", "learner", "recorder"}
+    assert [n for n, text in logs.items() if "not acknowledged" in text] == []
+
+
 def test_bag_through_an_independent_reader(case1_run):
     """mcap + mcap-ros2-support, not the code that wrote the bag."""
     from mcap.reader import make_reader

@@ -16,6 +16,8 @@ from ..core import params
 
 #: the Fast DDS profile a node loads for itself when the user gave none (config/)
 WRITER_PROFILE = "fastdds_writers.xml"
+#: Fast DDS's writers' heartbeat period (s) where no profile in force sets one
+DDS_HEARTBEAT = 3.0
 PR_SET_PDEATHSIG = 1  # prctl(2)
 _IMPORTED = time.monotonic()
 
@@ -107,3 +109,29 @@ def transport_profile() -> str:
         return ""
     env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(path)
     return str(path)
+
+
+def heartbeat_period(profile: str) -> float:
+    """The heartbeat period (s) of the default data_writer profile in the Fast DDS profile
+    file ``profile`` (transport_profile's answer); Fast DDS's own 3 s where none is in force,
+    the file cannot be read or sets none. A reader acknowledges what it received in answer to
+    a writer's heartbeat, so this is how long a process must outlive the last message it
+    took for that message to count as delivered."""
+    if not profile:
+        return DDS_HEARTBEAT
+    import xml.etree.ElementTree as ET
+    try:
+        root = ET.parse(profile).getroot()
+    except (OSError, ET.ParseError):
+        return DDS_HEARTBEAT
+    local = {el: el.tag.rsplit("}", 1)[-1] for el in root.iter()}
+    for writer in (el for el, tag in local.items() if tag == "data_writer"):
+        if writer.get("is_default_profile") != "true":
+            continue
+        for period in (el for el in writer.iter() if local.get(el) == "heartbeatPeriod"):
+            parts = {local.get(el): el.text for el in period}
+            try:
+                return float(parts.get("sec") or 0) + float(parts.get("nanosec") or 0) * 1e-9
+            except ValueError:
+                return DDS_HEARTBEAT
+    return DDS_HEARTBEAT

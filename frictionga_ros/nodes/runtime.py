@@ -34,6 +34,7 @@ from ..core import params
 from ..liveness import EXIT_GRACE, HANG_LIMIT
 from .process import (
     die_with_parent,
+    heartbeat_period,
     make_executor,
     real_time_scheduling,
     transport_profile,
@@ -187,14 +188,24 @@ def _fatal_exit(node, name: str, exc: NodeExit) -> int:
 
 
 def _way_out(status: int, refs: dict) -> None:
-    """The node's files closed (on_exit), within EXIT_GRACE s, then the process ends with the
-    run's status (``os._exit``: no node destruction, no rclpy shutdown, no interpreter
-    teardown; the module docstring says why). ``refs`` holds the node and its executor."""
+    """The node's files closed (on_exit), then two of the writers' heartbeat periods for
+    what it took last to be acknowledged, all within EXIT_GRACE s; then the process ends
+    with the run's status (``os._exit``: no node destruction, no rclpy shutdown, no
+    interpreter teardown; the module docstring says why). ``refs`` holds the node and its
+    executor.
+
+    The wait is for the peers: a process gone before it acknowledged a message stays matched
+    to its writer until its participant's lease ends (Fast DDS: 20 s), and each peer's own
+    flush waits for it until its time runs out (measured: every lock-step node waited its
+    whole 10 s for the recorder, which had what it needed and left at once). A reader
+    acknowledges in answer to a heartbeat, which comes within one period; two allow for one
+    lost on the way."""
     bound(EXIT_GRACE)
     node = refs.pop("node", None)
     try:
         if node is not None:
             node.on_exit()
+            time.sleep(2.0 * heartbeat_period(transport_profile()))
     except Exception:  # noqa: BLE001 - a bug in on_exit: say where, fail the run
         traceback.print_exc()
         status = status or 1
