@@ -7,7 +7,8 @@ The way out does not destroy the node nor shut rclpy down: once the outputs are 
 (or said not to be) and the files are closed nothing of the run is left to lose, and rcl's node
 destruction is where Fast DDS 2.14's participant deletion can spin for good (about once in
 1,000 node exits, docs/faults.md). To its peers the process then ends as a killed one does,
-which the graph already tolerates (its endpoints go with the participant's lease).
+which the graph already tolerates (its endpoints go with the participant's lease); it first
+stays long enough for what it took last to be acknowledged, so that their flushes end.
 
 :func:`run` is the whole life of a node's process; each node's ``main`` is
 ``raise SystemExit(run(NodeClass, argv))``.
