@@ -7,8 +7,10 @@ import: the nodes are processes.
 from __future__ import annotations
 
 import fcntl
+import json
 import os
 import random
+import select
 import shutil
 import signal
 import subprocess
@@ -90,6 +92,143 @@ def exit_status(returncode: int) -> int:
     return 128 - returncode if returncode < 0 else returncode
 
 
+#: the node executables started by forking nodes/zygote.py (FRICTIONGA_FORK=0: none)
+FORKED = ("plant", "controller", "learner", "recorder", "player")
+#: environment variables read when modules are imported: a node whose own differ from the
+#: zygote's is started as a process of its own
+IMPORT_ENV = ("PYTHON", "NUMBA_", "LD_", "FRICTIONGA_FORK")
+
+
+class Forked:
+    """A node forked by the zygote, with the Popen methods Procs and its callers use."""
+
+    def __init__(self, zygote: "Zygote", pid: int):
+        self.zygote, self.pid, self.returncode = zygote, pid, None
+        self.args = None
+
+    def poll(self) -> int | None:
+        if self.returncode is None:
+            self.zygote.pump(0.0)
+        return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while self.poll() is None:
+            left = None if deadline is None else deadline - time.monotonic()
+            if left is not None and left <= 0:
+                raise subprocess.TimeoutExpired(f"node {self.pid}", timeout)
+            self.zygote.pump(0.05 if left is None else min(0.05, left))
+        return self.returncode
+
+    def send_signal(self, sig: int) -> None:
+        if self.poll() is None:
+            try:
+                os.kill(self.pid, sig)
+            except ProcessLookupError:
+                pass
+
+    def terminate(self) -> None:
+        self.send_signal(signal.SIGTERM)
+
+    def kill(self) -> None:
+        self.send_signal(signal.SIGKILL)
+
+
+class Zygote:
+    """nodes/zygote.py as a process (its stderr to ``log``): the node modules imported and
+    the kernels loaded once, each node then forked from it (:meth:`start`). ``ok`` is False
+    when it could not load them within ``startup_timeout``'s default (the why in its log)."""
+
+    def __init__(self, env: dict, log: Path):
+        self.started = time.time()
+        self.env = env
+        with open(log, "ab") as err:
+            self.proc = subprocess.Popen([sys.executable, "-m", "frictionga_ros.nodes.zygote"],
+                                         stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                         stderr=err, env=env, start_new_session=True)
+        self.buffer = b""
+        self.nodes: dict[int, Forked] = {}
+        self.answers: list[dict] = []
+        ready = self._next(float(params.SPECS["startup_timeout"].default))
+        self.ok = bool(ready and ready.get("ready"))
+        if not self.ok:
+            self.close()
+
+    def _messages(self, timeout: float) -> list[dict]:
+        """The zygote's messages that came within ``timeout`` s (none: as soon as one has)."""
+        out = self.proc.stdout.fileno()
+        deadline = time.monotonic() + timeout
+        got = []
+        while True:
+            ready, _, _ = select.select([out], [], [], max(0.0, deadline - time.monotonic()))
+            if not ready:
+                break
+            chunk = os.read(out, 65536)
+            if not chunk:
+                break
+            self.buffer += chunk
+            while b"\n" in self.buffer:
+                line, self.buffer = self.buffer.split(b"\n", 1)
+                got.append(json.loads(line))
+            if got:
+                break
+        return got
+
+    def pump(self, timeout: float) -> None:
+        """Take the zygote's messages of ``timeout`` s: the ends of its nodes."""
+        for message in self._messages(timeout):
+            self._take(message)
+
+    def _take(self, message: dict) -> None:
+        if "exit" in message:
+            node = self.nodes.get(message["exit"])
+            if node is not None:
+                node.returncode = message["status"]
+        else:
+            self.answers.append(message)
+
+    def _next(self, timeout: float) -> dict | None:
+        """The zygote's next answer (not an end of a node) within ``timeout`` s."""
+        deadline = time.monotonic() + timeout
+        while not self.answers and time.monotonic() < deadline and self.proc.poll() is None:
+            self.pump(max(0.0, deadline - time.monotonic()))
+        return self.answers.pop(0) if self.answers else None
+
+    def fits(self, env: dict) -> bool:
+        """Whether a node with ``env`` would import as the zygote did."""
+        def relevant(e):
+            return {k: v for k, v in e.items() if k.startswith(IMPORT_ENV)}
+        return self.ok and self.proc.poll() is None and relevant(env) == relevant(self.env)
+
+    def start(self, argv: list[str], env: dict, log: Path, started: float) -> Forked | None:
+        """Fork the node of ``argv``; None if the zygote cannot."""
+        request = {"argv": argv, "env": env, "log": str(log), "cwd": os.getcwd(),
+                   "started": started}
+        try:
+            self.proc.stdin.write((json.dumps(request) + "\n").encode())
+            self.proc.stdin.flush()
+        except (BrokenPipeError, ValueError):
+            return None
+        answer = self._next(float(params.SPECS["startup_timeout"].default))
+        if not answer or "pid" not in answer:
+            return None
+        node = self.nodes[answer["pid"]] = Forked(self, answer["pid"])
+        return node
+
+    def close(self, grace: float = 3.0) -> None:
+        """Its input closed: it ends once its nodes have (killed after ``grace`` s)."""
+        try:
+            self.proc.stdin.close()
+        except (BrokenPipeError, ValueError):
+            pass
+        try:
+            self.proc.wait(grace)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait(5)
+        self.proc.stdout.close()
+
+
 class Procs:
     """Processes started in one ROS domain, each logging to ``logdir/NAME.log``; all of
     them are ended on exit of the with-block. ``env`` with ROS_DOMAIN_ID set and
@@ -100,7 +239,8 @@ class Procs:
         self.logdir.mkdir(parents=True, exist_ok=True)
         self.domain = Domain() if own_domain else None
         self.env = self.domain.env(env) if self.domain else dict(env or os.environ)
-        self.procs: dict[str, subprocess.Popen] = {}
+        self.procs: dict[str, subprocess.Popen | Forked] = {}
+        self.zygote: Zygote | None = None
 
     def __enter__(self) -> "Procs":
         return self
@@ -110,16 +250,42 @@ class Procs:
         if self.domain:
             self.domain.release()
 
-    def start(self, name: str, argv: list[str]) -> subprocess.Popen:
+    def start(self, name: str, argv: list[str]) -> subprocess.Popen | Forked:
         """``argv`` as a process of its own session (``signal`` reaches its children too),
-        stdout and stderr to its log; its pid appended to ``logdir/pids``."""
-        with open(self.logdir / f"{name}.log", "wb") as log:
-            p = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, env=self.env,
-                                 stdin=subprocess.DEVNULL, start_new_session=True)
+        stdout and stderr to its log; its pid appended to ``logdir/pids``. A node executable
+        of this package (:data:`FORKED`) is forked from the zygote, started with the first;
+        any other program, or with FRICTIONGA_FORK=0, is started as it is."""
+        asked = time.time()
+        log = self.logdir / f"{name}.log"
+        p = self._fork(argv, log, asked) if self._forkable(argv) else None
+        if p is None:
+            with open(log, "wb") as out:
+                p = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, env=self.env,
+                                     stdin=subprocess.DEVNULL, start_new_session=True)
         with open(self.logdir / "pids", "a") as pids:
             pids.write(f"{name} {p.pid}\n")
         self.procs[name] = p
         return p
+
+    def _forkable(self, argv: list[str]) -> bool:
+        name = Path(argv[0]).name if argv else ""
+        if self.env.get("FRICTIONGA_FORK", "1") == "0" or name not in FORKED:
+            return False
+        try:
+            return argv[0] == executable(name)
+        except FileNotFoundError:
+            return False
+
+    def _fork(self, argv: list[str], log: Path, asked: float) -> Forked | None:
+        """The node forked from the zygote (started now if none runs: the node's start-up
+        then counts from the zygote's start), or None where it cannot be."""
+        if self.zygote is None:
+            self.zygote = Zygote(self.env, self.logdir / "zygote.log")
+            asked = self.zygote.started
+        if not self.zygote.fits(self.env):
+            return None
+        open(log, "wb").close()
+        return self.zygote.start(argv, self.env, log, asked)
 
     def log(self, name: str) -> str:
         return (self.logdir / f"{name}.log").read_text(errors="replace")
@@ -161,6 +327,9 @@ class Procs:
             if p.poll() is None:
                 self.signal(name, signal.SIGKILL)
                 p.wait(5)
+        if self.zygote is not None:
+            self.zygote.close(grace)
+            self.zygote = None
 
 
 def executable(name: str) -> str:

@@ -8,6 +8,7 @@ import os
 import signal
 import sys
 import time
+import xml.etree.ElementTree as ET
 
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
@@ -24,7 +25,14 @@ _IMPORTED = time.monotonic()
 
 def process_age() -> float:
     """Wall seconds since this process started (Linux: from /proc; elsewhere since this
-    module was imported)."""
+    module was imported); for a node forked by nodes/zygote.py, since it was asked for
+    (FRICTIONGA_STARTED_AT, epoch seconds): its imports were made before the fork."""
+    started = os.environ.get("FRICTIONGA_STARTED_AT")
+    if started:
+        try:
+            return time.time() - float(started)
+        except ValueError:
+            pass
     try:
         start = int(open("/proc/self/stat").read().rsplit(")", 1)[1].split()[19])
         uptime = float(open("/proc/uptime").read().split()[0])
@@ -119,7 +127,6 @@ def heartbeat_period(profile: str) -> float:
     took for that message to count as delivered."""
     if not profile:
         return DDS_HEARTBEAT
-    import xml.etree.ElementTree as ET
     try:
         root = ET.parse(profile).getroot()
     except (OSError, ET.ParseError):

@@ -1,0 +1,142 @@
+"""A process that imports the nodes and loads their numba kernels once, then forks each node
+of a run from itself, so that a graph's start-up pays for them once rather than in every
+node (measured: about 1 s of CPU per node process on the 2-core machine, most of it numba's
+import and its kernels' loading; four nodes started together share the two cores).
+
+launch/procs.py starts it (``python -m frictionga_ros.nodes.zygote``) for the nodes it runs
+and speaks to it over its stdin and stdout, one JSON object a line:
+
+- in: ``{"argv": [...], "env": {...}, "log": PATH, "cwd": PATH, "started": EPOCH}``: fork
+  ``argv[0]``'s node (its name one of :data:`NODES`) with that environment, its stdout and
+  stderr appended to ``log``, in a session of its own;
+- out: ``{"ready": true}`` once the modules and kernels are loaded (``{"ready": false,
+  "why": ...}`` and exit 1 if they cannot be: the caller then starts its processes itself);
+  ``{"pid": N}`` for each start; ``{"exit": N, "status": S}`` when node N ended (S as
+  subprocess reports it: negative for a signal).
+
+A forked node is the node its executable runs, from the same code: only the imports and the
+kernels' loading were done before the fork. It reports its start-up from ``started`` (the
+moment it was asked for, or the zygote's own start for the nodes it was started for), so that
+the time it took is counted whole. With stdin closed the zygote ends once its nodes have;
+it dies with its parent as the nodes do (FRICTIONGA_DIE_WITH_PARENT), and they then with it.
+"""
+from __future__ import annotations
+
+import gc
+import importlib
+import json
+import os
+import select
+import sys
+import time
+
+#: the node executables the zygote can start (each ``frictionga_ros.nodes.<name>:main``)
+NODES = ("plant", "controller", "learner", "recorder", "player")
+STARTED_AT = "FRICTIONGA_STARTED_AT"
+
+
+def _preload() -> None:
+    """Every node module imported and the lock-step's kernels loaded (a few samples of case
+    1 in process, the recorder's derived topics); what a node needs beyond them (another
+    plant, learner or law) it loads itself as before."""
+    for name in NODES:
+        importlib.import_module(f"frictionga_ros.nodes.{name}")
+    from ..analysis import runner
+    from ..core import params
+    from . import derived
+    runner.run(params.load_case("case1", {"duration": 0.02}))
+    derived.warm_up()
+
+
+def _child(request: dict) -> None:
+    """In the forked process: the node's session, files and environment, then its main."""
+    try:
+        os.setsid()
+        log = os.open(request["log"], os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+        null = os.open(os.devnull, os.O_RDONLY)
+        os.dup2(null, 0)
+        os.dup2(log, 1)
+        os.dup2(log, 2)
+        os.closerange(3, os.sysconf("SC_OPEN_MAX") if hasattr(os, "sysconf") else 1024)
+        os.environ.clear()
+        os.environ.update(request["env"])
+        os.environ[STARTED_AT] = repr(float(request["started"]))
+        os.chdir(request["cwd"])
+        argv = list(request["argv"])
+        sys.argv = argv
+        module = importlib.import_module(f"frictionga_ros.nodes.{os.path.basename(argv[0])}")
+        module.main(argv)
+        status = 0
+    except SystemExit as exc:
+        status = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    except BaseException:  # noqa: BLE001 - the child must never return into the zygote
+        import traceback
+        traceback.print_exc()
+        status = 1
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError, AttributeError):
+                pass
+    os._exit(status)
+
+
+def _say(obj: dict) -> None:
+    try:
+        sys.stdout.write(json.dumps(obj) + "\n")
+        sys.stdout.flush()
+    except (BrokenPipeError, ValueError):  # the caller is gone: the nodes are still reaped
+        pass
+
+
+def main() -> int:
+    from .process import die_with_parent
+    die_with_parent()
+    try:
+        _preload()
+    except Exception as exc:  # noqa: BLE001 - the caller starts its processes itself
+        _say({"ready": False, "why": f"{type(exc).__name__}: {exc}"})
+        return 1
+    gc.collect()
+    gc.freeze()  # what the nodes share stays out of their collectors' way (and unwritten)
+    _say({"ready": True})
+    children: set[int] = set()
+    stdin = sys.stdin.buffer
+    open_input = True
+    pending = b""
+    while open_input or children:
+        if open_input:
+            ready, _, _ = select.select([stdin], [], [], 0.02)
+            if ready:
+                chunk = os.read(stdin.fileno(), 65536)
+                if not chunk:
+                    open_input = False
+                pending += chunk
+                while b"\n" in pending:
+                    line, pending = pending.split(b"\n", 1)
+                    request = json.loads(line)
+                    sys.stdout.flush()
+                    sys.stderr.flush()
+                    pid = os.fork()
+                    if pid == 0:
+                        _child(request)
+                    children.add(pid)
+                    _say({"pid": pid})
+        else:
+            time.sleep(0.02)
+        while children:
+            try:
+                pid, status = os.waitpid(-1, os.WNOHANG)
+            except ChildProcessError:
+                children.clear()
+                break
+            if pid == 0:
+                break
+            children.discard(pid)
+            _say({"exit": pid, "status": os.waitstatus_to_exitcode(status)})
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
