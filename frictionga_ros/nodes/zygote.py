@@ -7,7 +7,8 @@ launch/procs.py starts it (``python -m frictionga_ros.nodes.zygote``) for the no
 and speaks to it over its stdin and stdout, one JSON object a line:
 
 - in: ``{"argv": [...], "env": {...}, "log": PATH, "cwd": PATH, "started": EPOCH}``: fork
-  ``argv[0]``'s node (its name one of :data:`NODES`) with that environment, its stdout and
+  ``argv[0]``'s node (``frictionga_ros.nodes.<its name>:main``: the plant, controller,
+  learner, recorder or player) with that environment, its stdout and
   stderr appended to ``log``, in a session of its own;
 - out: ``{"ready": true}`` once the modules and kernels are loaded (``{"ready": false,
   "why": ...}`` and exit 1 if they cannot be: the caller then starts its processes itself);
@@ -29,22 +30,29 @@ import os
 import select
 import sys
 import time
+import traceback
 
-#: the node executables the zygote can start (each ``frictionga_ros.nodes.<name>:main``)
-NODES = ("plant", "controller", "learner", "recorder", "player")
+from ..core import params
+from ..core.controller import Controller
+from ..core.registry import make_learner, make_plant
+from . import controller, derived, learner, plant, player, recorder  # noqa: F401 - preloaded
+from .process import die_with_parent
+
 STARTED_AT = "FRICTIONGA_STARTED_AT"
 
 
 def _preload() -> None:
-    """Every node module imported and the lock-step's kernels loaded (a few samples of case
-    1 in process, the recorder's derived topics); what a node needs beyond them (another
-    plant, learner or law) it loads itself as before."""
-    for name in NODES:
-        importlib.import_module(f"frictionga_ros.nodes.{name}")
-    from ..analysis import runner
-    from ..core import params
-    from . import derived
-    runner.run(params.load_case("case1", {"duration": 0.02}))
+    """The lock-step's kernels loaded (the node modules are imported with this one): a few
+    samples of case 1 in process, the recorder's derived topics. What a node needs beyond
+    them (another plant, learner or law) it loads itself, as a node started on its own does."""
+    p = params.load_case("case1", {"duration": 0.02})
+    the_plant, the_controller, the_learner = make_plant(p), Controller(p), make_learner(p)
+    for k in range(3):  # the lock-step's calls, as the three nodes make them
+        m = the_plant.measure()
+        out = the_learner.step(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, m.f_n, (m.tau1, m.tau2))
+        cmd = the_controller.command(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, out.u)
+        the_plant.command(k, cmd.tau1, cmd.tau2)
+        the_plant.advance()
     derived.warm_up()
 
 
@@ -70,7 +78,6 @@ def _child(request: dict) -> None:
     except SystemExit as exc:
         status = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     except BaseException:  # noqa: BLE001 - the child must never return into the zygote
-        import traceback
         traceback.print_exc()
         status = 1
     finally:
@@ -91,7 +98,6 @@ def _say(obj: dict) -> None:
 
 
 def main() -> int:
-    from .process import die_with_parent
     die_with_parent()
     try:
         _preload()
