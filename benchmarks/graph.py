@@ -54,18 +54,23 @@ def _graph(samples: int, env: dict, logdir: Path, record: bool) -> tuple[float, 
     wall s from the processes' start to the last one's exit: the bag closed)"""
     cfg = params.config_dir() / "case1.yaml"
     dur = f"duration:={samples * 0.002:.3f}"
-    with Procs(logdir / ("graph_rec" if record else "graph"), env) as procs:
-        t0 = time.monotonic()
+    tag = ("graph_rec" if record else "graph") + ("_nofork" if env.get("FRICTIONGA_FORK") == "0"
+                                                  else "")
+    with Procs(logdir / tag, env) as procs:
+        t0, epoch0 = time.monotonic(), time.time()
         start_graph(procs, cfg, dur, bag=procs.logdir / "bag" if record else None)
         status = procs.wait(TIMEOUT)
         whole = time.monotonic() - t0
         m = re.search(r"run complete: (\d+) samples .* in ([\d.]+) s wall", procs.log("plant"))
         if not m or any(status.values()):
             raise RuntimeError(f"graph failed: {status}\n{procs.log('plant')}")
-        start = re.search(r"sample 0 ([\d.]+) s after process start", procs.log("plant"))
-        ready = [float(x) for n in ("learner", "controller", "recorder") if n in status
-                 for x in re.findall(r"ready ([\d.]+) s after process start", procs.log(n))]
-        return int(m.group(1)) / float(m.group(2)), float(start.group(1)), max(ready), whole
+        # from the first process's start (the zygote's, or the first node's) to the log line's
+        # ROS time stamp: a forked node's own "after process start" counts from its fork
+        start = float(re.search(r"\[([\d.]+)\] \[plant\]: sample 0 ", procs.log("plant"))
+                      .group(1)) - epoch0
+        ready = [float(x) - epoch0 for n in ("learner", "controller", "recorder") if n in status
+                 for x in re.findall(r"\[([\d.]+)\] \[\w+\]: ready ", procs.log(n))]
+        return int(m.group(1)) / float(m.group(2)), start, max(ready), whole
 
 
 def _profile_env(env: dict) -> dict:
@@ -104,6 +109,8 @@ def main(args) -> int:
             graph, start, ready, _ = _graph(samples, env, Path(tmp) / executor, record=False)
             rec, start_rec, ready_rec, rec_whole = _graph(samples, env, Path(tmp) / executor,
                                                           record=True)
+            _, start_cold, _, _ = _graph(samples, dict(env, FRICTIONGA_FORK="0"),
+                                         Path(tmp) / executor, record=True)
             rows.append((executor, ring, graph, rec))
             whole_rc, report = _run_case(samples, env, Path(tmp) / executor / "run_case")
             # the ring again with run_case.sh's profile file (its heartbeats end the
@@ -127,9 +134,11 @@ def main(args) -> int:
                   f"report): {whole_rc:.2f} s, {whole_rc / ring_whole:.2f} x the ring's whole "
                   f"processes (goal: 1.15), {whole_rc / ring_whole_rc:.2f} x those of a ring "
                   f"with run_case.sh's profile file ({ring_whole_rc:.2f} s)\n"
-                  f"  start-up (process start to sample 0 in the plant; slowest peer ready): "
-                  f"{start:.2f} s ({ready:.2f} s), with the recorder {start_rec:.2f} s "
-                  f"({ready_rec:.2f} s) (goal: 1.0 s)\n"
+                  f"  start-up (the first process's start to sample 0 in the plant; slowest "
+                  f"peer ready): {start:.2f} s ({ready:.2f} s), with the recorder "
+                  f"{start_rec:.2f} s ({ready_rec:.2f} s) (goal: 1.0 s); with the recorder "
+                  f"and each node an interpreter of its own (FRICTIONGA_FORK=0) "
+                  f"{start_cold:.2f} s\n"
                   f"  the report, from the graph's end to summary and figures written: "
                   f"{report:.2f} s (goal: 1.0 s)", flush=True)
     return 0

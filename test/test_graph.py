@@ -38,7 +38,8 @@ def test_every_node_s_last_messages_were_acknowledged_before_any_peer_left(case1
     and it logged so. Every peer outlives its last message by two heartbeats (runtime's way
     out), so no node of a whole run logs it."""
     logs = {log.stem: log.read_text() for log in (case1_run / "logs").glob("*.log")}
-    assert set(logs) == {"plant", "controller", "learner", "recorder"}
+    assert set(logs) == {"plant", "controller", "learner", "recorder", "zygote"}
+    assert logs.pop("zygote") == ""  # the nodes' modules and kernels loaded without a word
     assert [n for n, text in logs.items() if "not acknowledged" in text] == []
 
 
@@ -169,7 +170,9 @@ def test_the_bag_carries_the_robot_its_tf_diagnostics_and_log(case1_run):
 @pytest.mark.graph
 def test_two_graphs_in_one_domain_under_two_namespaces_each_equal_to_the_library(tmp_path):
     """scripts/run_case.sh --namespace /a and --namespace /b at once in one ROS domain, with
-    different seeds: each graph's result is its own in-process run's, bit for bit."""
+    different seeds: each graph's result is its own in-process run's, bit for bit. /b's
+    nodes are each an interpreter of their own (FRICTIONGA_FORK=0), /a's forked from the
+    zygote: the two ways of starting a node give the same results."""
     from frictionga_ros.launch.procs import Domain
     dom = Domain()
     env = dom.env(dict(os.environ))
@@ -179,7 +182,8 @@ def test_two_graphs_in_one_domain_under_two_namespaces_each_equal_to_the_library
             runs[ns] = subprocess.Popen(
                 [str(ROOT / "scripts" / "run_case.sh"), "--namespace", ns, "case1",
                  str(tmp_path / ns.strip("/")), seed, "--", "-p", "duration:=2.0"],
-                env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                env=dict(env, FRICTIONGA_FORK="0" if ns == "/b" else "1"),
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         outs = {ns: proc.communicate(timeout=300)[0] for ns, proc in runs.items()}
     finally:
         for proc in runs.values():
@@ -202,6 +206,7 @@ def test_two_graphs_in_one_domain_under_two_namespaces_each_equal_to_the_library
         assert info["custom_data"]["frictionga.namespace"] == ns
         assert "rejected" not in (out / "logs" / "plant.log").read_text().replace(
             "0 commands rejected", "")
+        assert (out / "logs" / "zygote.log").exists() == (ns == "/a")
 
 
 @pytest.mark.graph

@@ -140,8 +140,7 @@ class Zygote:
     when it could not load them within ``startup_timeout``'s default (the why in its log)."""
 
     def __init__(self, env: dict, log: Path):
-        self.started = time.time()
-        self.env = env
+        self.env = dict(env)
         with open(log, "ab") as err:
             self.proc = subprocess.Popen([sys.executable, "-m", "frictionga_ros.nodes.zygote"],
                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE,
@@ -200,10 +199,9 @@ class Zygote:
             return {k: v for k, v in e.items() if k.startswith(IMPORT_ENV)}
         return self.ok and self.proc.poll() is None and relevant(env) == relevant(self.env)
 
-    def start(self, argv: list[str], env: dict, log: Path, started: float) -> Forked | None:
+    def start(self, argv: list[str], env: dict, log: Path) -> Forked | None:
         """Fork the node of ``argv``; None if the zygote cannot."""
-        request = {"argv": argv, "env": env, "log": str(log), "cwd": os.getcwd(),
-                   "started": started}
+        request = {"argv": argv, "env": env, "log": str(log), "cwd": os.getcwd()}
         try:
             self.proc.stdin.write((json.dumps(request) + "\n").encode())
             self.proc.stdin.flush()
@@ -255,9 +253,8 @@ class Procs:
         stdout and stderr to its log; its pid appended to ``logdir/pids``. A node executable
         of this package (:data:`FORKED`) is forked from the zygote, started with the first;
         any other program, or with FRICTIONGA_FORK=0, is started as it is."""
-        asked = time.time()
         log = self.logdir / f"{name}.log"
-        p = self._fork(argv, log, asked) if self._forkable(argv) else None
+        p = self._fork(argv, log) if self._forkable(argv) else None
         if p is None:
             with open(log, "wb") as out:
                 p = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, env=self.env,
@@ -276,16 +273,15 @@ class Procs:
         except FileNotFoundError:
             return False
 
-    def _fork(self, argv: list[str], log: Path, asked: float) -> Forked | None:
-        """The node forked from the zygote (started now if none runs: the node's start-up
-        then counts from the zygote's start), or None where it cannot be."""
+    def _fork(self, argv: list[str], log: Path) -> Forked | None:
+        """The node forked from the zygote (started now if none runs), or None where it
+        cannot be."""
         if self.zygote is None:
             self.zygote = Zygote(self.env, self.logdir / "zygote.log")
-            asked = self.zygote.started
         if not self.zygote.fits(self.env):
             return None
         open(log, "wb").close()
-        return self.zygote.start(argv, self.env, log, asked)
+        return self.zygote.start(argv, self.env, log)
 
     def log(self, name: str) -> str:
         return (self.logdir / f"{name}.log").read_text(errors="replace")

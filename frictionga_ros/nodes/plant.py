@@ -134,7 +134,8 @@ class PlantNode(base.GraphNode):
 
     def on_peers(self) -> None:
         self.get_logger().info(f"sample 0 {process_age():.2f} s after process start "
-                               f"(imports, kernels, discovery, the peers' handshake)")
+                               f"(discovery, the peers' handshake; its imports and kernels "
+                               f"unless forked from the zygote)")
         self.t0 = time.monotonic()
         self.t0_ns = time.monotonic_ns()
         self.publish_sample()

@@ -25,14 +25,8 @@ _IMPORTED = time.monotonic()
 
 def process_age() -> float:
     """Wall seconds since this process started (Linux: from /proc; elsewhere since this
-    module was imported); for a node forked by nodes/zygote.py, since it was asked for
-    (FRICTIONGA_STARTED_AT, epoch seconds): its imports were made before the fork."""
-    started = os.environ.get("FRICTIONGA_STARTED_AT")
-    if started:
-        try:
-            return time.time() - float(started)
-        except ValueError:
-            pass
+    module was imported); for a node forked by nodes/zygote.py, since the fork (its imports
+    and kernels were loaded before it)."""
     try:
         start = int(open("/proc/self/stat").read().rsplit(")", 1)[1].split()[19])
         uptime = float(open("/proc/uptime").read().split()[0])

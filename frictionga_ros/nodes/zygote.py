@@ -6,7 +6,7 @@ import and its kernels' loading; four nodes started together share the two cores
 launch/procs.py starts it (``python -m frictionga_ros.nodes.zygote``) for the nodes it runs
 and speaks to it over its stdin and stdout, one JSON object a line:
 
-- in: ``{"argv": [...], "env": {...}, "log": PATH, "cwd": PATH, "started": EPOCH}``: fork
+- in: ``{"argv": [...], "env": {...}, "log": PATH, "cwd": PATH}``: fork
   ``argv[0]``'s node (``frictionga_ros.nodes.<its name>:main``: the plant, controller,
   learner, recorder or player) with that environment, its stdout and
   stderr appended to ``log``, in a session of its own;
@@ -16,9 +16,8 @@ and speaks to it over its stdin and stdout, one JSON object a line:
   subprocess reports it: negative for a signal).
 
 A forked node is the node its executable runs, from the same code: only the imports and the
-kernels' loading were done before the fork. It reports its start-up from ``started`` (the
-moment it was asked for, or the zygote's own start for the nodes it was started for), so that
-the time it took is counted whole. With stdin closed the zygote ends once its nodes have;
+kernels' loading were done before the fork (its "after process start" counts from the fork;
+``python -m benchmarks graph`` times a graph from the zygote's start). With stdin closed the zygote ends once its nodes have;
 it dies with its parent as the nodes do (FRICTIONGA_DIE_WITH_PARENT), and they then with it.
 """
 from __future__ import annotations
@@ -37,9 +36,6 @@ from ..core.controller import Controller
 from ..core.registry import make_learner, make_plant
 from . import controller, derived, learner, plant, player, recorder  # noqa: F401 - preloaded
 from .process import die_with_parent
-
-STARTED_AT = "FRICTIONGA_STARTED_AT"
-
 
 def _preload() -> None:
     """The lock-step's kernels loaded (the node modules are imported with this one): a few
@@ -68,7 +64,6 @@ def _child(request: dict) -> None:
         os.closerange(3, os.sysconf("SC_OPEN_MAX") if hasattr(os, "sysconf") else 1024)
         os.environ.clear()
         os.environ.update(request["env"])
-        os.environ[STARTED_AT] = repr(float(request["started"]))
         os.chdir(request["cwd"])
         argv = list(request["argv"])
         sys.argv = argv

@@ -1,0 +1,68 @@
+"""The launcher's nodes forked from the zygote (nodes/zygote.py, launch/procs.py): each ends
+with its own status and log, as a node in an interpreter of its own does; what the zygote
+cannot start as that node would start (another program, an environment that changes what is
+imported, FRICTIONGA_FORK=0) is started as it is. That forked nodes give the results of
+separate interpreters bit for bit: test_graph's two namespaces."""
+import os
+import signal
+import subprocess
+
+import pytest
+
+from frictionga_ros.launch.procs import Forked, Procs, exit_status, executable
+
+pytestmark = pytest.mark.graph
+
+
+def test_a_forked_node_has_its_own_status_log_and_signals(tmp_path):
+    with Procs(tmp_path) as procs:
+        helped = procs.start("help", [executable("plant"), "--help"])
+        assert isinstance(helped, Forked)
+        assert helped.wait(60) == 0
+        assert "usage: plant" in procs.log("help")
+        bad = procs.start("bad", [executable("controller"), "--ros-args", "-p", "durration:=1.0"])
+        assert bad.wait(60) == 2
+        assert "unknown parameter 'durration' (did you mean duration?)" in procs.log("bad")
+        waiting = procs.start("waiting", [executable("plant"), "--ros-args",
+                                          "-p", "startup_timeout:=60.0"])
+        assert waiting.poll() is None
+        assert procs.running() == ["waiting"]
+        zygote = procs.zygote.proc
+        os.kill(waiting.pid, signal.SIGKILL)
+        assert exit_status(waiting.wait(30)) == 128 + signal.SIGKILL
+        with pytest.raises(subprocess.TimeoutExpired):
+            procs.start("again", [executable("plant"), "--ros-args",
+                                  "-p", "startup_timeout:=60.0"]).wait(0.2)
+    assert procs.procs["again"].returncode is not None  # ended by stop_all, not left behind
+    assert zygote.poll() is not None and procs.zygote is None
+
+
+def test_what_the_zygote_cannot_start_as_it_is_gets_an_interpreter_of_its_own(tmp_path):
+    with Procs(tmp_path / "other") as procs:
+        assert isinstance(procs.start("echo", ["/bin/echo", "hi"]), subprocess.Popen)
+        assert procs.procs["echo"].wait(30) == 0 and procs.zygote is None
+    with Procs(tmp_path / "off", dict(os.environ, FRICTIONGA_FORK="0")) as procs:
+        assert isinstance(procs.start("help", [executable("plant"), "--help"]), subprocess.Popen)
+        assert procs.procs["help"].wait(60) == 0 and procs.zygote is None
+    with Procs(tmp_path / "imports") as procs:
+        assert isinstance(procs.start("help", [executable("plant"), "--help"]), Forked)
+        procs.env["NUMBA_DISABLE_JIT"] = "1"
+        assert isinstance(procs.start("cold", [executable("plant"), "--help"]),
+                          subprocess.Popen)
+        assert [procs.procs[n].wait(60) for n in ("help", "cold")] == [0, 0]
+        assert "usage: plant" in procs.log("cold")
+
+
+def test_a_zygote_that_cannot_load_leaves_the_nodes_to_start_on_their_own(tmp_path):
+    """A zygote whose imports fail (here: rosbags, which the recorder imports, hidden by a
+    module of the same name that raises) says why in its log; the node is then started as
+    it is and fails as it fails on its own (the plant imports rosbags too), in its own log."""
+    (tmp_path / "hidden" / "rosbags").mkdir(parents=True)
+    (tmp_path / "hidden" / "rosbags" / "__init__.py").write_text(
+        "raise ImportError('hidden for the test')\n")
+    env = dict(os.environ, PYTHONPATH=str(tmp_path / "hidden"))
+    with Procs(tmp_path / "logs", env) as procs:
+        p = procs.start("help", [executable("plant"), "--help"])
+        assert isinstance(p, subprocess.Popen)
+        assert "hidden for the test" in procs.log("zygote")
+        assert p.wait(60) == 1 and "hidden for the test" in procs.log("help")
