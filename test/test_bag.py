@@ -71,8 +71,9 @@ def test_sigint_to_the_recorder_leaves_a_readable_bag(tmp_path):
     cfg = params.config_dir() / "case1.yaml"
     bag = tmp_path / "bag"
     with Procs(tmp_path / "logs") as procs:
-        # paced at real time, so that the run is under way for 10 s however fast the machine
-        start_graph(procs, cfg, "real_time_factor:=1.0", "progress_period:=0.5", bag=bag)
+        # paced at real time, so that the run is under way for 4 s however fast the machine
+        start_graph(procs, cfg, "real_time_factor:=1.0", "progress_period:=0.5",
+                    "duration:=4.0", bag=bag)
         wait_for(lambda: "sample 1000 " in procs.log("plant"), 90, "the run to be under way")
         procs.signal("recorder", signal.SIGINT)
         status = procs.wait(60)
@@ -88,7 +89,7 @@ def test_sigint_to_the_recorder_leaves_a_readable_bag(tmp_path):
                 for c, n in summary.statistics.channel_message_counts.items()}
     counts = {t["topic_metadata"]["name"]: t["message_count"]
               for t in info["topics_with_message_count"]}
-    assert 0 < counts["/joint_states"] < 5001
+    assert 0 < counts["/joint_states"] < 2001  # fewer than the run's samples
     assert all(by_topic.get(t, 0) == n for t, n in counts.items())
     assert len(bag_messages(bag, ["/joint_states"])) == counts["/joint_states"]
     with pytest.raises(BagError, match="INCOMPLETE"):

@@ -9,7 +9,7 @@ import subprocess
 
 import pytest
 
-from frictionga_ros.launch.procs import Forked, Procs, exit_status, executable
+from frictionga_ros.launch.procs import LOST, Forked, Procs, executable, exit_status
 
 pytestmark = pytest.mark.graph
 
@@ -66,3 +66,18 @@ def test_a_zygote_that_cannot_load_leaves_the_nodes_to_start_on_their_own(tmp_pa
         assert isinstance(p, subprocess.Popen)
         assert "hidden for the test" in procs.log("zygote")
         assert p.wait(60) == 1 and "hidden for the test" in procs.log("help")
+
+
+def test_a_killed_zygote_takes_its_nodes_with_it_and_their_ends_are_seen(tmp_path):
+    """Under the launcher (FRICTIONGA_DIE_WITH_PARENT=1) a node dies with its zygote as with
+    the launcher: the zygote SIGKILLed, the waiting node gets SIGTERM and ends; Procs sees
+    the end, its status lost with the zygote (LOST)."""
+    env = dict(os.environ, FRICTIONGA_DIE_WITH_PARENT="1")
+    with Procs(tmp_path, env) as procs:
+        node = procs.start("plant", [executable("plant"), "--ros-args",
+                                     "-p", "startup_timeout:=60.0"])
+        assert isinstance(node, Forked) and node.poll() is None
+        procs.zygote.proc.kill()
+        assert node.wait(30) == LOST
+        assert procs.running() == []
+    assert "stopped by signal SIGTERM" in procs.log("plant")

@@ -99,6 +99,10 @@ FORKED = ("plant", "controller", "learner", "recorder", "player")
 IMPORT_ENV = ("PYTHON", "NUMBA_", "LD_", "FRICTIONGA_FORK")
 
 
+#: the status of a forked node whose zygote ended before it (its status went with it)
+LOST = 1
+
+
 class Forked:
     """A node forked by the zygote, with the Popen methods Procs and its callers use."""
 
@@ -109,6 +113,13 @@ class Forked:
     def poll(self) -> int | None:
         if self.returncode is None:
             self.zygote.pump(0.0)
+        if self.returncode is None and self.zygote.gone:
+            # the zygote ended before the node (killed): the node, no longer its child, is
+            # reaped by the system; its status went with the zygote
+            try:
+                os.kill(self.pid, 0)
+            except ProcessLookupError:
+                self.returncode = LOST
         return self.returncode
 
     def wait(self, timeout: float | None = None) -> int:
@@ -146,6 +157,7 @@ class Zygote:
                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                          stderr=err, env=env, start_new_session=True)
         self.buffer = b""
+        self.gone = False  # its output ended: it has ended, or is ending
         self.nodes: dict[int, Forked] = {}
         self.answers: list[dict] = []
         ready = self._next(float(params.SPECS["startup_timeout"].default))
@@ -155,15 +167,19 @@ class Zygote:
 
     def _messages(self, timeout: float) -> list[dict]:
         """The zygote's messages that came within ``timeout`` s (none: as soon as one has)."""
+        got = []
+        if self.gone:
+            time.sleep(timeout)
+            return got
         out = self.proc.stdout.fileno()
         deadline = time.monotonic() + timeout
-        got = []
         while True:
             ready, _, _ = select.select([out], [], [], max(0.0, deadline - time.monotonic()))
             if not ready:
                 break
             chunk = os.read(out, 65536)
             if not chunk:
+                self.gone = True
                 break
             self.buffer += chunk
             while b"\n" in self.buffer:
@@ -189,7 +205,7 @@ class Zygote:
     def _next(self, timeout: float) -> dict | None:
         """The zygote's next answer (not an end of a node) within ``timeout`` s."""
         deadline = time.monotonic() + timeout
-        while not self.answers and time.monotonic() < deadline and self.proc.poll() is None:
+        while not self.answers and time.monotonic() < deadline and not self.gone:
             self.pump(max(0.0, deadline - time.monotonic()))
         return self.answers.pop(0) if self.answers else None
 
@@ -224,6 +240,7 @@ class Zygote:
         except subprocess.TimeoutExpired:
             self.proc.kill()
             self.proc.wait(5)
+        self.gone = True
         self.proc.stdout.close()
 
 

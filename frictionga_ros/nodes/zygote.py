@@ -37,6 +37,7 @@ from ..core.registry import make_learner, make_plant
 from . import controller, derived, learner, plant, player, recorder  # noqa: F401 - preloaded
 from .process import die_with_parent
 
+
 def _preload() -> None:
     """The lock-step's kernels loaded (the node modules are imported with this one): a few
     samples of case 1 in process, the recorder's derived topics. What a node needs beyond
