@@ -8,6 +8,7 @@ import signal
 import subprocess
 
 import pytest
+from conftest import wait_for
 
 from frictionga_ros.launch.procs import LOST, Forked, Procs, executable, exit_status
 
@@ -27,6 +28,9 @@ def test_a_forked_node_has_its_own_status_log_and_signals(tmp_path):
                                           "-p", "startup_timeout:=60.0"])
         assert waiting.poll() is None
         assert procs.running() == ["waiting"]
+        # called by its node's name, as ps and pkill show it (prctl PR_SET_NAME)
+        wait_for(lambda: open(f"/proc/{waiting.pid}/comm").read().strip() == "plant", 30,
+                 "the forked plant to be called plant")
         zygote = procs.zygote.proc
         os.kill(waiting.pid, signal.SIGKILL)
         assert exit_status(waiting.wait(30)) == 128 + signal.SIGKILL

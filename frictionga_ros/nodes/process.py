@@ -20,6 +20,7 @@ WRITER_PROFILE = "fastdds_writers.xml"
 #: Fast DDS's writers' heartbeat period (s) where no profile in force sets one
 DDS_HEARTBEAT = 3.0
 PR_SET_PDEATHSIG = 1  # prctl(2)
+PR_SET_NAME = 15
 _IMPORTED = time.monotonic()
 
 
@@ -136,3 +137,12 @@ def heartbeat_period(profile: str) -> float:
             except ValueError:
                 return DDS_HEARTBEAT
     return DDS_HEARTBEAT
+
+
+def name_process(name: str) -> None:
+    """The process's name as ps, top and pkill show it (Linux: prctl PR_SET_NAME, 15
+    bytes): a node forked from the zygote is called by its node's name, not "python"."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_NAME, name.encode()[:15], 0, 0, 0)
+    except (OSError, AttributeError):
+        pass

@@ -35,7 +35,7 @@ from ..core import params
 from ..core.controller import Controller
 from ..core.registry import make_learner, make_plant
 from . import controller, derived, learner, plant, player, recorder  # noqa: F401 - preloaded
-from .process import die_with_parent
+from .process import die_with_parent, name_process
 
 
 def _preload() -> None:
@@ -68,6 +68,7 @@ def _child(request: dict) -> None:
         os.chdir(request["cwd"])
         argv = list(request["argv"])
         sys.argv = argv
+        name_process(os.path.basename(argv[0]))
         module = importlib.import_module(f"frictionga_ros.nodes.{os.path.basename(argv[0])}")
         module.main(argv)
         status = 0
