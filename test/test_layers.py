@@ -16,8 +16,8 @@ from pathlib import Path
 
 PKG = Path(__file__).resolve().parent.parent / "frictionga_ros"
 SHARED = {"topics", "cdr", "bagfile", "liveness"}
-#: modules of another's layer: ``frictionga play`` is a launcher
-AS_LAYER = {"play": "launcher"}
+#: modules of another's layer: ``frictionga play`` is a launcher, ``forked`` part of procs
+AS_LAYER = {"play": "launcher", "forked": "procs"}
 #: layer -> the layers it may import
 ALLOWED = {
     "core": {"core"},

@@ -10,7 +10,8 @@ import subprocess
 import pytest
 from conftest import wait_for
 
-from frictionga_ros.launch.procs import LOST, Forked, Procs, executable, exit_status
+from frictionga_ros.launch.forked import LOST, Forked
+from frictionga_ros.launch.procs import Procs, executable, exit_status
 
 pytestmark = pytest.mark.graph
 
