@@ -73,6 +73,14 @@ def test_a_zygote_that_cannot_load_leaves_the_nodes_to_start_on_their_own(tmp_pa
         assert p.wait(60) == 1 and "hidden for the test" in procs.log("help")
 
 
+def catches(pid: int, sig: int) -> bool:
+    """Whether process ``pid`` has a handler of its own for ``sig`` (/proc: SigCgt)."""
+    for line in open(f"/proc/{pid}/status"):
+        if line.startswith("SigCgt:"):
+            return bool(int(line.split()[1], 16) >> (sig - 1) & 1)
+    return False
+
+
 def test_a_killed_zygote_takes_its_nodes_with_it_and_their_ends_are_seen(tmp_path):
     """Under the launcher (FRICTIONGA_DIE_WITH_PARENT=1) a node dies with its zygote as with
     the launcher: the zygote SIGKILLed, the waiting node gets SIGTERM and ends; Procs sees
@@ -82,7 +90,20 @@ def test_a_killed_zygote_takes_its_nodes_with_it_and_their_ends_are_seen(tmp_pat
         node = procs.start("plant", [executable("plant"), "--ros-args",
                                      "-p", "startup_timeout:=60.0"])
         assert isinstance(node, Forked) and node.poll() is None
+        wait_for(lambda: catches(node.pid, signal.SIGTERM), 60, "the plant's signal handlers")
         procs.zygote.proc.kill()
         assert node.wait(30) == LOST
         assert procs.running() == []
     assert "stopped by signal SIGTERM" in procs.log("plant")
+
+
+def test_a_node_forked_as_its_zygote_dies_dies_with_it(tmp_path):
+    """A node whose zygote is gone before the node has started to watch it (here: killed
+    as soon as the fork is made) still ends: it asks to die with the zygote's pid as the one
+    it was forked by, at once after the fork."""
+    env = dict(os.environ, FRICTIONGA_DIE_WITH_PARENT="1")
+    with Procs(tmp_path, env) as procs:
+        node = procs.start("plant", [executable("plant"), "--ros-args",
+                                     "-p", "startup_timeout:=60.0"])
+        procs.zygote.proc.kill()
+        assert node.wait(30) == LOST

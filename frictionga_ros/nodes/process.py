@@ -53,13 +53,15 @@ def make_executor():
     return EventsExecutor()
 
 
-def die_with_parent() -> None:
+def die_with_parent(parent: int | None = None) -> None:
     """With FRICTIONGA_DIE_WITH_PARENT=1 (the launcher sets it), a SIGTERM when the process
     that started the node dies, however it dies (SIGKILL included): no node outlives its
-    run. Linux only (prctl PR_SET_PDEATHSIG); elsewhere nothing."""
+    run. ``parent``: the pid the process was started by, where it is known (a fork: the
+    zygote's), so that a parent already gone is seen too. Linux only (prctl
+    PR_SET_PDEATHSIG); elsewhere nothing."""
     if os.environ.get("FRICTIONGA_DIE_WITH_PARENT") != "1" or not sys.platform.startswith("linux"):
         return
-    parent = os.getppid()
+    parent = os.getppid() if parent is None else parent
     try:
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
     except (OSError, AttributeError):

@@ -53,8 +53,9 @@ def _preload() -> None:
     derived.warm_up()
 
 
-def _child(request: dict) -> None:
-    """In the forked process: the node's session, files and environment, then its main."""
+def _child(request: dict, zygote: int) -> None:
+    """In the forked process: the node's session, files and environment (dying with the
+    zygote ``zygote`` if it asks for that, at once: it may be gone already), then its main."""
     try:
         os.setsid()
         log = os.open(request["log"], os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
@@ -65,6 +66,7 @@ def _child(request: dict) -> None:
         os.closerange(3, os.sysconf("SC_OPEN_MAX") if hasattr(os, "sysconf") else 1024)
         os.environ.clear()
         os.environ.update(request["env"])
+        die_with_parent(zygote)
         os.chdir(request["cwd"])
         argv = list(request["argv"])
         sys.argv = argv
@@ -121,9 +123,10 @@ def main() -> int:
                     request = json.loads(line)
                     sys.stdout.flush()
                     sys.stderr.flush()
+                    zygote = os.getpid()
                     pid = os.fork()
                     if pid == 0:
-                        _child(request)
+                        _child(request, zygote)
                     children.add(pid)
                     _say({"pid": pid})
         else:
