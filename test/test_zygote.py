@@ -35,10 +35,10 @@ def test_a_forked_node_has_its_own_status_log_and_signals(tmp_path):
         zygote = procs.zygote.proc
         os.kill(waiting.pid, signal.SIGKILL)
         assert exit_status(waiting.wait(30)) == 128 + signal.SIGKILL
-        with pytest.raises(subprocess.TimeoutExpired):
-            procs.start("again", [executable("plant"), "--ros-args",
-                                  "-p", "startup_timeout:=60.0"]).wait(0.2)
-    assert procs.procs["again"].returncode is not None  # ended by stop_all, not left behind
+        again = procs.start("again", [executable("plant"), "--ros-args",
+                                      "-p", "startup_timeout:=60.0"])
+        assert again.poll() is None  # waiting for its peers, as the with-block ends
+    assert again.returncode is not None  # ended by stop_all, not left behind
     assert zygote.poll() is not None and procs.zygote is None
 
 

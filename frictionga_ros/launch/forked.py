@@ -33,7 +33,6 @@ class Forked:
 
     def __init__(self, zygote: "Zygote", pid: int):
         self.zygote, self.pid, self.returncode = zygote, pid, None
-        self.args = None
 
     def poll(self) -> int | None:
         if self.returncode is None:

@@ -22,7 +22,8 @@ from .status import DEVIATIONS
 
 
 class Completeness:
-    """The recorder's completeness and deviations (a mixin of RecorderNode). Besides rclpy's Node and GraphNode's own (base.py), it uses only what is declared here."""
+    """The recorder's completeness and deviations (a mixin of RecorderNode). Besides rclpy's
+    Node and GraphNode's own (base.py), it uses only what is declared here."""
 
     # the recorder's (RecorderNode.__init__, on_message)
     began: bool  # sample 0 was recorded

@@ -25,7 +25,8 @@ ADVICE = "give each graph its own ROS_DOMAIN_ID or --namespace"
 
 
 class SinglePublisherGuard:
-    """The single-publisher guard (a mixin of GraphNode). Besides rclpy's Node and GraphNode's own (base.py), it uses only what is declared here."""
+    """The single-publisher guard (a mixin of GraphNode). Besides rclpy's Node and GraphNode's
+    own (base.py), it uses only what is declared here."""
 
     peer_name: Callable[[str], str]  # Handshake
 

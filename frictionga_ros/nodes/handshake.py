@@ -15,7 +15,8 @@ from .process import process_age
 
 
 class Handshake:
-    """The start-up handshake (a mixin of GraphNode). Besides rclpy's Node and GraphNode's own (base.py), it uses only what is declared here."""
+    """The start-up handshake (a mixin of GraphNode). Besides rclpy's Node and GraphNode's own
+    (base.py), it uses only what is declared here."""
 
     peers: list[tuple[str, Callable[[], bool]]] | None = None
     started = False

@@ -100,7 +100,7 @@ def transport_profile() -> str:
     before rclpy.init, which is when Fast DDS reads it. Returns the profile in force ("" for
     Fast DDS's defaults)."""
     env = os.environ
-    given = env.get("FASTRTPS_DEFAULT_PROFILES_FILE") or env.get("FASTDDS_DEFAULT_PROFILES_FILE")
+    given = profile_in_force()
     if given:
         return given
     if env.get("FRICTIONGA_TRANSPORT_PROFILE", "").lower() == "none" or \
@@ -116,9 +116,17 @@ def transport_profile() -> str:
     return str(path)
 
 
+def profile_in_force() -> str:
+    """The Fast DDS profile file this process runs with ("" for Fast DDS's defaults): the
+    user's, the launcher's, or the one :func:`transport_profile` set."""
+    env = os.environ
+    return (env.get("FASTRTPS_DEFAULT_PROFILES_FILE")
+            or env.get("FASTDDS_DEFAULT_PROFILES_FILE") or "")
+
+
 def heartbeat_period(profile: str) -> float:
     """The heartbeat period (s) of the default data_writer profile in the Fast DDS profile
-    file ``profile`` (transport_profile's answer); Fast DDS's own 3 s where none is in force,
+    file ``profile`` (:func:`profile_in_force`); Fast DDS's own 3 s where none is in force,
     the file cannot be read or sets none. A reader acknowledges what it received in answer to
     a writer's heartbeat, so this is how long a process must outlive the last message it
     took for that message to count as delivered."""

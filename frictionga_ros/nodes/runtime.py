@@ -37,6 +37,7 @@ from .process import (
     die_with_parent,
     heartbeat_period,
     make_executor,
+    profile_in_force,
     real_time_scheduling,
     transport_profile,
 )
@@ -206,7 +207,7 @@ def _way_out(status: int, refs: dict) -> None:
     try:
         if node is not None:
             node.on_exit()
-            time.sleep(2.0 * heartbeat_period(transport_profile()))
+            time.sleep(2.0 * heartbeat_period(profile_in_force()))
     except Exception:  # noqa: BLE001 - a bug in on_exit: say where, fail the run
         traceback.print_exc()
         status = status or 1

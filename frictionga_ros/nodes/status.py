@@ -105,7 +105,8 @@ class Counted:
 class Counts:
     """A lock-step node's final counts (a mixin of GraphNode): every stream of the topic
     table it publishes is counted (:class:`Counted`), and :meth:`state_counts`, at the end of
-    the run, publishes them latched with the node's deviations. Besides rclpy's Node and GraphNode's own (base.py), it uses only what is declared here."""
+    the run, publishes them latched with the node's deviations. Besides rclpy's Node and
+    GraphNode's own (base.py), it uses only what is declared here."""
 
     diagnostic_status: Callable[[], tuple[str, str, dict]]  # Diagnostics
 
@@ -133,7 +134,8 @@ class Counts:
 
 class Diagnostics:
     """A node's /diagnostics status (a mixin of GraphNode), published by the 1 Hz heartbeat
-    and once more at exit. Besides rclpy's Node and GraphNode's own (base.py), it uses only what is declared here."""
+    and once more at exit. Besides rclpy's Node and GraphNode's own (base.py), it uses only
+    what is declared here."""
 
     started: bool  # Handshake
     peers: list | None  # Handshake

@@ -17,7 +17,8 @@ from . import messages as msg
 
 
 class Vetting:
-    """What the recorder takes as the run's (a mixin of RecorderNode). Besides rclpy's Node and GraphNode's own (base.py), it uses only what is declared here."""
+    """What the recorder takes as the run's (a mixin of RecorderNode). Besides rclpy's Node and
+    GraphNode's own (base.py), it uses only what is declared here."""
 
     # the recorder's (RecorderNode.__init__, on_message)
     names: dict[str, str]  # row -> its name as resolved

@@ -8,8 +8,8 @@ and speaks to it over its stdin and stdout, one JSON object a line:
 
 - in: ``{"argv": [...], "env": {...}, "log": PATH, "cwd": PATH}``: fork
   ``argv[0]``'s node (``frictionga_ros.nodes.<its name>:main``: the plant, controller,
-  learner, recorder or player) with that environment, its stdout and
-  stderr appended to ``log``, in a session of its own;
+  learner, recorder or player) with that environment, its stdout and stderr appended to
+  ``log``, in a session of its own;
 - out: ``{"ready": true}`` once the modules and kernels are loaded (``{"ready": false,
   "why": ...}`` and exit 1 if they cannot be: the caller then starts its processes itself);
   ``{"pid": N}`` for each start; ``{"exit": N, "status": S}`` when node N ended (S as
@@ -17,8 +17,9 @@ and speaks to it over its stdin and stdout, one JSON object a line:
 
 A forked node is the node its executable runs, from the same code: only the imports and the
 kernels' loading were done before the fork (its "after process start" counts from the fork;
-``python -m benchmarks graph`` times a graph from the zygote's start). With stdin closed the zygote ends once its nodes have;
-it dies with its parent as the nodes do (FRICTIONGA_DIE_WITH_PARENT), and they then with it.
+``python -m benchmarks graph`` times a graph from the zygote's start). With stdin closed the
+zygote ends once its nodes have; it dies with its parent as the nodes do
+(FRICTIONGA_DIE_WITH_PARENT), and they then with it.
 """
 from __future__ import annotations
 
@@ -31,25 +32,24 @@ import sys
 import time
 import traceback
 
+from ..core import controller as core_controller
 from ..core import params
-from ..core.controller import Controller
-from ..core.registry import make_learner, make_plant
+from ..core import plant as core_plant
+from ..core.compensation import CompensationLaw
+from ..core.registry import make_learner
 from . import controller, derived, learner, plant, player, recorder  # noqa: F401 - preloaded
 from .process import die_with_parent, name_process
 
 
 def _preload() -> None:
-    """The lock-step's kernels loaded (the node modules are imported with this one): a few
-    samples of case 1 in process, the recorder's derived topics. What a node needs beyond
-    them (another plant, learner or law) it loads itself, as a node started on its own does."""
-    p = params.load_case("case1", {"duration": 0.02})
-    the_plant, the_controller, the_learner = make_plant(p), Controller(p), make_learner(p)
-    for k in range(3):  # the lock-step's calls, as the three nodes make them
-        m = the_plant.measure()
-        out = the_learner.step(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, m.f_n, (m.tau1, m.tau2))
-        cmd = the_controller.command(m.k, m.t, m.q1, m.q2, m.qd1, m.qd2, out.u)
-        the_plant.command(k, cmd.tau1, cmd.tau2)
-        the_plant.advance()
+    """The kernels loaded (the node modules are imported with this one) by the warm-ups the
+    nodes call before the lock-step, for case 1. What a node needs beyond them (another
+    plant, learner or law) its own warm-up loads, as in a node started on its own."""
+    p = params.load_case("case1")
+    core_plant.warm_up(p)
+    core_controller.warm_up(p)
+    CompensationLaw(p).warm_up()
+    make_learner(p).warm_up()
     derived.warm_up()
 
 
@@ -63,7 +63,7 @@ def _child(request: dict, zygote: int) -> None:
         os.dup2(null, 0)
         os.dup2(log, 1)
         os.dup2(log, 2)
-        os.closerange(3, os.sysconf("SC_OPEN_MAX") if hasattr(os, "sysconf") else 1024)
+        os.closerange(3, os.sysconf("SC_OPEN_MAX"))
         os.environ.clear()
         os.environ.update(request["env"])
         die_with_parent(zygote)
@@ -107,6 +107,7 @@ def main() -> int:
     gc.freeze()  # what the nodes share stays out of their collectors' way (and unwritten)
     _say({"ready": True})
     children: set[int] = set()
+    zygote = os.getpid()
     stdin = sys.stdin.buffer
     open_input = True
     pending = b""
@@ -123,7 +124,6 @@ def main() -> int:
                     request = json.loads(line)
                     sys.stdout.flush()
                     sys.stderr.flush()
-                    zygote = os.getpid()
                     pid = os.fork()
                     if pid == 0:
                         _child(request, zygote)
