@@ -347,6 +347,7 @@ def test_the_hang_bound_ends_a_process_stuck_in_c_with_the_gil_held():
 
 WAY_OUT = ("import ctypes, sys; from frictionga_ros.nodes import runtime; "
            "runtime.EXIT_GRACE = 2.0\n"
+           "runtime.transport_profile()  # as every node's process does first\n"
            "class Node:\n"
            "    def on_exit(self): {on_exit}\n"
            "    def destroy_node(self): ctypes.PyDLL(None).sleep(30)\n"
