@@ -185,9 +185,19 @@ def test_a_free_running_graph_replays_in_process_as_recorded(tmp_path):
     proc = run_case(["recommended", out, "0", "--", "-p", "free_running:=true", "-p",
                      "assumed_delay:=0.002", "-p", "duration:=2.0", "-p",
                      "compensation_timeout:=30.0"])
-    assert proc.returncode == 0, proc.stdout + proc.stderr + node_logs(out)
-    s = json.loads((out / "summary.json").read_text())
-    assert s["loop_delay"]["commands"] > 0 and s["loop_delay"]["p50"] > 0.0
+    # Free running, what happens is the machine's: a plant process stalled for long enough
+    # (seen under a loaded CI: 0.8 s, 400 samples under one held torque) can drive the arm
+    # over a safety limit. The run then records why it stopped, and its bag must replay all
+    # the same, as far as it went.
+    stopped = proc.returncode != 0
+    if stopped:
+        assert "safety stop" in proc.stdout + proc.stderr, proc.stdout + proc.stderr + \
+            node_logs(out)
+    else:
+        s = json.loads((out / "summary.json").read_text())
+        assert s["loop_delay"]["commands"] > 0
     got = replay.replay(out / "bag")
     assert got["equal"], got
-    assert got["samples"] == 1000 and got["degraded"] == 0
+    assert got["degraded"] == 0 and got["loop_delay"]["commands"] > 0
+    assert got["complete"] is not stopped and (0 < got["samples"] < 1000 if stopped
+                                              else got["samples"] == 1000), got

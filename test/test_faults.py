@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from frictionga_ros.core import params
-from frictionga_ros.analysis import runner
+from frictionga_ros.analysis import replay, runner
 from frictionga_ros.core.plant import SafetyStop
 from frictionga_ros.launch.procs import Procs, node_argv, start_graph
 
@@ -153,6 +153,15 @@ def test_torque_limit_saturates_and_counts():
     assert np.nanmax(np.abs(r.trace["tau1"])) <= 8.0 and np.nanmax(np.abs(r.trace["tau2"])) <= 8.0
 
 
+def test_the_controller_stops_safely_where_the_model_has_no_answer():
+    from frictionga_ros.core.controller import Controller
+    c = Controller(case())
+    with pytest.raises(SafetyStop, match="no command for sample 5 .*division by zero"):
+        c.command(5, 0.01, 0.68, 0.0, 0.0, 0.0, 0.0)  # the straight elbow: a singular arm
+    with pytest.raises(SafetyStop, match="non-finite input to the controller at sample 6"):
+        c.command(6, 0.012, 0.68, float("nan"), 0.0, 0.0, 0.0)
+
+
 @pytest.mark.graph
 def test_the_graph_stops_on_the_normal_force_limit(tmp_path):
     out = tmp_path / "run"
@@ -168,6 +177,9 @@ def test_the_graph_stops_on_the_normal_force_limit(tmp_path):
     assert "node 'plant' failed first (exit status 3): " in stderr
     assert "safety stop: normal force" in stderr
     assert not any(alive(int(p)) for p in pids(out).values())
+    # the bag of the stopped run replays in process as far as it went
+    got = replay.replay(out / "bag")
+    assert got["equal"] and not got["complete"] and 0 < got["samples"] < 4000, got
 
 
 @pytest.mark.graph

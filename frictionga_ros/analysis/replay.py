@@ -49,7 +49,8 @@ def replay(bag: str | Path) -> dict:
         differs |= ~((a == b) | (np.isnan(a) & np.isnan(b)))
         worst[name] = float(np.nanmax(np.abs(a - b))) if n else 0.0
     first = int(np.argmax(differs)) if differs.any() else None
-    return {"bag": str(bag), "samples": int(n - 1), "equal": first is None,
+    return {"bag": str(bag), "samples": int(n - 1), "complete": rec.complete,
+            "equal": first is None,
             "first_difference": first, "max_abs": worst,
             "degraded": int((ans.controller & ~ans.learner).sum()),
             "learner_skipped": int((~ans.learner).sum()),
@@ -60,7 +61,9 @@ def replay(bag: str | Path) -> dict:
 def main(args) -> int:
     out = replay(args.bag)
     print(f"replay of {out['bag']}: {out['samples']} samples; the learner answered all but "
-          f"{out['learner_skipped']}, the controller all but {out['controller_skipped']}")
+          f"{out['learner_skipped']}, the controller all but {out['controller_skipped']}"
+          + ("" if out["complete"] else " (an incomplete bag: the run stopped early, replayed "
+                                        "as far as it went)"))
     if out["equal"]:
         print("the in-process run with the recorded delays and answers gives the recorded "
               "trajectory bit for bit (x1, v, f_n, f_t of every sample)")

@@ -76,12 +76,13 @@ def run(p, oracle: bool = False, progress: Callable[[int, int], None] | None = N
     the compensation law instead of a learner's (core.learner.Fixed; a reference).
     ``answered``: the loop as a free-running graph ran it: the learner steps only on the
     samples it answered (resynced after a skip, as the learner node does), the controller
-    commands only those it answered, each command arriving at its recorded delay.
+    commands only those it answered, each command arriving at its recorded delay, over the
+    samples it holds (an incomplete bag's run, stopped early, is replayed as far as it went).
     """
     start = time.perf_counter()
     plant, controller = make_plant(p, free=answered is not None), Controller(p)
     learner = make_learner(p) if fixed is None else Fixed(p, *fixed)
-    n = p.samples
+    n = p.samples if answered is None else min(p.samples, len(answered.learner))
     tr = {f: np.full(n + 1, np.nan) for f in TRACE_FIELDS}
     last = None  # the sample the learner answered last (replay)
     for k in range(n + 1):

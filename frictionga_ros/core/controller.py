@@ -20,6 +20,7 @@ from math import isfinite
 import numpy as np
 
 from ._jit import jit, record, record_array
+from .commanded import SafetyStop
 from .delay import assumed_delay, dt_ns
 from .friction import compensation
 from .model import (
@@ -193,13 +194,20 @@ class Controller:
 
     def command(self, k: int, t: float, q1: float, q2: float, qd1: float, qd2: float,
                 u: float) -> Command:
+        """The torques answering sample k (eqs 6-7); SafetyStop where there are none: a
+        non-finite input, or a state at which the model's arithmetic fails (an arm driven
+        to a singular configuration, where the plant's own integration fails too)."""
         values = (t, q1, q2, qd1, qd2, u)
         if not all(isfinite(x) for x in values):
-            raise ValueError(f"non-finite input to the controller at sample {k}: "
+            raise SafetyStop(f"non-finite input to the controller at sample {k}: "
                              f"t, q1, q2, qd1, qd2, u = {values}")
-        if self.predictor is not None:
-            q1, q2, qd1, qd2, t = self.predictor.state(k, q1, q2, qd1, qd2)
-        tau1, tau2, sat = torque_command(q1, q2, qd1, qd2, t, u, self.ctrl, self.limit)
+        try:
+            if self.predictor is not None:
+                q1, q2, qd1, qd2, t = self.predictor.state(k, q1, q2, qd1, qd2)
+            tau1, tau2, sat = torque_command(q1, q2, qd1, qd2, t, u, self.ctrl, self.limit)
+        except ArithmeticError as exc:
+            raise SafetyStop(f"the controller has no command for sample {k} ({exc}) at the "
+                             f"measured q1, q2, qd1, qd2 = {values[1:5]}") from None
         if self.predictor is not None:
             self.predictor.keep(k, tau1, tau2, u)
         self.saturations += sat

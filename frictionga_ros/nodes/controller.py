@@ -26,6 +26,7 @@ from ..core import controller as core
 from ..core.compensation import CompensationLaw
 from ..core.model import task_state
 from ..liveness import RECOVERY, Silence
+from . import base
 from . import messages as msg
 from .lockstep import Inbox, LockStepNode
 from .process import sleep_until
@@ -139,7 +140,10 @@ class ControllerNode(LockStepNode):
                     self.since = max(time.monotonic(), self.grace_until)
                 return  # wait for the learner (tick() decides when to stop waiting)
             self.since = None
-            cmd = self.controller.command(k, k * self.dt, q1, q2, qd1, qd2, u)
+            try:
+                cmd = self.controller.command(k, k * self.dt, q1, q2, qd1, qd2, u)
+            except core.SafetyStop as exc:
+                raise base.NodeExit(3, f"safety stop: {exc}") from None
             if cmd.saturated:
                 self.get_logger().warning(
                     f"torque saturated at {self.controller.limit} N m (sample {k}, "
