@@ -5,7 +5,11 @@
      set already. Writers send a heartbeat every 100 ms (Fast DDS: 3 s): the nodes wait at
      the end of a run until their subscribers acknowledged everything, and the acknowledgements
      answer heartbeats; with 3 s a run's end waited 1.6 s for them (measured; lost messages
-     are repaired sooner, too). -->
+     are repaired sooner, too). A participant not heard from for 8 s is gone (its lease;
+     Fast DDS: 20 s), announced every second: a node that died stays matched that long, and
+     its peers' end-of-run flush waits for its acknowledgements until then (measured: 10 s,
+     the whole flush, with 20 s); a node paused or stopped for less (the fault tests stop
+     one for 3 s and 6 s) keeps its matches. -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
     <transport_descriptor>
@@ -22,6 +26,12 @@
         <transport_id>frictionga_loopback_udp</transport_id>
       </userTransports>
       <useBuiltinTransports>false</useBuiltinTransports>
+      <builtin>
+        <discovery_config>
+          <leaseDuration><sec>8</sec></leaseDuration>
+          <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+        </discovery_config>
+      </builtin>
     </rtps>
   </participant>
   <data_writer profile_name="frictionga_writer" is_default_profile="true">

@@ -10,7 +10,9 @@
      interface (run_case.sh's profile: the loopback only), no shared memory: a writer's
      heartbeats to a paused reader over shared memory were seen to leave it without the
      sample it missed (a fresh-clone CI run: the plant paused 3 s never got the command sent
-     meanwhile), and a killed node leaves nothing in /dev/shm. -->
+     meanwhile), and a killed node leaves nothing in /dev/shm. A participant's lease is 8 s,
+     announced every second (Fast DDS: 20 s, 3 s), as in run_case.sh's profile, which says
+     why. -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
     <transport_descriptor>
@@ -24,6 +26,12 @@
         <transport_id>frictionga_udp</transport_id>
       </userTransports>
       <useBuiltinTransports>false</useBuiltinTransports>
+      <builtin>
+        <discovery_config>
+          <leaseDuration><sec>8</sec></leaseDuration>
+          <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+        </discovery_config>
+      </builtin>
     </rtps>
   </participant>
   <data_writer profile_name="frictionga_writer" is_default_profile="true">

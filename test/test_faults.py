@@ -68,6 +68,10 @@ def test_a_node_killed_mid_run(tmp_path, victim):
     logs = {n: (out / "logs" / f"{n}.log").read_text() for n in pids(out)}
     assert not any("Traceback" in text for text in logs.values())
     every = "\n".join(f"--- {n}\n{text}" for n, text in logs.items())
+    if victim in ("learner", "recorder"):  # the others ran to the end, then flushed: their
+        # flush ended when the dead reader's participant lease did (the profiles' 8 s), not
+        # after its whole 10 s
+        assert not any("not acknowledged" in logs[n] for n in logs if n != victim), every
     if victim == "learner":
         assert "the learner is lost; running degraded" in logs["controller"], every
         assert "run complete: 4000 samples" in logs["plant"], every  # the plant went on

@@ -197,7 +197,8 @@ def _way_out(status: int, refs: dict) -> None:
     executor.
 
     The wait is for the peers: a process gone before it acknowledged a message stays matched
-    to its writer until its participant's lease ends (Fast DDS: 20 s), and each peer's own
+    to its writer until its participant's lease ends (8 s in the project's profiles, Fast
+    DDS's default 20 s), and each peer's own
     flush waits for it until its time runs out (measured: every lock-step node waited its
     whole 10 s for the recorder, which had what it needed and left at once). A reader
     acknowledges in answer to a heartbeat, which comes within one period; two allow for one
