@@ -47,7 +47,7 @@ _frictionga_setup() {
     echo "updating $FRICTIONGA_VENV to [$all] (setup.py, requirements.lock or the extras changed)..." >&2
   fi
   rm -f "$_stamp"  # from here until the stamp is written again the venv is not trusted
-  local pip=("$FRICTIONGA_VENV/bin/python" -m pip install -q --disable-pip-version-check)
+  local pip=("$FRICTIONGA_VENV/bin/python" -m pip install -q --disable-pip-version-check --no-compile)
   [ "$FRICTIONGA_LOCK" = none ] || pip+=(-c "$FRICTIONGA_LOCK")
   if ! "${pip[@]}" -e "$FRICTIONGA_ROOT[$all]" >>"$log" 2>&1 \
      || ! "$FRICTIONGA_VENV/bin/python" -m pip check >>"$log" 2>&1 \
