@@ -58,13 +58,6 @@ _frictionga_setup() {
     return 1
   fi
   rm -f "$log"
-  # the shared libraries' symbol tables and debug information, which nothing reads at run
-  # time (their dynamic symbols stay: strip --strip-unneeded), out: libllvmlite.so alone
-  # carries 18 MB of them; skipped where binutils' strip is not installed
-  if command -v strip >/dev/null 2>&1; then
-    find "$FRICTIONGA_VENV" -name "*.so*" -type f -size +1M -print0 \
-      | xargs -0 -r -n 16 strip --strip-unneeded 2>/dev/null || true
-  fi
   # the ROS wheels carry the same shared libraries several times (libfastrtps.so three times,
   # each wheel's .libs its own copies): identical files of 100 kB and more become hard links
   "$FRICTIONGA_VENV/bin/python" - "$FRICTIONGA_VENV" <<'PY'
