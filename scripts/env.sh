@@ -47,6 +47,9 @@ _frictionga_setup() {
     echo "updating $FRICTIONGA_VENV to [$all] (setup.py, requirements.lock or the extras changed)..." >&2
   fi
   rm -f "$_stamp"  # from here until the stamp is written again the venv is not trusted
+  # --no-compile: pip compiles no module at install; Python compiles what a run imports on
+  # first use (written atomically, so concurrent runs may share it). The core's venv is then
+  # about 500 MB, not 570: most of the 75 MB of bytecode was of modules no run imports
   local pip=("$FRICTIONGA_VENV/bin/python" -m pip install -q --disable-pip-version-check --no-compile)
   [ "$FRICTIONGA_LOCK" = none ] || pip+=(-c "$FRICTIONGA_LOCK")
   if ! "${pip[@]}" -e "$FRICTIONGA_ROOT[$all]" >>"$log" 2>&1 \
