@@ -47,9 +47,7 @@ _frictionga_setup() {
     echo "updating $FRICTIONGA_VENV to [$all] (setup.py, requirements.lock or the extras changed)..." >&2
   fi
   rm -f "$_stamp"  # from here until the stamp is written again the venv is not trusted
-  # --no-compile: pip compiles no module at install; Python compiles what a run imports on
-  # first use (written atomically, so concurrent runs may share it). The core's venv is then
-  # about 500 MB, not 570: most of the 75 MB of bytecode was of modules no run imports
+  # --no-compile: the bytecode is compiled below instead, without the packages' test suites
   local pip=("$FRICTIONGA_VENV/bin/python" -m pip install -q --disable-pip-version-check --no-compile)
   [ "$FRICTIONGA_LOCK" = none ] || pip+=(-c "$FRICTIONGA_LOCK")
   if ! "${pip[@]}" -e "$FRICTIONGA_ROOT[$all]" >>"$log" 2>&1 \
@@ -60,6 +58,14 @@ _frictionga_setup() {
     rm -f "$log"
     return 1
   fi
+  # bytecode for every module but the packages' own test suites (numba's, numpy's...: 25 MB
+  # of the 75 MB pip writes, which no run imports), and for this package's modules: written
+  # here because Python writes none where PYTHONDONTWRITEBYTECODE is set, and would then
+  # compile every module of every process from source
+  local site
+  site=$("$FRICTIONGA_VENV/bin/python" -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")
+  "$FRICTIONGA_VENV/bin/python" -m compileall -q -j 0 -x '/tests?/' "$site" \
+    "$FRICTIONGA_ROOT/frictionga_ros" >/dev/null 2>&1 || true
   rm -f "$log"
   # the ROS wheels carry the same shared libraries several times (libfastrtps.so three times,
   # each wheel's .libs its own copies): identical files of 100 kB and more become hard links
