@@ -248,14 +248,14 @@ def test_every_node_exits_cleanly_on_a_signal_mid_run(tmp_path, sig):
     assert (tmp_path / "bag" / "metadata.yaml").is_file()
 
 
-def paused_run(tmp_path, victim: str, pause: float, duration: float):
+def paused_run(tmp_path, victim: str, pause: float, duration: float, *extra: str):
     """(exit statuses, logs) of a case-1 graph run of ``duration`` s whose ``victim`` gets
     SIGSTOP at sample 500 and SIGCONT ``pause`` wall seconds later. Every timeout is longer
     than the pause and the transport's recovery after it: a message whose sending the pause
     interrupted is resent on the writer's next heartbeat (Fast DDS: 3 s), so a pause of p s
-    needs timeouts above p + 3 s."""
+    needs timeouts above p + 3 s. ``extra``: more NAME:=VALUE."""
     cfg = params.config_dir() / "case1.yaml"
-    args = ("progress_period:=0.5", f"duration:={duration}", "command_timeout:=10.0")
+    args = ("progress_period:=0.5", f"duration:={duration}", "command_timeout:=10.0", *extra)
     with Procs(tmp_path) as procs:
         start_graph(procs, cfg, *args, bag=tmp_path / "bag")
         wait_for(lambda: "sample 500 " in procs.log("plant"), 90, "the run to start")
@@ -275,7 +275,13 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_
     node: either that, or the bag says why not (incomplete, or deviations recorded and the
     summary not comparable); never a complete, comparable bag with another result."""
     from frictionga_ros.cli import main
-    status, logs = paused_run(tmp_path, victim, 3.0, 6.0)
+    # the plant: compensation_timeout longer than the pause too. A plant stopped between
+    # sending one message to the controller and to the learner (a writer sends to each reader
+    # in turn) leaves the learner without it for the whole pause; the controller, which has
+    # it, cannot tell that from a lost learner and runs degraded after compensation_timeout
+    # (seen once in a fresh-clone suite)
+    extra = ("compensation_timeout:=10.0",) if victim == "plant" else ()
+    status, logs = paused_run(tmp_path, victim, 3.0, 6.0, *extra)
     lib = runner.run(params.load_case("case1", {"seed": 0, "duration": 6.0}))
     if victim in ("controller", "plant"):
         expected = {"recorder": 0, "learner": 0, "controller": 0, "plant": 0}
