@@ -32,6 +32,8 @@ import sys
 import time
 import traceback
 
+from rosbags.typesys import Stores, get_typestore
+
 from ..core import controller as core_controller
 from ..core import params
 from ..core import plant as core_plant
@@ -51,6 +53,9 @@ def _preload() -> None:
     CompensationLaw(p).warm_up()
     make_learner(p).warm_up()
     derived.warm_up()
+    # the recorder's type store: rosbags imports the Jazzy store's module on its first
+    # get_typestore (0.15 s, between the recorder's peers matched and its ready)
+    get_typestore(Stores.ROS2_JAZZY)
 
 
 def _child(request: dict, zygote: int) -> None:
