@@ -302,8 +302,17 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_
         # history); the learner, run again, resyncs
         # (the loop went on without it) and answers to the end, or, where the degraded loop
         # reached the end first, ends on the plant's statement. Either way every node exits
-        # 0, the bag is complete, and the deviation is in it and in the summary
-        learner_left_behind(status, logs, s, tmp_path)
+        # 0, the bag is complete, and the deviation is in it and in the summary.
+        # Or the controller itself did not run for a while during the learner's pause (a
+        # loaded machine: its log says so): it then gives the learner RECOVERY more after its
+        # own pause (a paused controller does not take the learner for lost), the learner came
+        # back within it, and the run is the undisturbed one, bit for bit (checked above)
+        if "deviations" not in s and "did not run for" in logs["controller"]:
+            expected = {"recorder": 0, "learner": 0, "controller": 0, "plant": 0}
+            assert status == expected, statuses(status, expected, tmp_path)
+            assert s["generations"] == lib.history
+        else:
+            learner_left_behind(status, logs, s, tmp_path)
 
 
 def learner_left_behind(status, logs, s, tmp_path) -> None:
