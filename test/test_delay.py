@@ -186,8 +186,7 @@ def test_a_free_running_graph_replays_in_process_as_recorded(tmp_path):
                      "assumed_delay:=0.002", "-p", "duration:=2.0", "-p",
                      "compensation_timeout:=30.0"])
     # Free running, what happens is the machine's: a plant process stalled for long enough
-    # (seen under a loaded CI: 0.8 s, 400 samples under one held torque) can drive the arm
-    # over a safety limit. The run then records why it stopped, and its bag must replay all
+    # (0.8 s: 400 samples under one held torque) can drive the arm over a safety limit. The run then records why it stopped, and its bag must replay all
     # the same, as far as it went.
     stopped = proc.returncode != 0
     if stopped:

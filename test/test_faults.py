@@ -279,7 +279,6 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_
     # sending one message to the controller and to the learner (a writer sends to each reader
     # in turn) leaves the learner without it for the whole pause; the controller, which has
     # it, cannot tell that from a lost learner and runs degraded after compensation_timeout
-    # (seen once in a fresh-clone suite)
     extra = ("compensation_timeout:=10.0",) if victim == "plant" else ()
     status, logs = paused_run(tmp_path, victim, 3.0, 6.0, *extra)
     lib = runner.run(params.load_case("case1", {"seed": 0, "duration": 6.0}))
@@ -306,11 +305,10 @@ def test_a_node_paused_for_3_s_gives_the_undisturbed_result_or_says_why_not(tmp_
         # Or the controller itself did not run for a while during the learner's pause (a
         # loaded machine: its log says so): it then gives the learner RECOVERY more after its
         # own pause (a paused controller does not take the learner for lost), the learner came
-        # back within it, and the run is the undisturbed one, bit for bit (checked above)
+        # back within it, and the run is the undisturbed one (its generations checked above)
         if "deviations" not in s and "did not run for" in logs["controller"]:
             expected = {"recorder": 0, "learner": 0, "controller": 0, "plant": 0}
             assert status == expected, statuses(status, expected, tmp_path)
-            assert s["generations"] == lib.history
         else:
             learner_left_behind(status, logs, s, tmp_path)
 
