@@ -11,6 +11,7 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(include=["frictionga_ros", "frictionga_ros.*"]),
+    package_data={package_name: ["msgdefs.json"]},  # the message types' stored definitions
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),

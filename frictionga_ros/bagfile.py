@@ -1,12 +1,15 @@
 """What the nodes and the analysis share about a rosbag2 bag folder, without ROS: its
 metadata.yaml, the writer that makes one (:class:`BagWriter`: the recorder's and reindex's),
-the error that names what is wrong with a bag, and the versions a recording states it was
-made with (custom data ``frictionga.versions``; summary.json's ``versions``).
+the error that names what is wrong with a bag, the versions a recording states it was
+made with (custom data ``frictionga.versions``; summary.json's ``versions``), and the
+definitions of the graph's message types as a bag's schemas hold them.
 
 The CDR coders both need are :mod:`frictionga_ros.cdr`.
 """
 from __future__ import annotations
 
+import json
+from functools import cache
 from importlib import metadata as _dist
 from pathlib import Path
 
@@ -14,10 +17,38 @@ import yaml
 from mcap.writer import CompressionType, Writer
 from rosbags.rosbag2.metadata import dump_qos_v9
 
-from .core.params import InputError
+from . import topics
+from .core.params import InputError, read_yaml
 
 #: the packages whose versions a recording and a summary state: what their numbers depend on
 VERSIONED = ("frictionga_ros", "numpy", "numba", "llvmlite", "mujoco", "rclpy")
+
+
+#: the graph's message types' definitions (ros2msg, with the types they use) and RIHS01 hashes
+#: as rosbags' Jazzy type store generates them, stored: building that store takes 0.1-0.3 s,
+#: which the recorder's start would otherwise wait for (test_bag checks they are rosbags'
+#: own; :func:`write_definitions` makes the file again)
+DEFINITIONS = Path(__file__).with_name("msgdefs.json")
+
+
+@cache
+def definitions() -> dict[str, tuple[str, str]]:
+    """{message type: (its ros2msg definition, its RIHS01 hash)} of the graph's types."""
+    return {t: tuple(d) for t, d in json.loads(DEFINITIONS.read_text()).items()}
+
+
+def generated_definitions(types) -> dict[str, list[str]]:
+    """What rosbags' Jazzy type store generates for each of ``types``: [definition, hash]."""
+    from rosbags.typesys import Stores, get_typestore
+    store = get_typestore(Stores.ROS2_JAZZY)
+    return {t: [store.generate_msgdef(t, ros_version=2)[0], store.hash_rihs01(t)]
+            for t in sorted(types)}
+
+
+def write_definitions() -> None:
+    """:data:`DEFINITIONS` made again from rosbags, for every type of the topic table."""
+    DEFINITIONS.write_text(json.dumps(generated_definitions({t.type for t in topics.TABLE}),
+                                      indent=1) + "\n")
 
 
 class BagError(InputError):
@@ -27,7 +58,7 @@ class BagError(InputError):
 def metadata(path: Path) -> dict:
     """The rosbag2_bagfile_information of a bag folder's metadata.yaml."""
     try:
-        return yaml.safe_load((Path(path) / "metadata.yaml").read_text())[
+        return read_yaml((Path(path) / "metadata.yaml").read_text())[
             "rosbag2_bagfile_information"]
     except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
         raise BagError(f"{path}/metadata.yaml is not rosbag2 metadata ({exc})") from None
@@ -97,10 +128,13 @@ class BagWriter:
     def add_connection(self, topic: str, msgtype: str, *, typestore=None, msgdef=None,
                        rihs01: str = "", serialization_format: str = "cdr",
                        offered_qos_profiles=()) -> int:
-        """A channel for ``topic``: its type's definition and RIHS01 hash from ``typestore``
-        (rosbags' Jazzy store) unless ``msgdef`` is given; ``offered_qos_profiles`` rosbags
+        """A channel for ``topic``: its type's definition and RIHS01 hash given (``msgdef``),
+        from ``typestore`` (rosbags' Jazzy store), or else the stored ones of the graph's
+        types (:func:`definitions`); ``offered_qos_profiles`` rosbags
         :class:`~rosbags.interfaces.Qos` objects."""
-        if msgdef is None:
+        if msgdef is None and typestore is None:
+            msgdef, rihs01 = definitions()[msgtype]
+        elif msgdef is None:
             msgdef, _ = typestore.generate_msgdef(msgtype, ros_version=2)
             rihs01 = typestore.hash_rihs01(msgtype)
         if msgtype not in self.schemas:

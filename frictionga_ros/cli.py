@@ -281,8 +281,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["run"]:  # its own parser (its options, its --help)
+        from .launch import forked
+        zygote = forked.early()  # the nodes' imports and kernels load while the run is checked
         from .launch import launcher
-        return launcher.main(argv[1:])
+        return launcher.main(argv[1:], zygote=zygote)
     if argv[:1] == ["play"]:
         from .launch import play
         return play.main(argv[1:])

@@ -336,3 +336,14 @@ def test_reindex_keeps_every_channel_of_a_cut_bag_even_those_no_message_reached(
     # past the check of the graph's topics, to the next one (no node's parameter set here)
     with pytest.raises(report.BagError, match="the plant's parameters are not in the bag"):
         report.read(tmp_path / "bag", incomplete=True)
+
+
+def test_the_stored_message_definitions_are_rosbags_own_for_every_type_of_the_graph():
+    """The recorder's and the viewer's schemas come from bagfile.definitions (stored, so that
+    no node builds rosbags' type store at its start): each is what rosbags' Jazzy store
+    generates, definition and RIHS01 hash, for every type of the topic table."""
+    from frictionga_ros import bagfile, topics
+    types = {t.type for t in topics.TABLE}
+    stored = bagfile.definitions()
+    assert set(stored) == types, "make the file again: bagfile.write_definitions()"
+    assert {t: list(d) for t, d in stored.items()} == bagfile.generated_definitions(types)

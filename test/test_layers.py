@@ -149,6 +149,8 @@ LAZY = {
                                "(the report: 1.0 s with matplotlib)",
     "frictionga_ros.core": "the cli's urdf command",
     "frictionga_ros.launch.launcher": "the cli's run command",
+    "frictionga_ros.launch.forked": "the cli's run command (its zygote starts before the "
+                                    "launcher is imported)",
     "frictionga_ros.launch.play": "the cli's play command",
 }
 

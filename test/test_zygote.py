@@ -10,7 +10,8 @@ import subprocess
 import pytest
 from conftest import wait_for
 
-from frictionga_ros.launch.forked import LOST, Forked
+from frictionga_ros.launch import launcher
+from frictionga_ros.launch.forked import LOST, Forked, Zygote
 from frictionga_ros.launch.procs import Procs, executable, exit_status
 
 pytestmark = pytest.mark.graph
@@ -79,6 +80,34 @@ def catches(pid: int, sig: int) -> bool:
         if line.startswith("SigCgt:"):
             return bool(int(line.split()[1], 16) >> (sig - 1) & 1)
     return False
+
+
+def test_a_zygote_started_before_its_run_folder_is_known_logs_there_all_it_said(tmp_path):
+    """`frictionga run` starts its zygote first (forked.early) and names its log once the run
+    is checked: what it wrote before (here a line of a sitecustomize module, at its
+    interpreter's start) is in the run's zygote.log, for a zygote that loads and for one
+    that cannot (its why); a run refused before any node starts ends its zygote at once."""
+    (tmp_path / "site").mkdir()
+    (tmp_path / "site" / "sitecustomize.py").write_text(
+        "import sys\nsys.stderr.write('said before its log was named\\n')\n")
+    env = dict(os.environ, PYTHONPATH=str(tmp_path / "site"))
+    with Procs(tmp_path / "loads", env, zygote=Zygote(env)) as procs:
+        p = procs.start("help", [executable("plant"), "--help"])
+        assert isinstance(p, Forked) and p.wait(60) == 0
+        wait_for(lambda: "said before its log was named" in procs.log("zygote"), 30,
+                 "the zygote's first words in its log")
+    (tmp_path / "site" / "rosbags").mkdir()
+    (tmp_path / "site" / "rosbags" / "__init__.py").write_text(
+        "raise ImportError('hidden for the test')\n")
+    with Procs(tmp_path / "fails", env, zygote=Zygote(env)) as procs:
+        p = procs.start("help", [executable("plant"), "--help"])
+        assert isinstance(p, subprocess.Popen) and p.wait(60) == 1
+        log = procs.log("zygote")
+        assert "said before its log was named" in log and "hidden for the test" in log
+    refused = Zygote(dict(os.environ))
+    assert launcher.main(["case1", str(tmp_path / "run"), "--", "-p", "durration:=1.0"],
+                         zygote=refused) == 2
+    assert refused.proc.poll() is not None and not (tmp_path / "run").exists()
 
 
 def test_a_killed_zygote_takes_its_nodes_with_it_and_their_ends_are_seen(tmp_path):

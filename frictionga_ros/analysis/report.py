@@ -294,6 +294,14 @@ def _per_sample(msgs, n: int, dt: float, field: int | None) -> np.ndarray:
     return out
 
 
+def warm_up(p) -> None:
+    """The report's kernels (task_path, desired_path) compiled or loaded from numba's cache
+    for a run of parameters ``p``: the launcher does it while the graph runs, so that the
+    report after it does not wait for them (0.3 s)."""
+    task_path(np.zeros((1, 4)), robot_record(p))
+    desired_path(np.zeros(1), 0.0, 1.0)
+
+
 def summarize(rec: Recording, wall_s: float = float("nan")) -> dict:
     p = rec.params
     x1d, x1d_dot = desired_path(rec.t, p["x1d_amplitude"], p["x1d_omega"])[:2]

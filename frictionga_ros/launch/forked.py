@@ -12,6 +12,7 @@ import select
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -72,11 +73,19 @@ class Forked:
 class Zygote:
     """nodes/zygote.py as a process (its stderr to ``log``): the node modules imported and
     the kernels loaded once, each node then forked from it (:meth:`start`). ``ok`` is False
-    when it could not load them within ``startup_timeout``'s default (the why in its log)."""
+    when it could not load them within ``startup_timeout``'s default (the why in its log);
+    it is asked for on first use, so that the zygote loads while its caller goes on.
+    ``log`` None: the zygote's stderr is kept until :meth:`log_to` names its log (a zygote
+    started before the run's folder is known, :func:`early`)."""
 
-    def __init__(self, env: dict, log: Path):
+    def __init__(self, env: dict, log: Path | None = None):
         self.env = dict(env)
-        with open(log, "ab") as err:
+        # until log_to: a temporary file, kept open here too, for what a zygote that never
+        # took its log wrote (close copies it)
+        self._kept = tempfile.TemporaryFile() if log is None else None
+        self._log: Path | None = log
+        with (open(log, "ab") if log is not None else os.fdopen(os.dup(self._kept.fileno()),
+                                                                "ab")) as err:
             self.proc = subprocess.Popen([sys.executable, "-m", "frictionga_ros.nodes.zygote"],
                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                          stderr=err, env=env, start_new_session=True)
@@ -84,10 +93,34 @@ class Zygote:
         self.gone = False  # its output ended: it has ended, or is ending
         self.nodes: dict[int, Forked] = {}
         self.answers: list[dict] = []
-        ready = self._next(float(params.SPECS["startup_timeout"].default))
-        self.ok = bool(ready and ready.get("ready"))
-        if not self.ok:
-            self.close()
+        self._ok: bool | None = None  # its ready, once asked for
+
+    @property
+    def ok(self) -> bool:
+        """Whether the zygote loaded (waited for on the first call)."""
+        if self._ok is None:
+            ready = self._next(float(params.SPECS["startup_timeout"].default))
+            self._ok = bool(ready and ready.get("ready"))
+            if not self._ok:
+                self.close()
+        return self._ok
+
+    def log_to(self, log: Path) -> None:
+        """The zygote's stderr, what it wrote so far and what it writes from now on, in
+        ``log`` (it takes the request once it has loaded; close copies what a zygote that
+        did not load wrote); nothing where it writes there already."""
+        if self._log == log:
+            return
+        self._log = log
+        self._send({"log": str(log)})
+
+    def _send(self, request: dict) -> bool:
+        try:
+            self.proc.stdin.write((json.dumps(request) + "\n").encode())
+            self.proc.stdin.flush()
+            return True
+        except (BrokenPipeError, ValueError):
+            return False
 
     def _messages(self, timeout: float) -> list[dict]:
         """The zygote's messages that came within ``timeout`` s (none: as soon as one has)."""
@@ -141,17 +174,19 @@ class Zygote:
 
     def start(self, argv: list[str], env: dict, log: Path) -> Forked | None:
         """Fork the node of ``argv``; None if the zygote cannot."""
-        request = {"argv": argv, "env": env, "log": str(log), "cwd": os.getcwd()}
-        try:
-            self.proc.stdin.write((json.dumps(request) + "\n").encode())
-            self.proc.stdin.flush()
-        except (BrokenPipeError, ValueError):
+        if not self._send({"argv": argv, "env": env, "log": str(log), "cwd": os.getcwd()}):
             return None
         answer = self._next(float(params.SPECS["startup_timeout"].default))
         if not answer or "pid" not in answer:
             return None
         node = self.nodes[answer["pid"]] = Forked(self, answer["pid"])
         return node
+
+    def discard(self) -> None:
+        """A zygote that no node was forked from, ended at once (a run refused)."""
+        if not self.nodes and self.proc.poll() is None:
+            self.proc.kill()
+        self.close(grace=5.0)
 
     def close(self, grace: float = 3.0) -> None:
         """Its input closed: it ends once its nodes have (killed after ``grace`` s)."""
@@ -166,3 +201,22 @@ class Zygote:
             self.proc.wait(5)
         self.gone = True
         self.proc.stdout.close()
+        if self._kept is not None:
+            if self._ok is False and self._log is not None:  # it never took its log
+                self._kept.seek(0)
+                with open(self._log, "ab") as log:
+                    log.write(self._kept.read())
+            self._kept.close()
+            self._kept = None
+
+
+def early() -> Zygote | None:
+    """A zygote started at once, from the launcher's environment (what it imports with is
+    the same; :meth:`Zygote.fits` checks), while the launcher imports and checks the run;
+    None with FRICTIONGA_FORK=0 or where it cannot start."""
+    if os.environ.get("FRICTIONGA_FORK", "1") == "0":
+        return None
+    try:
+        return Zygote(dict(os.environ, FRICTIONGA_DIE_WITH_PARENT="1"))
+    except OSError:
+        return None

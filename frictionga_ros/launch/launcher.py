@@ -19,6 +19,7 @@ import yaml
 
 from ..core import extras, params
 from ..liveness import RECOVERY
+from .forked import Zygote
 from .procs import (
     GRAPH,
     Domain,
@@ -119,10 +120,12 @@ def hung_phase(log: Path) -> str:
 class Run:
     """One run of the graph: start, wait, name what failed, clean up."""
 
-    def __init__(self, prog: str, out: Path, limit: float, procs: Procs, figures: bool = True):
+    def __init__(self, prog: str, out: Path, limit: float, procs: Procs, figures: bool = True,
+                 case_file: Path | None = None):
         self.prog, self.out, self.limit, self.procs = prog, out, limit, procs
         self.failed, self.failed_rc = "", 0
         self.figures = figures  # the report draws its figures (--no-figures: not)
+        self.case_file = case_file  # the run's parameters (the report's kernels, preload)
 
     def say(self, text: str) -> None:
         print(f"{self.prog}: {text}", file=sys.stderr, flush=True)
@@ -160,11 +163,15 @@ class Run:
             return False
 
     def preload(self) -> None:
-        """The report's modules imported while the graph runs, once every node has started
-        (the plant sent sample 0): they took 0.8 s after it otherwise, and before sample 0
-        they would slow the nodes' own start; the plotting library only if the report
-        draws."""
-        from ..analysis import report  # noqa: F401
+        """The report's modules imported and its kernels loaded while the graph runs, once
+        every node has started (the plant sent sample 0): they took 0.8 s and 0.3 s after it
+        otherwise, and before sample 0 they would slow the nodes' own start; the plotting
+        library only if the report draws."""
+        from ..analysis import report
+        try:
+            report.warm_up(params.load_case(str(self.case_file)))
+        except Exception:  # noqa: BLE001 - only a head start: the report loads them itself
+            pass
         if not self.figures:
             return
         import matplotlib
@@ -356,19 +363,26 @@ def run_graph(run: Run, args, case_file: Path, domain: Domain | None) -> float:
     return time.monotonic() - t0
 
 
-def main(argv: list[str] | None = None, prog: str = "frictionga run") -> int:
+def main(argv: list[str] | None = None, prog: str = "frictionga run",
+         zygote: Zygote | None = None) -> int:
     """``frictionga run [--namespace NS] CASE OUTDIR [SEED] [-- ros-args for every node]``:
     the run's exit status (0; 1 a node failed or the run timed out; 2 bad arguments;
-    128 + N stopped by signal N)."""
-    args = parse_run(prog, sys.argv[1:] if argv is None else argv)
+    128 + N stopped by signal N). ``zygote``: one started already (forked.early, loading
+    while the run is checked), ended at once when the run does not start."""
     try:
+        args = parse_run(prog, sys.argv[1:] if argv is None else argv)
         case_file, samples, env, domain = prepare(args)
-    except LaunchError as exc:
+    except BaseException as exc:  # --help, bad arguments: no node starts
+        if zygote is not None:
+            zygote.discard()
+        if not isinstance(exc, LaunchError):
+            raise
         print(f"{prog}: {exc}", file=sys.stderr)
         return exc.status
     limit = float(os.environ.get("FRICTIONGA_RUN_TIMEOUT") or 120 + samples // 50)
-    run = Run(prog, Path(args.out), limit, Procs(Path(args.out) / "logs", env, own_domain=False),
-              figures=not args.no_figures)
+    procs = Procs(Path(args.out) / "logs", env, own_domain=False, zygote=zygote)
+    run = Run(prog, Path(args.out), limit, procs, figures=not args.no_figures,
+              case_file=case_file)
     try:
         wall = run_graph(run, args, case_file, domain)
     except LaunchError as exc:  # the viewer did not start: no node of the graph did

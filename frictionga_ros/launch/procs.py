@@ -94,15 +94,17 @@ def exit_status(returncode: int) -> int:
 class Procs:
     """Processes started in one ROS domain, each logging to ``logdir/NAME.log``; all of
     them are ended on exit of the with-block. ``env`` with ROS_DOMAIN_ID set and
-    ``own_domain=False`` runs them in that domain; else in a free one of this machine."""
+    ``own_domain=False`` runs them in that domain; else in a free one of this machine.
+    ``zygote``: one started already (forked.early), to fork the nodes from."""
 
-    def __init__(self, logdir: str | Path, env: dict | None = None, own_domain: bool = True):
+    def __init__(self, logdir: str | Path, env: dict | None = None, own_domain: bool = True,
+                 zygote: Zygote | None = None):
         self.logdir = Path(logdir)
         self.logdir.mkdir(parents=True, exist_ok=True)
         self.domain = Domain() if own_domain else None
         self.env = self.domain.env(env) if self.domain else dict(env or os.environ)
         self.procs: dict[str, subprocess.Popen | Forked] = {}
-        self.zygote: Zygote | None = None
+        self.zygote = zygote
 
     def __enter__(self) -> "Procs":
         return self
@@ -142,6 +144,7 @@ class Procs:
         cannot be."""
         if self.zygote is None:
             self.zygote = Zygote(self.env, self.logdir / "zygote.log")
+        self.zygote.log_to(self.logdir / "zygote.log")  # one started early: from now on
         if not self.zygote.fits(self.env):
             return None
         open(log, "wb").close()

@@ -12,8 +12,10 @@ Names are resolved as rclpy resolves them (the recorder's namespace and remaps: 
 same ``-r __ns:=`` and remaps as the graph) and recorded as resolved. Besides the graph's
 topics it records robot_description, /diagnostics and the /rosout lines of the nodes of its
 namespace, and writes tf_static and tf (one per sample, from the recorded /joint_states and
-the URDF's kinematics, frictionga_ros.core.description) into the bag itself with rosbags'
-typestore, since tf2_msgs is not among the ROS 2 wheels on PyPI.
+the URDF's kinematics, frictionga_ros.core.description) into the bag itself with the
+project's CDR coders (frictionga_ros.cdr), since tf2_msgs is not among the ROS 2 wheels on
+PyPI. Each channel's schema is its type's definition as rosbags' Jazzy type store generates
+it, stored (frictionga_ros.bagfile.definitions).
 
 custom_data in metadata.yaml: frictionga.params (this run's parameters, JSON),
 frictionga.complete ("true" when every expected message arrived), frictionga.samples,
@@ -29,8 +31,6 @@ import os
 import time
 from datetime import datetime
 from pathlib import Path
-
-from rosbags.typesys import Stores, get_typestore
 
 from .. import cdr, topics
 from ..bagfile import BagWriter, versions
@@ -112,7 +112,6 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
 
     def open_bag(self) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        store = get_typestore(Stores.ROS2_JAZZY)
         self.writer = BagWriter(self.path)
         self.writer.set_custom_data("frictionga.samples", str(self.parameters.samples))
         self.writer.set_custom_data("frictionga.complete", "false")
@@ -121,7 +120,6 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         self.writer.set_custom_data("frictionga.namespace", self.get_namespace())
         self.writer.set_custom_data("frictionga.versions", json.dumps(versions()))
         self.writer.open()
-        self.store = store
         self.conn = {}
         for topic in topics.RECORDED + topics.WRITTEN:
             name = self.names[topic.name]
@@ -129,7 +127,7 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
                         for i in self.get_publishers_info_by_topic(name)]
                        if topic.source == "topic" else [msg.to_rosbags_qos(msg.qos(topic))])
             self.conn[topic.name] = self.writer.add_connection(
-                name, topic.type, typestore=store, serialization_format="cdr",
+                name, topic.type, serialization_format="cdr",
                 offered_qos_profiles=offered)
 
     def on_message(self, row: topics.Topic, data: bytes, since: float | None = None) -> None:

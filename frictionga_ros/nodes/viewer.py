@@ -32,11 +32,8 @@ import json
 import os
 import struct
 import sys
-from functools import cache
 
-from rosbags.typesys import Stores, get_typestore
-
-from .. import cdr, topics
+from .. import bagfile, cdr, topics
 from ..core.extras import MissingExtra, need
 from . import base
 from . import messages as msg
@@ -44,14 +41,9 @@ from .derived import Derived, robot_of
 from .runtime import run
 
 
-@cache
-def type_store():
-    return get_typestore(Stores.ROS2_JAZZY)
-
-
 def schema(row: topics.Topic):
     """The row's ros2msg schema: its definition with those it uses (as MCAP's ros2msg)."""
-    text, _ = type_store().generate_msgdef(row.type, ros_version=2)
+    text, _ = bagfile.definitions()[row.type]
     return need("live").Schema(name=row.type, encoding="ros2msg", data=text.encode())
 
 

@@ -3,13 +3,16 @@ of a run from itself, so that a graph's start-up pays for them once rather than 
 node (measured: about 1 s of CPU per node process on the 2-core machine, most of it numba's
 import and its kernels' loading; four nodes started together share the two cores).
 
-launch/procs.py starts it (``python -m frictionga_ros.nodes.zygote``) for the nodes it runs
-and speaks to it over its stdin and stdout, one JSON object a line:
+launch/procs.py starts it (``python -m frictionga_ros.nodes.zygote``) for the nodes it runs,
+``frictionga run`` before anything else (launch/forked.py, ``early``: it loads while the run is
+checked), and speaks to it over its stdin and stdout, one JSON object a line:
 
 - in: ``{"argv": [...], "env": {...}, "log": PATH, "cwd": PATH}``: fork
   ``argv[0]``'s node (``frictionga_ros.nodes.<its name>:main``: the plant, controller,
   learner, recorder or player) with that environment, its stdout and stderr appended to
-  ``log``, in a session of its own;
+  ``log``, in a session of its own; ``{"log": PATH}`` alone: the zygote's own stderr (what
+  it wrote so far, and from now on) to ``log`` (a zygote started before the run's folder was
+  known writes to a temporary file until then);
 - out: ``{"ready": true}`` once the modules and kernels are loaded (``{"ready": false,
   "why": ...}`` and exit 1 if they cannot be: the caller then starts its processes itself);
   ``{"pid": N}`` for each start; ``{"exit": N, "status": S}`` when node N ended (S as
@@ -32,8 +35,6 @@ import sys
 import time
 import traceback
 
-from rosbags.typesys import Stores, get_typestore
-
 from ..core import controller as core_controller
 from ..core import params
 from ..core import plant as core_plant
@@ -53,9 +54,6 @@ def _preload() -> None:
     CompensationLaw(p).warm_up()
     make_learner(p).warm_up()
     derived.warm_up()
-    # the recorder's type store: rosbags imports the Jazzy store's module on its first
-    # get_typestore (0.15 s, between the recorder's peers matched and its ready)
-    get_typestore(Stores.ROS2_JAZZY)
 
 
 def _child(request: dict, zygote: int) -> None:
@@ -93,6 +91,21 @@ def _child(request: dict, zygote: int) -> None:
     os._exit(status)
 
 
+def _log_to(path: str) -> None:
+    """The zygote's stderr (a temporary file until now) copied to ``path`` and from now on
+    appended there."""
+    sys.stderr.flush()
+    log = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+    try:
+        os.lseek(2, 0, os.SEEK_SET)
+        while chunk := os.read(2, 65536):
+            os.write(log, chunk)
+    except OSError:  # not a file it can read back (a pipe, a terminal): only what comes
+        pass
+    os.dup2(log, 2)
+    os.close(log)
+
+
 def _say(obj: dict) -> None:
     try:
         sys.stdout.write(json.dumps(obj) + "\n")
@@ -127,6 +140,9 @@ def main() -> int:
                 while b"\n" in pending:
                     line, pending = pending.split(b"\n", 1)
                     request = json.loads(line)
+                    if "argv" not in request:
+                        _log_to(request["log"])
+                        continue
                     sys.stdout.flush()
                     sys.stderr.flush()
                     pid = os.fork()
