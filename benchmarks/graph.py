@@ -20,18 +20,28 @@ TIMEOUT = 120.0
 
 def _ring(samples: int, env: dict, logdir: Path, raw: bool = False,
           tag: str = "") -> tuple[float, float]:
-    """(round trips/s, wall s from the processes' start to the last one's exit)"""
-    with Procs(logdir / (("ring_raw" if raw else "ring") + tag), env) as procs:
-        t0 = time.monotonic()
-        for role in "cba":
-            procs.start(role, [sys.executable, "-m", "benchmarks.ring", role,
-                               str(samples)] + (["raw"] if raw else []))
-        status = procs.wait(TIMEOUT)
-        whole = time.monotonic() - t0
-        m = re.search(r"ring: (\d+) round trips in ([\d.]+) s", procs.log("a"))
-        if not m or any(status.values()):
-            raise RuntimeError(f"ring failed: {status}\n{procs.log('a')}")
-        return int(m.group(1)) / float(m.group(2)), whole
+    """(round trips/s, wall s from the processes' start to the last one's exit). A ring
+    process that has not exited within TIMEOUT (its rclpy shutdown hung: the ring destroys
+    its node, as the graph's nodes do not) is said and the ring measured again, twice at
+    most: its whole time is not the ring's."""
+    for attempt in range(3):
+        with Procs(logdir / (("ring_raw" if raw else "ring") + tag + f"_{attempt}"), env) as procs:
+            t0 = time.monotonic()
+            for role in "cba":
+                procs.start(role, [sys.executable, "-m", "benchmarks.ring", role,
+                                   str(samples)] + (["raw"] if raw else []))
+            status = procs.wait(TIMEOUT)
+            whole = time.monotonic() - t0
+            m = re.search(r"ring: (\d+) round trips in ([\d.]+) s", procs.log("a"))
+            hung = [r for r, rc in status.items() if rc is None]
+            if m and hung:
+                print(f"  (a ring process, {', '.join(hung)}, had not exited {TIMEOUT:.0f} s "
+                      f"after its start: its shutdown hung; measured again)", flush=True)
+                continue
+            if not m or any(status.values()):
+                raise RuntimeError(f"ring failed: {status}\n{procs.log('a')}")
+            return int(m.group(1)) / float(m.group(2)), whole
+    raise RuntimeError("ring: its shutdown hung three times")
 
 
 def _skeleton(samples: int, env: dict, logdir: Path, sink: bool) -> float:

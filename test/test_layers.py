@@ -187,7 +187,7 @@ def test_imports_sit_at_the_top_unless_a_measured_cost_says_otherwise():
 
 #: the mixins a graph node is put together from (nodes/base.py, nodes/recorder.py)
 MIXINS = {"status": ("Parameters", "Counts", "Diagnostics"), "handshake": ("Handshake",),
-          "guard": ("SinglePublisherGuard",), "vetting": ("Vetting",),
+          "vetting": ("Vetting",),
           "completeness": ("Completeness",)}
 
 
@@ -243,3 +243,14 @@ def test_no_node_method_is_shadowed_by_an_attribute_of_graphnode():
             shadowed += [f"{f.name}: {cls.name}.{m.name}" for m in cls.body
                          if isinstance(m, ast.FunctionDef) and m.name in attributes]
     assert not shadowed, shadowed
+
+
+def test_the_guard_uses_of_its_node_only_what_it_names():
+    """The single-publisher guard is an object of its node (nodes/guard.py): every
+    ``self.node.X`` in it is one of its NODE_USES."""
+    from frictionga_ros.nodes.guard import PublisherGuard
+    used = {n.attr for n in ast.walk(ast.parse((PKG / "nodes" / "guard.py").read_text()))
+            if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Attribute)
+            and n.value.attr == "node" and isinstance(n.value.value, ast.Name)
+            and n.value.value.id == "self"}
+    assert used and used <= set(PublisherGuard.NODE_USES), used - set(PublisherGuard.NODE_USES)

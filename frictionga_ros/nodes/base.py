@@ -3,7 +3,8 @@
 - :mod:`.status`: the parameters of the one table (declared, validated, published) and the
   node's /diagnostics;
 - :mod:`.handshake`: start-up, once the node's peers have matched;
-- :mod:`.guard`: one publisher per lock-step stream, and it is the graph's;
+- :mod:`.guard`: one publisher per lock-step stream, and it is the graph's (``self.guard``,
+  an object of the node's);
 - :mod:`.liveness`: what silence means and what follows (the node's watchdog asks it);
 - here: publishers and subscriptions of the topic table's rows, callbacks that turn an
   exception into the node's finish, the watchdog tick, rejected messages logged at most
@@ -24,7 +25,7 @@ from rclpy.node import Node
 from .. import topics
 from ..liveness import Liveness, Silence
 from . import messages as msg
-from .guard import SinglePublisherGuard
+from .guard import PublisherGuard
 from .handshake import Handshake
 from .runtime import NodeExit, guard_the_run
 from .status import Counts, Diagnostics, Parameters
@@ -33,10 +34,10 @@ from .status import Counts, Diagnostics, Parameters
 LOG_CLOCK = Clock(clock_type=ClockType.STEADY_TIME)
 
 
-class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard, Node):
+class GraphNode(Parameters, Diagnostics, Counts, Handshake, Node):
     """A node of the graph: its parameters in ``self.parameters``, its diagnostics, the
-    handshake, the single-publisher guard, the watchdog tick and its liveness
-    (``self.liveness``). Subclasses set ``node_name`` and override the hooks (``start``,
+    handshake, the single-publisher guard (``self.guard``), the watchdog tick and its
+    liveness (``self.liveness``). Subclasses set ``node_name`` and override the hooks (``start``,
     ``on_peers``, ``tick``, ``silences``, ``on_resumed``, ``outputs``, ``on_stop``,
     ``on_exit``)."""
 
@@ -63,7 +64,7 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard
         self.rejected = 0
         self.log_clock = LOG_CLOCK  # of the throttled lines (a test gives its own)
         self.liveness = Liveness()
-        self.init_guard()
+        self.guard = PublisherGuard(self)
         self.diagnostics_publisher = self.publisher(topics.DIAGNOSTICS) \
             if self.publishes_diagnostics else None
         self.publish_parameters()
@@ -103,13 +104,14 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard
 
         def matched(info=None):
             if single:
-                self.guarded(self.check_single_publisher)(topic, holder["sub"])
+                self.guarded(self.guard.check)(topic, holder["sub"])
             elif info is not None:
                 self.guarded(self.on_publishers)(topic, info)
             self._on_matched()
 
         if single:
-            last, name, inner, withheld = self.last_message, topic.name, callback, self.withheld
+            last, name, inner = self.guard.last_message, topic.name, callback
+            withheld = self.guard.withheld
 
             def callback(m):
                 if name in withheld:
@@ -186,7 +188,7 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard
             self.get_logger().warning(f"this node did not run for {gap:.1f} s (paused or "
                                       f"starved); its timeouts start again")
             self.on_resumed(gap)
-        self.watch_suspects()
+        self.guard.watch_suspects()
         if not self.started:
             self.check_peers()  # what discovery identified since the last event
         if not self.started:
@@ -205,6 +207,10 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, SinglePublisherGuard
     def silences(self) -> list[Silence]:
         """What the started node waits for now, in the order they are judged (liveness.py)."""
         return []
+
+    def on_publishers(self, topic: topics.Topic, info) -> None:
+        """A publisher of a row that is not a lock-step stream matched or left (``info``:
+        rclpy's matched status, with the cumulative ``total_count``)."""
 
     def on_resumed(self, gap: float) -> None:
         """The node ran again after ``gap`` s without running (its waits start again)."""

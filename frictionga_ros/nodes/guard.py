@@ -1,7 +1,8 @@
 """One publisher per lock-step stream, and it is the graph's: the node the topic table names
 (``topic.publisher`` in this node's namespace), or, in a run that plays a bag (no plant in the
-graph), the player there, which stands in for the nodes whose bag it plays. A publisher of any other node (a foreign node there before the
-graph or after it, a second graph in this ROS domain and namespace), or a second one, stops
+graph), the player there, which stands in for the nodes whose bag it plays. A publisher of
+any other node (a foreign node there before the graph or after it, a second graph in this ROS
+domain and namespace), or a second one, stops
 the node before any of its messages is taken (its matched event comes first), unless the
 stream had begun and then been silent for liveness.PAUSE seconds and the new publisher is the
 graph's node of that name: then the old one is lost (a killed node's endpoint lingers until
@@ -9,11 +10,13 @@ its lease ends) and the new one replaces it.
 
 Publishers are told apart by their endpoint GIDs and named by discovery (rclpy's messages do
 not say which publisher sent them); one whose node is not identified yet is watched
-(``suspects``, re-checked at every watchdog tick) until it is."""
+(``suspects``, re-checked at every watchdog tick) until it is.
+
+The guard is an object of its node (``node.guard``): it keeps its own state and uses of its
+node only what :class:`PublisherGuard` names."""
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 
 from .. import topics
 from ..liveness import PAUSE
@@ -24,16 +27,19 @@ GRAPH_NODES = ("plant", "controller", "learner", "recorder", "player")
 ADVICE = "give each graph its own ROS_DOMAIN_ID or --namespace"
 
 
-class SinglePublisherGuard:
-    """The single-publisher guard (a mixin of GraphNode). Besides rclpy's Node and GraphNode's
-    own (base.py), it uses only what is declared here."""
+class PublisherGuard:
+    """The single-publisher guard of ``node`` (a GraphNode), which uses of the node only
+    :data:`NODE_USES` (test_layers checks)."""
 
-    peer_name: Callable[[str], str]  # Handshake
-
+    #: what the guard uses of its node: its names, ``wait_for``, the resolved names, the
+    #: node's fatal exit and logger, and rclpy's graph queries
+    NODE_USES = ("node_name", "fqn", "parameters", "peer_name", "topic_name", "fatal",
+                 "get_logger", "get_publishers_info_by_topic", "get_node_names_and_namespaces")
     #: wall seconds between two looks for the plant (plays_a_bag)
     LIVE_CHECK = 0.2
 
-    def init_guard(self) -> None:
+    def __init__(self, node):
+        self.node = node
         self.intruded = False  # a second or foreign publisher of a stream appeared
         self._live = False  # the plant of this namespace is (or was) in the graph
         self._live_checked = -1e9
@@ -54,15 +60,15 @@ class SinglePublisherGuard:
         does not answer it), and for the others (recorder, viewer) not while the plant of
         their namespace is (or was) in the graph: in a live run a node named player is a
         stranger."""
-        if self._live or self.node_name in GRAPH_NODES[:3]:
+        if self._live or self.node.node_name in GRAPH_NODES[:3]:
             self._live = True
             return False
         now = time.monotonic()
         if now - self._live_checked >= self.LIVE_CHECK:  # a graph query, not every message
             self._live_checked = now
-            plant = self.peer_name("plant")
+            plant = self.node.peer_name("plant")
             self._live = any(f"{ns.rstrip('/')}/{n}" == plant
-                             for n, ns in self.get_node_names_and_namespaces())
+                             for n, ns in self.node.get_node_names_and_namespaces())
         return not self._live
 
     def graph_nodes(self) -> set[str]:
@@ -70,9 +76,9 @@ class SinglePublisherGuard:
         ``wait_for`` names), the player among them in a run that plays a bag: the only nodes
         whose messages the graph takes."""
         names = set(GRAPH_NODES) if self.plays_a_bag() else set(GRAPH_NODES) - {"player"}
-        wait_for = getattr(self.parameters, "wait_for", "")
+        wait_for = getattr(self.node.parameters, "wait_for", "")
         names |= {n.strip() for n in wait_for.split(",") if n.strip()}
-        return {self.peer_name(n) for n in names} | {self.fqn}
+        return {self.node.peer_name(n) for n in names} | {self.node.fqn}
 
     def owners(self, topic: topics.Topic) -> set[str]:
         """The nodes whose messages on ``topic`` the graph takes: the row's publisher in this
@@ -80,17 +86,17 @@ class SinglePublisherGuard:
         publishes, every graph node."""
         if topic.publisher not in GRAPH_NODES[:4]:
             return self.graph_nodes()
-        mine = {self.peer_name(topic.publisher)}
-        return mine | {self.peer_name("player")} if self.plays_a_bag() else mine
+        mine = {self.node.peer_name(topic.publisher)}
+        return mine | {self.node.peer_name("player")} if self.plays_a_bag() else mine
 
     def publishers_of(self, topic: topics.Topic) -> dict[bytes, str]:
         """Endpoint GID -> fully qualified node name of every publisher of the row now ('' for
         one whose node discovery has not identified yet)."""
         return {bytes(i.endpoint_gid): "" if "_UNKNOWN_" in i.node_name else
                 f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                for i in self.get_publishers_info_by_topic(self.topic_name(topic))}
+                for i in self.node.get_publishers_info_by_topic(self.node.topic_name(topic))}
 
-    def check_single_publisher(self, topic: topics.Topic, sub) -> None:
+    def check(self, topic: topics.Topic, sub) -> None:
         """The stream's publishers now, against what the guard knows (see the module)."""
         if topic.name in self.confirmed and sub.get_publisher_count() <= 1:
             return
@@ -101,8 +107,9 @@ class SinglePublisherGuard:
         foreign = sorted(n for n in live.values() if n and n not in owners)
         if foreign and len(live) == 1:
             self.intruded = True
-            raise self.fatal(4, f"a publisher of {self.topic_name(topic)} that is not the "
-                                f"graph's {self.peer_name(topic.publisher)} appeared (node "
+            node = self.node
+            raise node.fatal(4, f"a publisher of {node.topic_name(topic)} that is not the "
+                                f"graph's {node.peer_name(topic.publisher)} appeared (node "
                                 f"{foreign[0]}): a foreign node; stopping, so that nothing it "
                                 f"sends is applied or recorded ({ADVICE})")
         identified = self.identified.setdefault(topic.name, set())
@@ -114,10 +121,11 @@ class SinglePublisherGuard:
             return
         self.intruded = True
         names = ", ".join(sorted(n or "(a node not identified yet)" for n in live.values()))
-        raise self.fatal(4, f"a second publisher of {self.topic_name(topic)} appeared "
-                            f"(publishers: {names}): a duplicate node, a second graph in this "
-                            f"ROS domain and namespace, or a foreign node; stopping, so that "
-                            f"nothing it sends is applied or recorded ({ADVICE})")
+        raise self.node.fatal(4, f"a second publisher of {self.node.topic_name(topic)} "
+                                 f"appeared (publishers: {names}): a duplicate node, a second "
+                                 f"graph in this ROS domain and namespace, or a foreign node; "
+                                 f"stopping, so that nothing it sends is applied or recorded "
+                                 f"({ADVICE})")
 
     def _one_publisher(self, topic, sub, live: dict, identified: set, listed: int) -> None:
         """One live publisher (or none: it ended, and what it sent last is still the accepted
@@ -151,18 +159,15 @@ class SinglePublisherGuard:
         known.clear()
         known.add(gid)
         self.confirmed.add(topic.name)
-        self.get_logger().warning(f"{self.topic_name(topic)}: {live[gid]} replaces its lost "
-                                  f"publisher (silent for {time.monotonic() - last:.1f} s)")
+        self.node.get_logger().warning(f"{self.node.topic_name(topic)}: {live[gid]} replaces "
+                                       f"its lost publisher (silent for "
+                                       f"{time.monotonic() - last:.1f} s)")
         return True
 
     def watch_suspects(self) -> None:
         """Every watchdog tick: the streams whose publisher is not identified yet, or whose
         old endpoint lingers, checked again."""
         for topic, sub in list(self.suspects.values()):
-            self.check_single_publisher(topic, sub)
+            self.check(topic, sub)
             if sub.get_publisher_count() <= 1 and topic.name in self.confirmed:
                 self.suspects.pop(topic.name, None)
-
-    def on_publishers(self, topic: topics.Topic, info) -> None:
-        """A publisher of a row that is not a lock-step stream matched or left (``info``:
-        rclpy's matched status, with the cumulative ``total_count``)."""

@@ -115,7 +115,7 @@ class PlantNode(base.GraphNode):
         is taken only from the node it names (one from a foreign node is not)."""
         if not self.peers_ready:
             return set()
-        return self.peers_ready & set(self.publishers_of(topics.READY).values())
+        return self.peers_ready & set(self.guard.publishers_of(topics.READY).values())
 
     def start(self) -> None:
         wait_for = self.parameters.wait_for.split(",")

@@ -131,7 +131,7 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
                 offered_qos_profiles=offered)
 
     def on_message(self, row: topics.Topic, data: bytes, since: float | None = None) -> None:
-        if self.intruded:
+        if self.guard.intruded:
             return  # a second publisher appeared: nothing more is recorded as the run's
         if self.writer is None:
             if self.status is None and len(self.early) < 1000:
@@ -141,7 +141,7 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         if row is topics.ROSOUT and not self.ours(data):
             return
         if row.per_sample:
-            if topic not in self.confirmed:  # its publisher's node not identified yet
+            if topic not in self.guard.confirmed:  # its publisher's node not identified yet
                 return self.keep_pending(row, data, since)
             if since is None and self.pending.get(topic):  # what waited goes first (in order)
                 self.release_pending(topic)

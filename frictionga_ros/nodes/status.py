@@ -16,6 +16,7 @@ from std_msgs.msg import String
 from .. import topics
 from ..core import params
 from . import messages as msg
+from .guard import PublisherGuard
 
 
 def descriptor(spec: params.Spec) -> ParameterDescriptor:
@@ -140,7 +141,7 @@ class Diagnostics:
     started: bool  # Handshake
     peers: list | None  # Handshake
     missing_peers: Callable[[], str]  # Handshake
-    departed: dict[str, set]  # SinglePublisherGuard: the publishers replaced, per stream
+    guard: PublisherGuard  # GraphNode's: its ``departed``, the publishers replaced per stream
 
     #: /diagnostics, about once a second of wall time (a steady timer started by run())
     diagnostics_period = 1.0
@@ -159,7 +160,7 @@ class Diagnostics:
                  "running" if self.started else "waiting for its peers")
         values = {"state": state, "sample": self.current_sample(),
                   "rejected_messages": self.rejected, "pauses": self.liveness.pauses,
-                  "replaced_publishers": sum(len(d) for d in self.departed.values())}
+                  "replaced_publishers": sum(len(d) for d in self.guard.departed.values())}
         if not self.started and self.peers is not None and self.status is None:
             values["waiting_for"] = self.missing_peers()
         level = "warn" if self.rejected else "ok"

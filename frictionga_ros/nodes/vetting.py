@@ -14,6 +14,7 @@ from rclpy.serialization import deserialize_message
 
 from .. import topics
 from . import messages as msg
+from .guard import PublisherGuard
 
 
 class Vetting:
@@ -25,10 +26,7 @@ class Vetting:
     node_params: dict[str, dict]  # fully qualified node name -> its parameters
     log_prefix: str  # the loggers of the recorder's namespace
     on_message: Callable[..., None]  # a message of a row, as it came or handed back
-    # SinglePublisherGuard's
-    graph_nodes: Callable[[], set[str]]
-    owners: Callable[[topics.Topic], set[str]]
-    publishers_of: Callable[[topics.Topic], dict[bytes, str]]
+    guard: PublisherGuard  # GraphNode's: graph_nodes, owners, publishers_of, intruded
 
     def init_vetting(self) -> None:
         """What is recorded comes from the graph's own nodes only: messages whose publisher
@@ -58,16 +56,16 @@ class Vetting:
         """'' when every publisher of ``row`` is a node of the graph (the robot description:
         the plant), 'unidentified' while one is not identified yet, else what is wrong."""
         src = self.sources[row.name]
-        infos = self.publishers_of(row)
+        infos = self.guard.publishers_of(row)
         src["gids"] |= set(infos)
-        allowed = self.owners(row)
+        allowed = self.guard.owners(row)
         foreign = {n for n in infos.values() if n and n not in allowed}
         src["foreign"] |= foreign
         # kept once identified: the node of a publisher that is ending turns unknown again
         src["graph"] |= {g for g, n in infos.items() if n in allowed}
         if foreign:
             if row is topics.PARAMETERS:  # the run's truth could be forged: stop
-                self.intruded = True
+                self.guard.intruded = True
                 raise self.fatal(4, f"a node that is not the graph's publishes on "
                                     f"{self.names[row.name]} (node {', '.join(sorted(foreign))})"
                                     f": the run's parameters cannot be told from forged ones; "
@@ -85,7 +83,7 @@ class Vetting:
         if topic.name in self.sources:
             src = self.sources[topic.name]
             src["total"] = max(src["total"], int(info.total_count))
-            src["gids"] |= set(self.publishers_of(topic))
+            src["gids"] |= set(self.guard.publishers_of(topic))
 
     def drop(self, row: topics.Topic, why: str) -> None:
         """A message that is not the graph's: not recorded, counted (a deviation), said."""
@@ -117,14 +115,14 @@ class Vetting:
         except (ValueError, KeyError, TypeError) as exc:
             self.drop(topics.PARAMETERS, f"a parameters message that is not one: {exc}")
             return False
-        if node not in self.graph_nodes():
+        if node not in self.guard.graph_nodes():
             self.drop(topics.PARAMETERS, f"a parameter set for {node}, not a node of the graph")
             return False
         if node == self.fqn and values != self.parameters.as_dict():
             return False  # the recorder's own set is its own (a played bag has its recorder's)
         if node in self.node_params:
             if self.node_params[node] != values:
-                self.intruded = True
+                self.guard.intruded = True
                 raise self.fatal(4, f"two different parameter sets for {node} on "
                                     f"{self.names[topics.PARAMETERS.name]}: one of them is not that "
                                     f"node's; stopping")
