@@ -8,8 +8,8 @@
      are repaired sooner, too). A participant not heard from for 8 s is gone (its lease;
      Fast DDS: 20 s), announced every second: a node that died stays matched that long, and
      its peers' end-of-run flush waits for its acknowledgements until then (with 20 s, its
-     whole 10 s); a node paused or stopped for less (the fault tests stop one for 3 s and
-     6 s) keeps its matches. -->
+     whole 10 s); a node paused or stopped for clearly less (the fault tests stop one for 3 s
+     and 4 s) keeps its matches, one silent for longer is dropped as dead (docs/faults.md). -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
     <transport_descriptor>

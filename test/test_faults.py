@@ -330,14 +330,15 @@ def learner_left_behind(status, logs, s, tmp_path) -> None:
 
 @pytest.mark.graph
 def test_a_learner_stopped_longer_than_the_writers_history_ends_on_the_plants_statement(tmp_path):
-    """SIGSTOP to the learner 1 s into a 10 s run, SIGCONT 6 s later: the degraded loop sends
+    """SIGSTOP to the learner 1 s into a 10 s run, SIGCONT 4 s later: the degraded loop sends
     more samples than the writers keep (messages.DEPTH), which the stopped learner never
     took, so none may come after SIGCONT. Run again, the learner either resyncs and answers
-    to the end,
-    or ends on the plant's final counts (it ran its whole run) with the samples it never took
-    counted as skipped: every node exits 0, the bag is complete and not comparable."""
+    to the end, or ends on the plant's final counts (it ran its whole run) with the samples
+    it never took counted as skipped: every node exits 0, the bag is complete and not
+    comparable. The stop is well inside the participant lease (8 s, announced every second,
+    config/fastdds_*.xml): a node silent beyond it is dropped by its peers (docs/faults.md)."""
     from frictionga_ros.cli import main
-    status, logs = paused_run(tmp_path, "learner", 6.0, 10.0)
+    status, logs = paused_run(tmp_path, "learner", 4.0, 10.0)
     rep = tmp_path / "rep"
     assert main(["report", str(tmp_path / "bag"), "--out", str(rep), "--incomplete"]) == 0
     s = json.loads((rep / "summary.json").read_text())
@@ -423,7 +424,7 @@ def test_the_way_out_closes_the_files_and_ends_with_the_runs_status(status):
 def test_a_way_out_hung_before_the_files_are_closed_ends_with_status_1_and_the_stacks(tmp_path):
     """runtime._way_out (EXIT_GRACE shortened to 2 s) whose node hangs in C, holding the GIL,
     in on_exit: status 1 after 2 s, with the stacks; the launcher names the phase from them."""
-    from frictionga_ros.launch.launcher import hung_phase
+    from frictionga_ros.launch.procs import hung_phase
     code = WAY_OUT.format(on_exit="ctypes.PyDLL(None).sleep(30)", status=0)
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60)

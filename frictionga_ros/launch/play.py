@@ -16,8 +16,8 @@ from pathlib import Path
 
 from ..bagfile import BagError, metadata
 from ..core.extras import MissingExtra, need
-from .launcher import add_live, first_error, run_env, split_ros_args, start_viewer
-from .procs import LaunchError, Procs, exit_status, node_argv, yaml_string
+from .launcher import add_live, run_env, split_ros_args, start_viewer
+from .procs import LaunchError, Procs, exit_status, first_error, node_argv, yaml_string
 
 
 def parse(prog: str, argv: list[str]) -> argparse.Namespace:

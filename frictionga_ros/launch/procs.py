@@ -9,6 +9,7 @@ from __future__ import annotations
 import fcntl
 import os
 import random
+import re
 import shutil
 import signal
 import subprocess
@@ -89,6 +90,37 @@ def loopback_env(env: dict) -> dict:
 def exit_status(returncode: int) -> int:
     """A process's exit status as a shell reports it (128 + N when signal N ended it)."""
     return 128 - returncode if returncode < 0 else returncode
+
+
+def first_error(log: Path) -> str:
+    """The first error line of a node's log, without its level and time stamp."""
+    try:
+        for line in log.read_text(errors="replace").splitlines():
+            if re.search(r"error|ERROR|^Timeout \(", line):
+                return re.sub(r"^\[[A-Z]*\] \[[0-9.]*\] ", "", line)
+    except OSError:
+        pass
+    return ""
+
+
+#: where a node was when its hang bound ended it (runtime.bound: the first of these functions
+#: in its stacks), and what that means
+HUNG_IN = (("_way_out", "its way out (closing its files) did not finish"),
+           ("_flush_at_exit", "its end-of-run flush did not finish"))
+
+
+def hung_phase(log: Path) -> str:
+    """What a node ended by its hang bound was doing: the phase its stacks (faulthandler's,
+    after "Timeout (...)!") are in."""
+    try:
+        text = log.read_text(errors="replace")
+    except OSError:
+        text = ""
+    stacks = text[text.rfind("Timeout ("):]  # no other thread of a node runs these
+    for function, what in HUNG_IN:
+        if f" in {function}\n" in stacks:
+            return what
+    return "its executor did not run"
 
 
 class Procs:
