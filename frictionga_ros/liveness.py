@@ -56,10 +56,6 @@ class Liveness:
         """A peer answered: the waits from the last progress start again."""
         self.last_progress = time.monotonic()
 
-    def waited(self) -> float:
-        """Wall seconds since the last progress."""
-        return time.monotonic() - self.last_progress
-
     def tick(self) -> float:
         """The watchdog's tick: 0, or how long the node did not run (a gap over PAUSE), after
         which every wait starts again."""

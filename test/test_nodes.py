@@ -141,7 +141,8 @@ def test_a_bad_real_time_priority_stops_the_node_with_a_clear_error(value):
 def test_a_node_without_peers_gives_up_and_says_what_it_waited_for():
     proc = run_node("controller", "-p", "startup_timeout:=1.0")
     assert proc.returncode == 1
-    assert "waiting for 1 subscribers of /joint_command (the plant)" in proc.stderr
+    assert "gave up after 1 s waiting for 1 subscribers of /joint_command (the plant)" \
+        in proc.stderr, proc.stderr
 
 
 def test_a_fresh_inbox_starts_at_the_latest_complete_sample():

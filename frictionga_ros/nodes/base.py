@@ -119,16 +119,13 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, Node):
                                               "identified yet")
                 last[name] = time.monotonic()
                 inner(m)
+        # the row's QoS, with the catch-up history (messages.CATCH_UP_DEPTH) for the streams
+        # of a node the loop goes on without
+        qos = msg.CATCH_UP_QOS if self.catches_up and topic.qos == "stream" else msg.qos(topic)
         holder["sub"] = self.create_subscription(
-            msg.type_of(topic), topic.name, self.guarded(callback), self.subscription_qos(topic),
-            raw=raw,
+            msg.type_of(topic), topic.name, self.guarded(callback), qos, raw=raw,
             event_callbacks=SubscriptionEventCallbacks(matched=matched))
         return holder["sub"]
-
-    def subscription_qos(self, topic: topics.Topic):
-        """The QoS of this node's subscription to a row: the row's, with the catch-up history
-        (messages.CATCH_UP_DEPTH) for the streams of a node the loop goes on without."""
-        return msg.CATCH_UP_QOS if self.catches_up and topic.qos == "stream" else msg.qos(topic)
 
     def guarded(self, callback):
         """``callback`` with a NodeExit turned into the node's finish, and any other exception
@@ -162,9 +159,6 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, Node):
         """The node's peers answered: its waits start again."""
         self.liveness.progress()
 
-    def waited(self) -> float:
-        return self.liveness.waited()
-
     def stop(self, status: int, why: str):
         """A Silence's consequence: the node stops with ``status`` and ``why``."""
         def stop():
@@ -193,16 +187,16 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, Node):
             self.check_peers()  # what discovery identified since the last event
         if not self.started:
             if self.peers is not None:
-                self.liveness.expire([Silence(self.parameters.startup_timeout,
-                                              self.gave_up_starting)])
+                limit = self.parameters.startup_timeout
+
+                def gave_up():  # what is missing when the limit has passed
+                    raise NodeExit(1, f"gave up after {limit:.0f} s waiting for "
+                                      + self.missing_peers())
+                self.liveness.expire([Silence(limit, gave_up)])
             return
         self.tick()
         if self.status is None:
             self.liveness.expire(self.silences())
-
-    def gave_up_starting(self) -> None:
-        raise NodeExit(1, f"gave up after {self.parameters.startup_timeout:.0f} s waiting for "
-                          + self.missing_peers())
 
     def silences(self) -> list[Silence]:
         """What the started node waits for now, in the order they are judged (liveness.py)."""
