@@ -186,7 +186,7 @@ def test_imports_sit_at_the_top_unless_a_measured_cost_says_otherwise():
 
 
 #: the mixins a graph node is put together from (nodes/base.py, nodes/recorder.py)
-MIXINS = {"status": ("Parameters", "Counts", "Diagnostics"), "handshake": ("Handshake",),
+MIXINS = {"status": ("Parameters", "Diagnostics"), "handshake": ("Handshake",),
           "vetting": ("Vetting",),
           "completeness": ("Completeness",)}
 
@@ -245,12 +245,33 @@ def test_no_node_method_is_shadowed_by_an_attribute_of_graphnode():
     assert not shadowed, shadowed
 
 
-def test_the_guard_uses_of_its_node_only_what_it_names():
-    """The single-publisher guard is an object of its node (nodes/guard.py): every
-    ``self.node.X`` in it is one of its NODE_USES."""
+def test_the_objects_of_a_node_use_of_it_only_what_they_name():
+    """The single-publisher guard (nodes/guard.py) and the final counts (nodes/status.py) are
+    objects of their node: every ``self.node.X`` in each is one of its NODE_USES."""
     from frictionga_ros.nodes.guard import PublisherGuard
-    used = {n.attr for n in ast.walk(ast.parse((PKG / "nodes" / "guard.py").read_text()))
-            if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Attribute)
-            and n.value.attr == "node" and isinstance(n.value.value, ast.Name)
-            and n.value.value.id == "self"}
-    assert used and used <= set(PublisherGuard.NODE_USES), used - set(PublisherGuard.NODE_USES)
+    from frictionga_ros.nodes.status import Counts
+    for cls, module in ((PublisherGuard, "guard"), (Counts, "status")):
+        tree = next(n for n in ast.parse((PKG / "nodes" / f"{module}.py").read_text()).body
+                    if isinstance(n, ast.ClassDef) and n.name == cls.__name__)
+        used = {n.attr for n in ast.walk(tree)
+                if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Attribute)
+                and n.value.attr == "node" and isinstance(n.value.value, ast.Name)
+                and n.value.value.id == "self"}
+        used |= {n.attr for n in ast.walk(tree)  # through a local alias: node = self.node
+                 if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name)
+                 and n.value.id == "node"}
+        assert used and used <= set(cls.NODE_USES), (cls.__name__, used - set(cls.NODE_USES))
+
+
+def test_no_node_replaces_an_object_graphnode_gives_it():
+    """The objects GraphNode.__init__ makes for every node (its guard, its final counts, its
+    liveness) are not assigned anywhere else in the node layer: a node's own attribute of
+    that name would replace the object (the recorder's message counts were ``counts``)."""
+    objects = {"guard", "final_counts", "liveness"}
+    replaced = []
+    for f in (PKG / "nodes").glob("*.py"):
+        if f.name == "base.py":
+            continue
+        written = _self_attributes(ast.parse(f.read_text()))[1]
+        replaced += [f"{f.name}: self.{a}" for a in sorted(written & objects)]
+    assert not replaced, replaced

@@ -34,7 +34,7 @@ from .status import Counts, Diagnostics, Parameters
 LOG_CLOCK = Clock(clock_type=ClockType.STEADY_TIME)
 
 
-class GraphNode(Parameters, Diagnostics, Counts, Handshake, Node):
+class GraphNode(Parameters, Diagnostics, Handshake, Node):
     """A node of the graph: its parameters in ``self.parameters``, its diagnostics, the
     handshake, the single-publisher guard (``self.guard``), the watchdog tick and its
     liveness (``self.liveness``). Subclasses set ``node_name`` and override the hooks (``start``,
@@ -47,14 +47,15 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, Node):
     #: the loop goes on without this node (the recorder; the learner, the controller running
     #: degraded): its streams' histories are messages.CATCH_UP_DEPTH deep
     catches_up = False
+    #: state the counts at the end of the run (the lock-step nodes: plant, controller, learner)
+    states_counts = False
 
     def __init__(self):
         # use_sim_time is the user's (rclpy's own parameter): no node reads its clock (stamps
         # are sample indexes, timeouts are wall-clock), so by default none subscribes /clock
         super().__init__(self.node_name, enable_rosout=self.publishes_diagnostics)
         self.fqn = self.get_fully_qualified_name()
-        self.streams: dict = {}  # row -> its Counted publisher (Counts)
-        self.counts_publisher = None
+        self.final_counts = Counts(self)  # its streams counted, stated at the end of the run
         self.parameters = self.declare_rows()
         self.dt = getattr(self.parameters, "dt", None)
         self.samples = self.parameters.samples if self.dt else 0
@@ -67,6 +68,7 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, Node):
         self.guard = PublisherGuard(self)
         self.diagnostics_publisher = self.publisher(topics.DIAGNOSTICS) \
             if self.publishes_diagnostics else None
+        self.final_counts.open()
         self.publish_parameters()
 
     def fatal(self, status: int, why: str) -> NodeExit:
@@ -91,7 +93,7 @@ class GraphNode(Parameters, Diagnostics, Counts, Handshake, Node):
     def publisher(self, topic: topics.Topic):
         """A publisher of a row of the topic table, with its type and QoS; each match with a
         subscriber re-checks the node's peers; the node's own streams counted (Counts)."""
-        return self.counted(self.create_publisher(
+        return self.final_counts.counted(self.create_publisher(
             msg.type_of(topic), topic.name, msg.qos(topic),
             event_callbacks=PublisherEventCallbacks(matched=self._on_matched)), topic)
 

@@ -146,12 +146,12 @@ def _flush_at_exit(node) -> None:
     has its own bound: a node that hangs there writes its stacks and exits 1 after the wait
     and EXIT_GRACE, not after HANG_LIMIT."""
     node.publish_diagnostics()
-    node.state_counts()
+    node.final_counts.state()
     timeout = getattr(node.parameters, "command_timeout", params.SPECS["command_timeout"].default)
     wait = 2.0 * float(timeout) if node.status == 0 else 1.0
     bound(wait + EXIT_GRACE)
     if not flush(node.outputs() + [p for p in [node.diagnostics_publisher,
-                                               node.counts_publisher] if p], timeout=wait) \
+                                               node.final_counts.publisher] if p], timeout=wait) \
             and node.outputs() and node.status == 0:
         node.get_logger().warning(f"exiting with messages not acknowledged by every "
                                   f"subscriber after {wait:.0f} s")
@@ -183,7 +183,7 @@ def _fatal_exit(node, name: str, exc: NodeExit) -> int:
     node.get_logger().error(str(exc))
     try:
         node.publish_diagnostics()
-        node.state_counts()
+        node.final_counts.state()
     except Exception:  # noqa: BLE001 - best effort on the way out
         pass
     return exc.status

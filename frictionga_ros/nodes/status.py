@@ -31,8 +31,6 @@ class Parameters:
     """A node's parameters (a mixin of GraphNode): ``self.parameters``, frozen and validated.
     Besides rclpy's Node and GraphNode's own (base.py), it uses only what is declared here."""
 
-    states_counts: bool  # Counts
-
     #: publish the parameters (every node of the run; not the player)
     publishes_parameters = True
 
@@ -67,8 +65,6 @@ class Parameters:
 
     def publish_parameters(self) -> None:
         """The node's name and its whole parameter set, latched."""
-        if self.states_counts:
-            self.counts_publisher = self.publisher(topics.COUNTS)
         if self.publishes_parameters:
             self.parameters_publisher = self.publisher(topics.PARAMETERS)
             self.parameters_publisher.publish(String(data=json.dumps(
@@ -104,31 +100,41 @@ class Counted:
 
 
 class Counts:
-    """A lock-step node's final counts (a mixin of GraphNode): every stream of the topic
-    table it publishes is counted (:class:`Counted`), and :meth:`state_counts`, at the end of
-    the run, publishes them latched with the node's deviations. Besides rclpy's Node and
-    GraphNode's own (base.py), it uses only what is declared here."""
+    """A node's final counts (``node.final_counts``, an object of the node's): for a lock-step node
+    (its class's ``states_counts``) every stream of the topic table it publishes is counted
+    (:class:`Counted`), and :meth:`state`, at the end of the run, publishes the counts latched
+    on /frictionga/counts with the node's deviations. It uses of its node only
+    :data:`NODE_USES`."""
 
-    diagnostic_status: Callable[[], tuple[str, str, dict]]  # Diagnostics
+    #: what the counts use of their node (test_layers checks)
+    NODE_USES = ("states_counts", "node_name", "fqn", "status", "diagnostic_status", "publisher")
 
-    #: state the counts at the end of the run (the lock-step nodes: plant, controller, learner)
-    states_counts = False
+    def __init__(self, node):
+        self.node = node
+        self.streams: dict[str, Counted] = {}  # row -> its counted publisher
+        self.publisher = None  # /frictionga/counts, made by open()
+
+    def open(self) -> None:
+        """The latched publisher of the counts (a lock-step node's)."""
+        if self.node.states_counts:
+            self.publisher = self.node.publisher(topics.COUNTS)
 
     def counted(self, publisher, topic: topics.Topic):
         """``publisher`` of ``topic``, counted when it is one of this node's streams."""
-        if not (self.states_counts and topic.per_sample and topic.publisher == self.node_name):
+        node = self.node
+        if not (node.states_counts and topic.per_sample and topic.publisher == node.node_name):
             return publisher
         self.streams[topic.name] = Counted(publisher)
         return self.streams[topic.name]
 
-    def state_counts(self) -> None:
+    def state(self) -> None:
         """{"node", "complete" (the node ran its whole run: status 0, not stopped by a
         signal), "published": {row: messages}, "deviations": {key: count}}, latched."""
-        if not self.states_counts or self.counts_publisher is None:
+        if self.publisher is None:
             return
-        values = self.diagnostic_status()[2]
-        self.counts_publisher.publish(String(data=json.dumps({
-            "node": self.fqn, "complete": self.status == 0,
+        values = self.node.diagnostic_status()[2]
+        self.publisher.publish(String(data=json.dumps({
+            "node": self.node.fqn, "complete": self.node.status == 0,
             "published": {row: pub.published for row, pub in self.streams.items()},
             "deviations": {k: int(values[k]) for k in DEVIATIONS if k in values}})))
 
