@@ -84,11 +84,14 @@ class Zygote:
         # took its log wrote (close copies it)
         self._kept = tempfile.TemporaryFile() if log is None else None
         self._log: Path | None = log
-        with (open(log, "ab") if log is not None else os.fdopen(os.dup(self._kept.fileno()),
-                                                                "ab")) as err:
+        err = open(log, "ab") if log is not None else self._kept
+        try:
             self.proc = subprocess.Popen([sys.executable, "-m", "frictionga_ros.nodes.zygote"],
                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                          stderr=err, env=env, start_new_session=True)
+        finally:
+            if log is not None:
+                err.close()
         self.buffer = b""
         self.gone = False  # its output ended: it has ended, or is ending
         self.nodes: dict[int, Forked] = {}

@@ -91,8 +91,8 @@ def run_env() -> tuple[dict, Domain | None]:
 class Run:
     """One run of the graph: start, wait, name what failed, clean up."""
 
-    def __init__(self, prog: str, out: Path, limit: float, procs: Procs, figures: bool = True,
-                 case_file: Path | None = None):
+    def __init__(self, prog: str, out: Path, limit: float, procs: Procs, *, case_file: Path,
+                 figures: bool = True):
         self.prog, self.out, self.limit, self.procs = prog, out, limit, procs
         self.failed, self.failed_rc = "", 0
         self.figures = figures  # the report draws its figures (--no-figures: not)
