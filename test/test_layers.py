@@ -185,10 +185,8 @@ def test_imports_sit_at_the_top_unless_a_measured_cost_says_otherwise():
     assert function_imports()  # the check reads the lazy imports there are
 
 
-#: the mixins a graph node is put together from (nodes/base.py, nodes/recorder.py)
-MIXINS = {"status": ("Parameters", "Diagnostics"), "handshake": ("Handshake",),
-          "vetting": ("Vetting",),
-          "completeness": ("Completeness",)}
+#: the mixins a graph node is put together from (nodes/base.py)
+MIXINS = {"status": ("Parameters", "Diagnostics"), "handshake": ("Handshake",)}
 
 
 def _self_attributes(tree) -> tuple[set[str], set[str]]:
@@ -246,11 +244,15 @@ def test_no_node_method_is_shadowed_by_an_attribute_of_graphnode():
 
 
 def test_the_objects_of_a_node_use_of_it_only_what_they_name():
-    """The single-publisher guard (nodes/guard.py) and the final counts (nodes/status.py) are
-    objects of their node: every ``self.node.X`` in each is one of its NODE_USES."""
+    """The single-publisher guard (nodes/guard.py), the final counts (nodes/status.py), and
+    the recorder's vetting and completeness are objects of their node: every ``self.node.X``
+    in each is one of its NODE_USES."""
+    from frictionga_ros.nodes.completeness import Completeness
     from frictionga_ros.nodes.guard import PublisherGuard
     from frictionga_ros.nodes.status import Counts
-    for cls, module in ((PublisherGuard, "guard"), (Counts, "status")):
+    from frictionga_ros.nodes.vetting import Vetting
+    for cls, module in ((PublisherGuard, "guard"), (Counts, "status"), (Vetting, "vetting"),
+                        (Completeness, "completeness")):
         tree = next(n for n in ast.parse((PKG / "nodes" / f"{module}.py").read_text()).body
                     if isinstance(n, ast.ClassDef) and n.name == cls.__name__)
         used = {n.attr for n in ast.walk(tree)

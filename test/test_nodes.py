@@ -262,8 +262,9 @@ def test_the_recorder_expects_what_a_node_that_ran_its_whole_run_states_it_publi
 
     from frictionga_ros import topics
     from frictionga_ros.core import params
-    from frictionga_ros.nodes.recorder import RecorderNode
-    expected = topics.expected_counts(params.load_case("case1", {"duration": 6.0}))
+    from frictionga_ros.nodes.completeness import Completeness
+    p = params.load_case("case1", {"duration": 6.0})
+    expected = topics.expected_counts(p)
     best = topics.BEST.name
     u, js = topics.COMPENSATION.name, topics.JOINT_STATES.name
     lock_step = {"/plant": "plant", "/controller": "controller", "/learner": "learner"}
@@ -273,29 +274,27 @@ def test_the_recorder_expects_what_a_node_that_ran_its_whole_run_states_it_publi
             ({"/learner": {"complete": False, "published": {best: 3, u: 600}}}, {}),
             ({"/learner": {"complete": True, "published": {js: 5}}}, {}),  # not its row
             ({"/plant": {"complete": True, "published": {js: expected[js]}}}, {})):
-        rec = SimpleNamespace(_expected_now=None, expected=dict(expected), stated=stated,
-                              lock_step=lock_step)
-        assert RecorderNode.expected_now(rec) == {**expected, **want}, stated
+        ledger = Completeness(SimpleNamespace(parameters=p, lock_step=lock_step), None)
+        ledger.stated = stated
+        assert ledger.expected_now() == {**expected, **want}, stated
 
 
 def _recorder_state(rejected: list, free: bool = False):
-    """What completeness.counts_of reads of a recorder, for a 6 s run of case 1."""
+    """The completeness object of a recorder of a 6 s run of case 1, with what it reads of
+    the recorder (Completeness.NODE_USES)."""
     from types import SimpleNamespace
 
     from frictionga_ros import topics
     from frictionga_ros.core import params
-    from frictionga_ros.nodes.recorder import RecorderNode
+    from frictionga_ros.nodes.completeness import Completeness
     from frictionga_ros.nodes.runtime import NodeExit
     p = params.load_case("case1", {"duration": 6.0, "free_running": free}, node="recorder")
     rec = SimpleNamespace(lock_step={"/plant": "plant", "/learner": "learner",
-                                     "/controller": "controller"}, stated={}, parameters=p,
-                          expected=topics.expected_counts(p), _expected_now=None, began=False,
-                          completed_at=None, inconsistent=0,
+                                     "/controller": "controller"}, parameters=p,
                           names={t.name: t.default for t in topics.TABLE},
                           reject=lambda row, why: rejected.append(why),
                           fatal=lambda status, why: NodeExit(status, why))
-    rec.impossible = lambda node, stated: RecorderNode.impossible(rec, node, stated)
-    return rec
+    return Completeness(rec, None)
 
 
 def _counts(**body):
@@ -312,17 +311,16 @@ def test_the_recorder_takes_final_counts_only_of_the_graphs_lock_step_nodes():
     lock-step nodes, or with counts that are not whole numbers, is not taken (and not
     recorded): only the three nodes' own statements decide completeness."""
     from frictionga_ros import topics
-    from frictionga_ros.nodes.recorder import RecorderNode
     rejected = []
     rec = _recorder_state(rejected)
     good = {"node": "/learner", "complete": True, "published": {topics.BEST.name: 29},
             "deviations": {"skipped_samples": 873}}
-    assert RecorderNode.counts_of(rec, _counts(**good))
+    assert rec.counts_of(_counts(**good))
     assert rec.stated["/learner"]["published"] == {topics.BEST.name: 29}
     for bad in ({**good, "node": "/zz/learner"}, {**good, "node": "/recorder"},
                 {**good, "published": {topics.BEST.name: -1}}, {**good, "published": {topics.BEST.name: 2.5}},
                 {**good, "complete": "yes"}, {"node": "/plant"}):
-        assert not RecorderNode.counts_of(rec, _counts(**bad)), bad
+        assert not rec.counts_of(_counts(**bad)), bad
     assert len(rejected) == 6 and all(w.startswith("not recorded") for w in rejected), rejected
     assert list(rec.stated) == ["/learner"]
 
@@ -335,11 +333,10 @@ def test_an_end_of_run_statement_no_node_of_the_run_can_make_is_not_taken():
     import pytest
 
     from frictionga_ros import topics
-    from frictionga_ros.nodes.recorder import RecorderNode
     from frictionga_ros.nodes.runtime import NodeExit
     rejected = []
     rec = _recorder_state(rejected)
-    s = rec.parameters.samples  # 3,000
+    s = rec.node.parameters.samples  # 3,000
     plant = {row: n for row, n in rec.expected.items()
              if topics.BY_NAME[row].publisher == "plant"}
     whole = {"node": "/plant", "complete": True, "published": plant, "deviations": {}}
@@ -348,14 +345,14 @@ def test_an_end_of_run_statement_no_node_of_the_run_can_make_is_not_taken():
                 {**whole, "published": {**plant, topics.JOINT_COMMAND.name: s}},  # not its row
                 {"node": "/controller", "complete": True,
                  "published": {topics.JOINT_COMMAND.name: 100}, "deviations": {}}):
-        assert not RecorderNode.counts_of(rec, _counts(**bad)), bad
+        assert not rec.counts_of(_counts(**bad)), bad
     assert rec.inconsistent == 4 and all("cannot be true" in w for w in rejected), rejected
-    assert RecorderNode.counts_of(rec, _counts(**whole))
-    assert RecorderNode.counts_of(rec, _counts(**whole))  # the same statement again: taken
+    assert rec.counts_of(_counts(**whole))
+    assert rec.counts_of(_counts(**whole))  # the same statement again: taken
     with pytest.raises(NodeExit) as stop:
-        RecorderNode.counts_of(rec, _counts(**{**whole, "deviations": {"x": 1}}))
+        rec.counts_of(_counts(**{**whole, "deviations": {"x": 1}}))
     assert stop.value.status == 4 and "two different end-of-run statements" in str(stop.value)
     free = _recorder_state([], free=True)
-    assert RecorderNode.counts_of(free, _counts(
+    assert free.counts_of(_counts(
         node="/controller", complete=True, published={topics.JOINT_COMMAND.name: 2500},
         deviations={}))

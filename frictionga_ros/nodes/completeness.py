@@ -4,8 +4,8 @@ Each lock-step node states, at the end of its run, how many messages it publishe
 its streams and its deviation counts (status.Counts, latched on /frictionga/counts). The bag
 is complete when every counted topic holds what a whole run carries (topics.expected_counts),
 where a node that ran its whole run states its own count instead (a learner that resynced
-published fewer); its deviations are the run's. A mixin of the recorder: the state it reads
-is the recorder's.
+published fewer); its deviations are the run's. An object of the recorder
+(``recorder.completeness``).
 """
 from __future__ import annotations
 
@@ -22,26 +22,43 @@ from .status import DEVIATIONS
 
 
 class Completeness:
-    """The recorder's completeness and deviations (a mixin of RecorderNode). Besides rclpy's
-    Node and GraphNode's own (base.py), it uses only what is declared here."""
+    """The recorder's counts, completeness and deviations: an object of the recorder
+    (``recorder.completeness``), with its own state (what was recorded of each row, the
+    nodes' statements, the run's progress) and, of the recorder, only NODE_USES; the
+    vetting object (``vetting``: what was not the graph's, the nodes' parameter sets) is
+    given to it."""
 
-    # the recorder's (RecorderNode.__init__, on_message)
-    began: bool  # sample 0 was recorded
-    counts: dict[str, int]  # row -> messages recorded
-    expected: dict[str, int]  # row -> what a whole run carries (topics.expected_counts)
-    lock_step: dict[str, str]  # fully qualified name -> plant, controller or learner
-    graph: list[str]  # the lock-step nodes' diagnostics names
-    names: dict[str, str]  # row -> its name as resolved
-    node_params: dict[str, dict]  # fully qualified node name -> its parameters
-    undecodable: int  # messages that did not decode
-    # Vetting's
-    sources: dict[str, dict]
-    dropped: dict[str, int]
+    #: what it uses of the recorder: the lock-step nodes (fully qualified name -> role) and
+    #: their diagnostics names, the rows' resolved names, its parameters, the node's
+    #: rejection and failure, its logger, namespace, status and reason
+    NODE_USES = ("lock_step", "graph", "names", "parameters", "reject", "fatal", "get_logger",
+                 "get_namespace", "status", "reason")
 
-    def init_completeness(self) -> None:
+    def __init__(self, node, vetting) -> None:
+        self.node, self.vetting = node, vetting
+        self.expected = topics.expected_counts(node.parameters)  # what a whole run carries
+        self.counts = {t.name: 0 for t in topics.RECORDED + topics.WRITTEN}  # recorded
         self.stated: dict[str, dict] = {}  # node -> its final counts
         self._expected_now: dict[str, int] | None = None  # expected_now(), until a statement
+        self._short: set[str] = set()  # the rows of expected_now() that are not whole yet
         self.inconsistent = 0  # end-of-run statements that could not be true
+        self.undecodable = 0  # messages that did not decode (not recorded)
+        self.began = False  # sample 0 was recorded
+        self.completed_at: float | None = None  # monotonic time the bag became complete
+        self.plant_sample: int | None = None  # the plant's sample in its latest diagnostics
+
+    def count(self, row: topics.Topic) -> None:
+        """One more message of ``row`` written to the bag."""
+        n = self.counts[row.name] = self.counts[row.name] + 1
+        if row.per_sample:
+            self.began = True
+            if row.name in self._short and n >= self.expected_now()[row.name]:
+                self._short.discard(row.name)
+            self._check_complete()
+
+    def _check_complete(self) -> None:
+        if self.began and self.completed_at is None and self.complete():
+            self.completed_at = time.monotonic()  # now the nodes' last words (the recorder)
 
     def counts_of(self, data: bytes) -> bool:
         """A /frictionga/counts message (JSON) of one of the graph's lock-step nodes: kept
@@ -50,30 +67,30 @@ class Completeness:
             stated = json.loads(cdr.string_data(data))
             node, published = stated["node"], stated["published"]
             deviations, complete = stated.get("deviations", {}), stated["complete"]
-            if node not in self.lock_step or not isinstance(complete, bool) or not all(
+            if node not in self.node.lock_step or not isinstance(complete, bool) or not all(
                     isinstance(d, dict) and all(isinstance(k, str) and type(n) is int and n >= 0
                                                 for k, n in d.items())
                     for d in (published, deviations)):
                 raise ValueError(f"not the final counts of a node of the graph: {stated!r}")
         except (ValueError, KeyError, TypeError) as exc:
-            self.reject(topics.COUNTS, f"not recorded: {exc}")
+            self.node.reject(topics.COUNTS, f"not recorded: {exc}")
             return False
         why = self.impossible(node, stated)
         if why:
             self.inconsistent += 1
-            self.reject(topics.COUNTS, f"not taken: the end-of-run statement of {node} cannot "
-                                       f"be true of this run ({why})")
+            self.node.reject(topics.COUNTS, f"not taken: the end-of-run statement of {node} "
+                                            f"cannot be true of this run ({why})")
             return False
         earlier = self.stated.get(node)
         if earlier is not None and earlier != stated:
-            raise self.fatal(4, f"two different end-of-run statements for {node} on "
-                                f"{self.names[topics.COUNTS.name]}: {json.dumps(earlier)} and "
-                                f"{json.dumps(stated)}; a second node of that name is "
-                                f"there, {ADVICE}; the bag is not complete")
+            raise self.node.fatal(
+                4, f"two different end-of-run statements for {node} on "
+                   f"{self.node.names[topics.COUNTS.name]}: {json.dumps(earlier)} and "
+                   f"{json.dumps(stated)}; a second node of that name is there, {ADVICE}; the "
+                   f"bag is not complete")
         self.stated[node] = stated
         self._expected_now = None
-        if self.began and self.completed_at is None and self.complete():
-            self.completed_at = time.monotonic()
+        self._check_complete()
         return True
 
     def impossible(self, node: str, stated: dict) -> str:
@@ -84,7 +101,7 @@ class Completeness:
         per-sample streams whole (its command arrivals excepted: some may never arrive); a
         lock-step controller or learner that ran its whole run but published fewer says why
         in its deviations (a free-running one skips samples by design)."""
-        role = self.lock_step[node]
+        role = self.node.lock_step[node]
         own = {row: n for row, n in self.expected.items()
                if topics.BY_NAME[row].publisher == role}
         for row, n in stated["published"].items():
@@ -97,9 +114,10 @@ class Completeness:
         short = sorted(row for row, n in own.items() if stated["published"].get(row, 0) < n
                        and topics.BY_NAME[row].count not in ("windows", "S delayed"))
         if short and role == "plant":
-            return (f"a whole run of the plant publishes {', '.join(f'{own[r]} on {r}' for r in short)}"
+            whole = ', '.join(f'{own[r]} on {r}' for r in short)
+            return (f"a whole run of the plant publishes {whole}"
                     f"; it states {', '.join(str(stated['published'].get(r, 0)) for r in short)}")
-        if short and not self.parameters.free_running and \
+        if short and not self.node.parameters.free_running and \
                 not any(stated.get("deviations", {}).values()):
             return (f"fewer messages than a whole run on {', '.join(short)} and no deviation "
                     f"that says why")
@@ -110,7 +128,7 @@ class Completeness:
         against it)."""
         try:
             for st in deserialize_message(data, msg.DiagnosticArray).status:
-                if st.name == self.graph[0]:  # the plant
+                if st.name == self.node.graph[0]:  # the plant
                     self.plant_sample = int({kv.key: kv.value for kv in st.values}["sample"])
         except Exception:  # noqa: BLE001 - someone else's diagnostics
             pass
@@ -124,17 +142,17 @@ class Completeness:
                    if k in DEVIATIONS and n}
             if dev:
                 out[name] = dev
-        dropped = {self.names[k]: n for k, n in self.dropped.items() if n}
-        for name, src in self.sources.items():  # a publisher gone before it was identified
+        dropped = {self.node.names[k]: n for k, n in self.vetting.dropped.items() if n}
+        for name, src in self.vetting.sources.items():  # a publisher gone before it was identified
             if src["total"] > len(src["gids"]):
-                dropped.setdefault(self.names[name], 0)
+                dropped.setdefault(self.node.names[name], 0)
         if dropped:
             out["not_recorded"] = dropped  # topic -> messages that were not the graph's
         if self.undecodable:
             out.setdefault("recorder", {})["undecodable_messages"] = self.undecodable
         if self.inconsistent:  # statements no node of this run could make: someone else's
             out.setdefault("recorder", {})["impossible_statements"] = self.inconsistent
-        missing = set(self.lock_step) - set(self.stated)
+        missing = set(self.node.lock_step) - set(self.stated)
         if self.complete() and missing:
             out["unconfirmed"] = {"final_counts_missing": len(missing)}
         return out
@@ -146,14 +164,16 @@ class Completeness:
             return self._expected_now
         out = dict(self.expected)
         for node, stated in self.stated.items():
-            own = {row for row in out if topics.BY_NAME[row].publisher == self.lock_step[node]}
+            own = {row for row in out if topics.BY_NAME[row].publisher == self.node.lock_step[node]}
             if stated["complete"]:
                 out.update({row: n for row, n in stated["published"].items() if row in own})
         self._expected_now = out  # until the next statement
+        self._short = {t for t, n in out.items() if self.counts[t] < n}
         return out
 
     def complete(self) -> bool:
-        return all(self.counts[t] >= n for t, n in self.expected_now().items())
+        self.expected_now()
+        return not self._short
 
     def missing(self) -> str:
         return ", ".join(f"{t} {self.counts[t]}/{n}" for t, n in self.expected_now().items()
@@ -162,8 +182,8 @@ class Completeness:
     def run_parameters(self) -> dict:
         """The run's parameters: each row as the node that takes it declared it (the plant's
         mu is the truth, not the recorder's), the recorder's own where no node sent it."""
-        return params.run_from_nodes(self.node_params, self.parameters.as_dict(),
-                                     self.get_namespace())
+        return params.run_from_nodes(self.vetting.node_params, self.node.parameters.as_dict(),
+                                     self.node.get_namespace())
 
     def closing_record(self) -> dict[str, str]:
         """The bag's custom data at its close: the run's parameters and the nodes they came
@@ -172,15 +192,15 @@ class Completeness:
         try:
             run = self.run_parameters()
         except params.ParameterError as exc:  # a node sent values the table refuses
-            self.get_logger().error(f"the nodes' parameters do not make a run: {exc}")
-            run = params.validate(self.parameters.as_dict()).as_dict()
+            self.node.get_logger().error(f"the nodes' parameters do not make a run: {exc}")
+            run = params.validate(self.node.parameters.as_dict()).as_dict()
         record = {"frictionga.params": json.dumps(run),
-                  "frictionga.parameters_from": ",".join(sorted(self.node_params)),
-                  "frictionga.complete": str(self.complete() and not self.status).lower()}
-        if self.status != 0 and self.reason:  # a failure, or a signal (status None)
-            record["frictionga.stopped"] = self.reason
+                  "frictionga.parameters_from": ",".join(sorted(self.vetting.node_params)),
+                  "frictionga.complete": str(self.complete() and not self.node.status).lower()}
+        if self.node.status != 0 and self.node.reason:  # a failure, or a signal (status None)
+            record["frictionga.stopped"] = self.node.reason
         record["frictionga.deviations"] = json.dumps(self.deviations(), sort_keys=True)
-        foreign = {self.names[k]: sorted(v["foreign"]) for k, v in self.sources.items()
+        foreign = {self.node.names[k]: sorted(v["foreign"]) for k, v in self.vetting.sources.items()
                    if v["foreign"]}
         if foreign:
             record["frictionga.foreign_publishers"] = json.dumps(foreign, sort_keys=True)

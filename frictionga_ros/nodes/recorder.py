@@ -43,7 +43,7 @@ from .runtime import run
 from .vetting import Vetting
 
 
-class RecorderNode(Vetting, Completeness, base.GraphNode):
+class RecorderNode(base.GraphNode):
     node_name = "recorder"
     catches_up = True
 
@@ -63,35 +63,25 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         if self.path.exists():
             raise base.NodeExit(2, f"parameter 'path': {self.path} exists already; the recorder "
                                    f"never overwrites a bag")
-        self.expected = topics.expected_counts(self.parameters)
-        self.counts = {t.name: 0 for t in topics.RECORDED + topics.WRITTEN}
         self.last_stamp = {t.name: -1 for t in topics.RECORDED}
         self.duplicates = 0
         self.now_ns = 0
         self.writer = None
-        self.began = False
-        self.node_params: dict[str, dict] = {}  # fully qualified node name -> its parameters
         self.names = {t.name: self.topic_name(t) for t in topics.TABLE}  # row -> resolved name
         derived.warm_up()
-        ns = self.get_namespace().strip("/")
-        self.log_prefix = ns.replace("/", ".") + "." if ns else ""  # loggers of this namespace
         self.derived = derived.Derived(self.dt)  # tf and task topics pending to be written
-        self.plant_sample = None  # the plant's sample in its latest diagnostics
-        # once complete, the recorder waits up to liveness.RECOVERY wall seconds for the final
-        # counts (and /rosout lines) of the graph's nodes
-        self.completed_at = None
         self.last_checkpoint = time.monotonic()
         self.broken = False  # a write failed: the bag is left as it is on disk
         self.lock_step = {self.peer_name(n): n for n in ("plant", "controller", "learner")}
         self.graph = [f"frictionga_ros: {n}" for n in self.lock_step]  # their diagnostics
-        self.undecodable = 0  # messages that do not decode (not recorded)
-        self.init_vetting()
-        self.init_completeness()
+        self.vetting = Vetting(self)  # what is the graph's
+        self.completeness = Completeness(self, self.vetting)  # what was recorded, and is due
 
     def start(self) -> None:
         self.subs = {t.name: self.subscription(t, (lambda data, t=t: self.on_message(t, data)),
                                                raw=True) for t in topics.RECORDED}
-        self.early: list[tuple[topics.Topic, bytes]] = []  # latched messages before the writer opened
+        # latched messages that came before the writer opened
+        self.early: list[tuple[topics.Topic, bytes]] = []
         self.peers = [(f"its subscription to {self.names[t.name]} to match a publisher",
                        (lambda s=self.subs[t.name]: s.get_publisher_count() >= 1))
                       for t in topics.REQUIRED]
@@ -109,6 +99,9 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
         self.early = []
         self.ready()
         self.get_logger().info(f"recording to {self.path}")
+
+    def on_publishers(self, topic: topics.Topic, info) -> None:
+        self.vetting.on_publishers(topic, info)
 
     def open_bag(self) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -137,28 +130,28 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
             if self.status is None and len(self.early) < 1000:
                 self.early.append((row, bytes(data)))
             return
-        topic = row.name
-        if row is topics.ROSOUT and not self.ours(data):
+        topic, vetting, ledger = row.name, self.vetting, self.completeness
+        if row is topics.ROSOUT and not vetting.ours(data):
             return
         if row.per_sample:
             if topic not in self.guard.confirmed:  # its publisher's node not identified yet
-                return self.keep_pending(row, data, since)
-            if since is None and self.pending.get(topic):  # what waited goes first (in order)
-                self.release_pending(topic)
+                return vetting.keep_pending(row, data, since)
+            if since is None and vetting.pending.get(topic):  # what waited goes first
+                vetting.release_pending(topic)
             try:
                 cdr.check(row.type, data)
             except cdr.CdrError as exc:
-                self.undecodable += 1
+                ledger.undecodable += 1
                 return self.reject(row, f"not recorded, it does not decode: {exc}")
-        elif topic in self.sources:
-            verdict = self.source_of(row)
+        elif topic in vetting.sources:
+            verdict = vetting.source_of(row)
             if verdict == "unidentified":
-                return self.keep_pending(row, data, since)
+                return vetting.keep_pending(row, data, since)
             if verdict:
-                return self.drop(row, verdict)
-            if row is topics.PARAMETERS and not self.parameters_of(data):
+                return vetting.drop(row, verdict)
+            if row is topics.PARAMETERS and not vetting.parameters_of(data):
                 return
-            if row is topics.COUNTS and not self.counts_of(data):
+            if row is topics.COUNTS and not ledger.counts_of(data):
                 return
         if not row.stamped:
             ns = self.now_ns
@@ -173,37 +166,35 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
             self.writer.write(self.conn[topic], ns, data)
         except OSError as exc:
             self.write_failed(exc)
-        self.counts[topic] += 1
+        ledger.count(row)
         self.derived.recorded(row, ns, data)
-        if not row.per_sample:  # parameters, description, diagnostics, log
-            if row is topics.DIAGNOSTICS:
-                self.diagnostics_of(data)
-        else:
-            self.began = True
+        if row is topics.DIAGNOSTICS:
+            ledger.diagnostics_of(data)
+        elif row.per_sample:
             self.progress()
-            if self.complete() and self.completed_at is None:
-                self.completed_at = time.monotonic()  # now the nodes' last words (tick)
 
     def write_derived(self) -> None:
         """The derived topics of what was recorded since the last call (nodes/derived.py),
         once the run's geometry and task (the plant's l1, l2, surface_x2, the controller's
         x1d_amplitude, x1d_omega, f_n_desired) came with their parameters."""
-        robot = derived.robot_of(self.node_params.get(self.peer_name("controller"), {}),
-                                 self.node_params.get(self.peer_name("plant"), {}))
+        given = self.vetting.node_params
+        robot = derived.robot_of(given.get(self.peer_name("controller"), {}),
+                                 given.get(self.peer_name("plant"), {}))
         for row, ns, data in self.derived.take(robot):
             self.writer.write(self.conn[row.name], ns, data)
-            self.counts[row.name] += 1
+            self.completeness.count(row)
 
     def current_sample(self) -> int:
         return max(0, self.last_stamp[topics.JOINT_STATES.name]) // msg.dt_ns(self.dt)
 
     def diagnostic_status(self):
         level, message, values = super().diagnostic_status()
-        values.update(bag=str(self.path), complete=self.writer is not None and self.complete(),
-                      messages=sum(self.counts.values()), duplicates_dropped=self.duplicates,
-                      missing=self.missing() if self.began else "")
-        if self.plant_sample is not None:
-            values["lag_samples"] = max(0, self.plant_sample - self.current_sample())
+        ledger = self.completeness
+        values.update(bag=str(self.path), complete=self.writer is not None and ledger.complete(),
+                      messages=sum(ledger.counts.values()), duplicates_dropped=self.duplicates,
+                      missing=ledger.missing() if ledger.began else "")
+        if ledger.plant_sample is not None:
+            values["lag_samples"] = max(0, ledger.plant_sample - self.current_sample())
         return level, message, values
 
     #: wall seconds between checkpoints: the pending MCAP chunk written out and the file
@@ -226,31 +217,32 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
     def silences(self):
         if self.broken:
             return []
-        waits = []
-        if not self.began and self.writer is not None:
+        waits, ledger = [], self.completeness
+        if not ledger.began and self.writer is not None:
             # twice startup_timeout: the plant itself may wait startup_timeout for its peers
             first = 2 * self.parameters.startup_timeout
             waits.append(Silence(first, lambda: self.finish(
                 1, f"no sample came within {first:.0f} s of the recorder being ready: the "
                    f"plant never started (or ended before sample 0); bag {self.path} closed "
                    f"INCOMPLETE")))
-        if self.completed_at is not None:  # the nodes' final counts still to come
-            waits.append(Silence(RECOVERY, self.finish_complete, since=self.completed_at))
-        if self.began:
+        if ledger.completed_at is not None:  # the nodes' final counts still to come
+            waits.append(Silence(RECOVERY, self.finish_complete, since=ledger.completed_at))
+        if ledger.began:
             waits.append(Silence(self.parameters.command_timeout, lambda: self.finish(
                 1, f"no message for {self.parameters.command_timeout} s: bag {self.path} closed "
-                   f"INCOMPLETE, missing {self.missing()}")))
+                   f"INCOMPLETE, missing {ledger.missing()}")))
         return waits
 
     def finish_complete(self) -> None:
-        self.finish(0, f"bag complete: {self.path} ({sum(self.counts.values())} messages, "
+        self.finish(0, f"bag complete: {self.path} "
+                       f"({sum(self.completeness.counts.values())} messages, "
                        f"{self.duplicates} duplicates dropped)")
 
     def tick(self) -> None:
         if self.broken:
             return
-        if self.pending:
-            self.release_pending()
+        if self.vetting.pending:
+            self.vetting.release_pending()
         try:
             if self.writer is not None and self.derived:
                 self.write_derived()
@@ -259,8 +251,9 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
                 self.checkpoint()
         except OSError as exc:
             self.write_failed(exc)
-        if self.status is None and self.completed_at is not None and \
-                set(self.stated) >= set(self.lock_step):
+        ledger = self.completeness
+        if self.status is None and ledger.completed_at is not None and \
+                set(ledger.stated) >= set(self.lock_step):
             self.finish_complete()
 
     def on_exit(self) -> None:
@@ -280,7 +273,7 @@ class RecorderNode(Vetting, Completeness, base.GraphNode):
     def close_bag(self) -> None:
         if self.writer is not None:
             self.write_derived()
-            for key, value in self.closing_record().items():
+            for key, value in self.completeness.closing_record().items():
                 self.writer.set_custom_data(key, value)
             self.writer.close()
             self.writer = None

@@ -3,39 +3,41 @@ own. A lock-step stream's messages wait (``pending``) until discovery identifies
 publisher's node; the rows several nodes publish (parameters, diagnostics, the robot
 description) are taken only while every publisher of the row is a node of the graph (rclpy's
 messages do not say which publisher sent them); what is not the graph's is dropped and
-counted. A mixin of the recorder: the state it reads is the recorder's."""
+counted. An object of the recorder (``recorder.vetting``)."""
 from __future__ import annotations
 
 import json
 import time
-from collections.abc import Callable
 
 from rclpy.serialization import deserialize_message
 
 from .. import topics
 from . import messages as msg
-from .guard import PublisherGuard
 
 
 class Vetting:
-    """What the recorder takes as the run's (a mixin of RecorderNode). Besides rclpy's Node and
-    GraphNode's own (base.py), it uses only what is declared here."""
+    """What the recorder takes as the run's: an object of the recorder (``recorder.vetting``),
+    with its own state (the pending messages, the dropped counts, each vetted row's
+    publishers, the graph's nodes' parameter sets) and, of the recorder, only NODE_USES."""
 
-    # the recorder's (RecorderNode.__init__, on_message)
-    names: dict[str, str]  # row -> its name as resolved
-    node_params: dict[str, dict]  # fully qualified node name -> its parameters
-    log_prefix: str  # the loggers of the recorder's namespace
-    on_message: Callable[..., None]  # a message of a row, as it came or handed back
-    guard: PublisherGuard  # GraphNode's: graph_nodes, owners, publishers_of, intruded
+    #: what it uses of the recorder: the rows' resolved names, its parameters and name, the
+    #: guard (graph_nodes, owners, publishers_of, intruded), the node's failure and rejection,
+    #: ``on_message`` (a message handed back: the row, its bytes, when it came first)
+    NODE_USES = ("names", "parameters", "fqn", "guard", "fatal", "reject", "on_message",
+                 "get_namespace")
 
-    def init_vetting(self) -> None:
+    def __init__(self, node) -> None:
         """What is recorded comes from the graph's own nodes only: messages whose publisher
         is not identified yet wait in ``pending``; those of other nodes are dropped and
         counted; ``sources`` follows each vetted row's publishers."""
+        self.node = node
         self.pending: dict[str, list[tuple[topics.Topic, bytes, float]]] = {}  # row -> in order
         self.dropped: dict[str, int] = {}  # row -> messages not recorded: not the graph's
         self.sources = {t.name: {"gids": set(), "graph": set(), "foreign": set(), "total": 0}
                         for t in self.VETTED}
+        self.node_params: dict[str, dict] = {}  # fully qualified node name -> its parameters
+        ns = node.get_namespace().strip("/")
+        self.log_prefix = ns.replace("/", ".") + "." if ns else ""  # loggers of its namespace
 
     #: rows of several publishers or of one that is not a lock-step stream, each message
     #: taken only while every publisher of the row is one of the graph's nodes
@@ -47,7 +49,7 @@ class Vetting:
         dropped as not the graph's."""
         since = time.monotonic() if since is None else since
         pending = self.pending.setdefault(row.name, [])
-        if time.monotonic() - since > self.parameters.command_timeout or \
+        if time.monotonic() - since > self.node.parameters.command_timeout or \
                 len(pending) >= 4 * msg.DEPTH:
             return self.drop(row, "its publisher's node was never identified")
         pending.append((row, bytes(data), since))
@@ -56,20 +58,21 @@ class Vetting:
         """'' when every publisher of ``row`` is a node of the graph (the robot description:
         the plant), 'unidentified' while one is not identified yet, else what is wrong."""
         src = self.sources[row.name]
-        infos = self.guard.publishers_of(row)
+        infos = self.node.guard.publishers_of(row)
         src["gids"] |= set(infos)
-        allowed = self.guard.owners(row)
+        allowed = self.node.guard.owners(row)
         foreign = {n for n in infos.values() if n and n not in allowed}
         src["foreign"] |= foreign
         # kept once identified: the node of a publisher that is ending turns unknown again
         src["graph"] |= {g for g, n in infos.items() if n in allowed}
         if foreign:
             if row is topics.PARAMETERS:  # the run's truth could be forged: stop
-                self.guard.intruded = True
-                raise self.fatal(4, f"a node that is not the graph's publishes on "
-                                    f"{self.names[row.name]} (node {', '.join(sorted(foreign))})"
-                                    f": the run's parameters cannot be told from forged ones; "
-                                    f"stopping (give each graph its own ROS_DOMAIN_ID)")
+                self.node.guard.intruded = True
+                raise self.node.fatal(
+                    4, f"a node that is not the graph's publishes on {self.node.names[row.name]}"
+                       f" (node {', '.join(sorted(foreign))}): the run's parameters cannot be "
+                       f"told from forged ones; stopping (give each graph its own "
+                       f"ROS_DOMAIN_ID)")
             return f"published by {', '.join(sorted(foreign))}, not a node of the graph"
         if any(not n and g not in src["graph"] for g, n in infos.items()):
             return "unidentified"
@@ -83,18 +86,18 @@ class Vetting:
         if topic.name in self.sources:
             src = self.sources[topic.name]
             src["total"] = max(src["total"], int(info.total_count))
-            src["gids"] |= set(self.guard.publishers_of(topic))
+            src["gids"] |= set(self.node.guard.publishers_of(topic))
 
     def drop(self, row: topics.Topic, why: str) -> None:
         """A message that is not the graph's: not recorded, counted (a deviation), said."""
         self.dropped[row.name] = self.dropped.get(row.name, 0) + 1
-        self.reject(row, f"not recorded, {why}")
+        self.node.reject(row, f"not recorded, {why}")
 
     def release_pending(self, row: str | None = None) -> None:
         """Hand back what waits in ``pending``, of one row or of all, in order."""
         for name in [row] if row is not None else list(self.pending):
             for row_, data, since in self.pending.pop(name, []):
-                self.on_message(row_, data, since)
+                self.node.on_message(row_, data, since)
 
     def ours(self, data: bytes) -> bool:
         """A /rosout line of a node in the recorder's namespace."""
@@ -115,17 +118,18 @@ class Vetting:
         except (ValueError, KeyError, TypeError) as exc:
             self.drop(topics.PARAMETERS, f"a parameters message that is not one: {exc}")
             return False
-        if node not in self.guard.graph_nodes():
+        if node not in self.node.guard.graph_nodes():
             self.drop(topics.PARAMETERS, f"a parameter set for {node}, not a node of the graph")
             return False
-        if node == self.fqn and values != self.parameters.as_dict():
+        if node == self.node.fqn and values != self.node.parameters.as_dict():
             return False  # the recorder's own set is its own (a played bag has its recorder's)
         if node in self.node_params:
             if self.node_params[node] != values:
-                self.guard.intruded = True
-                raise self.fatal(4, f"two different parameter sets for {node} on "
-                                    f"{self.names[topics.PARAMETERS.name]}: one of them is not that "
-                                    f"node's; stopping")
+                self.node.guard.intruded = True
+                raise self.node.fatal(
+                    4, f"two different parameter sets for {node} on "
+                       f"{self.node.names[topics.PARAMETERS.name]}: one of them is not that "
+                       f"node's; stopping")
             return False
         self.node_params[node] = values
         return True
