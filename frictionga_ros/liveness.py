@@ -2,7 +2,7 @@
 
 A node says what it waits for now (``silences()``: a list of :class:`Silence`, each a limit in
 wall seconds from a moment, and what follows when nothing came by then); its watchdog tick
-(nodes/base.py, GraphNode.watchdog, every ``spin_timeout``) asks :class:`Liveness` which has
+(nodes/runtime.py, its steady timer every ``spin_timeout``) asks :class:`Liveness` which has
 run out, and the first that has decides. Each time limit of the node layer and the launcher
 is named once, here or in the parameter table; docs/faults.md ("Time limits") has them in one
 table, with the situation each decides and what follows.

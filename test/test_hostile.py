@@ -78,7 +78,7 @@ def test_controller_survives_hostile_input(ros, items):
     from frictionga_ros.nodes.controller import ControllerNode
     node = ControllerNode()
     try:
-        node.started = True
+        node.handshake.started = True
         sent = capture(node, node.pub)
         expected = 0
         for kind, js, w in items:
@@ -103,7 +103,7 @@ def test_learner_survives_hostile_input(ros, items):
     from frictionga_ros.nodes.learner import LearnerNode
     node = LearnerNode()
     try:
-        node.started = True
+        node.handshake.started = True
         sent = capture(node, node.pub_u, node.pub_cand, node.pub_best)
         expected = 0
         for is_js, js, w in items:
@@ -132,7 +132,7 @@ def test_rejections_are_logged_at_a_bounded_rate(ros, capfd):
             return Time(nanoseconds=int(now[0] * 1e9))
 
     node = ControllerNode()
-    node.log_clock = FakeClock()
+    node.once_a_second = {**node.once_a_second, "throttle_time_source_type": FakeClock()}
     try:
         bad = msg.encode_joint_state(0, DT, (math.nan, 0.0), (0.0, 0.0), (0.0, 0.0))
         for i in range(500):  # 500 in 2.5 s of the fake clock: lines at 0, 1.0 and 2.0 s

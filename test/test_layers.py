@@ -185,10 +185,6 @@ def test_imports_sit_at_the_top_unless_a_measured_cost_says_otherwise():
     assert function_imports()  # the check reads the lazy imports there are
 
 
-#: the mixins a graph node is put together from (nodes/base.py)
-MIXINS = {"status": ("Parameters", "Diagnostics"), "handshake": ("Handshake",)}
-
-
 def _self_attributes(tree) -> tuple[set[str], set[str]]:
     """(every self.X used, every self.X assigned) in ``tree``."""
     used, written = set(), set()
@@ -201,31 +197,18 @@ def _self_attributes(tree) -> tuple[set[str], set[str]]:
     return used, written
 
 
-def test_each_mixin_of_a_node_uses_only_what_it_declares():
-    """A mixin of a graph node touches its own methods and state, GraphNode's own
-    (nodes/base.py), rclpy's Node, and what its class body declares (an annotation naming
-    the sibling or node that provides it); nothing a sibling happens to set."""
-    import rclpy.node
-    rclpy_tree = ast.parse(Path(rclpy.node.__file__).read_text())
-    allowed = set(dir(rclpy.node.Node)) | _self_attributes(rclpy_tree)[1]
-    base = next(n for n in ast.parse((PKG / "nodes" / "base.py").read_text()).body
-                if isinstance(n, ast.ClassDef) and n.name == "GraphNode")
-    allowed |= {n.name for n in base.body if isinstance(n, ast.FunctionDef)}
-    allowed |= {t.id for n in base.body if isinstance(n, ast.Assign) for t in n.targets
-                if isinstance(t, ast.Name)}
-    allowed |= _self_attributes(base)[1]
-    undeclared = []
-    for module, names in MIXINS.items():
-        tree = ast.parse((PKG / "nodes" / f"{module}.py").read_text())
-        for cls in (n for n in tree.body if isinstance(n, ast.ClassDef) and n.name in names):
-            own = {n.name for n in cls.body if isinstance(n, ast.FunctionDef)}
-            own |= {t.id for n in cls.body if isinstance(n, ast.Assign) for t in n.targets
-                    if isinstance(t, ast.Name)}
-            declared = {n.target.id for n in cls.body if isinstance(n, ast.AnnAssign)}
-            used, written = _self_attributes(cls)
-            undeclared += [f"{module}.{cls.name}: self.{a}"
-                           for a in sorted(used - own - declared - written - allowed)]
-    assert not undeclared, "\n".join(undeclared)
+def test_a_node_class_has_no_mixins():
+    """Every node class derives from one class only (rclpy's Node, GraphNode, LockStepNode):
+    what a node shares with its siblings comes as objects of its own (guard, final counts,
+    handshake, liveness; the recorder's vetting and completeness), whose uses of the node
+    are named (the next test), not as fields a sibling mixin happens to set."""
+    mixed = []
+    for f in sorted((PKG / "nodes").glob("*.py")):
+        for cls in (n for n in ast.parse(f.read_text()).body if isinstance(n, ast.ClassDef)):
+            if cls.name.endswith("Node") and len(cls.bases) != 1:
+                mixed.append(f"{f.name}: {cls.name}({', '.join(map(ast.unparse, cls.bases))})")
+    assert not mixed, mixed
+    assert any(f.name == "base.py" for f in (PKG / "nodes").glob("*.py"))
 
 
 def test_no_node_method_is_shadowed_by_an_attribute_of_graphnode():
@@ -244,15 +227,16 @@ def test_no_node_method_is_shadowed_by_an_attribute_of_graphnode():
 
 
 def test_the_objects_of_a_node_use_of_it_only_what_they_name():
-    """The single-publisher guard (nodes/guard.py), the final counts (nodes/status.py), and
-    the recorder's vetting and completeness are objects of their node: every ``self.node.X``
-    in each is one of its NODE_USES."""
+    """The single-publisher guard (nodes/guard.py), the final counts (nodes/status.py), the
+    handshake, and the recorder's vetting and completeness are objects of their node: every
+    ``self.node.X`` in each is one of its NODE_USES."""
     from frictionga_ros.nodes.completeness import Completeness
     from frictionga_ros.nodes.guard import PublisherGuard
+    from frictionga_ros.nodes.handshake import Handshake
     from frictionga_ros.nodes.status import Counts
     from frictionga_ros.nodes.vetting import Vetting
     for cls, module in ((PublisherGuard, "guard"), (Counts, "status"), (Vetting, "vetting"),
-                        (Completeness, "completeness")):
+                        (Completeness, "completeness"), (Handshake, "handshake")):
         tree = next(n for n in ast.parse((PKG / "nodes" / f"{module}.py").read_text()).body
                     if isinstance(n, ast.ClassDef) and n.name == cls.__name__)
         used = {n.attr for n in ast.walk(tree)
@@ -267,9 +251,9 @@ def test_the_objects_of_a_node_use_of_it_only_what_they_name():
 
 def test_no_node_replaces_an_object_graphnode_gives_it():
     """The objects GraphNode.__init__ makes for every node (its guard, its final counts, its
-    liveness) are not assigned anywhere else in the node layer: a node's own attribute of
+    handshake, its liveness) are not assigned anywhere else in the node layer: a node's own attribute of
     that name would replace the object (the recorder's message counts were ``counts``)."""
-    objects = {"guard", "final_counts", "liveness"}
+    objects = {"guard", "final_counts", "handshake", "liveness"}
     replaced = []
     for f in (PKG / "nodes").glob("*.py"):
         if f.name == "base.py":

@@ -58,7 +58,7 @@ def test_controller_rejects_non_finite_joint_states(ros):
     from frictionga_ros.nodes.controller import ControllerNode
     node = ControllerNode()
     try:
-        node.started = True
+        node.handshake.started = True
         sent = capture(node.pub)
         node.on_joint_state(good_state(0, q=(NAN, 0.0)))
         node.on_joint_state(msg.encode_joint_state(0, DT, (0.0,), (0.0,), (0.0,)))
@@ -79,7 +79,7 @@ def test_learner_rejects_bad_measurements(ros):
     from frictionga_ros.nodes.learner import LearnerNode
     node = LearnerNode()
     try:
-        node.started = True
+        node.handshake.started = True
         sent = capture(node.pub_u)
         node.on_joint_state(good_state(0, qd=(math.inf, 0.0)))
         node.on_wrench(cdr.WrenchStampedCoder("world").encode(0, (0.0, -10.0, 0.0)))

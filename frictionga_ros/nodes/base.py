@@ -25,16 +25,17 @@ from rclpy.node import Node
 from .. import topics
 from ..liveness import Liveness, Silence
 from . import messages as msg
+from . import status
 from .guard import PublisherGuard
 from .handshake import Handshake
-from .runtime import NodeExit, guard_the_run
-from .status import Counts, Diagnostics, Parameters
+from .runtime import NodeExit
+from .status import Counts
 
 #: the clock of throttled log lines (steady: wall time that does not jump)
 LOG_CLOCK = Clock(clock_type=ClockType.STEADY_TIME)
 
 
-class GraphNode(Parameters, Diagnostics, Handshake, Node):
+class GraphNode(Node):
     """A node of the graph: its parameters in ``self.parameters``, its diagnostics, the
     handshake, the single-publisher guard (``self.guard``), the watchdog tick and its
     liveness (``self.liveness``). Subclasses set ``node_name`` and override the hooks (``start``,
@@ -49,27 +50,41 @@ class GraphNode(Parameters, Diagnostics, Handshake, Node):
     catches_up = False
     #: state the counts at the end of the run (the lock-step nodes: plant, controller, learner)
     states_counts = False
+    #: publish the parameters (every node of the run; not the player)
+    publishes_parameters = True
+    #: publish /diagnostics and log to /rosout (every node of the graph; not the viewer,
+    #: which a run must not see)
+    publishes_diagnostics = True
+    #: /diagnostics, about once a second of wall time (a steady timer started by run())
+    diagnostics_period = 1.0
 
     def __init__(self):
         # use_sim_time is the user's (rclpy's own parameter): no node reads its clock (stamps
         # are sample indexes, timeouts are wall-clock), so by default none subscribes /clock
         super().__init__(self.node_name, enable_rosout=self.publishes_diagnostics)
         self.fqn = self.get_fully_qualified_name()
+        self.handshake = Handshake(self)  # what it waits for before it starts
         self.final_counts = Counts(self)  # its streams counted, stated at the end of the run
-        self.parameters = self.declare_rows()
+        self.parameters = status.declare_parameters(self)
         self.dt = getattr(self.parameters, "dt", None)
         self.samples = self.parameters.samples if self.dt else 0
         self.status: int | None = None  # set when the node has finished
         self.why = ""  # the line logged when it finishes
         self.reason = ""  # why the node stopped, when it failed
         self.rejected = 0
-        self.log_clock = LOG_CLOCK  # of the throttled lines (a test gives its own)
+        # the keyword arguments of a log call that logs at most once a second of LOG_CLOCK
+        # from that line (rclpy's throttle filter, keyed by the calling line), for lines that
+        # could come at the sample rate (a test gives its own clock)
+        self.once_a_second = {"throttle_duration_sec": 1.0, "throttle_time_source_type": LOG_CLOCK}
         self.liveness = Liveness()
         self.guard = PublisherGuard(self)
         self.diagnostics_publisher = self.publisher(topics.DIAGNOSTICS) \
             if self.publishes_diagnostics else None
         self.final_counts.open()
-        self.publish_parameters()
+        self.parameters_publisher = self.publisher(topics.PARAMETERS) \
+            if self.publishes_parameters else None
+        if self.parameters_publisher:
+            self.parameters_publisher.publish(status.parameters_message(self))
 
     def fatal(self, status: int, why: str) -> NodeExit:
         """A NodeExit whose reason is already logged through the node's logger (console and
@@ -79,37 +94,40 @@ class GraphNode(Parameters, Diagnostics, Handshake, Node):
         exc.logged = True
         return exc
 
-    @property
-    def once_a_second(self) -> dict:
-        """The keyword arguments of a log call that logs at most once a second of
-        ``log_clock`` from that line (rclpy's throttle filter, keyed by the calling line), for
-        lines that could come at the sample rate."""
-        return {"throttle_duration_sec": 1.0, "throttle_time_source_type": self.log_clock}
-
     def topic_name(self, topic: topics.Topic) -> str:
         """The row's name as this node resolves it (namespace, remaps)."""
         return self.resolve_topic_name(topic.name)
+
+    def peer_name(self, name: str) -> str:
+        """A node name of ``wait_for`` fully qualified: '/ns/learner' as given, 'learner' in
+        this node's namespace."""
+        if name.startswith("/"):
+            return name
+        return f"{self.get_namespace().rstrip('/')}/{name}"
 
     def publisher(self, topic: topics.Topic):
         """A publisher of a row of the topic table, with its type and QoS; each match with a
         subscriber re-checks the node's peers; the node's own streams counted (Counts)."""
         return self.final_counts.counted(self.create_publisher(
             msg.type_of(topic), topic.name, msg.qos(topic),
-            event_callbacks=PublisherEventCallbacks(matched=self._on_matched)), topic)
+            event_callbacks=PublisherEventCallbacks(matched=self.handshake.on_matched)), topic)
 
-    def subscription(self, topic: topics.Topic, callback, raw: bool = False):
+    def subscription(self, topic: topics.Topic, callback, raw: bool = False,
+                     on_publishers=None):
         """A subscription to a row of the topic table, with its type and QoS; each match with
         a publisher re-checks the node's peers, and for a lock-step stream its publisher
-        (the guard), whose messages are taken only while it is not withheld."""
+        (the guard), whose messages are taken only while it is not withheld. For any other
+        row, ``on_publishers(topic, info)`` hears each publisher that matched or left
+        (``info``: rclpy's matched status, with the cumulative ``total_count``)."""
         holder = {}
         single = topic.per_sample
 
         def matched(info=None):
             if single:
                 self.guarded(self.guard.check)(topic, holder["sub"])
-            elif info is not None:
-                self.guarded(self.on_publishers)(topic, info)
-            self._on_matched()
+            elif info is not None and on_publishers is not None:
+                self.guarded(on_publishers)(topic, info)
+            self.handshake.on_matched()
 
         if single:
             last, name, inner = self.guard.last_message, topic.name, callback
@@ -157,70 +175,42 @@ class GraphNode(Parameters, Diagnostics, Handshake, Node):
         if self.status is None:
             self.status, self.why, self.reason = status, why, why
 
-    def progress(self) -> None:
-        """The node's peers answered: its waits start again."""
-        self.liveness.progress()
+    def current_sample(self) -> int:
+        """The sample the node is at (stamps its diagnostics)."""
+        return 0
 
-    def stop(self, status: int, why: str):
-        """A Silence's consequence: the node stops with ``status`` and ``why``."""
-        def stop():
-            raise NodeExit(status, why)
-        return stop
-
-    def heartbeat(self) -> None:
-        """The 1 Hz steady timer: diagnostics, and the process watchdog's bound moved on
-        (the executor runs)."""
-        guard_the_run()
-        self.publish_diagnostics()
-
-    def watchdog(self) -> None:
-        """The steady-clock timer's callback: the node's own pause, the guard's suspects,
-        start-up, the node's periodic work (``tick``), then whichever of its waits has run
-        out (``silences``; liveness.py has the policy)."""
-        gap = self.liveness.tick()
-        if self.status is not None:
-            return
-        if gap:
-            self.get_logger().warning(f"this node did not run for {gap:.1f} s (paused or "
-                                      f"starved); its timeouts start again")
-            self.on_resumed(gap)
-        self.guard.watch_suspects()
-        if not self.started:
-            self.check_peers()  # what discovery identified since the last event
-        if not self.started:
-            if self.peers is not None:
-                limit = self.parameters.startup_timeout
-
-                def gave_up():  # what is missing when the limit has passed
-                    raise NodeExit(1, f"gave up after {limit:.0f} s waiting for "
-                                      + self.missing_peers())
-                self.liveness.expire([Silence(limit, gave_up)])
-            return
-        self.tick()
-        if self.status is None:
-            self.liveness.expire(self.silences())
+    def diagnostic_status(self) -> tuple[str, str, dict]:
+        """(level 'ok'|'warn'|'error', message, key values) of the node now, for its
+        /diagnostics and its final counts; subclasses add to the dictionary of the base."""
+        state = ("finished" if self.status is not None else
+                 "running" if self.handshake.started else "waiting for its peers")
+        values = {"state": state, "sample": self.current_sample(),
+                  "rejected_messages": self.rejected, "pauses": self.liveness.pauses,
+                  "replaced_publishers": sum(len(d) for d in self.guard.departed.values())}
+        if not self.handshake.started and self.handshake.peers is not None and \
+                self.status is None:
+            values["waiting_for"] = self.handshake.missing()
+        level = "warn" if self.rejected else "ok"
+        if self.status:
+            level = "error"
+        return level, (self.why or state), values
 
     def silences(self) -> list[Silence]:
         """What the started node waits for now, in the order they are judged (liveness.py)."""
         return []
 
-    def on_publishers(self, topic: topics.Topic, info) -> None:
-        """A publisher of a row that is not a lock-step stream matched or left (``info``:
-        rclpy's matched status, with the cumulative ``total_count``)."""
-
     def on_resumed(self, gap: float) -> None:
         """The node ran again after ``gap`` s without running (its waits start again)."""
-
-    def on_ahead(self, k: int) -> None:
-        """An input of sample k arrived while sample next_k < k is not done; by default the
-        node waits for next_k's other inputs (the lock-step)."""
 
     def tick(self) -> None:
         """The started node's periodic work, at every watchdog tick."""
 
     def start(self) -> None:
-        """Called once the node is in its executor: set ``peers`` (then checked at once and
-        at every match)."""
+        """Called once the node is in its executor: set ``handshake.peers`` (then checked at
+        once and at every match)."""
+
+    def on_peers(self) -> None:
+        """Everything in ``handshake.peers`` holds: start the lock-step."""
 
     def on_stop(self) -> None:
         """A signal stopped the node mid-run."""

@@ -65,15 +65,16 @@ class ControllerNode(LockStepNode):
         core.warm_up(self.parameters)  # compile (or load) every kernel now, not in the lock-step
 
     def start(self) -> None:
-        recorders = self.recorded()
-        self.peers = ([(f"{1 + recorders} subscribers of {self.topic_name(topics.JOINT_COMMAND)} (the plant"
-                      f"{', the recorder' if recorders else ''})",
-                     lambda: self.pub.get_subscription_count() >= 1 + recorders),
-                    (f"the publisher of {self.topic_name(topics.JOINT_STATES)} (the plant)",
-                     lambda: self.sub_js.get_publisher_count() >= 1),
-                    (f"the publisher of {self.topic_name(topics.COMPENSATION)} (the learner)",
-                     lambda: self.sub_u.get_publisher_count() >= 1)])
-        self.peers += self.viewer_peers()
+        recorders, name = self.handshake.recorders(), self.topic_name
+        also = ", the recorder" if recorders else ""
+        self.handshake.peers = [
+            (f"{1 + recorders} subscribers of {name(topics.JOINT_COMMAND)} (the plant{also})",
+             lambda: self.pub.get_subscription_count() >= 1 + recorders),
+            (f"the publisher of {name(topics.JOINT_STATES)} (the plant)",
+             lambda: self.sub_js.get_publisher_count() >= 1),
+            (f"the publisher of {name(topics.COMPENSATION)} (the learner)",
+             lambda: self.sub_u.get_publisher_count() >= 1),
+        ] + self.handshake.viewer_peers()
 
     def on_u(self, m) -> None:
         try:
@@ -116,9 +117,9 @@ class ControllerNode(LockStepNode):
 
     def advance(self) -> None:
         box = self.inbox
-        if self.free and self.started:
+        if self.free and self.handshake.started:
             box.jump("joint_state")
-        while self.started and self.status is None and box.has("joint_state"):
+        while self.handshake.started and self.status is None and box.has("joint_state"):
             k = box.next_k
             if k >= self.samples:
                 self.finish(0, f"run complete: {k} commands, {self.controller.saturations} "
@@ -156,7 +157,7 @@ class ControllerNode(LockStepNode):
             if self.first_command is None:
                 self.first_command = (time.monotonic(), k)
             box.advance()
-            self.progress()
+            self.liveness.progress()
 
     def pace_degraded(self, k: int) -> None:
         """Degraded: command k no earlier than the graph's own rate with the learner allows."""
@@ -201,9 +202,9 @@ class ControllerNode(LockStepNode):
         limit = self.peer_limit()
         learner = self.inbox.has("joint_state")  # the joint state is in: the learner's u is due
         missing = self.topic_name(topics.COMPENSATION if learner else topics.JOINT_STATES)
-        waits = [Silence(limit, self.stop(1, f"no {missing} for sample {self.inbox.next_k} "
-                                             f"within {limit} s: is the "
-                                             f"{'learner' if learner else 'plant'} running?"))]
+        waits = [Silence(limit, base.NodeExit.later(
+            1, f"no {missing} for sample {self.inbox.next_k} within {limit} s: is the "
+               f"{'learner' if learner else 'plant'} running?"))]
         if self.since is not None and self.heard_learner and not self.degraded:
             waits.insert(0, Silence(self.parameters.compensation_timeout, self.go_degraded,
                                     since=self.since))

@@ -72,18 +72,20 @@ class LearnerNode(LockStepNode):
 
     def start(self) -> None:
         js, fn = self.subs
-        recorders = self.recorded()
-        self.peers = ([(f"{1 + recorders} subscribers of {self.topic_name(topics.COMPENSATION)} (the controller"
-                      f"{', the recorder' if recorders else ''})",
-                     lambda: self.pub_u.get_subscription_count() >= 1 + recorders),
-                    (f"{recorders} subscribers of {self.topic_name(topics.CANDIDATE)} and {1 + recorders} of {self.topic_name(topics.BEST)}",
-                     lambda: self.pub_cand.get_subscription_count() >= recorders
-                     and self.pub_best.get_subscription_count() >= 1 + recorders),
-                    (f"the publisher of {self.topic_name(topics.JOINT_STATES)} (the plant)",
-                     lambda: js.get_publisher_count() >= 1),
-                    (f"the publisher of {self.topic_name(topics.CONTACT_WRENCH)} (the plant)",
-                     lambda: fn.get_publisher_count() >= 1)])
-        self.peers += self.viewer_peers()
+        recorders, name = self.handshake.recorders(), self.topic_name
+        also = ", the recorder" if recorders else ""
+        self.handshake.peers = [
+            (f"{1 + recorders} subscribers of {name(topics.COMPENSATION)} (the controller"
+             f"{also})", lambda: self.pub_u.get_subscription_count() >= 1 + recorders),
+            (f"{recorders} subscribers of {name(topics.CANDIDATE)} and {1 + recorders} of "
+             f"{name(topics.BEST)}",
+             lambda: self.pub_cand.get_subscription_count() >= recorders
+             and self.pub_best.get_subscription_count() >= 1 + recorders),
+            (f"the publisher of {name(topics.JOINT_STATES)} (the plant)",
+             lambda: js.get_publisher_count() >= 1),
+            (f"the publisher of {name(topics.CONTACT_WRENCH)} (the plant)",
+             lambda: fn.get_publisher_count() >= 1),
+        ] + self.handshake.viewer_peers()
 
     def on_wrench(self, m) -> None:
         try:
@@ -93,7 +95,8 @@ class LearnerNode(LockStepNode):
         if self.inbox.next_k is not None and k > self.inbox.next_k and not self.free:
             self.on_ahead(k)
         why = self.inbox.put("normal_force", k, f_n)
-        if why and not (self.inbox.next_k is not None and (k == self.inbox.next_k - 1 or self.free)):
+        next_k = self.inbox.next_k
+        if why and not (next_k is not None and (k == next_k - 1 or self.free)):
             return self.reject(topics.CONTACT_WRENCH, why)
         if not self.free or self.drain():
             self.advance()
@@ -103,7 +106,7 @@ class LearnerNode(LockStepNode):
         next_k without this learner's answer (it ran degraded while the learner was paused or
         starved). Resync: see the module docstring."""
         box = self.inbox
-        if not self.started or box.next_k is None:
+        if not self.handshake.started or box.next_k is None:
             return
         if self._resync_from is None:
             self._resync_from = box.next_k
@@ -139,9 +142,10 @@ class LearnerNode(LockStepNode):
 
     def advance(self) -> None:
         box = self.inbox
-        if self.free and self.started:
+        started = self.handshake.started  # once true, true
+        if self.free and started:
             box.jump("joint_state", "normal_force")
-        while self.started and self.status is None and box.has("joint_state", "normal_force"):
+        while started and self.status is None and box.has("joint_state", "normal_force"):
             k = box.next_k
             if self._resync_from is not None:
                 self.skipped_samples += k - self._resync_from
@@ -159,7 +163,7 @@ class LearnerNode(LockStepNode):
                 self.reject(topics.JOINT_STATES, str(exc))
                 continue
             box.advance()
-            self.progress()
+            self.liveness.progress()
             if out.generation is not None:
                 g = out.generation
                 self.pub_best.publish(msg.best(g.gen, g.mu, g.sigma,
@@ -170,8 +174,8 @@ class LearnerNode(LockStepNode):
                 return
             self.answer = msg.encode_wrench(k, self.dt, out.u, 0.0)
             self.pub_u.publish(self.answer)
-            self.pub_cand.publish(msg.encode_candidate(
-                k, self.dt, out.mu_e, out.sigma_e, -1.0 if math.isnan(out.fitness) else out.fitness))
+            fitness = -1.0 if math.isnan(out.fitness) else out.fitness
+            self.pub_cand.publish(msg.encode_candidate(k, self.dt, out.mu_e, out.sigma_e, fitness))
 
     def outputs(self):
         return [self.pub_u, self.pub_cand, self.pub_best]

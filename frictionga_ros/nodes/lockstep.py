@@ -96,8 +96,12 @@ class LockStepNode(GraphNode):
 
     def on_peers(self) -> None:
         """Say so to the plant, handle what already came."""
-        self.ready()
+        self.handshake.ready()
         self.advance()
+
+    def on_ahead(self, k: int) -> None:
+        """An input of sample k arrived while sample next_k < k is not done; by default the
+        node waits for next_k's other inputs (the lock-step)."""
 
     def advance(self) -> None:
         raise NotImplementedError

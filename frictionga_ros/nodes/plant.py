@@ -108,7 +108,7 @@ class PlantNode(base.GraphNode):
 
     def on_ready(self, m) -> None:
         self.peers_ready.add(m.data)
-        self.check_peers()
+        self.handshake.check()
 
     def ready_peers(self) -> set[str]:
         """The announced peers whose own node publishes on the ready topic: an announcement
@@ -121,7 +121,7 @@ class PlantNode(base.GraphNode):
         wait_for = self.parameters.wait_for.split(",")
         peers = [self.peer_name(n.strip()) for n in wait_for if n.strip()]
         n = len(peers)
-        self.peers = ([
+        self.handshake.peers = [
             (f"{', '.join(peers)} to be ready", lambda: self.ready_peers() >= set(peers)),
             (f"{n} subscribers of {self.topic_name(topics.JOINT_STATES)}",
              lambda: self.pub_js.get_subscription_count() >= n),
@@ -129,8 +129,7 @@ class PlantNode(base.GraphNode):
              lambda: self.pub_wrench.get_subscription_count() >= n),
             (f"the publisher of {self.topic_name(topics.JOINT_COMMAND)} (the controller)",
              lambda: self.sub.get_publisher_count() >= 1),
-        ])
-        self.peers += self.viewer_peers()
+        ] + self.handshake.viewer_peers()
 
     def on_peers(self) -> None:
         self.get_logger().info(f"sample 0 {process_age():.2f} s after process start "
@@ -216,7 +215,8 @@ class PlantNode(base.GraphNode):
             self.duplicates += 1
             return
         if k > self.plant.k:
-            return self.reject(topics.JOINT_COMMAND, f"command for sample {k} while at {self.plant.k}")
+            return self.reject(topics.JOINT_COMMAND,
+                               f"command for sample {k} while at {self.plant.k}")
         if self.status is not None:
             return
         self.give(k, tau1, tau2)
@@ -254,7 +254,7 @@ class PlantNode(base.GraphNode):
             self.plant.advance()
         except core.SafetyStop as exc:
             raise base.NodeExit(3, f"safety stop: {exc}") from None
-        self.progress()
+        self.liveness.progress()
         self.publish_sample()
 
     def on_stop(self) -> None:
@@ -285,11 +285,12 @@ class PlantNode(base.GraphNode):
     def silences(self):
         limit, command = self.parameters.command_timeout, self.topic_name(topics.JOINT_COMMAND)
         if self.free:  # the clock runs on: a silent controller is a safety stop
-            return [Silence(limit, self.stop(3, f"safety stop: no {command} for {limit} s while "
-                                                f"free running (sample {self.plant.k}): is the "
-                                                f"controller running?"), since=self.commanded_at)]
-        return [Silence(limit, self.stop(1, f"no {command} for sample {self.plant.k} within "
-                                            f"{limit} s: is the controller running?"))]
+            return [Silence(limit, base.NodeExit.later(
+                3, f"safety stop: no {command} for {limit} s while free running (sample "
+                   f"{self.plant.k}): is the controller running?"), since=self.commanded_at)]
+        return [Silence(limit, base.NodeExit.later(
+            1, f"no {command} for sample {self.plant.k} within {limit} s: is the controller "
+               f"running?"))]
 
 
 def main(argv=None) -> None:

@@ -112,7 +112,7 @@ class PlayerNode(base.GraphNode):
         # VOLATILE, and the recorder close incomplete); else the first topic only
         n = self.parameters.wait_for_subscribers
         waited = self.topics if self.parameters.wait_for_all_topics else self.topics[:1]
-        self.peers = [(f"{n} subscribers of {self.topic_name(topics.BY_NAME[t])}",
+        self.handshake.peers = [(f"{n} subscribers of {self.topic_name(topics.BY_NAME[t])}",
                        lambda pub=self.pubs[t]: pub.get_subscription_count() >= n)
                       for t in waited]
 

@@ -13,6 +13,7 @@ import xml.etree.ElementTree as ET
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 
+from .. import topics
 from ..core import params
 
 #: the Fast DDS profile a node loads for itself when the user gave none (config/)
@@ -156,3 +157,21 @@ def name_process(name: str) -> None:
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_NAME, name.encode()[:15], 0, 0, 0)
     except (OSError, AttributeError):
         pass
+
+
+def usage(name: str, doc: str) -> str:
+    """A node's --help: what it is (its module docstring's first paragraph), how to start it,
+    the topics it publishes and takes, and the parameters it declares."""
+    lines = [f"usage: {name} [-h] [--ros-args [-p NAME:=VALUE ...] [--params-file FILE] "
+             f"[-r __ns:=/NS] ...]", "", doc.strip().split("\n\n")[0], "",
+             f"ros2 run frictionga_ros {name} --ros-args --params-file config/case1.yaml"]
+    pubs = [t for t in topics.TABLE if name in t.publisher or t.publisher == "every node"]
+    subs = [t for t in topics.TABLE if name in t.subscribers]
+    for what, rows in (("publishes", pubs), ("subscribes", subs)):
+        if rows:
+            lines += ["", f"{what}:"] + [f"  {t.default}  ({t.type})" for t in rows]
+    lines += ["", "parameters (-p NAME:=VALUE; every row: frictionga params):"]
+    for spec in params.rows(name):
+        lines.append(f"  {spec.name} = {spec.default!r}: {spec.description} "
+                     f"({spec.accepts()})")
+    return "\n".join(lines)

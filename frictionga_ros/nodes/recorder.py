@@ -79,10 +79,11 @@ class RecorderNode(base.GraphNode):
 
     def start(self) -> None:
         self.subs = {t.name: self.subscription(t, (lambda data, t=t: self.on_message(t, data)),
-                                               raw=True) for t in topics.RECORDED}
+                                               raw=True, on_publishers=self.vetting.on_publishers)
+                     for t in topics.RECORDED}
         # latched messages that came before the writer opened
         self.early: list[tuple[topics.Topic, bytes]] = []
-        self.peers = [(f"its subscription to {self.names[t.name]} to match a publisher",
+        self.handshake.peers = [(f"its subscription to {self.names[t.name]} to match a publisher",
                        (lambda s=self.subs[t.name]: s.get_publisher_count() >= 1))
                       for t in topics.REQUIRED]
 
@@ -97,11 +98,8 @@ class RecorderNode(base.GraphNode):
         for row, data in self.early:
             self.on_message(row, data)
         self.early = []
-        self.ready()
+        self.handshake.ready()
         self.get_logger().info(f"recording to {self.path}")
-
-    def on_publishers(self, topic: topics.Topic, info) -> None:
-        self.vetting.on_publishers(topic, info)
 
     def open_bag(self) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -171,7 +169,7 @@ class RecorderNode(base.GraphNode):
         if row is topics.DIAGNOSTICS:
             ledger.diagnostics_of(data)
         elif row.per_sample:
-            self.progress()
+            self.liveness.progress()
 
     def write_derived(self) -> None:
         """The derived topics of what was recorded since the last call (nodes/derived.py),

@@ -30,9 +30,8 @@ from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
-from .. import topics
 from ..core import params
-from ..liveness import EXIT_GRACE, HANG_LIMIT
+from ..liveness import EXIT_GRACE, HANG_LIMIT, Silence
 from .process import (
     die_with_parent,
     heartbeat_period,
@@ -40,7 +39,9 @@ from .process import (
     profile_in_force,
     real_time_scheduling,
     transport_profile,
+    usage,
 )
+from .status import publish_diagnostics
 
 
 class NodeExit(Exception):
@@ -49,6 +50,14 @@ class NodeExit(Exception):
     def __init__(self, status: int, why: str):
         super().__init__(why)
         self.status = status
+
+    @classmethod
+    def later(cls, status: int, why: str) -> Callable[[], None]:
+        """A Silence's consequence (liveness.py): when called, the node stops with ``status``
+        and ``why``."""
+        def stop():
+            raise cls(status, why)
+        return stop
 
 
 def bound(seconds: float) -> None:
@@ -109,8 +118,9 @@ def _spin_up(node):
     executor = make_executor()
     executor.add_node(node)
     steady = Clock(clock_type=ClockType.STEADY_TIME)
-    node.create_timer(node.spin_timeout, node.guarded(node.watchdog), clock=steady)
-    node.create_timer(node.diagnostics_period, node.guarded(node.heartbeat), clock=steady)
+    node.create_timer(node.spin_timeout, node.guarded(lambda: _watchdog(node)), clock=steady)
+    node.create_timer(node.diagnostics_period, node.guarded(lambda: _heartbeat(node)),
+                      clock=steady)
     guard_the_run()
     # what start-up made (imports, rclpy, the kernels: about 120,000 objects) lives as long as
     # the process: out of the collector's way, so that a full collection during the run walks
@@ -119,10 +129,46 @@ def _spin_up(node):
     # first: a gc.collect() here left the node's parameter services unanswered in 2 of 8 runs
     # of test_nodes' parameter test (rclpy objects in use but reachable only through a cycle)
     gc.freeze()
-    node.progress()
+    node.liveness.progress()
     node.start()
-    node.check_peers()
+    node.handshake.check()
     return executor
+
+
+def _watchdog(node) -> None:
+    """The node's steady-clock timer, every ``spin_timeout``: the node's own pause, the
+    guard's suspects, start-up, the node's periodic work (``tick``), then whichever of its
+    waits has run out (``silences``; liveness.py has the policy)."""
+    gap = node.liveness.tick()
+    if node.status is not None:
+        return
+    if gap:
+        node.get_logger().warning(f"this node did not run for {gap:.1f} s (paused or "
+                                  f"starved); its timeouts start again")
+        node.on_resumed(gap)
+    node.guard.watch_suspects()
+    handshake = node.handshake
+    if not handshake.started:
+        handshake.check()  # what discovery identified since the last event
+    if not handshake.started:
+        if handshake.peers is not None:
+            limit = node.parameters.startup_timeout
+
+            def gave_up():  # what is missing when the limit has passed
+                raise NodeExit(1, f"gave up after {limit:.0f} s waiting for "
+                                  + handshake.missing())
+            node.liveness.expire([Silence(limit, gave_up)])
+        return
+    node.tick()
+    if node.status is None:
+        node.liveness.expire(node.silences())
+
+
+def _heartbeat(node) -> None:
+    """The node's 1 Hz steady timer: its diagnostics, and the process's hang bound moved on
+    (the executor runs)."""
+    guard_the_run()
+    publish_diagnostics(node)
 
 
 def _spin(node, executor, stop: dict) -> int:
@@ -145,7 +191,7 @@ def _flush_at_exit(node) -> None:
     up after one, and may be that far behind), after a failure or a signal briefly. The flush
     has its own bound: a node that hangs there writes its stacks and exits 1 after the wait
     and EXIT_GRACE, not after HANG_LIMIT."""
-    node.publish_diagnostics()
+    publish_diagnostics(node)
     node.final_counts.state()
     timeout = getattr(node.parameters, "command_timeout", params.SPECS["command_timeout"].default)
     wait = 2.0 * float(timeout) if node.status == 0 else 1.0
@@ -182,7 +228,7 @@ def _fatal_exit(node, name: str, exc: NodeExit) -> int:
     node.status, node.why = exc.status, str(exc)
     node.get_logger().error(str(exc))
     try:
-        node.publish_diagnostics()
+        publish_diagnostics(node)
         node.final_counts.state()
     except Exception:  # noqa: BLE001 - best effort on the way out
         pass
@@ -219,24 +265,6 @@ def _way_out(status: int, refs: dict) -> None:
             except (OSError, ValueError, AttributeError):  # closed, or None (a broken pipe)
                 pass
         os._exit(status)
-
-
-def usage(name: str, doc: str) -> str:
-    """A node's --help: what it is (its module docstring's first paragraph), how to start it,
-    the topics it publishes and takes, and the parameters it declares."""
-    lines = [f"usage: {name} [-h] [--ros-args [-p NAME:=VALUE ...] [--params-file FILE] "
-             f"[-r __ns:=/NS] ...]", "", doc.strip().split("\n\n")[0], "",
-             f"ros2 run frictionga_ros {name} --ros-args --params-file config/case1.yaml"]
-    pubs = [t for t in topics.TABLE if name in t.publisher or t.publisher == "every node"]
-    subs = [t for t in topics.TABLE if name in t.subscribers]
-    for what, rows in (("publishes", pubs), ("subscribes", subs)):
-        if rows:
-            lines += ["", f"{what}:"] + [f"  {t.default}  ({t.type})" for t in rows]
-    lines += ["", "parameters (-p NAME:=VALUE; every row: frictionga params):"]
-    for spec in params.rows(name):
-        lines.append(f"  {spec.name} = {spec.default!r}: {spec.description} "
-                     f"({spec.accepts()})")
-    return "\n".join(lines)
 
 
 def run(factory: Callable, argv: list[str] | None = None) -> int:

@@ -7,7 +7,6 @@ their run, how many messages they published on each stream, latched on /friction
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterException
@@ -16,7 +15,6 @@ from std_msgs.msg import String
 from .. import topics
 from ..core import params
 from . import messages as msg
-from .guard import PublisherGuard
 
 
 def descriptor(spec: params.Spec) -> ParameterDescriptor:
@@ -27,48 +25,40 @@ def descriptor(spec: params.Spec) -> ParameterDescriptor:
                                dynamic_typing=True, additional_constraints=spec.accepts())
 
 
-class Parameters:
-    """A node's parameters (a mixin of GraphNode): ``self.parameters``, frozen and validated.
-    Besides rclpy's Node and GraphNode's own (base.py), it uses only what is declared here."""
-
-    #: publish the parameters (every node of the run; not the player)
-    publishes_parameters = True
-
-    def declare_rows(self) -> params.Params:
-        """Declare every row this node takes (``node_name``, see params.Spec.takes), refuse
-        names the table does not have, validate; the node's parameters."""
-        values = {}
-        for spec in params.rows(self.node_name):
-            try:
-                values[spec.name] = self.declare_parameter(spec.name, spec.default,
-                                                           descriptor(spec)).value
-            except ParameterException as exc:
-                raise self.fatal(2, f"parameter '{spec.name}' is not accepted: it takes "
-                                    f"{spec.accepts()} ({type(exc).__name__}: {exc})") from None
-        self.refuse_unknown_parameters()
+def declare_parameters(node) -> params.Params:
+    """Declare every row ``node`` takes (its ``node_name``, see params.Spec.takes), refuse
+    names the table does not have, validate; the node's parameters, frozen."""
+    values = {}
+    for spec in params.rows(node.node_name):
         try:
-            return params.validate(values, self.node_name)
-        except params.ParameterError as exc:
-            raise self.fatal(2, str(exc)) from None
+            values[spec.name] = node.declare_parameter(spec.name, spec.default,
+                                                       descriptor(spec)).value
+        except ParameterException as exc:
+            raise node.fatal(2, f"parameter '{spec.name}' is not accepted: it takes "
+                                f"{spec.accepts()} ({type(exc).__name__}: {exc})") from None
+    refuse_unknown_parameters(node)
+    try:
+        return params.validate(values, node.node_name)
+    except params.ParameterError as exc:
+        raise node.fatal(2, str(exc)) from None
 
-    def refuse_unknown_parameters(self) -> None:
-        """A value given for a name that is neither a row of the parameter table nor one of
-        rclpy's own (a misspelt ``-p durration:=2.0``, say) stops the node, naming it and the
-        closest known names, as a parameter file with that name is refused."""
-        known = set(params.SPECS) | set(self._parameters)
-        qos = sorted(n for n in self._parameter_overrides if n.startswith("qos_overrides."))
-        if qos:
-            raise self.fatal(2, params.qos_override_message(qos[0]))
-        unknown = sorted(n for n in self._parameter_overrides if n not in known)
-        if unknown:
-            raise self.fatal(2, params.unknown_message(*unknown))
 
-    def publish_parameters(self) -> None:
-        """The node's name and its whole parameter set, latched."""
-        if self.publishes_parameters:
-            self.parameters_publisher = self.publisher(topics.PARAMETERS)
-            self.parameters_publisher.publish(String(data=json.dumps(
-                {"node": self.fqn, "params": self.parameters.as_dict()})))
+def refuse_unknown_parameters(node) -> None:
+    """A value given for a name that is neither a row of the parameter table nor one of
+    rclpy's own (a misspelt ``-p durration:=2.0``, say) stops the node, naming it and the
+    closest known names, as a parameter file with that name is refused."""
+    known = set(params.SPECS) | set(node._parameters)
+    qos = sorted(n for n in node._parameter_overrides if n.startswith("qos_overrides."))
+    if qos:
+        raise node.fatal(2, params.qos_override_message(qos[0]))
+    unknown = sorted(n for n in node._parameter_overrides if n not in known)
+    if unknown:
+        raise node.fatal(2, params.unknown_message(*unknown))
+
+
+def parameters_message(node) -> String:
+    """The node's name and its whole parameter set (latched on /frictionga/parameters)."""
+    return String(data=json.dumps({"node": node.fqn, "params": node.parameters.as_dict()}))
 
 
 #: what, in a node's state, makes a run deviate from the lock-step (and so not comparable with
@@ -139,45 +129,12 @@ class Counts:
             "deviations": {k: int(values[k]) for k in DEVIATIONS if k in values}})))
 
 
-class Diagnostics:
-    """A node's /diagnostics status (a mixin of GraphNode), published by the 1 Hz heartbeat
-    and once more at exit. Besides rclpy's Node and GraphNode's own (base.py), it uses only
-    what is declared here."""
-
-    started: bool  # Handshake
-    peers: list | None  # Handshake
-    missing_peers: Callable[[], str]  # Handshake
-    guard: PublisherGuard  # GraphNode's: its ``departed``, the publishers replaced per stream
-
-    #: /diagnostics, about once a second of wall time (a steady timer started by run())
-    diagnostics_period = 1.0
-    #: publish /diagnostics and log to /rosout (every node of the graph; not the viewer,
-    #: which a run must not see)
-    publishes_diagnostics = True
-
-    def current_sample(self) -> int:
-        """The sample the node is at (stamps its diagnostics)."""
-        return 0
-
-    def diagnostic_status(self) -> tuple[str, str, dict]:
-        """(level 'ok'|'warn'|'error', message, key values) of the node now; subclasses add
-        to the dictionary of the base."""
-        state = ("finished" if self.status is not None else
-                 "running" if self.started else "waiting for its peers")
-        values = {"state": state, "sample": self.current_sample(),
-                  "rejected_messages": self.rejected, "pauses": self.liveness.pauses,
-                  "replaced_publishers": sum(len(d) for d in self.guard.departed.values())}
-        if not self.started and self.peers is not None and self.status is None:
-            values["waiting_for"] = self.missing_peers()
-        level = "warn" if self.rejected else "ok"
-        if self.status:
-            level = "error"
-        return level, (self.why or state), values
-
-    def publish_diagnostics(self) -> None:
-        if not self.publishes_diagnostics:
-            return
-        level, message, values = self.diagnostic_status()
-        self.diagnostics_publisher.publish(msg.diagnostics(
-            self.current_sample(), self.dt or 0.0, f"frictionga_ros: {self.fqn}",
-            "frictionga_arm", level, message, values))
+def publish_diagnostics(node) -> None:
+    """The node's /diagnostics status now (its ``diagnostic_status``), stamped with its
+    current sample; nothing for a node that publishes none (the viewer)."""
+    if node.diagnostics_publisher is None:
+        return
+    level, message, values = node.diagnostic_status()
+    node.diagnostics_publisher.publish(msg.diagnostics(
+        node.current_sample(), node.dt or 0.0, f"frictionga_ros: {node.fqn}",
+        "frictionga_arm", level, message, values))

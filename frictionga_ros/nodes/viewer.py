@@ -114,7 +114,7 @@ class ViewerNode(base.GraphNode):
                                f" channels; Foxglove: Open connection -> Foxglove WebSocket)")
 
     def start(self) -> None:
-        self.peers = []  # nobody to wait for
+        self.handshake.peers = []  # nobody to wait for
 
     def subscribe(self, row: topics.Topic):
         return self.create_subscription(
