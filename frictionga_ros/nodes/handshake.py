@@ -22,7 +22,7 @@ class Handshake:
     #: what the handshake uses of its node (test_layers checks)
     NODE_USES = ("status", "parameters", "liveness", "on_peers", "guarded", "topic_name",
                  "peer_name", "node_name", "get_subscriptions_info_by_topic", "publisher",
-                 "fqn", "get_logger")
+                 "fqn", "get_logger", "guard")
 
     def __init__(self, node) -> None:
         self.node = node
@@ -30,6 +30,7 @@ class Handshake:
         self.peers: list[tuple[str, Callable[[], bool]]] | None = None
         self.started = False
         self.publisher = None  # the ready announcement's, once made
+        self.announcements: set[str] = set()  # the nodes whose ready came (the plant hears)
 
     def on_matched(self, _info=None) -> None:
         """A matched event of one of the node's publishers or subscriptions."""
@@ -70,6 +71,18 @@ class Handshake:
                        for i in node.get_subscriptions_info_by_topic(name))
         return [(f"the viewer {viewer} to subscribe {', '.join(names)}",
                  lambda: all(subscribed(n) for n in names))]
+
+    def on_ready(self, m) -> None:
+        """A ready announcement (the plant subscribes them): the node it names."""
+        self.announcements.add(m.data)
+        self.check()
+
+    def announced(self) -> set[str]:
+        """The announced peers whose own node publishes on the ready topic: an announcement
+        is taken only from the node it names (one from a foreign node is not)."""
+        if not self.announcements:
+            return set()
+        return self.announcements & set(self.node.guard.publishers_of(topics.READY).values())
 
     def ready(self) -> None:
         """Tell the plant (latched, on the ready topic) that the node hears its peers."""

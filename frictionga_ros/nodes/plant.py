@@ -88,8 +88,7 @@ class PlantNode(base.GraphNode):
         self.pub_true_js = self.publisher(topics.TRUE_JOINT_STATES)
         self.pub_true_wrench = self.publisher(topics.TRUE_WRENCH)
         self.sub = self.subscription(topics.JOINT_COMMAND, self.on_command, raw=True)
-        self.peers_ready: set[str] = set()
-        self.subscription(topics.READY, self.on_ready)
+        self.subscription(topics.READY, self.handshake.on_ready)
         # the arm for 3D tools: its URDF latched, as robot_state_publisher would
         self.pub_description = self.publisher(topics.ROBOT_DESCRIPTION)
         self.pub_description.publish(String(data=description.urdf(self.parameters)))
@@ -106,23 +105,12 @@ class PlantNode(base.GraphNode):
         self.lateness = Lateness(self.dt if self.free else
                                  self.dt / self.pace if self.pace > 0.0 else 0.0)
 
-    def on_ready(self, m) -> None:
-        self.peers_ready.add(m.data)
-        self.handshake.check()
-
-    def ready_peers(self) -> set[str]:
-        """The announced peers whose own node publishes on the ready topic: an announcement
-        is taken only from the node it names (one from a foreign node is not)."""
-        if not self.peers_ready:
-            return set()
-        return self.peers_ready & set(self.guard.publishers_of(topics.READY).values())
-
     def start(self) -> None:
         wait_for = self.parameters.wait_for.split(",")
         peers = [self.peer_name(n.strip()) for n in wait_for if n.strip()]
         n = len(peers)
         self.handshake.peers = [
-            (f"{', '.join(peers)} to be ready", lambda: self.ready_peers() >= set(peers)),
+            (f"{', '.join(peers)} to be ready", lambda: self.handshake.announced() >= set(peers)),
             (f"{n} subscribers of {self.topic_name(topics.JOINT_STATES)}",
              lambda: self.pub_js.get_subscription_count() >= n),
             (f"{n} subscribers of {self.topic_name(topics.CONTACT_WRENCH)}",
