@@ -3,9 +3,10 @@ at the top of a module or inside a function):
 
 - ``core`` (robot model, friction, plants, controller, learners, parameters) imports nothing
   of the project outside ``core``;
-- the shared modules ``topics``, ``cdr``, ``bagfile`` and ``liveness`` (the topic table, the
-  CDR coders, bag metadata, the time limits: what nodes, analysis, the launcher, the tests and
-  the benchmarks share) import only ``core`` and each other;
+- the shared modules ``topics``, ``cdr``, ``bagfile``, ``derived`` and ``liveness`` (the topic
+  table, the CDR coders, bag metadata, the topics a bag derives, the time limits: what nodes,
+  analysis, the launcher, the tests and the benchmarks share) import only ``core`` and each
+  other;
 - ``nodes`` (rclpy) and ``analysis`` (the bag reader, reports, sweeps) never import each
   other; ``launch/``'s ``procs``, ``launcher`` and ``play`` (a launcher too) start nodes as
   processes and import no node module;
@@ -15,7 +16,7 @@ import ast
 from pathlib import Path
 
 PKG = Path(__file__).resolve().parent.parent / "frictionga_ros"
-SHARED = {"topics", "cdr", "bagfile", "liveness"}
+SHARED = {"topics", "cdr", "bagfile", "liveness", "derived"}
 #: modules of another's layer: ``frictionga play`` is a launcher, ``forked`` part of procs
 AS_LAYER = {"play": "launcher", "forked": "procs"}
 #: layer -> the layers it may import

@@ -32,11 +32,11 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from .. import cdr, topics
+from .. import cdr, derived, topics
 from ..bagfile import BagWriter, versions
 from ..core import params
 from ..liveness import RECOVERY, Silence
-from . import base, derived
+from . import base
 from . import messages as msg
 from .completeness import Completeness
 from .runtime import run
@@ -172,7 +172,7 @@ class RecorderNode(base.GraphNode):
             self.liveness.progress()
 
     def write_derived(self) -> None:
-        """The derived topics of what was recorded since the last call (nodes/derived.py),
+        """The derived topics of what was recorded since the last call (frictionga_ros/derived.py),
         once the run's geometry and task (the plant's l1, l2, surface_x2, the controller's
         x1d_amplitude, x1d_omega, f_n_desired) came with their parameters."""
         given = self.vetting.node_params

@@ -5,7 +5,8 @@ Every row of the topic table is a channel of its server, named as this node reso
 has it) and the CDR bytes the nodes send, logged at the message's stamp (the sample's time,
 as the recorder writes it: a layout opens on a live run as on its bag). /tf, /tf_static and
 the task-space topics are derived from /joint_states and the ground truth as the recorder
-derives them (nodes/derived.py), once the plant's and the controller's parameter sets came.
+derives them (frictionga_ros/derived.py), once the plant's and the controller's parameter
+sets came.
 The server's time (the protocol's "time" capability) follows the newest stamp. The
 protocol has no latching: the latched rows' messages and /tf_static are kept and sent again
 when a client subscribes to their channel (every client subscribed to it gets them again).
@@ -35,9 +36,9 @@ import sys
 
 from .. import bagfile, cdr, topics
 from ..core.extras import MissingExtra, need
+from ..derived import Derived, robot_of
 from . import base
 from . import messages as msg
-from .derived import Derived, robot_of
 from .runtime import run
 
 

@@ -35,12 +35,13 @@ import sys
 import time
 import traceback
 
+from .. import derived
 from ..core import controller as core_controller
 from ..core import params
 from ..core import plant as core_plant
 from ..core.compensation import CompensationLaw
 from ..core.registry import make_learner
-from . import controller, derived, learner, plant, player, recorder  # noqa: F401 - preloaded
+from . import controller, learner, plant, player, recorder  # noqa: F401 - preloaded
 from .process import die_with_parent, name_process
 
 

@@ -6,10 +6,10 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
-from .. import cdr, topics
-from ..core import description, params
-from ..core.model import robot_record
-from ..core.truth import desired_path, sample_index, task_path
+from . import cdr, topics
+from .core import description, params
+from .core.model import robot_record
+from .core.truth import desired_path, sample_index, task_path
 
 #: the run's parameters the derived topics need: the plant's geometry, the controller's task
 ROBOT = ("l1", "l2", "m1", "m2", "gravity", "surface_x2", "x1d_amplitude", "x1d_omega",
