@@ -1,18 +1,20 @@
-"""A node of the graph: the parts every node shares, put together.
+"""A node of the graph: the parts every node shares, each with one home.
 
-- :mod:`.status`: the parameters of the one table (declared, validated, published) and the
-  node's /diagnostics;
-- :mod:`.handshake`: start-up, once the node's peers have matched;
-- :mod:`.guard`: one publisher per lock-step stream, and it is the graph's (``self.guard``,
-  an object of the node's);
-- :mod:`.liveness`: what silence means and what follows (the node's watchdog asks it);
+- :mod:`.status`: the parameters of the one table (declared, validated, published), the
+  node's /diagnostics, and its final counts (``self.final_counts``, an object of the node's);
+- :mod:`.handshake`: start-up, once the node's peers have matched (``self.handshake``);
+- :mod:`.guard`: one publisher per lock-step stream, and it is the graph's (``self.guard``);
+- :mod:`..liveness`: what silence means and what follows (``self.liveness``; the watchdog
+  tick in runtime.py asks it);
 - here: publishers and subscriptions of the topic table's rows, callbacks that turn an
-  exception into the node's finish, the watchdog tick, rejected messages logged at most
-  once a second (rclpy's throttled logging);
-- :mod:`.runtime`: the process around the node (spin, signals, flush, a bounded way out).
+  exception into the node's finish, rejected messages logged at most once a second (rclpy's
+  throttled logging), and the hooks a node overrides;
+- :mod:`.runtime`: the process around the node (spin, the watchdog tick and heartbeat,
+  signals, flush, a bounded way out).
 
-Topic names are relative: a node started with ``-r __ns:=/arm`` publishes and subscribes
-under /arm, remaps apply, and the ready handshake names nodes fully qualified."""
+Each object names what it uses of its node (NODE_USES; test_layers checks). Topic names are
+relative: a node started with ``-r __ns:=/arm`` publishes and subscribes under /arm, remaps
+apply, and the ready handshake names nodes fully qualified."""
 from __future__ import annotations
 
 import time
@@ -36,11 +38,10 @@ LOG_CLOCK = Clock(clock_type=ClockType.STEADY_TIME)
 
 
 class GraphNode(Node):
-    """A node of the graph: its parameters in ``self.parameters``, its diagnostics, the
-    handshake, the single-publisher guard (``self.guard``), the watchdog tick and its
-    liveness (``self.liveness``). Subclasses set ``node_name`` and override the hooks (``start``,
-    ``on_peers``, ``tick``, ``silences``, ``on_resumed``, ``outputs``, ``on_stop``,
-    ``on_exit``)."""
+    """A node of the graph: its parameters in ``self.parameters``, its objects (``handshake``,
+    ``final_counts``, ``guard``, ``liveness``). Subclasses set ``node_name`` and override the
+    hooks (``start``, ``on_peers``, ``tick``, ``silences``, ``on_resumed``, ``outputs``,
+    ``on_stop``, ``on_exit``, ``current_sample``, ``diagnostic_status``)."""
 
     node_name = "node"
     #: longest wait of the executor between ticks, s
