@@ -18,7 +18,7 @@ from .. import cdr, topics
 from ..core import params
 from . import messages as msg
 from .guard import ADVICE
-from .status import DEVIATIONS
+from .status import DEVIATIONS, diagnostics_name
 
 
 class Completeness:
@@ -28,10 +28,10 @@ class Completeness:
     vetting object (``vetting``: what was not the graph's, the nodes' parameter sets) is
     given to it."""
 
-    #: what it uses of the recorder: the lock-step nodes (fully qualified name -> role) and
-    #: their diagnostics names, the rows' resolved names, its parameters, the node's
+    #: what it uses of the recorder: the lock-step nodes (fully qualified name -> role), the
+    #: rows' resolved names, its parameters, the node's
     #: rejection and failure, its logger, namespace, status and reason
-    NODE_USES = ("lock_step", "graph", "names", "parameters", "reject", "fatal", "get_logger",
+    NODE_USES = ("lock_step", "names", "parameters", "reject", "fatal", "get_logger",
                  "get_namespace", "status", "reason")
 
     def __init__(self, node, vetting) -> None:
@@ -46,6 +46,8 @@ class Completeness:
         self.began = False  # sample 0 was recorded
         self.completed_at: float | None = None  # monotonic time the bag became complete
         self.plant_sample: int | None = None  # the plant's sample in its latest diagnostics
+        self.plant_status = next(diagnostics_name(fqn) for fqn, role in node.lock_step.items()
+                                 if role == "plant")  # its name in /diagnostics
 
     def count(self, row: topics.Topic) -> None:
         """One more message of ``row`` written to the bag."""
@@ -128,7 +130,7 @@ class Completeness:
         against it)."""
         try:
             for st in deserialize_message(data, msg.DiagnosticArray).status:
-                if st.name == self.node.graph[0]:  # the plant
+                if st.name == self.plant_status:
                     self.plant_sample = int({kv.key: kv.value for kv in st.values}["sample"])
         except Exception:  # noqa: BLE001 - someone else's diagnostics
             pass

@@ -113,8 +113,8 @@ class PlayerNode(base.GraphNode):
         n = self.parameters.wait_for_subscribers
         waited = self.topics if self.parameters.wait_for_all_topics else self.topics[:1]
         self.handshake.peers = [(f"{n} subscribers of {self.topic_name(topics.BY_NAME[t])}",
-                       lambda pub=self.pubs[t]: pub.get_subscription_count() >= n)
-                      for t in waited]
+                                 lambda pub=self.pubs[t]: pub.get_subscription_count() >= n)
+                                for t in waited]
 
     def on_peers(self) -> None:
         self.t_wall0 = time.monotonic()

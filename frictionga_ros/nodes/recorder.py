@@ -73,7 +73,6 @@ class RecorderNode(base.GraphNode):
         self.last_checkpoint = time.monotonic()
         self.broken = False  # a write failed: the bag is left as it is on disk
         self.lock_step = {self.peer_name(n): n for n in ("plant", "controller", "learner")}
-        self.graph = [f"frictionga_ros: {n}" for n in self.lock_step]  # their diagnostics
         self.vetting = Vetting(self)  # what is the graph's
         self.completeness = Completeness(self, self.vetting)  # what was recorded, and is due
 
@@ -83,9 +82,10 @@ class RecorderNode(base.GraphNode):
                      for t in topics.RECORDED}
         # latched messages that came before the writer opened
         self.early: list[tuple[topics.Topic, bytes]] = []
-        self.handshake.peers = [(f"its subscription to {self.names[t.name]} to match a publisher",
-                       (lambda s=self.subs[t.name]: s.get_publisher_count() >= 1))
-                      for t in topics.REQUIRED]
+        self.handshake.peers = [
+            (f"its subscription to {self.names[t.name]} to match a publisher",
+             (lambda s=self.subs[t.name]: s.get_publisher_count() >= 1))
+            for t in topics.REQUIRED]
 
     def on_peers(self) -> None:
         """Every topic has its publisher: open the bag with their offered QoS, then say so."""

@@ -129,6 +129,11 @@ class Counts:
             "deviations": {k: int(values[k]) for k in DEVIATIONS if k in values}})))
 
 
+def diagnostics_name(fqn: str) -> str:
+    """The name of a node's status in /diagnostics (the node fully qualified)."""
+    return f"frictionga_ros: {fqn}"
+
+
 def publish_diagnostics(node) -> None:
     """The node's /diagnostics status now (its ``diagnostic_status``), stamped with its
     current sample; nothing for a node that publishes none (the viewer)."""
@@ -136,5 +141,5 @@ def publish_diagnostics(node) -> None:
         return
     level, message, values = node.diagnostic_status()
     node.diagnostics_publisher.publish(msg.diagnostics(
-        node.current_sample(), node.dt or 0.0, f"frictionga_ros: {node.fqn}",
+        node.current_sample(), node.dt or 0.0, diagnostics_name(node.fqn),
         "frictionga_arm", level, message, values))
