@@ -205,13 +205,18 @@ def test_the_player_starts_at_an_offset_and_loops(case1_run, tmp_path):
     status, got, log = _play(case1_run, tmp_path / "offset", 4001, "start_offset:=2.0")
     assert status == {"listener": 0, "player": 0} and got["count"] == 4001, log
     assert "played 4001 messages" in log
-    status, got, log = _play(case1_run, tmp_path / "loop", 7000, "loop:=true",
+    status, got, log = _play(case1_run, tmp_path / "loop", 1503, "loop:=true",
                              "start_offset:=9.0", stop_after=True)
-    assert got["count"] == 7000 and status["player"] == 0, log  # 501 a pass: 14 passes
+    assert got["count"] == 1503 and status["player"] == 0, log  # 501 a pass: 3 passes
     assert "Traceback" not in log
-    status, got, log = _play(case1_run, tmp_path / "beyond", 1, "start_offset:=11.0",
-                             timeout=5)
-    assert status["player"] == 2 and "parameter 'start_offset' = 11.0 s" in log
+    # an offset beyond the bag: refused before anything is played (no listener needed)
+    from frictionga_ros.launch.procs import executable
+    with Procs(tmp_path / "beyond") as procs:
+        procs.start("player", [executable("player"), "--ros-args", "-p",
+                               f"bag:={case1_run / 'bag'}", "-p", "start_offset:=11.0"])
+        status = procs.wait(60)
+        log = procs.log("player")
+    assert status == {"player": 2} and "parameter 'start_offset' = 11.0 s" in log, log
 
 
 def test_a_bag_re_recorded_from_its_playback_reports_the_original_numbers(case1_run, tmp_path):

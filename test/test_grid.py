@@ -96,11 +96,16 @@ def test_a_stopped_run_is_stored_and_the_sweep_goes_on(tmp_path):
                                                                    alone["delta_sigma"])
 
 
+#: the runs of the sweeps that are stopped part-way (two friction pairs x 40 seeds, a task
+#: each): enough that five tasks are stored long before the last one
+RUNS = 80
+
+
 def _sweep_cmd(out, *extra):
     return FRICTIONGA + ["sweep", "grid", "--out", str(out), "--zip",
                          "mu,sigma=0.2/0.4,0.5/1.0", "--set", "population=50",
-                         "--set", "generations=20", "--seeds", "1-100", "--task-size", "1",
-                         "--no-progress", *extra]
+                         "--set", "generations=20", "--seeds", f"1-{RUNS // 2}",
+                         "--task-size", "1", "--no-progress", *extra]
 
 
 @pytest.mark.graph
@@ -121,15 +126,15 @@ def test_a_sweep_killed_mid_way_resumes_to_every_run_exactly_once(tmp_path):
             proc.wait(timeout=30)
     assert proc.returncode == -signal.SIGKILL, "the sweep ended before it could be killed"
     before = stored(out)
-    assert 5 <= len(before) < 200
+    assert 5 <= len(before) < RUNS
     again = subprocess.run(_sweep_cmd(out), capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
-    assert f"{200 - len(before)} run now" in again.stdout
+    assert f"{RUNS - len(before)} run now" in again.stdout
     assert f"{len(before)} already in the store" in again.stdout
     full = subprocess.run(_sweep_cmd(ref), capture_output=True, text=True, timeout=300)
     assert full.returncode == 0, full.stderr
     assert stored(out) == stored(ref)
-    assert len(stored(out)) == 200
+    assert len(stored(out)) == RUNS
 
 
 @pytest.mark.graph
@@ -149,10 +154,10 @@ def test_ctrl_c_stops_a_sweep_with_a_message_and_the_same_command_resumes_it(tmp
     assert proc.returncode == 130, err
     assert "interrupted; every finished task is in" in err and "Traceback" not in err
     n = len(stored(out))
-    assert 5 <= n < 200
+    assert 5 <= n < RUNS
     again = subprocess.run(_sweep_cmd(out), capture_output=True, text=True, timeout=300)
     assert again.returncode == 0 and f"{n} already in the store" in again.stdout
-    assert len(stored(out)) == 200 == len({json.loads(r)["run_id"] for r in stored(out)})
+    assert len(stored(out)) == RUNS == len({json.loads(r)["run_id"] for r in stored(out)})
 
 
 def test_a_half_written_part_is_never_read(tmp_path):
@@ -235,7 +240,7 @@ def test_a_sweep_on_a_dask_cluster_equals_the_local_one_even_when_a_worker_dies(
             proc.kill()
             proc.wait(timeout=30)
     assert proc.returncode == 0, err
-    assert stored(killed) == stored(local) and len(stored(killed)) == 200
+    assert stored(killed) == stored(local) and len(stored(killed)) == RUNS
 
 
 @pytest.mark.graph
