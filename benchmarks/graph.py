@@ -216,7 +216,7 @@ def _steal() -> float:
 BARE = """
 import os, sys, time
 from frictionga_ros.nodes.process import sleep_until  # the paced plant's own sleep
-from frictionga_ros.nodes.plant import Lateness  # and bookkeeping
+from frictionga_ros.nodes.wallclock import Lateness  # and bookkeeping
 minutes, fifo = float(sys.argv[1]), int(sys.argv[2])
 if fifo:
     os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(fifo))

@@ -24,19 +24,45 @@ PAUSE = 0.5
 #: sets 0.1 s, a user's may not)
 RECOVERY = 3.0
 #: wall seconds the executor may go without running the node's 1 Hz heartbeat before the
-#: process is taken as hung (nodes/runtime.py, bound: every thread's Python stack to the log, status 1,
-#: even when the executor is stuck in C with the GIL held); a node stopped (SIGSTOP) for longer
-#: than this exits as hung when it resumes
+#: process is taken as hung (nodes/runtime.py, bound: every thread's Python stack to the log,
+#: status 1, even when the executor is stuck in C with the GIL held); a node stopped
+#: (SIGSTOP) for longer than this exits as hung when it resumes
 HANG_LIMIT = 120.0
 #: wall seconds the end-of-run flush may take beyond its own wait, and the way out (closing
 #: the node's files) in all, before the process is ended as hung
 EXIT_GRACE = 20.0
 
 
+class NodeExit(Exception):
+    """Stop the node with this status and one line saying why (nodes/runtime.py ends the
+    process with it)."""
+
+    def __init__(self, status: int, why: str):
+        super().__init__(why)
+        self.status = status
+        self.logged = False  # the line is in the node's log already
+
+    @classmethod
+    def later(cls, status: int, why: str) -> Callable[[], None]:
+        """A Silence's consequence: when called, the node stops with ``status`` and ``why``."""
+        def stop():
+            raise cls(status, why)
+        return stop
+
+    @classmethod
+    def logged_by(cls, logger, status: int, why: str) -> NodeExit:
+        """A NodeExit whose line is logged now, as an error, by ``logger`` (a node's: its
+        console and /rosout); raise what it returns."""
+        logger.error(why)
+        exc = cls(status, why)
+        exc.logged = True
+        return exc
+
+
 @dataclass
 class Silence:
     """A wait of a node: nothing came for ``limit`` wall seconds since ``since`` (monotonic;
-    None: the node's last progress), then ``then()`` (which may raise runtime.NodeExit)."""
+    None: the node's last progress), then ``then()`` (which may raise NodeExit)."""
 
     limit: float
     then: Callable[[], None]

@@ -212,6 +212,19 @@ def test_a_node_class_has_no_mixins():
     assert any(f.name == "base.py" for f in (PKG / "nodes").glob("*.py"))
 
 
+def test_no_class_of_the_node_layer_has_more_than_15_methods_of_its_own():
+    """Every class of nodes/ (the nodes and their objects) defines at most 15 functions in
+    its body (methods, hooks, properties): what grows beyond goes into an object of its own
+    (as the free-running clock, wallclock.FreeClock)."""
+    big = []
+    for f in sorted((PKG / "nodes").glob("*.py")):
+        for cls in (n for n in ast.parse(f.read_text()).body if isinstance(n, ast.ClassDef)):
+            n = sum(isinstance(m, (ast.FunctionDef, ast.AsyncFunctionDef)) for m in cls.body)
+            if n > 15:
+                big.append(f"{f.name}: {cls.name} has {n}")
+    assert not big, big
+
+
 def test_no_node_method_is_shadowed_by_an_attribute_of_graphnode():
     """A method of a node class named as an attribute GraphNode.__init__ sets would be
     replaced by that attribute on every instance (a handler named ``parameters`` by the
@@ -229,15 +242,17 @@ def test_no_node_method_is_shadowed_by_an_attribute_of_graphnode():
 
 def test_the_objects_of_a_node_use_of_it_only_what_they_name():
     """The single-publisher guard (nodes/guard.py), the final counts (nodes/status.py), the
-    handshake, and the recorder's vetting and completeness are objects of their node: every
-    ``self.node.X`` in each is one of its NODE_USES."""
+    handshake, the free-running plant's clock, and the recorder's vetting and completeness are
+    objects of their node: every ``self.node.X`` in each is one of its NODE_USES."""
     from frictionga_ros.nodes.completeness import Completeness
     from frictionga_ros.nodes.guard import PublisherGuard
     from frictionga_ros.nodes.handshake import Handshake
     from frictionga_ros.nodes.status import Counts
     from frictionga_ros.nodes.vetting import Vetting
+    from frictionga_ros.nodes.wallclock import FreeClock
     for cls, module in ((PublisherGuard, "guard"), (Counts, "status"), (Vetting, "vetting"),
-                        (Completeness, "completeness"), (Handshake, "handshake")):
+                        (Completeness, "completeness"), (Handshake, "handshake"),
+                        (FreeClock, "wallclock")):
         tree = next(n for n in ast.parse((PKG / "nodes" / f"{module}.py").read_text()).body
                     if isinstance(n, ast.ClassDef) and n.name == cls.__name__)
         used = {n.attr for n in ast.walk(tree)

@@ -164,7 +164,7 @@ def test_a_fresh_inbox_starts_at_the_latest_complete_sample():
 def test_a_paced_plant_counts_its_misses_and_the_stalls_they_come_in():
     """The paced plant's bookkeeping (real_time_factor > 0): misses are samples more than one
     period late, a stretch a run of consecutive misses (one stall and its catching up)."""
-    from frictionga_ros.nodes.plant import Lateness
+    from frictionga_ros.nodes.wallclock import Lateness
     late = Lateness(0.002)
     # on time, a 7 ms stall caught up over three samples, on time, one late sample, early
     for k, by in enumerate([-0.001, 0.0, 0.007, 0.005, 0.003, 0.0015, -0.002, 0.0021, 0.002,
@@ -287,13 +287,15 @@ def _recorder_state(rejected: list, free: bool = False):
     from frictionga_ros import topics
     from frictionga_ros.core import params
     from frictionga_ros.nodes.completeness import Completeness
-    from frictionga_ros.nodes.runtime import NodeExit
     p = params.load_case("case1", {"duration": 6.0, "free_running": free}, node="recorder")
+    # its logger keeps the warnings (status.reject's lines) and drops the errors
+    logger = SimpleNamespace(warning=lambda line, **_: rejected.append(line),
+                             error=lambda line: None)
     rec = SimpleNamespace(lock_step={"/plant": "plant", "/learner": "learner",
                                      "/controller": "controller"}, parameters=p,
-                          names={t.name: t.default for t in topics.TABLE},
-                          reject=lambda row, why: rejected.append(why),
-                          fatal=lambda status, why: NodeExit(status, why))
+                          names={t.name: t.default for t in topics.TABLE}, rejected=0,
+                          once_a_second={}, topic_name=lambda row: row.name,
+                          get_logger=lambda: logger)
     return Completeness(rec, None)
 
 
@@ -321,7 +323,8 @@ def test_the_recorder_takes_final_counts_only_of_the_graphs_lock_step_nodes():
                 {**good, "published": {topics.BEST.name: -1}}, {**good, "published": {topics.BEST.name: 2.5}},
                 {**good, "complete": "yes"}, {"node": "/plant"}):
         assert not rec.counts_of(_counts(**bad)), bad
-    assert len(rejected) == 6 and all(w.startswith("not recorded") for w in rejected), rejected
+    assert len(rejected) == 6 and all(": not recorded" in w for w in rejected), rejected
+    assert rec.node.rejected == 6
     assert list(rec.stated) == ["/learner"]
 
 

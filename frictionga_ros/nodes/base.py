@@ -1,14 +1,15 @@
 """A node of the graph: the parts every node shares, each with one home.
 
 - :mod:`.status`: the parameters of the one table (declared, validated, published), the
-  node's /diagnostics, and its final counts (``self.final_counts``, an object of the node's);
-- :mod:`.handshake`: start-up, once the node's peers have matched (``self.handshake``);
+  node's /diagnostics, the messages it rejects (logged at most once a second), and its final
+  counts (``self.final_counts``, an object of the node's);
+- :mod:`.handshake`: start-up, once the node's peers have matched, and the peers' names
+  (``self.handshake``);
 - :mod:`.guard`: one publisher per lock-step stream, and it is the graph's (``self.guard``);
 - :mod:`..liveness`: what silence means and what follows (``self.liveness``; the watchdog
   tick in runtime.py asks it);
 - here: publishers and subscriptions of the topic table's rows, callbacks that turn an
-  exception into the node's finish, rejected messages logged at most once a second (rclpy's
-  throttled logging), and the hooks a node overrides;
+  exception into the node's finish, and the hooks a node overrides;
 - :mod:`.runtime`: the process around the node (spin, the watchdog tick and heartbeat,
   signals, flush, a bounded way out).
 
@@ -25,12 +26,11 @@ from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallba
 from rclpy.node import Node
 
 from .. import topics
-from ..liveness import Liveness, Silence
+from ..liveness import Liveness, NodeExit, Silence
 from . import messages as msg
 from . import status
 from .guard import PublisherGuard
 from .handshake import Handshake
-from .runtime import NodeExit
 from .status import Counts
 
 #: the clock of throttled log lines (steady: wall time that does not jump)
@@ -40,8 +40,8 @@ LOG_CLOCK = Clock(clock_type=ClockType.STEADY_TIME)
 class GraphNode(Node):
     """A node of the graph: its parameters in ``self.parameters``, its objects (``handshake``,
     ``final_counts``, ``guard``, ``liveness``). Subclasses set ``node_name`` and override the
-    hooks (``start``, ``on_peers``, ``tick``, ``silences``, ``on_resumed``, ``outputs``,
-    ``on_stop``, ``on_exit``, ``current_sample``, ``diagnostic_status``)."""
+    hooks (``start``, ``on_peers``, ``tick``, ``silences``, ``on_resumed``, ``on_stop``,
+    ``on_exit``, ``current_sample``, ``diagnostic_status``)."""
 
     node_name = "node"
     #: longest wait of the executor between ticks, s
@@ -58,6 +58,10 @@ class GraphNode(Node):
     publishes_diagnostics = True
     #: /diagnostics, about once a second of wall time (a steady timer started by run())
     diagnostics_period = 1.0
+    #: the publishers whose last messages must reach their subscribers before the node exits
+    #: (run() waits for their acknowledgements, after the final diagnostics and counts); a
+    #: node sets its own once it has made them
+    outputs: tuple = ()
 
     def __init__(self):
         # use_sim_time is the user's (rclpy's own parameter): no node reads its clock (stamps
@@ -87,24 +91,9 @@ class GraphNode(Node):
         if self.parameters_publisher:
             self.parameters_publisher.publish(status.parameters_message(self))
 
-    def fatal(self, status: int, why: str) -> NodeExit:
-        """A NodeExit whose reason is already logged through the node's logger (console and
-        /rosout); raise what it returns."""
-        self.get_logger().error(why)
-        exc = NodeExit(status, why)
-        exc.logged = True
-        return exc
-
     def topic_name(self, topic: topics.Topic) -> str:
         """The row's name as this node resolves it (namespace, remaps)."""
         return self.resolve_topic_name(topic.name)
-
-    def peer_name(self, name: str) -> str:
-        """A node name of ``wait_for`` fully qualified: '/ns/learner' as given, 'learner' in
-        this node's namespace."""
-        if name.startswith("/"):
-            return name
-        return f"{self.get_namespace().rstrip('/')}/{name}"
 
     def publisher(self, topic: topics.Topic):
         """A publisher of a row of the topic table, with its type and QoS; each match with a
@@ -136,8 +125,8 @@ class GraphNode(Node):
 
             def callback(m):
                 if name in withheld:
-                    return self.reject(topic, "from a new publisher whose node is not "
-                                              "identified yet")
+                    return status.reject(self, topic, "from a new publisher whose node is "
+                                                      "not identified yet")
                 last[name] = time.monotonic()
                 inner(m)
         # the row's QoS, with the catch-up history (messages.CATCH_UP_DEPTH) for the streams
@@ -159,18 +148,13 @@ class GraphNode(Node):
             except NodeExit as exc:
                 if self.status is None:
                     self.status, self.why, self.reason = exc.status, str(exc), str(exc)
-                    if getattr(exc, "logged", False):
+                    if exc.logged:
                         self.why = ""  # logged already
             except Exception as exc:  # noqa: BLE001 - a bug: fail the node, say where
                 if self.status is None:
                     self.get_logger().error("internal error:\n" + traceback.format_exc())
                     self.status, self.why = 1, f"internal error: {type(exc).__name__}: {exc}"
         return call
-
-    def reject(self, topic: topics.Topic, reason: str) -> None:
-        self.rejected += 1
-        self.get_logger().warning(f"rejected a message on {self.topic_name(topic)}: {reason} "
-                                  f"({self.rejected} rejected so far)", **self.once_a_second)
 
     def finish(self, status: int = 0, why: str = "") -> None:
         if self.status is None:
@@ -218,8 +202,3 @@ class GraphNode(Node):
 
     def on_exit(self) -> None:
         """Last call before the node is destroyed, however it ends (close files here)."""
-
-    def outputs(self) -> list:
-        """The publishers whose last messages must reach their subscribers before the node
-        exits (run() waits for their acknowledgements, after the final diagnostics and counts)."""
-        return []

@@ -16,7 +16,9 @@ from rclpy.serialization import deserialize_message
 
 from .. import cdr, topics
 from ..core import params
+from ..liveness import NodeExit
 from . import messages as msg
+from . import status
 from .guard import ADVICE
 from .status import DEVIATIONS, diagnostics_name
 
@@ -29,10 +31,10 @@ class Completeness:
     given to it."""
 
     #: what it uses of the recorder: the lock-step nodes (fully qualified name -> role), the
-    #: rows' resolved names, its parameters, the node's
-    #: rejection and failure, its logger, namespace, status and reason
-    NODE_USES = ("lock_step", "names", "parameters", "reject", "fatal", "get_logger",
-                 "get_namespace", "status", "reason")
+    #: rows' resolved names, its parameters, its logger, namespace, status and reason (and,
+    #: through status.reject, its count of rejected messages)
+    NODE_USES = ("lock_step", "names", "parameters", "get_logger", "get_namespace", "status",
+                 "reason")
 
     def __init__(self, node, vetting) -> None:
         self.node, self.vetting = node, vetting
@@ -75,21 +77,21 @@ class Completeness:
                     for d in (published, deviations)):
                 raise ValueError(f"not the final counts of a node of the graph: {stated!r}")
         except (ValueError, KeyError, TypeError) as exc:
-            self.node.reject(topics.COUNTS, f"not recorded: {exc}")
+            status.reject(self.node, topics.COUNTS, f"not recorded: {exc}")
             return False
         why = self.impossible(node, stated)
         if why:
             self.inconsistent += 1
-            self.node.reject(topics.COUNTS, f"not taken: the end-of-run statement of {node} "
-                                            f"cannot be true of this run ({why})")
+            status.reject(self.node, topics.COUNTS, f"not taken: the end-of-run statement of "
+                                                    f"{node} cannot be true of this run ({why})")
             return False
         earlier = self.stated.get(node)
         if earlier is not None and earlier != stated:
-            raise self.node.fatal(
-                4, f"two different end-of-run statements for {node} on "
-                   f"{self.node.names[topics.COUNTS.name]}: {json.dumps(earlier)} and "
-                   f"{json.dumps(stated)}; a second node of that name is there, {ADVICE}; the "
-                   f"bag is not complete")
+            raise NodeExit.logged_by(
+                self.node.get_logger(), 4, f"two different end-of-run statements for {node} on "
+                f"{self.node.names[topics.COUNTS.name]}: {json.dumps(earlier)} and "
+                f"{json.dumps(stated)}; a second node of that name is there, {ADVICE}; the bag "
+                f"is not complete")
         self.stated[node] = stated
         self._expected_now = None
         self._check_complete()

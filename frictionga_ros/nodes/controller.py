@@ -26,7 +26,7 @@ from ..core import controller as core
 from ..core.compensation import CompensationLaw
 from ..core.model import task_state
 from ..liveness import RECOVERY, Silence
-from . import base
+from . import base, status
 from . import messages as msg
 from .lockstep import Inbox, LockStepNode
 from .process import sleep_until
@@ -42,6 +42,7 @@ class ControllerNode(LockStepNode):
         self.controller = core.Controller(self.parameters)
         self.pub = self.publisher(topics.JOINT_COMMAND)
         self.answer_pub = self.pub
+        self.outputs = [self.pub]
         self.free = self.parameters.free_running
         self.inbox = Inbox(("joint_state", "compensation", "normal_force"), free=self.free)
         self.skipped_measurements = 0  # free running: joint states a newer one made stale
@@ -80,7 +81,7 @@ class ControllerNode(LockStepNode):
         try:
             k, u = msg.read_wrench(m, self.dt, "x")
         except msg.MessageError as exc:
-            return self.reject(topics.COMPENSATION, str(exc))
+            return status.reject(self, topics.COMPENSATION, str(exc))
         self.heard_learner = True
         if self.degraded:  # the learner is alive again (it may lag a few samples: wait for it)
             self.degraded = False
@@ -90,7 +91,7 @@ class ControllerNode(LockStepNode):
             return  # late: already commanded without it (free running: a newer sample came)
         why = self.inbox.put("compensation", k, u)
         if why:
-            return self.reject(topics.COMPENSATION, why)
+            return status.reject(self, topics.COMPENSATION, why)
         if not self.free or self.drain():
             self.advance()
 
@@ -98,7 +99,7 @@ class ControllerNode(LockStepNode):
         try:
             k, f_n = msg.read_wrench(m, self.dt)
         except msg.MessageError as exc:
-            return self.reject(topics.CONTACT_WRENCH, str(exc))
+            return status.reject(self, topics.CONTACT_WRENCH, str(exc))
         self.inbox.put("normal_force", k, f_n)
         if self.since is None and (not self.free or self.drain()):
             self.advance()  # the learner's timeout may start now
@@ -171,9 +172,6 @@ class ControllerNode(LockStepNode):
             return 0.0
         t0, k0 = self.first_command
         return max(0.0, self.since - t0) / max(1, self.inbox.next_k - k0)
-
-    def outputs(self):
-        return [self.pub]
 
     def on_resumed(self, gap: float) -> None:
         """The controller itself was paused: the learner gets its compensation_timeout again

@@ -19,7 +19,7 @@ from __future__ import annotations
 import time
 
 from .. import topics
-from ..liveness import PAUSE
+from ..liveness import PAUSE, NodeExit
 
 #: the graph's nodes, and the player (a played bag), by their names in a namespace
 GRAPH_NODES = ("plant", "controller", "learner", "recorder", "player")
@@ -31,10 +31,10 @@ class PublisherGuard:
     """The single-publisher guard of ``node`` (a GraphNode), which uses of the node only
     :data:`NODE_USES` (test_layers checks)."""
 
-    #: what the guard uses of its node: its names, ``wait_for``, the resolved names, the
-    #: node's fatal exit and logger, and rclpy's graph queries
-    NODE_USES = ("node_name", "fqn", "parameters", "peer_name", "topic_name", "fatal",
-                 "get_logger", "get_publishers_info_by_topic", "get_node_names_and_namespaces")
+    #: what the guard uses of its node: its names, ``wait_for``, the resolved names (its own
+    #: topics', its peers' by the handshake), its logger, and rclpy's graph queries
+    NODE_USES = ("node_name", "fqn", "parameters", "handshake", "topic_name", "get_logger",
+                 "get_publishers_info_by_topic", "get_node_names_and_namespaces")
     #: wall seconds between two looks for the plant (plays_a_bag)
     LIVE_CHECK = 0.2
 
@@ -66,7 +66,7 @@ class PublisherGuard:
         now = time.monotonic()
         if now - self._live_checked >= self.LIVE_CHECK:  # a graph query, not every message
             self._live_checked = now
-            plant = self.node.peer_name("plant")
+            plant = self.node.handshake.peer_name("plant")
             self._live = any(f"{ns.rstrip('/')}/{n}" == plant
                              for n, ns in self.node.get_node_names_and_namespaces())
         return not self._live
@@ -78,7 +78,7 @@ class PublisherGuard:
         names = set(GRAPH_NODES) if self.plays_a_bag() else set(GRAPH_NODES) - {"player"}
         wait_for = getattr(self.node.parameters, "wait_for", "")
         names |= {n.strip() for n in wait_for.split(",") if n.strip()}
-        return {self.node.peer_name(n) for n in names} | {self.node.fqn}
+        return {self.node.handshake.peer_name(n) for n in names} | {self.node.fqn}
 
     def owners(self, topic: topics.Topic) -> set[str]:
         """The nodes whose messages on ``topic`` the graph takes: the row's publisher in this
@@ -86,8 +86,8 @@ class PublisherGuard:
         publishes, every graph node."""
         if topic.publisher not in GRAPH_NODES[:4]:
             return self.graph_nodes()
-        mine = {self.node.peer_name(topic.publisher)}
-        return mine | {self.node.peer_name("player")} if self.plays_a_bag() else mine
+        mine = {self.node.handshake.peer_name(topic.publisher)}
+        return mine | {self.node.handshake.peer_name("player")} if self.plays_a_bag() else mine
 
     def publishers_of(self, topic: topics.Topic) -> dict[bytes, str]:
         """Endpoint GID -> fully qualified node name of every publisher of the row now ('' for
@@ -108,10 +108,11 @@ class PublisherGuard:
         if foreign and len(live) == 1:
             self.intruded = True
             node = self.node
-            raise node.fatal(4, f"a publisher of {node.topic_name(topic)} that is not the "
-                                f"graph's {node.peer_name(topic.publisher)} appeared (node "
-                                f"{foreign[0]}): a foreign node; stopping, so that nothing it "
-                                f"sends is applied or recorded ({ADVICE})")
+            raise NodeExit.logged_by(
+                node.get_logger(), 4, f"a publisher of {node.topic_name(topic)} that is not "
+                f"the graph's {node.handshake.peer_name(topic.publisher)} appeared (node "
+                f"{foreign[0]}): a foreign node; stopping, so that nothing it sends is "
+                f"applied or recorded ({ADVICE})")
         identified = self.identified.setdefault(topic.name, set())
         # kept once identified: the node of a publisher that is ending turns unknown again
         identified |= {g for g, n in live.items() if n in owners}
@@ -121,11 +122,11 @@ class PublisherGuard:
             return
         self.intruded = True
         names = ", ".join(sorted(n or "(a node not identified yet)" for n in live.values()))
-        raise self.node.fatal(4, f"a second publisher of {self.node.topic_name(topic)} "
-                                 f"appeared (publishers: {names}): a duplicate node, a second "
-                                 f"graph in this ROS domain and namespace, or a foreign node; "
-                                 f"stopping, so that nothing it sends is applied or recorded "
-                                 f"({ADVICE})")
+        raise NodeExit.logged_by(
+            self.node.get_logger(), 4, f"a second publisher of "
+            f"{self.node.topic_name(topic)} appeared (publishers: {names}): a duplicate node, "
+            f"a second graph in this ROS domain and namespace, or a foreign node; stopping, so "
+            f"that nothing it sends is applied or recorded ({ADVICE})")
 
     def _one_publisher(self, topic, sub, live: dict, identified: set, listed: int) -> None:
         """One live publisher (or none: it ended, and what it sent last is still the accepted

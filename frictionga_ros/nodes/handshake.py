@@ -21,7 +21,7 @@ class Handshake:
 
     #: what the handshake uses of its node (test_layers checks)
     NODE_USES = ("status", "parameters", "liveness", "on_peers", "guarded", "topic_name",
-                 "peer_name", "node_name", "get_subscriptions_info_by_topic", "publisher",
+                 "get_namespace", "node_name", "get_subscriptions_info_by_topic", "publisher",
                  "fqn", "get_logger", "guard")
 
     def __init__(self, node) -> None:
@@ -31,6 +31,13 @@ class Handshake:
         self.started = False
         self.publisher = None  # the ready announcement's, once made
         self.announcements: set[str] = set()  # the nodes whose ready came (the plant hears)
+
+    def peer_name(self, name: str) -> str:
+        """A node name of ``wait_for`` fully qualified: '/ns/learner' as given, 'learner' in
+        the node's namespace."""
+        if name.startswith("/"):
+            return name
+        return f"{self.node.get_namespace().rstrip('/')}/{name}"
 
     def on_matched(self, _info=None) -> None:
         """A matched event of one of the node's publishers or subscriptions."""
@@ -62,7 +69,7 @@ class Handshake:
         node = self.node
         if not node.parameters.wait_for_viewer:
             return []
-        viewer = node.peer_name("viewer")
+        viewer = self.peer_name("viewer")
         names = [node.topic_name(t) for t in topics.TABLE
                  if t.per_sample and t.publisher == node.node_name and t.source == "topic"]
 

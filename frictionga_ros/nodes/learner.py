@@ -38,7 +38,7 @@ import time
 from .. import topics
 from ..core.registry import make_learner
 from ..liveness import PAUSE, Silence
-from . import base
+from . import base, status
 from . import messages as msg
 from .lockstep import Inbox, LockStepNode
 from .runtime import run
@@ -56,6 +56,7 @@ class LearnerNode(LockStepNode):
         self.pub_cand = self.publisher(topics.CANDIDATE)
         self.pub_best = self.publisher(topics.BEST)
         self.answer_pub = self.pub_u
+        self.outputs = [self.pub_u, self.pub_cand, self.pub_best]
         self.learner.warm_up()  # compile (or load) its kernels before the lock-step starts
         self.free = self.parameters.free_running
         self.inbox = Inbox(("joint_state", "normal_force"), next_k=None, free=self.free)
@@ -91,13 +92,13 @@ class LearnerNode(LockStepNode):
         try:
             k, f_n = msg.read_wrench(m, self.dt)
         except msg.MessageError as exc:
-            return self.reject(topics.CONTACT_WRENCH, str(exc))
+            return status.reject(self, topics.CONTACT_WRENCH, str(exc))
         if self.inbox.next_k is not None and k > self.inbox.next_k and not self.free:
             self.on_ahead(k)
         why = self.inbox.put("normal_force", k, f_n)
         next_k = self.inbox.next_k
         if why and not (next_k is not None and (k == next_k - 1 or self.free)):
-            return self.reject(topics.CONTACT_WRENCH, why)
+            return status.reject(self, topics.CONTACT_WRENCH, why)
         if not self.free or self.drain():
             self.advance()
 
@@ -126,7 +127,8 @@ class LearnerNode(LockStepNode):
             stated = json.loads(m.data)
             # the plant's whole run: every sample published (a statement of fewer is not
             # one the plant of this run can make: a stranger's, not an end)
-            ended = (stated["node"] == self.peer_name("plant") and stated["complete"] is True
+            ended = (stated["node"] == self.handshake.peer_name("plant")
+                     and stated["complete"] is True
                      and stated["published"][topics.JOINT_STATES.name] == self.samples + 1)
         except (ValueError, KeyError, TypeError):
             return  # not a statement (the recorder says what it did not record)
@@ -160,7 +162,7 @@ class LearnerNode(LockStepNode):
                 out = self.learner.step(k, k * self.dt, q1, q2, qd1, qd2, f_n, (tau1, tau2))
             except ValueError as exc:  # a measurement the learner cannot use
                 box.advance()
-                self.reject(topics.JOINT_STATES, str(exc))
+                status.reject(self, topics.JOINT_STATES, str(exc))
                 continue
             box.advance()
             self.liveness.progress()
@@ -176,9 +178,6 @@ class LearnerNode(LockStepNode):
             self.pub_u.publish(self.answer)
             fitness = -1.0 if math.isnan(out.fitness) else out.fitness
             self.pub_cand.publish(msg.encode_candidate(k, self.dt, out.mu_e, out.sigma_e, fitness))
-
-    def outputs(self):
-        return [self.pub_u, self.pub_cand, self.pub_best]
 
     def diagnostic_status(self):
         level, message, values = super().diagnostic_status()

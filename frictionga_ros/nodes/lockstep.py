@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from .. import topics
 from . import messages as msg
+from . import status
 from .base import GraphNode
 
 
@@ -128,7 +129,7 @@ class LockStepNode(GraphNode):
         try:
             k, *state = msg.read_joint_state(m, self.dt)
         except msg.MessageError as exc:
-            return self.reject(topics.JOINT_STATES, str(exc))
+            return status.reject(self, topics.JOINT_STATES, str(exc))
         next_k = self.inbox.next_k
         if next_k is not None and k == next_k - 1 and self.answer is not None:
             self.answer_pub.repeat(self.answer)  # the plant sent k again: answer it again
@@ -137,6 +138,6 @@ class LockStepNode(GraphNode):
             self.on_ahead(k)
         why = self.inbox.put("joint_state", k, tuple(state))
         if why:
-            return self.reject(topics.JOINT_STATES, why)
+            return status.reject(self, topics.JOINT_STATES, why)
         if not self.inbox.free or self.drain():
             self.advance()

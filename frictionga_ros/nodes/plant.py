@@ -23,7 +23,6 @@ The plant is the time source of the graph (/clock).
 """
 from __future__ import annotations
 
-import threading
 import time
 
 import numpy as np
@@ -34,37 +33,11 @@ from ..core import description
 from ..core import plant as core
 from ..core.registry import make_plant
 from ..liveness import Silence
-from . import base
+from . import base, status
 from . import messages as msg
 from .process import process_age, sleep_until
 from .runtime import run
-
-
-class Lateness:
-    """A paced plant's deadlines: the samples published more than one ``period`` (s) after
-    their wall-clock due time t0 + k dt / pace (misses), the runs of consecutive misses
-    (stretches: one stall, and the samples that catch up after it, make one), the latest."""
-
-    def __init__(self, period: float):
-        self.period = period
-        self.misses = self.stretches = 0
-        self.latest, self.latest_sample = 0.0, 0  # s, and the sample it was
-        self._was_late = False
-
-    def record(self, k: int, late_by: float) -> None:
-        """Sample k published ``late_by`` s after its due time (negative: it waited)."""
-        if late_by > self.latest:
-            self.latest, self.latest_sample = late_by, k
-        late = late_by > self.period
-        if late:
-            self.misses += 1
-            self.stretches += not self._was_late
-        self._was_late = late
-
-    def __str__(self) -> str:
-        return (f"{self.misses} samples late by more than one period (in {self.stretches} "
-                f"stretches), the latest by {self.latest * 1e3:.1f} ms (sample "
-                f"{self.latest_sample})")
+from .wallclock import FreeClock, Lateness
 
 
 class PlantNode(base.GraphNode):
@@ -77,10 +50,7 @@ class PlantNode(base.GraphNode):
         self.plant = make_plant(self.parameters, free=self.free)
         self.pub_delay = self.publisher(topics.LOOP_DELAY)  # only with a loop delay
         self.delayed = topics.delayed(self.parameters)
-        self.last_command = -1  # the newest command's sample (free running)
-        self.lock = threading.Lock()  # free running: the clock thread's or a callback's turn
-        self.clock = threading.Thread(target=self.clock_loop, name="plant clock", daemon=True)
-        self.stopped = threading.Event()  # the clock thread's end
+        self.free_clock = FreeClock(self) if self.free else None  # wallclock.py
         self.delays: list[int] = []  # ns, of each command given (the run's last line)
         self.pub_js = self.publisher(topics.JOINT_STATES)
         self.pub_wrench = self.publisher(topics.CONTACT_WRENCH)
@@ -98,6 +68,8 @@ class PlantNode(base.GraphNode):
             self.pub_tf_static = self.publisher(topics.TF_STATIC)
             static = description.static_transforms(self.parameters)
             self.pub_tf_static.publish(msg.encode_tf(0, self.dt, static))
+        self.outputs = [self.pub_js, self.pub_wrench, self.pub_clock, self.pub_true_js,
+                        self.pub_true_wrench, self.pub_delay] + ([self.pub_tf] if self.tf else [])
         core.warm_up(self.parameters)  # compile (or load) the kernels: no sample waits for them
         # free running: the wall clock's own pace
         self.pace = 0.0 if self.free else self.parameters.real_time_factor
@@ -107,7 +79,7 @@ class PlantNode(base.GraphNode):
 
     def start(self) -> None:
         wait_for = self.parameters.wait_for.split(",")
-        peers = [self.peer_name(n.strip()) for n in wait_for if n.strip()]
+        peers = [self.handshake.peer_name(n.strip()) for n in wait_for if n.strip()]
         n = len(peers)
         self.handshake.peers = [
             (f"{', '.join(peers)} to be ready", lambda: self.handshake.announced() >= set(peers)),
@@ -124,33 +96,10 @@ class PlantNode(base.GraphNode):
                                f"(discovery, the peers' handshake; its imports and kernels "
                                f"unless forked from the zygote)")
         self.t0 = time.monotonic()
-        self.t0_ns = time.monotonic_ns()
+        t0_ns = time.monotonic_ns()
         self.publish_sample()
         if self.free:
-            self.commanded_at = self.t0
-            self.clock.start()
-
-    def clock_loop(self) -> None:
-        """Free running, a thread of its own: at the end of each sample (a sleep to its wall
-        time, more precise than an executor's timer), advance over every sample whose end
-        has passed (module docstring), each one's lateness (from its end to its
-        publication) kept; the executor's callbacks wait for it (``lock``)."""
-        step = self.plant.step_ns
-        while not self.stopped.is_set() and self.status is None and self.plant.k < self.samples:
-            ahead = self.t0_ns + (self.plant.k + 1) * step - time.monotonic_ns()
-            if ahead > 0 and self.stopped.wait(ahead * 1e-9):
-                return
-            with self.lock:
-                if not self.stopped.is_set():
-                    self.guarded(self.on_clock)()
-
-    def on_clock(self) -> None:
-        while self.status is None and self.plant.k < self.samples:
-            late = time.monotonic_ns() - self.t0_ns - (self.plant.k + 1) * self.plant.step_ns
-            if late < 0:
-                return
-            self.lateness.record(self.plant.k + 1, late * 1e-9)
-            self.advance()
+            self.free_clock.start(t0_ns)
 
     def publish_sample(self) -> None:
         plant, k, dt = self.plant, self.plant.k, self.dt
@@ -195,36 +144,19 @@ class PlantNode(base.GraphNode):
         try:
             k, tau1, tau2 = msg.read_joint_command(m, self.dt)
         except msg.MessageError as exc:
-            return self.reject(topics.JOINT_COMMAND, str(exc))
+            return status.reject(self, topics.JOINT_COMMAND, str(exc))
         if self.free:
-            with self.lock:
-                return self.on_free_command(k, tau1, tau2)
+            return self.free_clock.command(k, tau1, tau2)
         if k < self.plant.k:
             self.duplicates += 1
             return
         if k > self.plant.k:
-            return self.reject(topics.JOINT_COMMAND,
-                               f"command for sample {k} while at {self.plant.k}")
+            return status.reject(self, topics.JOINT_COMMAND,
+                                 f"command for sample {k} while at {self.plant.k}")
         if self.status is not None:
             return
         self.give(k, tau1, tau2)
         self.advance()
-
-    def on_free_command(self, k: int, tau1: float, tau2: float) -> None:
-        """Free running: command k acts from now on (its arrival, simulated time)."""
-        if k <= self.last_command:
-            self.duplicates += 1  # an older or repeated command: the newer one holds
-            return
-        if k > self.plant.k:
-            return self.reject(topics.JOINT_COMMAND, f"command for sample {k}, not measured "
-                                                     f"yet (at {self.plant.k})")
-        if self.status is not None:
-            return
-        self.last_command, self.commanded_at = k, time.monotonic()
-        arrival = time.monotonic_ns() - self.t0_ns
-        if self.parameters.free_running_apply == "cycle":  # from the next sample's start on
-            arrival = -(-arrival // self.plant.step_ns) * self.plant.step_ns
-        self.give(k, tau1, tau2, arrival)
 
     def give(self, k: int, tau1: float, tau2: float, arrival_ns: int | None = None) -> None:
         """Command k to the core plant, its arrival on /plant/loop_delay."""
@@ -246,17 +178,12 @@ class PlantNode(base.GraphNode):
         self.publish_sample()
 
     def on_stop(self) -> None:
-        self.stopped.set()
+        self.on_exit()
 
     def on_exit(self) -> None:
-        """The clock thread, if it ran, stops with the node."""
-        self.stopped.set()
-        if self.clock.is_alive():
-            self.clock.join(timeout=1.0)
-
-    def outputs(self):
-        return [self.pub_js, self.pub_wrench, self.pub_clock, self.pub_true_js,
-                self.pub_true_wrench, self.pub_delay] + ([self.pub_tf] if self.tf else [])
+        """The free-running clock, if it ran, stops with the node."""
+        if self.free_clock:
+            self.free_clock.stop()
 
     def current_sample(self) -> int:
         return self.plant.k
@@ -275,7 +202,8 @@ class PlantNode(base.GraphNode):
         if self.free:  # the clock runs on: a silent controller is a safety stop
             return [Silence(limit, base.NodeExit.later(
                 3, f"safety stop: no {command} for {limit} s while free running (sample "
-                   f"{self.plant.k}): is the controller running?"), since=self.commanded_at)]
+                   f"{self.plant.k}): is the controller running?"),
+                since=self.free_clock.commanded_at)]
         return [Silence(limit, base.NodeExit.later(
             1, f"no {command} for sample {self.plant.k} within {limit} s: is the controller "
                f"running?"))]

@@ -36,7 +36,7 @@ from .. import cdr, derived, topics
 from ..bagfile import BagWriter, versions
 from ..core import params
 from ..liveness import RECOVERY, Silence
-from . import base
+from . import base, status
 from . import messages as msg
 from .completeness import Completeness
 from .runtime import run
@@ -72,7 +72,8 @@ class RecorderNode(base.GraphNode):
         self.derived = derived.Derived(self.dt)  # tf and task topics pending to be written
         self.last_checkpoint = time.monotonic()
         self.broken = False  # a write failed: the bag is left as it is on disk
-        self.lock_step = {self.peer_name(n): n for n in ("plant", "controller", "learner")}
+        self.lock_step = {self.handshake.peer_name(n): n
+                          for n in ("plant", "controller", "learner")}
         self.vetting = Vetting(self)  # what is the graph's
         self.completeness = Completeness(self, self.vetting)  # what was recorded, and is due
 
@@ -93,8 +94,9 @@ class RecorderNode(base.GraphNode):
             self.open_bag()
         except OSError as exc:  # an unwritable or full place
             self.writer = None
-            raise self.fatal(2, f"cannot write the bag at {self.path}: {exc.strerror or exc}"
-                                f" ({type(exc).__name__})") from None
+            raise base.NodeExit.logged_by(
+                self.get_logger(), 2, f"cannot write the bag at {self.path}: "
+                f"{exc.strerror or exc} ({type(exc).__name__})") from None
         for row, data in self.early:
             self.on_message(row, data)
         self.early = []
@@ -140,7 +142,7 @@ class RecorderNode(base.GraphNode):
                 cdr.check(row.type, data)
             except cdr.CdrError as exc:
                 ledger.undecodable += 1
-                return self.reject(row, f"not recorded, it does not decode: {exc}")
+                return status.reject(self, row, f"not recorded, it does not decode: {exc}")
         elif topic in vetting.sources:
             verdict = vetting.source_of(row)
             if verdict == "unidentified":
@@ -176,8 +178,8 @@ class RecorderNode(base.GraphNode):
         once the run's geometry and task (the plant's l1, l2, surface_x2, the controller's
         x1d_amplitude, x1d_omega, f_n_desired) came with their parameters."""
         given = self.vetting.node_params
-        robot = derived.robot_of(given.get(self.peer_name("controller"), {}),
-                                 given.get(self.peer_name("plant"), {}))
+        robot = derived.robot_of(given.get(self.handshake.peer_name("controller"), {}),
+                                 given.get(self.handshake.peer_name("plant"), {}))
         for row, ns, data in self.derived.take(robot):
             self.writer.write(self.conn[row.name], ns, data)
             self.completeness.count(row)
@@ -207,10 +209,10 @@ class RecorderNode(base.GraphNode):
     def write_failed(self, exc: OSError):
         """A write failed (a full disk, say): stop; what is on disk stays (reindex)."""
         self.broken = True
-        raise self.fatal(1, f"cannot write the bag {self.path}: {exc.strerror or exc} "
-                            f"({type(exc).__name__}); what was written up to the last "
-                            f"checkpoint is kept: 'frictionga reindex {self.path}' makes it "
-                            f"readable")
+        raise base.NodeExit.logged_by(
+            self.get_logger(), 1, f"cannot write the bag {self.path}: {exc.strerror or exc} "
+            f"({type(exc).__name__}); what was written up to the last checkpoint is kept: "
+            f"'frictionga reindex {self.path}' makes it readable")
 
     def silences(self):
         if self.broken:

@@ -31,7 +31,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
 from ..core import params
-from ..liveness import EXIT_GRACE, HANG_LIMIT, Silence
+from ..liveness import EXIT_GRACE, HANG_LIMIT, NodeExit, Silence
 from .process import (
     die_with_parent,
     heartbeat_period,
@@ -42,22 +42,6 @@ from .process import (
     usage,
 )
 from .status import publish_diagnostics
-
-
-class NodeExit(Exception):
-    """Stop the node with this status and one line saying why."""
-
-    def __init__(self, status: int, why: str):
-        super().__init__(why)
-        self.status = status
-
-    @classmethod
-    def later(cls, status: int, why: str) -> Callable[[], None]:
-        """A Silence's consequence (liveness.py): when called, the node stops with ``status``
-        and ``why``."""
-        def stop():
-            raise cls(status, why)
-        return stop
 
 
 def bound(seconds: float) -> None:
@@ -196,9 +180,9 @@ def _flush_at_exit(node) -> None:
     timeout = getattr(node.parameters, "command_timeout", params.SPECS["command_timeout"].default)
     wait = 2.0 * float(timeout) if node.status == 0 else 1.0
     bound(wait + EXIT_GRACE)
-    if not flush(node.outputs() + [p for p in [node.diagnostics_publisher,
-                                               node.final_counts.publisher] if p], timeout=wait) \
-            and node.outputs() and node.status == 0:
+    if not flush([*node.outputs] + [p for p in [node.diagnostics_publisher,
+                                                node.final_counts.publisher] if p], timeout=wait) \
+            and node.outputs and node.status == 0:
         node.get_logger().warning(f"exiting with messages not acknowledged by every "
                                   f"subscriber after {wait:.0f} s")
 
@@ -220,7 +204,7 @@ def flush(publishers, timeout: float = 2.0) -> bool:
 def _fatal_exit(node, name: str, exc: NodeExit) -> int:
     """A NodeExit out of the node's construction or spin: logged once (console and /rosout)
     with the final diagnostics at level error and the final counts; its status."""
-    if getattr(exc, "logged", False):
+    if exc.logged:
         return exc.status
     if node is None:
         _say(name, str(exc))

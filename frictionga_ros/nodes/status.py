@@ -1,9 +1,9 @@
 """What a node says about itself: the rows of the parameter table it takes, declared as
 read-only ROS parameters, validated by the core's rules and published latched on
-/frictionga/parameters (a recording says how the run was made); its /diagnostics status
-about once a second of wall time and at exit; and, for the lock-step nodes, at the end of
-their run, how many messages they published on each stream, latched on /frictionga/counts
-(what the recorder's completeness is judged against)."""
+/frictionga/parameters (a recording says how the run was made); the messages it rejects;
+its /diagnostics status about once a second of wall time and at exit; and, for the lock-step
+nodes, at the end of their run, how many messages they published on each stream, latched on
+/frictionga/counts (what the recorder's completeness is judged against)."""
 from __future__ import annotations
 
 import json
@@ -14,6 +14,7 @@ from std_msgs.msg import String
 
 from .. import topics
 from ..core import params
+from ..liveness import NodeExit
 from . import messages as msg
 
 
@@ -34,13 +35,14 @@ def declare_parameters(node) -> params.Params:
             values[spec.name] = node.declare_parameter(spec.name, spec.default,
                                                        descriptor(spec)).value
         except ParameterException as exc:
-            raise node.fatal(2, f"parameter '{spec.name}' is not accepted: it takes "
-                                f"{spec.accepts()} ({type(exc).__name__}: {exc})") from None
+            raise NodeExit.logged_by(
+                node.get_logger(), 2, f"parameter '{spec.name}' is not accepted: it takes "
+                f"{spec.accepts()} ({type(exc).__name__}: {exc})") from None
     refuse_unknown_parameters(node)
     try:
         return params.validate(values, node.node_name)
     except params.ParameterError as exc:
-        raise node.fatal(2, str(exc)) from None
+        raise NodeExit.logged_by(node.get_logger(), 2, str(exc)) from None
 
 
 def refuse_unknown_parameters(node) -> None:
@@ -50,10 +52,18 @@ def refuse_unknown_parameters(node) -> None:
     known = set(params.SPECS) | set(node._parameters)
     qos = sorted(n for n in node._parameter_overrides if n.startswith("qos_overrides."))
     if qos:
-        raise node.fatal(2, params.qos_override_message(qos[0]))
+        raise NodeExit.logged_by(node.get_logger(), 2, params.qos_override_message(qos[0]))
     unknown = sorted(n for n in node._parameter_overrides if n not in known)
     if unknown:
-        raise node.fatal(2, params.unknown_message(*unknown))
+        raise NodeExit.logged_by(node.get_logger(), 2, params.unknown_message(*unknown))
+
+
+def reject(node, topic: topics.Topic, reason: str) -> None:
+    """A message on ``topic`` refused for ``reason``: counted (the diagnostics'
+    ``rejected_messages``) and logged at most once a second (``node.once_a_second``)."""
+    node.rejected += 1
+    node.get_logger().warning(f"rejected a message on {node.topic_name(topic)}: {reason} "
+                              f"({node.rejected} rejected so far)", **node.once_a_second)
 
 
 def parameters_message(node) -> String:

@@ -12,7 +12,9 @@ import time
 from rclpy.serialization import deserialize_message
 
 from .. import topics
+from ..liveness import NodeExit
 from . import messages as msg
+from . import status
 
 
 class Vetting:
@@ -20,10 +22,11 @@ class Vetting:
     with its own state (the pending messages, the dropped counts, each vetted row's
     publishers, the graph's nodes' parameter sets) and, of the recorder, only NODE_USES."""
 
-    #: what it uses of the recorder: the rows' resolved names, its parameters and name, the
-    #: guard (graph_nodes, owners, publishers_of, intruded), the node's failure and rejection,
-    #: ``on_message`` (a message handed back: the row, its bytes, when it came first)
-    NODE_USES = ("names", "parameters", "fqn", "guard", "fatal", "reject", "on_message",
+    #: what it uses of the recorder: the rows' resolved names, its parameters, name and
+    #: logger, the guard (graph_nodes, owners, publishers_of, intruded), ``on_message`` (a
+    #: message handed back: the row, its bytes, when it came first); and, through
+    #: status.reject, its count of rejected messages
+    NODE_USES = ("names", "parameters", "fqn", "guard", "get_logger", "on_message",
                  "get_namespace")
 
     def __init__(self, node) -> None:
@@ -68,11 +71,11 @@ class Vetting:
         if foreign:
             if row is topics.PARAMETERS:  # the run's truth could be forged: stop
                 self.node.guard.intruded = True
-                raise self.node.fatal(
-                    4, f"a node that is not the graph's publishes on {self.node.names[row.name]}"
-                       f" (node {', '.join(sorted(foreign))}): the run's parameters cannot be "
-                       f"told from forged ones; stopping (give each graph its own "
-                       f"ROS_DOMAIN_ID)")
+                raise NodeExit.logged_by(
+                    self.node.get_logger(), 4, f"a node that is not the graph's publishes on "
+                    f"{self.node.names[row.name]} (node {', '.join(sorted(foreign))}): the run's "
+                    f"parameters cannot be told from forged ones; stopping (give each graph its "
+                    f"own ROS_DOMAIN_ID)")
             return f"published by {', '.join(sorted(foreign))}, not a node of the graph"
         if any(not n and g not in src["graph"] for g, n in infos.items()):
             return "unidentified"
@@ -91,7 +94,7 @@ class Vetting:
     def drop(self, row: topics.Topic, why: str) -> None:
         """A message that is not the graph's: not recorded, counted (a deviation), said."""
         self.dropped[row.name] = self.dropped.get(row.name, 0) + 1
-        self.node.reject(row, f"not recorded, {why}")
+        status.reject(self.node, row, f"not recorded, {why}")
 
     def release_pending(self, row: str | None = None) -> None:
         """Hand back what waits in ``pending``, of one row or of all, in order."""
@@ -126,10 +129,10 @@ class Vetting:
         if node in self.node_params:
             if self.node_params[node] != values:
                 self.node.guard.intruded = True
-                raise self.node.fatal(
-                    4, f"two different parameter sets for {node} on "
-                       f"{self.node.names[topics.PARAMETERS.name]}: one of them is not that "
-                       f"node's; stopping")
+                raise NodeExit.logged_by(
+                    self.node.get_logger(), 4, f"two different parameter sets for {node} on "
+                    f"{self.node.names[topics.PARAMETERS.name]}: one of them is not that node's; "
+                    f"stopping")
             return False
         self.node_params[node] = values
         return True

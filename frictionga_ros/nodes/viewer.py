@@ -106,8 +106,9 @@ class ViewerNode(base.GraphNode):
                 server_listener=self.listener)
         except RuntimeError as exc:  # foxglove-sdk's FoxgloveError
             why = str(exc).removeprefix("FoxgloveError: ")
-            raise self.fatal(2, f"parameter 'port' = {port}: cannot serve on {host}:{port}: "
-                                f"{why} (another port: -p port:=N; 0 for a free one)") from None
+            raise base.NodeExit.logged_by(
+                self.get_logger(), 2, f"parameter 'port' = {port}: cannot serve on "
+                f"{host}:{port}: {why} (another port: -p port:=N; 0 for a free one)") from None
         self.latched = [self.subscribe(row) for row in topics.TABLE
                         if row.source == "topic" and row.qos == "latched"]
         self.subs: list = []  # the other rows', while a client is connected
