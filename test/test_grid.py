@@ -186,7 +186,11 @@ def test_a_half_written_part_is_never_read(tmp_path):
     (["--task-size", "0"], "--task-size 0"),
     (["--scheduler", "tcp://127.0.0.1:9"], "cannot reach a Dask scheduler there"),
 ])
-def test_bad_input_is_one_error_naming_it_and_nothing_is_written(tmp_path, capsys, argv, names):
+def test_bad_input_is_one_error_naming_it_and_nothing_is_written(tmp_path, capsys, argv, names,
+                                                                 monkeypatch):
+    import functools
+    # a scheduler that is not there is given up on after 1 s here, not the default 10
+    monkeypatch.setattr(grid, "connect", functools.partial(grid.connect, timeout=1.0))
     out = tmp_path / "nope"
     assert main(["sweep", "grid", "--out", str(out), "--no-progress", *argv]) == 2
     err = capsys.readouterr().err
