@@ -225,6 +225,9 @@ def test_a_bag_played_into_the_view(live):
             proc.kill()
             proc.wait(30)
     assert proc.returncode == 0, "".join(lines)
+    import re
+    (logs,) = re.findall(r"\(logs in (\S+) until it has played\)", "".join(lines))
+    assert not Path(logs).exists(), logs  # a play that succeeded leaves no logs behind
     for topic in ("/joint_states", "/tf"):
         bag = {t: d for t, d in live.bag[topic] if t >= 8_000_000_000}
         mine = [(t, d) for tp, t, d in got if tp == topic]

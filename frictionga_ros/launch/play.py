@@ -2,12 +2,14 @@
 shows a run going: the viewer (nodes/viewer.py) started first, then the player
 (nodes/player.py) at the recorded pace times ``--rate``, in a private ROS domain with the
 loopback transport profile (:mod:`frictionga_ros.launch.procs`), both ended when the bag has been
-played (or at SIGINT). No ROS import: the nodes are processes.
+played (or at SIGINT). Their logs go to a temporary folder, removed at the end unless a node
+failed (then the error names it). No ROS import: the nodes are processes.
 """
 from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import signal
 import sys
 import tempfile
@@ -55,18 +57,21 @@ def main(argv: list[str] | None = None, prog: str = "frictionga play") -> int:
     except (BagError, MissingExtra) as exc:
         say(f"error: {exc}")
         return 2
-    logs = Path(tempfile.mkdtemp(prefix="frictionga-play-"))
     try:
         env, domain = run_env()
     except LaunchError as exc:
         say(f"error: {exc}")
         return exc.status
+    # the nodes' logs: removed once the bag has played or the user stopped it, kept (and
+    # named) when a node failed
+    logs = Path(tempfile.mkdtemp(prefix="frictionga-play-"))
     procs = Procs(logs, env, own_domain=False)
 
     def on_signal(signum, _frame):
         procs.stop_all()
         if domain:
             domain.release()
+        shutil.rmtree(logs, ignore_errors=True)
         say(f"stopped by {signal.Signals(signum).name}")
         os._exit(128 + signum)
 
@@ -81,11 +86,11 @@ def main(argv: list[str] | None = None, prog: str = "frictionga play") -> int:
             f"rate:={args.rate}", f"start_offset:={args.start_offset}",
             f"loop:={str(args.loop).lower()}", f"wait_for_subscribers:={int(watched)}",
             ros_args=args.ros_args))
-        say(f"playing {args.bag} at rate {args.rate:g} (logs in {logs})")
+        say(f"playing {args.bag} at rate {args.rate:g} (logs in {logs} until it has played)")
         t0 = time.monotonic()
         rc = exit_status(procs.procs["player"].wait())
     except LaunchError as exc:
-        say(f"error: {exc}")
+        say(f"error: {exc} (the nodes' logs: {logs})")
         return exc.status
     finally:
         procs.stop_all()
@@ -95,5 +100,6 @@ def main(argv: list[str] | None = None, prog: str = "frictionga play") -> int:
         say(f"the player failed (exit status {rc}): "
             f"{first_error(logs / 'player.log') or f'see {logs}/player.log'}")
     else:
+        shutil.rmtree(logs, ignore_errors=True)
         say(f"played in {time.monotonic() - t0:.3f} s")
     return rc
