@@ -61,7 +61,7 @@ class GraphNode(Node):
     #: the publishers whose last messages must reach their subscribers before the node exits
     #: (run() waits for their acknowledgements, after the final diagnostics and counts); a
     #: node sets its own once it has made them
-    outputs: tuple = ()
+    outputs: tuple | list = ()
 
     def __init__(self):
         # use_sim_time is the user's (rclpy's own parameter): no node reads its clock (stamps

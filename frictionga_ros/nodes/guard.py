@@ -20,6 +20,7 @@ import time
 
 from .. import topics
 from ..liveness import PAUSE, NodeExit
+from .handshake import qualified
 
 #: the graph's nodes, and the player (a played bag), by their names in a namespace
 GRAPH_NODES = ("plant", "controller", "learner", "recorder", "player")
@@ -67,7 +68,7 @@ class PublisherGuard:
         if now - self._live_checked >= self.LIVE_CHECK:  # a graph query, not every message
             self._live_checked = now
             plant = self.node.handshake.peer_name("plant")
-            self._live = any(f"{ns.rstrip('/')}/{n}" == plant
+            self._live = any(qualified(ns, n) == plant
                              for n, ns in self.node.get_node_names_and_namespaces())
         return not self._live
 
@@ -93,7 +94,7 @@ class PublisherGuard:
         """Endpoint GID -> fully qualified node name of every publisher of the row now ('' for
         one whose node discovery has not identified yet)."""
         return {bytes(i.endpoint_gid): "" if "_UNKNOWN_" in i.node_name else
-                f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                qualified(i.node_namespace, i.node_name)
                 for i in self.node.get_publishers_info_by_topic(self.node.topic_name(topic))}
 
     def check(self, topic: topics.Topic, sub) -> None:

@@ -14,6 +14,12 @@ from .. import topics
 from .process import process_age
 
 
+def qualified(namespace: str, name: str) -> str:
+    """A node's fully qualified name: ``name`` as given when it starts with '/', else in
+    ``namespace`` ('/ns' or '/')."""
+    return name if name.startswith("/") else f"{namespace.rstrip('/')}/{name}"
+
+
 class Handshake:
     """The start-up handshake of a node (``node.handshake``, an object of the node's): what it
     waits for (``peers``, set by the node's ``start``), whether it has started, its ready
@@ -35,9 +41,7 @@ class Handshake:
     def peer_name(self, name: str) -> str:
         """A node name of ``wait_for`` fully qualified: '/ns/learner' as given, 'learner' in
         the node's namespace."""
-        if name.startswith("/"):
-            return name
-        return f"{self.node.get_namespace().rstrip('/')}/{name}"
+        return qualified(self.node.get_namespace(), name)
 
     def on_matched(self, _info=None) -> None:
         """A matched event of one of the node's publishers or subscriptions."""
@@ -74,7 +78,7 @@ class Handshake:
                  if t.per_sample and t.publisher == node.node_name and t.source == "topic"]
 
         def subscribed(name: str) -> bool:
-            return any(f"{i.node_namespace.rstrip('/')}/{i.node_name}" == viewer
+            return any(qualified(i.node_namespace, i.node_name) == viewer
                        for i in node.get_subscriptions_info_by_topic(name))
         return [(f"the viewer {viewer} to subscribe {', '.join(names)}",
                  lambda: all(subscribed(n) for n in names))]
